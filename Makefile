@@ -1,0 +1,49 @@
+# Clipwright: `make run` and `make test` set up everything they need on a fresh machine.
+SHELL := /bin/bash
+VENV  := .venv
+PY    := $(VENV)/bin/python
+STAMP := $(VENV)/.installed-$(shell sha1sum pyproject.toml | cut -c1-12)
+
+.PHONY: setup system run plan serve test test-fast lint bench clean
+
+setup: system $(STAMP)
+
+# Debian packages, installed only when missing (CI and fresh machines run as root).
+system:
+	@missing=""; \
+	command -v chromium >/dev/null 2>&1 || missing="$$missing chromium"; \
+	ldconfig -p | grep -q libEGL.so.1 || missing="$$missing libegl1"; \
+	ldconfig -p | grep -q libOSMesa || missing="$$missing libosmesa6"; \
+	if [ -n "$$missing" ]; then \
+	  echo "installing Debian packages:$$missing"; \
+	  apt-get update -qq && DEBIAN_FRONTEND=noninteractive apt-get install -y -qq --no-install-recommends $$missing; \
+	fi
+
+$(STAMP): pyproject.toml
+	test -x $(PY) || python3 -m venv $(VENV)
+	$(PY) -m pip install -q --upgrade pip
+	$(PY) -m pip install -q -e '.[test,dev]'
+	rm -f $(VENV)/.installed-*
+	touch $@
+
+run: setup
+	$(VENV)/bin/clipwright serve --session assets/sessions/example.json
+
+plan: setup
+	mkdir -p out
+	$(VENV)/bin/clipwright plan assets/shapes/drawn_stroke.png --scale 0.001 --out out/layout.json --plot out/layout.png
+
+test: setup
+	$(VENV)/bin/pytest -q
+
+test-fast: setup
+	$(VENV)/bin/pytest -q -m "not slow and not browser"
+
+lint: setup
+	$(VENV)/bin/ruff check .
+
+bench: setup
+	$(PY) bench/plan_bench.py
+
+clean:
+	rm -rf $(VENV) out .pytest_cache

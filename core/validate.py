@@ -1,0 +1,53 @@
+"""Argument validation shared by constructors and command-line front ends."""
+
+from __future__ import annotations
+
+import math
+
+from core.errors import ParameterError
+
+
+def positive(name: str, value: float) -> float:
+    """Return ``value`` as float if it is finite and > 0, else raise ParameterError."""
+    value = _finite(name, value)
+    if value <= 0.0:
+        raise ParameterError(f"{name} must be > 0, got {value:g}")
+    return value
+
+
+def non_negative(name: str, value: float) -> float:
+    """Return ``value`` as float if it is finite and >= 0, else raise ParameterError."""
+    value = _finite(name, value)
+    if value < 0.0:
+        raise ParameterError(f"{name} must be >= 0, got {value:g}")
+    return value
+
+
+def at_least(name: str, value: int, minimum: int) -> int:
+    """Return ``value`` if it is an integer >= ``minimum``, else raise ParameterError."""
+    if isinstance(value, bool) or not isinstance(value, int):
+        if isinstance(value, float) and value.is_integer():
+            value = int(value)
+        else:
+            raise ParameterError(f"{name} must be an integer >= {minimum}, got {value!r}")
+    if value < minimum:
+        raise ParameterError(f"{name} must be an integer >= {minimum}, got {value}")
+    return value
+
+
+def in_range(name: str, value: float, low: float, high: float) -> float:
+    """Return ``value`` if it is finite and in the closed interval [low, high]."""
+    value = _finite(name, value)
+    if not low <= value <= high:
+        raise ParameterError(f"{name} must be in [{low:g}, {high:g}], got {value:g}")
+    return value
+
+
+def _finite(name: str, value: float) -> float:
+    try:
+        value = float(value)
+    except (TypeError, ValueError):
+        raise ParameterError(f"{name} must be a number, got {value!r}") from None
+    if not math.isfinite(value):
+        raise ParameterError(f"{name} must be finite, got {value}")
+    return value
