@@ -1,0 +1,1 @@
+"""Arm control: Pinocchio model, Cartesian impedance, adaptive stiffness, sensing, gripper."""

@@ -1,0 +1,168 @@
+"""Pinocchio model of one Panda (``panda.urdf``), giving the controller its M, C qdot, G and J.
+
+The model holds all 9 joints of the URDF (7 arm joints, 2 finger slides) so that it is the
+same multibody MuJoCo simulates; the arm controller uses the 7x7 arm block, in which the
+fingers ride as rigid bodies at their current opening. Results are expressed in the board
+frame through the arm's base placement ``T_board_base``. One :func:`pinocchio.computeAllTerms`
+per call (it also fills G) keeps a control tick cheap (about 4 us).
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+import pinocchio as pin
+
+from core.errors import ParameterError
+from core.sim import panda_asset
+
+ARM_DOF = 7
+PANDA_DOF = 9
+# Reflected rotor inertia [kg m^2] and viscous joint friction [N m s/rad] (MuJoCo Menagerie's
+# Panda values); the fingers get a light damping that still lets them close at 0.1 m/s.
+ARM_ARMATURE = 0.1
+ARM_DAMPING = 1.0
+FINGER_ARMATURE = 0.0
+FINGER_DAMPING = 2.0
+
+
+def default_armature() -> np.ndarray:
+    """Armature of the 9 joints (9,), in [kg m^2] (arm) and [kg] (fingers)."""
+    return np.r_[np.full(ARM_DOF, ARM_ARMATURE), np.full(2, FINGER_ARMATURE)]
+
+
+def default_damping() -> np.ndarray:
+    """Viscous damping of the 9 joints (9,), in [N m s/rad] (arm) and [N s/m] (fingers)."""
+    return np.r_[np.full(ARM_DOF, ARM_DAMPING), np.full(2, FINGER_DAMPING)]
+
+
+@dataclass(frozen=True)
+class ArmDynamics:
+    """Model terms of the 7 arm joints at one state, board frame.
+
+    Jacobians are 6 x 7, rows (linear velocity of the frame origin, angular velocity), both in
+    board axes (Pinocchio's LOCAL_WORLD_ALIGNED).
+
+    Attributes:
+        M: Joint-space inertia incl. armature, in [kg m^2].  # (7, 7)
+        nle: Coriolis/centrifugal plus gravity torque C(q, qd) qd + G(q), in [N m].  # (7,)
+        gravity: Gravity torque G(q), in [N m].  # (7,)
+        damping_torque: Viscous joint friction torque D qd, in [N m].  # (7,)
+        T_board_tcp: Pose of the hand's TCP (``panda_hand_tcp``).  # (4, 4)
+        T_board_flange: Pose of the flange (``panda_link8``).  # (4, 4)
+        J_tcp: TCP Jacobian.  # (6, 7)
+        J_flange: Flange Jacobian.  # (6, 7)
+    """
+
+    M: np.ndarray
+    nle: np.ndarray
+    gravity: np.ndarray
+    damping_torque: np.ndarray
+    T_board_tcp: np.ndarray
+    T_board_flange: np.ndarray
+    J_tcp: np.ndarray
+    J_flange: np.ndarray
+
+
+class RobotModel:
+    """Rigid-body dynamics of one Panda mounted at ``T_board_base``.
+
+    Args:
+        T_board_base: Pose of the arm's base (``panda_link0``) in the board frame.  # (4, 4)
+        armature: Armature per joint, as added to MuJoCo's model.  # (9,)
+        damping: Viscous joint damping per joint, as in MuJoCo's model.  # (9,)
+    """
+
+    def __init__(
+        self,
+        T_board_base: np.ndarray | None = None,
+        armature: np.ndarray | None = None,
+        damping: np.ndarray | None = None,
+    ) -> None:
+        self.model = pin.buildModelFromUrdf(str(panda_asset.panda_urdf_path()))
+        if self.model.nv != PANDA_DOF:
+            raise ParameterError(f"panda.urdf must have {PANDA_DOF} dofs, got {self.model.nv}")
+        self.model.armature[:] = _vector("armature", default_armature() if armature is None
+                                         else armature)
+        self.damping = _vector("damping", default_damping() if damping is None else damping)
+        self.data = self.model.createData()
+        T = np.eye(4) if T_board_base is None else np.asarray(T_board_base, dtype=float)
+        if T.shape != (4, 4):
+            raise ParameterError(f"T_board_base must be 4x4, got shape {T.shape}")
+        self.T_board_base = T
+        self._R6 = np.kron(np.eye(2), T[:3, :3])
+        self.tcp_frame = self.model.getFrameId(panda_asset.TCP_LINK)
+        self.flange_frame = self.model.getFrameId(panda_asset.FLANGE_LINK)
+        lower = self.model.lowerPositionLimit[:ARM_DOF].copy()
+        upper = self.model.upperPositionLimit[:ARM_DOF].copy()
+        self.arm_limits = np.stack([lower, upper])  # (2, 7) in [rad]
+        self.effort_limits = self.model.effortLimit.copy()  # (9,) in [N m] / [N]
+
+    def compute(self, q: np.ndarray, dq: np.ndarray) -> ArmDynamics:
+        """All arm terms at joint positions ``q`` (9,) [rad, m] and velocities ``dq`` (9,)."""
+        d = self.data
+        pin.computeAllTerms(self.model, d, q, dq)
+        M = np.triu(d.M)
+        M = M + np.triu(M, 1).T
+        return ArmDynamics(
+            M=M[:ARM_DOF, :ARM_DOF],
+            nle=d.nle[:ARM_DOF].copy(),
+            gravity=d.g[:ARM_DOF].copy(),
+            damping_torque=self.damping[:ARM_DOF] * np.asarray(dq)[:ARM_DOF],
+            T_board_tcp=self._pose(self.tcp_frame),
+            T_board_flange=self._pose(self.flange_frame),
+            J_tcp=self._jacobian(self.tcp_frame),
+            J_flange=self._jacobian(self.flange_frame),
+        )
+
+    def full_terms(self, q: np.ndarray, dq: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """Mass matrix and bias C qd + G of all 9 dofs in the base frame (for checks).
+
+        Returns:
+            ``(M, nle)`` with shapes (9, 9) and (9,).
+        """
+        pin.computeAllTerms(self.model, self.data, q, dq)
+        M = np.triu(self.data.M)
+        return M + np.triu(M, 1).T, self.data.nle.copy()
+
+    def frame_jacobian_base(self, q: np.ndarray, frame: str) -> np.ndarray:
+        """Jacobian (6, 9) of ``frame`` over all 9 dofs in the base frame, rows (v, w)."""
+        fid = self.model.getFrameId(frame)
+        return pin.computeFrameJacobian(
+            self.model, self.data, q, fid, pin.ReferenceFrame.LOCAL_WORLD_ALIGNED
+        )
+
+    def tcp_pose(self, q: np.ndarray) -> np.ndarray:
+        """Board-frame TCP pose (4, 4) for joints ``q`` (fingers at 0 when given 7 values)."""
+        pin.framesForwardKinematics(self.model, self.data, self._full(q))
+        return self._pose(self.tcp_frame)
+
+    def tcp_jacobian(self, q: np.ndarray) -> np.ndarray:
+        """Board-frame TCP Jacobian (6, 7) over the 7 arm joints (kinematics only)."""
+        J = pin.computeFrameJacobian(
+            self.model, self.data, self._full(q), self.tcp_frame,
+            pin.ReferenceFrame.LOCAL_WORLD_ALIGNED,
+        )
+        return self._R6 @ J[:, :ARM_DOF]
+
+    def _full(self, q: np.ndarray) -> np.ndarray:
+        q = np.asarray(q, dtype=float)
+        return q if q.size == PANDA_DOF else np.r_[q, 0.0, 0.0]
+
+    def _pose(self, frame: int) -> np.ndarray:
+        pin.updateFramePlacement(self.model, self.data, frame)
+        return self.T_board_base @ self.data.oMf[frame].homogeneous
+
+    def _jacobian(self, frame: int) -> np.ndarray:
+        J = pin.getFrameJacobian(
+            self.model, self.data, frame, pin.ReferenceFrame.LOCAL_WORLD_ALIGNED
+        )
+        return self._R6 @ J[:, :ARM_DOF]
+
+
+def _vector(name: str, values: np.ndarray) -> np.ndarray:
+    out = np.asarray(values, dtype=float).reshape(-1)
+    if out.size != PANDA_DOF or not np.all(np.isfinite(out)) or np.any(out < 0.0):
+        raise ParameterError(f"{name} must be {PANDA_DOF} finite values >= 0, got {values!r}")
+    return out

@@ -1,0 +1,1 @@
+"""The simulated work cell: Panda asset, scene builder, cable, clips, Cell."""

@@ -1,0 +1,239 @@
+"""MjSpec builder of the work cell: harness board, fixtures, two Pandas, overhead camera, cable.
+
+The MuJoCo world frame *is* the board frame: origin at the board's lower-left corner seen from
+above, on its top surface, x along the long edge, y across, z up. The two arms stand on the
+long sides facing each other, ``leader`` at low y and ``follower`` at high y, their mounting
+plane level with the board top. Each arm is example-robot-data's ``panda.urdf`` (see
+:mod:`core.sim.panda_asset`) with torque motors on the 7 arm joints, a force motor on the
+(mimic-coupled) fingers, and the joint damping and armature that :mod:`core.control.robot_model`
+gives Pinocchio, so both models stay the same multibody.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field
+
+import mujoco
+import numpy as np
+
+from core import validate
+from core.control import robot_model
+from core.errors import SceneError
+from core.planning.layout import Layout
+from core.sim import panda_asset
+
+ARM_NAMES: tuple[str, str] = ("leader", "follower")
+CAMERA = "overhead"
+CAMERA_SIZE_PX: tuple[int, int] = (640, 480)
+# Azure Kinect's narrow-FOV depth mode sees 75 x 65 deg; MuJoCo takes the vertical angle.
+CAMERA_FOVY_DEG = 65.0
+FINGER_FORCE_LIMIT_N = 140.0  # Franka Hand peak force, both fingers together
+FINGER_FRICTION = (1.5, 0.02, 0.002)  # rubber pads: sliding, torsional, rolling
+
+
+@dataclass(frozen=True)
+class BoardParams:
+    """Geometry of the harness board and where the arms stand.
+
+    Attributes:
+        length: Board extent along x (the long edge), in [m].
+        width: Board extent along y, in [m].
+        thickness: Board thickness below its top surface, in [m].
+        arm_spacing: Distance between the two arm bases across the board, in [m].
+        mount_offset: Height of the arms' mounting plane above the board top, in [m].
+        platform_height: Height z_f of each fixture platform above the board top, in [m].
+        platform_size: Edge of the square fixture platform, in [m].
+    """
+
+    length: float = 0.7
+    width: float = 0.4
+    thickness: float = 0.02
+    arm_spacing: float = 0.96
+    mount_offset: float = 0.0
+    platform_height: float = 0.02
+    platform_size: float = 0.03
+
+    def __post_init__(self) -> None:
+        validate.positive("board length", self.length)
+        validate.positive("board width", self.width)
+        validate.positive("board thickness", self.thickness)
+        validate.positive("platform_size", self.platform_size)
+        validate.non_negative("platform_height", self.platform_height)
+        validate.in_range("mount_offset", self.mount_offset, -0.02, 0.02)
+        if self.arm_spacing <= self.width:
+            raise SceneError(
+                f"arm_spacing {self.arm_spacing:g} m must exceed the board width {self.width:g} m"
+            )
+
+    @property
+    def center(self) -> np.ndarray:
+        """Board centre (3,) on its top surface, in [m]."""
+        return np.array([self.length / 2, self.width / 2, 0.0])
+
+    def base_pose(self, arm: str) -> np.ndarray:
+        """``T_board_base`` (4, 4) of ``arm``: on its long side, x axis facing the other arm."""
+        if arm not in ARM_NAMES:
+            raise SceneError(f"unknown arm {arm!r}; valid: {ARM_NAMES}")
+        sign = -1.0 if arm == ARM_NAMES[0] else 1.0
+        yaw = -sign * math.pi / 2
+        T = np.eye(4)
+        T[:3, :3] = _rot_z(yaw)
+        T[:3, 3] = self.center + [0.0, sign * self.arm_spacing / 2, self.mount_offset]
+        return T
+
+    def overhang(self, points_xy: np.ndarray) -> float:
+        """How far, in [m], the farthest of ``points_xy`` lies outside the board (0 if inside)."""
+        p = np.asarray(points_xy, dtype=float).reshape(-1, 2)
+        out_lo = np.maximum(-p, 0.0)
+        out_hi = np.maximum(p - [self.length, self.width], 0.0)
+        return float(np.max(np.linalg.norm(out_lo + out_hi, axis=1), initial=0.0))
+
+
+@dataclass(frozen=True)
+class ArmHandle:
+    """Where one arm lives in the compiled model.
+
+    Attributes:
+        name: ``leader`` or ``follower``.
+        T_board_base: Base pose in the board frame.  # (4, 4)
+        qpos_adr: qpos addresses of the 9 joints (7 arm, 2 fingers).  # (9,)
+        dof_adr: qvel/qfrc addresses of the 9 joints.  # (9,)
+        arm_actuators: Actuator ids of the 7 joint torque motors.  # (7,)
+        finger_actuator: Actuator id of the finger force motor.
+        flange_body: Body id of ``panda_link8``.
+        hand_bodies: Body ids of the hand and both fingers (the contact wrench's bodies).
+    """
+
+    name: str
+    T_board_base: np.ndarray
+    qpos_adr: np.ndarray
+    dof_adr: np.ndarray
+    arm_actuators: np.ndarray
+    finger_actuator: int
+    flange_body: int
+    hand_bodies: tuple[int, ...]
+
+
+@dataclass(frozen=True)
+class Scene:
+    """A compiled work cell.
+
+    Attributes:
+        model: The compiled MuJoCo model (world frame = board frame).
+        board: Board geometry.
+        arms: Handles by arm name.
+        layout: The layout the fixtures came from, if any.
+        extras: Handles of further scene parts (cable, clips) by name.
+    """
+
+    model: mujoco.MjModel
+    board: BoardParams
+    arms: dict[str, ArmHandle]
+    layout: Layout | None = None
+    extras: dict = field(default_factory=dict)
+
+
+def panda_spec() -> mujoco.MjSpec:
+    """A Panda as an MjSpec: the resolved URDF plus motors, damping and armature."""
+    spec = mujoco.MjSpec.from_file(str(panda_asset.mujoco_urdf_path()))
+    armature = robot_model.default_armature()
+    damping = robot_model.default_damping()
+    joints = panda_asset.ARM_JOINTS + panda_asset.FINGER_JOINTS
+    for i, name in enumerate(joints):
+        joint = spec.joint(name)
+        joint.armature = float(armature[i])
+        joint.damping = np.array([damping[i], 0.0, 0.0])
+    for name in panda_asset.ARM_JOINTS:
+        effort = float(spec.joint(name).actfrcrange[1])
+        spec.add_actuator(
+            name=f"{name}_motor", target=name, trntype=mujoco.mjtTrn.mjTRN_JOINT,
+            ctrllimited=True, ctrlrange=[-effort, effort],
+        )
+    spec.add_actuator(
+        name="finger_motor", target=panda_asset.FINGER_JOINTS[0],
+        trntype=mujoco.mjtTrn.mjTRN_JOINT, ctrllimited=True,
+        ctrlrange=[-FINGER_FORCE_LIMIT_N, FINGER_FORCE_LIMIT_N],
+    )
+    for link in panda_asset.FINGER_LINKS:
+        for geom in spec.body(link).geoms:
+            if geom.contype:
+                geom.friction = np.array(FINGER_FRICTION)
+                geom.condim = 4
+    spec.body(panda_asset.TCP_LINK).add_site(name="tcp", size=[0.005, 0, 0])
+    return spec
+
+
+def add_arm(spec: mujoco.MjSpec, name: str, T_board_base: np.ndarray) -> None:
+    """Attach a Panda named ``name`` (prefix ``name/``) at ``T_board_base``."""
+    frame = spec.worldbody.add_frame(
+        pos=T_board_base[:3, 3], quat=_quat(T_board_base[:3, :3])
+    )
+    spec.attach(panda_spec(), prefix=f"{name}/", frame=frame)
+
+
+def set_physics_options(spec: mujoco.MjSpec, timestep_s: float) -> None:
+    """Options the flex cable and finger grasps need (discrete integrator, elliptic cone)."""
+    opt = spec.option
+    opt.timestep = validate.positive("timestep_s", timestep_s)
+    opt.integrator = mujoco.mjtIntegrator.mjINT_DISCRETE
+    opt.solver = mujoco.mjtSolver.mjSOL_NEWTON
+    opt.cone = mujoco.mjtCone.mjCONE_ELLIPTIC
+    opt.impratio = 10.0
+
+
+def add_board(spec: mujoco.MjSpec, board: BoardParams) -> None:
+    """The board: a box whose top face is z = 0, with lower-left corner at the origin."""
+    half = [board.length / 2, board.width / 2, board.thickness / 2]
+    spec.worldbody.add_geom(
+        name="board", type=mujoco.mjtGeom.mjGEOM_BOX, size=half,
+        pos=[half[0], half[1], -half[2]], rgba=[0.55, 0.45, 0.35, 1.0],
+    )
+    spec.worldbody.add_light(name="sun", pos=[half[0], half[1], 2.0], dir=[0, 0, -1])
+
+
+def add_overhead_camera(spec: mujoco.MjSpec, board: BoardParams) -> None:
+    """A Kinect-like camera above the board centre, looking straight down, seeing all of it."""
+    aspect = CAMERA_SIZE_PX[0] / CAMERA_SIZE_PX[1]
+    half_v = math.radians(CAMERA_FOVY_DEG) / 2
+    half_h = math.atan(math.tan(half_v) * aspect)
+    margin = 1.1
+    height = margin * max(board.width / 2 / math.tan(half_v), board.length / 2 / math.tan(half_h))
+    spec.worldbody.add_camera(
+        name=CAMERA, pos=board.center + [0.0, 0.0, height], fovy=CAMERA_FOVY_DEG,
+        resolution=list(CAMERA_SIZE_PX),
+    )
+    spec.visual.global_.offwidth = max(spec.visual.global_.offwidth, CAMERA_SIZE_PX[0])
+    spec.visual.global_.offheight = max(spec.visual.global_.offheight, CAMERA_SIZE_PX[1])
+
+
+def arm_handle(model: mujoco.MjModel, name: str, T_board_base: np.ndarray) -> ArmHandle:
+    """Look up the ids of arm ``name`` in a compiled model."""
+    joints = panda_asset.ARM_JOINTS + panda_asset.FINGER_JOINTS
+    jid = [model.joint(f"{name}/{j}").id for j in joints]
+    return ArmHandle(
+        name=name,
+        T_board_base=np.asarray(T_board_base, dtype=float),
+        qpos_adr=model.jnt_qposadr[jid].copy(),
+        dof_adr=model.jnt_dofadr[jid].copy(),
+        arm_actuators=np.array(
+            [model.actuator(f"{name}/{j}_motor").id for j in panda_asset.ARM_JOINTS]
+        ),
+        finger_actuator=model.actuator(f"{name}/finger_motor").id,
+        flange_body=model.body(f"{name}/{panda_asset.FLANGE_LINK}").id,
+        hand_bodies=tuple(
+            model.body(f"{name}/{b}").id
+            for b in (panda_asset.HAND_LINK, *panda_asset.FINGER_LINKS)
+        ),
+    )
+
+
+def _rot_z(angle: float) -> np.ndarray:
+    c, s = math.cos(angle), math.sin(angle)
+    return np.array([[c, -s, 0.0], [s, c, 0.0], [0.0, 0.0, 1.0]])
+
+
+def _quat(R: np.ndarray) -> np.ndarray:
+    q = np.empty(4)
+    mujoco.mju_mat2Quat(q, np.asarray(R, dtype=float).reshape(-1))
+    return q
