@@ -1,11 +1,11 @@
-"""The fixture layout: the planner's immutable result and its JSON form (``clipwright.layout/1``)."""
+"""The fixture layout: the planner's immutable result and its JSON form ``clipwright.layout/1``."""
 
 from __future__ import annotations
 
 import json
 import math
 import os
-from dataclasses import dataclass, field
+from dataclasses import dataclass
 from pathlib import Path
 from typing import Literal
 
@@ -48,7 +48,9 @@ class Fixture:
         object.__setattr__(self, "position", _frozen(self.position))
         object.__setattr__(self, "opening", _frozen(self.opening))
         if self.reason not in REASONS:
-            raise InputError(f"fixture {self.id}: reason must be one of {REASONS}, got {self.reason!r}")
+            raise InputError(
+                f"fixture {self.id}: reason must be one of {REASONS}, got {self.reason!r}"
+            )
 
     def to_dict(self) -> dict:
         """JSON form of the fixture."""
@@ -101,6 +103,7 @@ class Layout:
         max_span: Longest distance between consecutive supports (ends included), in [m].
         warnings: Human-readable warnings (binding constraints, unmet threshold).
         plan_s: Wall time the planner took, in [s].
+        cost_history: J_s after the initial fixtures and after each added fixture, in [m^2].
     """
 
     points: np.ndarray
@@ -113,16 +116,17 @@ class Layout:
     max_span: float
     warnings: tuple[str, ...] = ()
     plan_s: float = 0.0
-    extra: dict = field(default_factory=dict, compare=False)
+    cost_history: tuple[float, ...] = ()
 
     def __post_init__(self) -> None:
         object.__setattr__(self, "points", _frozen(self.points))
         object.__setattr__(self, "fixtures", tuple(self.fixtures))
         object.__setattr__(self, "warnings", tuple(self.warnings))
+        object.__setattr__(self, "cost_history", tuple(float(c) for c in self.cost_history))
 
     @property
     def fixture_positions(self) -> np.ndarray:
-        """Fixture positions, in [m].  # (F, 2)"""
+        """Fixture positions in [m], shape (F, 2)."""
         return np.array([f.position for f in self.fixtures]).reshape(-1, 2)
 
     def to_dict(self) -> dict:
@@ -139,6 +143,7 @@ class Layout:
             },
             "fixtures": [f.to_dict() for f in self.fixtures],
             "shape_cost": float(self.shape_cost),
+            "cost_history": list(self.cost_history),
             "converged": bool(self.converged),
             "max_span": float(self.max_span),
             "warnings": list(self.warnings),
@@ -187,6 +192,7 @@ class Layout:
                 max_span=float(data["max_span"]),
                 warnings=tuple(data.get("warnings", ())),
                 plan_s=float(data.get("timing", {}).get("plan_s", math.nan)),
+                cost_history=tuple(data.get("cost_history", ())),
             )
         except (KeyError, TypeError, ValueError) as exc:
             raise InputError(f"malformed layout document: {exc}") from exc

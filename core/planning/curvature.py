@@ -1,0 +1,163 @@
+"""Curvature and radius of curvature (ROC) of a sampled planar curve, and the paper's smoothing.
+
+The paper (Sec. "Fixture Planning") takes the ROC r_i of every vertex, fits a spline and smooths
+it by a moving average of window w. Two choices make that robust here:
+
+* The spline is fitted to the vertices, not to the r_i: curvature is a second derivative, so
+  a 0.3 mm jitter of a hand-drawn stroke sampled every 5 mm makes the raw r_i noisier than the
+  bends they should reveal, while the vertices themselves are clean to three orders of magnitude.
+  A cubic smoothing spline with the standard residual budget s = n sigma^2 (sigma, the vertices'
+  noise, estimated robustly from fourth differences) gives the curvature analytically.
+* The moving average runs on the signed curvature kappa = 1/r, not on r: r diverges on straight
+  stretches, where kappa is simply ~0. The bend apexes (the paper's local extrema of r(v)) are
+  then the extrema of signed curvature, and ROC is reported as 1/kappa, capped.
+"""
+
+from __future__ import annotations
+
+from typing import NamedTuple
+
+import numpy as np
+from scipy.interpolate import splev, splprep
+from scipy.ndimage import uniform_filter1d
+
+from core import validate
+
+#: |ROC| reported for (nearly) straight samples, in [m]; JSON has no infinity.
+ROC_CAP_M = 100.0
+
+#: Gaussian consistency factor of the median absolute deviation.
+_MAD_TO_SIGMA = 1.4826
+#: Variance of the fourth difference of unit white noise (binomial coefficients 1 4 6 4 1).
+_D4_VARIANCE = 70.0
+#: Vertex noise below this fraction of the curve's extent is round-off, not noise.
+_EXACT_RELATIVE_NOISE = 1e-6
+
+
+class CurvatureResult(NamedTuple):
+    """Curvature along a curve, raw and smoothed.
+
+    Attributes:
+        kappa_raw: Signed curvature of each vertex (circumradius of vertex triples), in [1/m].
+        kappa_spline: Curvature of the smoothing spline through the vertices, in [1/m].
+        kappa_smoothed: After the moving-average passes, in [1/m].
+        vertex_sigma: Robust noise level of the vertices, in [m].
+    """
+
+    kappa_raw: np.ndarray
+    kappa_spline: np.ndarray
+    kappa_smoothed: np.ndarray
+    vertex_sigma: float
+
+
+def menger_curvature(points: np.ndarray) -> np.ndarray:
+    """Signed curvature from the circumcircle of each vertex triple, in [1/m].
+
+    kappa_i = 4 * area(p_{i-1}, p_i, p_{i+1}) / (|a| |b| |c|), positive for left turns
+    (counter-clockwise). The two end vertices copy their neighbours.
+
+    Args:
+        points: Polyline vertices in [m].  # (N, 2), N >= 3
+
+    Returns:
+        Signed curvature per vertex.  # (N,)
+    """
+    p = np.asarray(points, dtype=float)
+    a = p[1:-1] - p[:-2]
+    b = p[2:] - p[1:-1]
+    c = p[2:] - p[:-2]
+    cross = a[:, 0] * b[:, 1] - a[:, 1] * b[:, 0]
+    denom = np.linalg.norm(a, axis=1) * np.linalg.norm(b, axis=1) * np.linalg.norm(c, axis=1)
+    inner = np.divide(2.0 * cross, denom, out=np.zeros_like(cross), where=denom > 0.0)
+    return np.concatenate([inner[:1], inner, inner[-1:]])
+
+
+def derivative_curvature(d1: np.ndarray, d2: np.ndarray) -> np.ndarray:
+    """Signed curvature (x' y'' - y' x'') / |p'|^3 from first and second derivatives.
+
+    Args:
+        d1: First derivative of the curve along its parameter.  # (N, 2)
+        d2: Second derivative.  # (N, 2)
+
+    Returns:
+        Signed curvature per sample, in [1/m] for a curve in [m].  # (N,)
+    """
+    num = d1[:, 0] * d2[:, 1] - d1[:, 1] * d2[:, 0]
+    speed3 = np.linalg.norm(d1, axis=1) ** 3
+    return np.divide(num, speed3, out=np.zeros_like(num), where=speed3 > 0.0)
+
+
+def robust_sigma(values: np.ndarray) -> float:
+    """Standard deviation estimated from the median absolute deviation (ignores outliers)."""
+    if values.size == 0:
+        return 0.0
+    return float(_MAD_TO_SIGMA * np.median(np.abs(values - np.median(values))))
+
+
+def vertex_noise(points: np.ndarray) -> float:
+    """Noise level of uniformly sampled vertices, in their units.
+
+    The fourth difference annihilates cubic trends, so on a smooth curve it is dominated by the
+    sample noise; its robust deviation divided by sqrt(70) is that noise's sigma.
+    """
+    if points.shape[0] < 5:
+        return 0.0
+    return robust_sigma(np.diff(points, 4, axis=0).ravel()) / np.sqrt(_D4_VARIANCE)
+
+
+def spline_curvature(points: np.ndarray, step: float) -> tuple[np.ndarray, float]:
+    """Curvature of a cubic smoothing spline through uniformly spaced vertices.
+
+    Args:
+        points: Vertices at uniform arc-length spacing ``step``, in [m].  # (N, 2), N >= 4
+        step: The spacing, in [m].
+
+    Returns:
+        The spline's signed curvature at every vertex (N,) and the vertex noise sigma in [m].
+    """
+    sigma = vertex_noise(points)
+    extent = float(np.ptp(points, axis=0).max())
+    # Below this the vertices are exact (a clean polyline): interpolate instead of smoothing,
+    # which also keeps FITPACK from failing on a residual budget near round-off.
+    exact = sigma <= _EXACT_RELATIVE_NOISE * extent
+    s = np.arange(points.shape[0], dtype=float) * step
+    tck, _ = splprep(points.T, u=s, k=3, s=0.0 if exact else points.size * sigma**2)
+    d1 = np.column_stack(splev(s, tck, der=1))
+    d2 = np.column_stack(splev(s, tck, der=2))
+    return derivative_curvature(d1, d2), sigma
+
+
+def moving_average(values: np.ndarray, window: int, passes: int) -> np.ndarray:
+    """``passes`` centred moving averages of ``window`` samples (ends held at their values)."""
+    validate.at_least("window", window, 1)
+    validate.at_least("passes", passes, 0)
+    out = np.asarray(values, dtype=float)
+    for _ in range(passes if window > 1 else 0):
+        out = uniform_filter1d(out, size=window, mode="nearest")
+    return out
+
+
+def curvature_profile(points: np.ndarray, step: float, window: int, passes: int) -> CurvatureResult:
+    """Raw, spline and smoothed signed curvature of a uniformly resampled curve.
+
+    Args:
+        points: Vertices at uniform arc-length spacing ``step``, in [m].  # (N, 2)
+        step: Sample spacing in [m].
+        window: Moving-average window in samples (>= 1).
+        passes: Number of moving-average passes (>= 0).
+    """
+    kappa_raw = menger_curvature(points)
+    if points.shape[0] >= 4:
+        kappa_spline, sigma = spline_curvature(points, step)
+    else:
+        kappa_spline, sigma = kappa_raw, 0.0
+    return CurvatureResult(kappa_raw, kappa_spline, moving_average(kappa_spline, window, passes),
+                           sigma)
+
+
+def roc_from_curvature(kappa: np.ndarray, cap: float = ROC_CAP_M) -> np.ndarray:
+    """Signed radius of curvature 1/kappa, clipped to [-cap, cap] where the curve is straight."""
+    kappa = np.asarray(kappa, dtype=float)
+    floor = 1.0 / cap
+    safe = np.where(np.abs(kappa) > floor, kappa, np.where(kappa < 0.0, -floor, floor))
+    return 1.0 / safe

@@ -1,0 +1,291 @@
+"""The fixture planner: the paper's Algorithm 1 made buildable.
+
+Pipeline (README "Fixture planning"; docs/architecture.md maps it to the paper):
+
+1. resample the desired shape S* to a uniform arc-length step;
+2. signed curvature, spline-smoothed and averaged (:mod:`core.planning.curvature`);
+3. initial fixtures at bend apexes (:mod:`core.planning.bends`), strongest turn first, each
+   kept only if it satisfies the spacing constraint C(d) against those already kept;
+4. spans whose sag exceeds the limit are split by evenly spaced ``sag`` fixtures (the paper only
+   checks C(d); a layout that users can build must satisfy it);
+5. extra ``shape_error`` fixtures by the greedy shape cost until J_s <= J_s*, each the point of
+   largest deviation of the costliest span that keeps C(d) and lowers J_s.
+
+C(d): every two supports (fixtures and the shape's two ends, which a gripper or the assistive
+fixture holds) at least the gripper size l_g apart, and every chord between consecutive supports
+short enough that its sag stays within the limit J_d.
+"""
+
+from __future__ import annotations
+
+import time
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from core.planning.bends import find_bend_apexes, smoothing_noise_gain
+from core.planning.curvature import (
+    ROC_CAP_M,
+    curvature_profile,
+    robust_sigma,
+    roc_from_curvature,
+)
+from core.planning.layout import CurvatureProfile, Fixture, Layout
+from core.planning.params import PlanParams
+from core.planning.sag import sag_model_for
+from core.planning.shape_cost import chord_deviation, span_cost
+from core.shape.curve import resample, validate_curve
+
+#: Candidates of one span tried for a cost decrease before the span is given up.
+_CANDIDATES_PER_SPAN = 24
+#: Relative slack on the sag limit so a span exactly at d_max is not split for rounding.
+_SPAN_SLACK = 1e-9
+#: A turn at a support below this angle counts as straight when choosing the opening side.
+_STRAIGHT_TURN_SIN = np.sin(np.deg2rad(1.0))
+
+
+@dataclass
+class _Supports:
+    """Mutable support set used while planning: sample indices (ends included) and reasons."""
+
+    points: np.ndarray
+    step: float
+    min_gap_m: float
+    max_span_m: float
+    index: list[int] = field(default_factory=list)
+    reason: dict[int, str] = field(default_factory=dict)
+
+    def sorted(self) -> np.ndarray:
+        return np.array(sorted(self.index), dtype=int)
+
+    def gap_ok(self, candidates: np.ndarray) -> np.ndarray:
+        """Whether each candidate sample is at least the gripper size from every support."""
+        sup = self.points[np.asarray(self.index, dtype=int)]
+        d = np.linalg.norm(self.points[candidates][:, None, :] - sup[None, :, :], axis=2)
+        return d.min(axis=1) >= self.min_gap_m
+
+    def chord(self, i: int, j: int) -> float:
+        return float(np.linalg.norm(self.points[j] - self.points[i]))
+
+    def add(self, i: int, reason: str) -> None:
+        self.index.append(int(i))
+        self.reason[int(i)] = reason
+
+
+def plan_fixtures(points: np.ndarray, params: PlanParams | None = None) -> Layout:
+    """Plan a fixture layout for a desired shape.
+
+    Args:
+        points: The desired shape S* as an open polyline in the board frame, in [m].  # (N, 2)
+        params: Planner parameters; defaults suit a 1 m USB cable.
+
+    Returns:
+        The frozen layout, fixtures ordered along the shape.
+
+    Raises:
+        ShapeError: The shape is not a usable open curve (see :func:`validate_curve`).
+    """
+    params = params or PlanParams()
+    t0 = time.perf_counter()
+    shape = resample(validate_curve(points, "shape"), params.step)
+    step = float(np.linalg.norm(np.diff(shape, axis=0), axis=1).mean())
+    n = shape.shape[0]
+    arc = np.arange(n, dtype=float) * step
+    warnings: list[str] = []
+
+    curv = curvature_profile(shape, step, params.window, params.passes)
+    sigma_s = robust_sigma(curv.kappa_spline - curv.kappa_smoothed) * smoothing_noise_gain(
+        params.window, params.passes
+    )
+    apexes = find_bend_apexes(curv.kappa_smoothed, step, sigma_s)
+
+    sag_model = sag_model_for(params)
+    d_max = sag_model.max_span(params.sag_limit)
+    sup = _Supports(shape, step, params.gripper, d_max * (1.0 + _SPAN_SLACK))
+    sup.add(0, "end")
+    sup.add(n - 1, "end")
+
+    for apex in apexes:
+        if sup.gap_ok(np.array([apex.index]))[0]:
+            sup.add(apex.index, "curvature")
+        else:
+            warnings.append(
+                f"bend apex at s={arc[apex.index]:.3f} m dropped: closer than the gripper size "
+                f"{params.gripper:g} m to another support"
+            )
+
+    warnings += _split_sagging_spans(sup, arc, sag_model, params)
+    cost_history, converged, why = _add_shape_error_fixtures(sup, params)
+    if not converged:
+        warnings.append(
+            f"shape cost {cost_history[-1]:.3g} m^2 stays above the threshold "
+            f"{params.cost_threshold:g} m^2: {why}"
+        )
+
+    supports = sup.sorted()
+    fixtures = _make_fixtures(shape, arc, supports, sup.reason, curv.kappa_smoothed)
+    chords = np.linalg.norm(np.diff(shape[supports], axis=0), axis=1)
+    profile = CurvatureProfile(
+        arc_length=arc,
+        raw=roc_from_curvature(curv.kappa_raw),
+        smoothed=roc_from_curvature(curv.kappa_smoothed),
+        extrema=tuple(sorted(a.index for a in apexes)),
+    )
+    return Layout(
+        points=shape,
+        length=float(arc[-1]),
+        params=params,
+        curvature=profile,
+        fixtures=fixtures,
+        shape_cost=cost_history[-1],
+        converged=converged,
+        max_span=float(chords.max()),
+        warnings=tuple(warnings),
+        plan_s=time.perf_counter() - t0,
+        cost_history=tuple(cost_history),
+    )
+
+
+def _sag_split(sup: _Supports, a: int, b: int, extra: tuple[int, ...] = ()) -> list[int] | None:
+    """Sag fixtures for span (a, b): the fewest evenly spaced inner samples that do it.
+
+    They bring every chord within the sag limit while keeping the gripper spacing. Returns []
+    if the span already complies, None if no split can.
+
+    ``extra`` are supports about to be added, which the new points must also keep clear of.
+    """
+    if sup.chord(a, b) <= sup.max_span_m:
+        return []
+    for inner in range(1, int((b - a) * sup.step / sup.min_gap_m) + 1):
+        cut = np.rint(np.linspace(a, b, inner + 2)).astype(int)
+        if np.unique(cut).size != cut.size:
+            return None
+        if np.linalg.norm(np.diff(sup.points[cut], axis=0), axis=1).max() > sup.max_span_m:
+            continue
+        new = cut[1:-1]
+        others = sup.points[np.r_[np.asarray(sup.index, dtype=int), np.asarray(extra, dtype=int)]]
+        d_old = np.linalg.norm(sup.points[new][:, None] - others[None], axis=2).min(axis=1)
+        d_new = np.linalg.norm(np.diff(sup.points[new], axis=0), axis=1)
+        if d_old.min() >= sup.min_gap_m and (d_new.size == 0 or d_new.min() >= sup.min_gap_m):
+            return [int(i) for i in new]
+    return None
+
+
+def _split_sagging_spans(sup: _Supports, arc: np.ndarray, sag_model, params: PlanParams) -> list:
+    """Split every span whose chord is beyond the sag limit with evenly spaced fixtures."""
+    warnings = []
+    supports = sup.sorted()
+    for a, b in zip(supports[:-1], supports[1:], strict=True):
+        split = _sag_split(sup, int(a), int(b))
+        if split is None:
+            sag_mm = float(sag_model.sag(sup.chord(int(a), int(b)))) * 1e3
+            warnings.append(
+                f"span from s={arc[a]:.3f} m to s={arc[b]:.3f} m sags {sag_mm:.1f} mm "
+                f"> limit {params.sag_limit * 1e3:.1f} mm and cannot be split without breaking the "
+                f"gripper size {params.gripper:g} m (binding constraint: gripper vs sag)"
+            )
+            continue
+        for i in split:
+            sup.add(i, "sag")
+    return warnings
+
+
+def _add_shape_error_fixtures(sup: _Supports, params: PlanParams) -> tuple[list[float], bool, str]:
+    """Greedy shape-cost fixtures; returns the J_s history, convergence and the binding reason.
+
+    Each step takes the costliest open span and tries its samples by decreasing deviation from
+    the chord; the first that keeps the gripper spacing, whose sub-spans can be kept within the
+    sag limit (by ``sag`` fixtures where needed) and that lowers the cost is added. A span with
+    no such sample is closed. Every step adds a fixture or closes a span, so the loop ends.
+    """
+    pts, step = sup.points, sup.step
+    supports = sup.sorted()
+    costs = {
+        (int(a), int(b)): span_cost(pts, int(a), int(b), step)
+        for a, b in zip(supports[:-1], supports[1:], strict=True)
+    }
+    history = [sum(costs.values())]
+    closed: dict[tuple[int, int], str] = {}
+    while history[-1] > params.cost_threshold:
+        open_spans = [span for span in costs if span not in closed]
+        if not open_spans:
+            return history, False, "no feasible point left (" + "; ".join(
+                sorted(set(closed.values()))) + ")"
+        span = max(open_spans, key=costs.__getitem__)
+        a, b = span
+        inner = np.arange(a + 1, b)
+        gap = sup.gap_ok(inner) if inner.size else np.zeros(0, dtype=bool)
+        dev = chord_deviation(pts, a, b)[1:-1]
+        ranked = inner[gap][np.argsort(-dev[gap], kind="stable")][:_CANDIDATES_PER_SPAN]
+        chosen = None
+        for i in (int(k) for k in ranked):
+            left = _sag_split(sup, a, i, extra=(i,))
+            right = _sag_split(sup, i, b, extra=(i, *(left or ())))
+            if left is None or right is None:
+                continue
+            cuts = [a, *left, i, *right, b]
+            sub = {(p, q): span_cost(pts, p, q, step) for p, q in zip(cuts[:-1], cuts[1:],
+                                                                       strict=True)}
+            if sum(sub.values()) < costs[span]:
+                chosen = (i, left + right, sub)
+                break
+        if chosen is None:
+            closed[span] = (
+                f"gripper size {params.gripper:g} m leaves no room"
+                if not gap.any()
+                else f"the sag limit {params.sag_limit:g} m and gripper size conflict"
+                if ranked.size
+                else "no remaining point lowers the cost"
+            )
+            continue
+        i, sag_points, sub = chosen
+        del costs[span]
+        costs.update(sub)
+        sup.add(i, "shape_error")
+        for k in sag_points:
+            sup.add(k, "sag")
+        history.append(sum(costs.values()))
+    return history, True, ""
+
+
+def _make_fixtures(
+    shape: np.ndarray,
+    arc: np.ndarray,
+    supports: np.ndarray,
+    reasons: dict[int, str],
+    kappa: np.ndarray,
+) -> tuple[Fixture, ...]:
+    """Fixtures at the inner supports with their opening directions u."""
+    tangent = np.gradient(shape, axis=0)
+    tangent /= np.linalg.norm(tangent, axis=1, keepdims=True)
+    fixtures = []
+    for k in range(1, supports.size - 1):
+        i = int(supports[k])
+        left_normal = np.array([-tangent[i, 1], tangent[i, 0]])
+        turn = _turn_sign(shape[supports[k - 1]], shape[i], shape[supports[k + 1]])
+        if turn == 0.0:
+            turn = float(np.sign(kappa[i])) if abs(kappa[i]) > 1.0 / ROC_CAP_M else 0.0
+        # A taut bend loads the clip toward its centre of curvature, so the back wall (along -u)
+        # goes there and u points away from it; straight spots default to the left normal.
+        opening = -turn * left_normal if turn != 0.0 else left_normal
+        fixtures.append(
+            Fixture(
+                id=f"F{len(fixtures) + 1}",
+                position=shape[i],
+                arc_length=float(arc[i]),
+                opening=opening,
+                reason=reasons[i],
+            )
+        )
+    return tuple(fixtures)
+
+
+def _turn_sign(prev: np.ndarray, here: np.ndarray, nxt: np.ndarray) -> float:
+    """+1 for a left turn of the support polyline at ``here``, -1 right, 0 nearly straight."""
+    a, b = here - prev, nxt - here
+    norm = float(np.linalg.norm(a) * np.linalg.norm(b))
+    if norm == 0.0:
+        return 0.0
+    cross = float(a[0] * b[1] - a[1] * b[0]) / norm
+    return 0.0 if abs(cross) < _STRAIGHT_TURN_SIN else float(np.sign(cross))
+
