@@ -1,1 +1,1 @@
-"""The simulated work cell: Panda asset, scene builder, cable, clips, Cell."""
+"""MuJoCo models of the work cell: cable, clips, scene, and their calibration."""
