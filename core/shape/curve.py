@@ -1,0 +1,236 @@
+"""Planar polylines: arc length, uniform resampling, self-intersection and validation.
+
+A desired shape is an open polyline on the harness board (plane M), ``(N, 2)`` in [m], board
+frame (x right, y up). Every loader hands its points to :func:`validate_curve`, so the rest of
+the pipeline can rely on a finite, simple (non-crossing) curve of positive length.
+"""
+
+from __future__ import annotations
+
+import math
+from typing import NamedTuple
+
+import numpy as np
+from scipy.spatial import cKDTree
+
+from core.errors import ShapeError
+from core.validate import positive
+
+MAX_POINTS = 1_000_000
+"""Largest number of input points a shape may have."""
+
+MIN_DISTINCT_POINTS = 3
+
+
+class Crossing(NamedTuple):
+    """Where a polyline crosses (or touches) itself.
+
+    Attributes:
+        i: Index of the first segment (from point i to i + 1).
+        j: Index of the second segment, ``j >= i + 2``.
+        point: A point common to both segments, in the curve's units.  # (2,)
+    """
+
+    i: int
+    j: int
+    point: np.ndarray
+
+
+def arc_length(points: np.ndarray) -> np.ndarray:
+    """Cumulative arc length along a polyline.
+
+    Args:
+        points: Polyline vertices.  # (N, D)
+
+    Returns:
+        Arc length of every vertex from the first one, ``s[0] = 0``, in the points' units.  # (N,)
+    """
+    points = np.asarray(points, dtype=float)
+    if points.ndim != 2 or len(points) == 0:
+        raise ShapeError(f"expected an (N, D) array of points, got shape {points.shape}")
+    seg = np.linalg.norm(np.diff(points, axis=0), axis=1)
+    return np.concatenate([[0.0], np.cumsum(seg)])
+
+
+def resample(points: np.ndarray, step: float) -> np.ndarray:
+    """Resample a polyline uniformly in arc length by linear interpolation.
+
+    The number of intervals is the smallest that keeps their length at most ``step`` (and at
+    least 2), so the spacing is ``L / n <= step`` exactly uniform, with the first and last
+    samples on the polyline's ends.
+
+    Args:
+        points: Polyline vertices, consecutive duplicates allowed.  # (N, D)
+        step: Largest arc-length spacing of the samples, > 0, in the points' units.
+
+    Returns:
+        The resampled polyline, at least 3 samples.  # (M, D)
+    """
+    step = positive("step", step)
+    points = drop_repeats(np.asarray(points, dtype=float))
+    s = arc_length(points)
+    total = s[-1]
+    if total <= 0.0:
+        raise ShapeError("cannot resample a curve of zero length")
+    # The tolerance keeps an exact multiple of the step from gaining one extra interval.
+    n = max(2, math.ceil(total / step * (1.0 - 1e-12)))
+    s_new = np.linspace(0.0, total, n + 1)
+    out = np.column_stack([np.interp(s_new, s, points[:, k]) for k in range(points.shape[1])])
+    out[-1] = points[-1]
+    return out
+
+
+def drop_repeats(points: np.ndarray) -> np.ndarray:
+    """Remove consecutive duplicate vertices (exactly equal rows), keeping the first of each run."""
+    points = np.asarray(points, dtype=float)
+    if len(points) < 2:
+        return points
+    keep = np.concatenate([[True], np.any(points[1:] != points[:-1], axis=1)])
+    return points[keep]
+
+
+def find_self_intersection(points: np.ndarray) -> Crossing | None:
+    """Find a place where a planar polyline crosses or touches itself.
+
+    Segments that share a vertex (``j == i + 1``) do not count. Touching and collinear overlap
+    count as crossings. Segments are cut into short pieces whose midpoints go into a k-d tree,
+    so only nearby pieces are tested: about O(N log N) instead of O(N^2).
+
+    Args:
+        points: Polyline vertices without consecutive duplicates.  # (N, 2)
+
+    Returns:
+        The crossing with the smallest ``(i, j)`` among the candidate pairs, or None.
+    """
+    p = np.asarray(points, dtype=float)
+    if p.ndim != 2 or p.shape[1] != 2:
+        raise ShapeError(f"expected an (N, 2) array of points, got shape {p.shape}")
+    if len(p) < 4:
+        return None
+    a, b = p[:-1], p[1:]
+    n_seg = len(a)
+    length = np.linalg.norm(b - a, axis=1)
+    total = float(length.sum())
+    if total <= 0.0:
+        return None
+    # Piece size: the typical segment, but never so small that splitting long segments into
+    # pieces makes more than a few pieces per segment on average.
+    piece = max(float(np.median(length)), total / (4.0 * n_seg))
+    pairs = _candidate_pairs(a, b, length, piece)
+    if len(pairs) == 0:
+        return None
+    i, j = pairs[:, 0], pairs[:, 1]
+    hit = _segments_intersect(a[i], b[i], a[j], b[j])
+    if not np.any(hit):
+        return None
+    i, j = i[hit], j[hit]
+    first = np.lexsort((j, i))[0]
+    i0, j0 = int(i[first]), int(j[first])
+    return Crossing(i0, j0, _intersection_point(a[i0], b[i0], a[j0], b[j0]))
+
+
+def _candidate_pairs(a: np.ndarray, b: np.ndarray, length: np.ndarray, piece: float) -> np.ndarray:
+    """Return pairs ``(i, j)``, ``j >= i + 2``, of segments that may intersect, shape (P, 2)."""
+    # Split every segment into pieces no longer than ``piece``; two pieces that share a point
+    # have midpoints at most ``piece`` apart, which a k-d tree finds in O(N log N).
+    pieces = np.maximum(1, np.ceil(length / piece).astype(np.int64))
+    seg = np.repeat(np.arange(len(a)), pieces)
+    k = np.arange(len(seg)) - np.repeat(np.cumsum(pieces) - pieces, pieces)
+    t_mid = ((k + 0.5) / pieces[seg])[:, None]
+    mid = a[seg] + t_mid * (b[seg] - a[seg])
+    near = cKDTree(mid).query_pairs(piece * (1.0 + 1e-9), output_type="ndarray")
+    i, j = seg[near[:, 0]], seg[near[:, 1]]
+    lo, hi = np.minimum(i, j), np.maximum(i, j)
+    keep = hi - lo >= 2
+    return np.column_stack([lo[keep], hi[keep]])
+
+
+def _cross(o: np.ndarray, p: np.ndarray, q: np.ndarray) -> np.ndarray:
+    """Return the z component of (p - o) x (q - o), row-wise."""
+    return (p[:, 0] - o[:, 0]) * (q[:, 1] - o[:, 1]) - (p[:, 1] - o[:, 1]) * (q[:, 0] - o[:, 0])
+
+
+def _segments_intersect(
+    p1: np.ndarray, p2: np.ndarray, q1: np.ndarray, q2: np.ndarray
+) -> np.ndarray:
+    """Return, row-wise, whether the closed segments p1-p2 and q1-q2 share a point, (P,) bool."""
+    d1 = _cross(q1, q2, p1)
+    d2 = _cross(q1, q2, p2)
+    d3 = _cross(p1, p2, q1)
+    d4 = _cross(p1, p2, q2)
+    # The box test decides the collinear case, where every orientation is zero.
+    boxes = np.all(
+        (np.minimum(p1, p2) <= np.maximum(q1, q2)) & (np.minimum(q1, q2) <= np.maximum(p1, p2)),
+        axis=1,
+    )
+    return (d1 * d2 <= 0.0) & (d3 * d4 <= 0.0) & boxes
+
+
+def _intersection_point(
+    p1: np.ndarray, p2: np.ndarray, q1: np.ndarray, q2: np.ndarray
+) -> np.ndarray:
+    """Return a point common to two intersecting segments (for collinear ones, a shared end)."""
+    r, s = p2 - p1, q2 - q1
+    denom = r[0] * s[1] - r[1] * s[0]
+    if denom != 0.0:
+        t = ((q1[0] - p1[0]) * s[1] - (q1[1] - p1[1]) * s[0]) / denom
+        return p1 + min(max(t, 0.0), 1.0) * r
+    # Collinear overlap: the overlap starts at an end of one segment lying inside the other.
+    for c, lo, hi in ((q1, p1, p2), (q2, p1, p2), (p1, q1, q2)):
+        if np.all(np.minimum(lo, hi) <= c) and np.all(c <= np.maximum(lo, hi)):
+            return c.copy()
+    return p2.copy()
+
+
+def validate_curve(points: np.ndarray, source: str) -> np.ndarray:
+    """Check that points form a usable open shape and return them cleaned.
+
+    Checks, in order: an ``(N, 2)`` numeric array, at most :data:`MAX_POINTS` points, finite
+    values, nonzero length, at least 3 distinct points, open (the ends differ) and no
+    self-intersection. Consecutive duplicates are dropped.
+
+    Args:
+        points: Shape vertices in [m], board frame.  # (N, 2)
+        source: What the points came from (usually the file name), used in messages.
+
+    Returns:
+        A new float array without consecutive duplicates.  # (M, 2)
+
+    Raises:
+        ShapeError: One line naming ``source`` and the problem.
+    """
+    try:
+        p = np.array(points, dtype=float)
+    except (TypeError, ValueError):
+        raise ShapeError(f"{source}: coordinates must be numbers") from None
+    if p.ndim != 2 or p.shape[1] != 2:
+        raise ShapeError(f"{source}: expected x,y pairs, got an array of shape {p.shape}")
+    if len(p) > MAX_POINTS:
+        raise ShapeError(f"{source}: has {len(p)} points; at most {MAX_POINTS} are allowed")
+    bad = ~np.isfinite(p).all(axis=1)
+    if np.any(bad):
+        k = int(np.argmax(bad))
+        raise ShapeError(
+            f"{source}: point {k + 1} ({p[k, 0]:g}, {p[k, 1]:g}) is not finite (NaN or inf)"
+        )
+    p = drop_repeats(p)
+    if len(p) == 1:  # without consecutive repeats, any two points span a positive length
+        raise ShapeError(f"{source}: the shape has zero length (all points coincide)")
+    distinct = len(np.unique(p, axis=0))
+    if distinct < MIN_DISTINCT_POINTS:
+        raise ShapeError(
+            f"{source}: has {distinct} distinct points; a shape needs at least "
+            f"{MIN_DISTINCT_POINTS}"
+        )
+    if np.array_equal(p[0], p[-1]):
+        raise ShapeError(
+            f"{source}: the shape is closed (it ends where it starts); it must be an open curve"
+        )
+    crossing = find_self_intersection(p)
+    if crossing is not None:
+        x, y = crossing.point
+        raise ShapeError(
+            f"{source}: the shape crosses itself near ({x:.4g}, {y:.4g}) m between samples "
+            f"{crossing.i + 1} and {crossing.j + 1}"
+        )
+    return p
