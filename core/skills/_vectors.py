@@ -1,0 +1,61 @@
+"""Conversion of vector arguments to validated, read-only float arrays."""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+
+from core.errors import ParameterError
+
+_UNIT_EPS = 1e-9
+
+
+def finite(name: str, value: object) -> float:
+    """Return ``value`` as a finite float, else raise ParameterError."""
+    try:
+        out = float(value)
+    except (TypeError, ValueError):
+        raise ParameterError(f"{name} must be a number, got {value!r}") from None
+    if not math.isfinite(out):
+        raise ParameterError(f"{name} must be finite, got {out}")
+    return out
+
+
+def vec3(name: str, value: object) -> np.ndarray:
+    """Return ``value`` as a read-only finite float array of shape (3,)."""
+    try:
+        out = np.array(value, dtype=float).reshape(-1)
+    except (TypeError, ValueError):
+        raise ParameterError(f"{name} must be a 3-vector of numbers, got {value!r}") from None
+    if out.shape != (3,):
+        raise ParameterError(f"{name} must be a 3-vector, got {out.size} values")
+    if not np.all(np.isfinite(out)):
+        raise ParameterError(f"{name} must be finite, got {out.tolist()}")
+    out.setflags(write=False)
+    return out
+
+
+def unit3(name: str, value: object) -> np.ndarray:
+    """Return ``value`` normalised to unit length; a (near) zero vector is an error."""
+    out = np.array(vec3(name, value))
+    norm = float(np.linalg.norm(out))
+    if norm < _UNIT_EPS:
+        raise ParameterError(f"{name} must be a non-zero direction, got {out.tolist()}")
+    out /= norm
+    out.setflags(write=False)
+    return out
+
+
+def points3(name: str, value: object) -> np.ndarray:
+    """Return ``value`` as a read-only finite float array of shape (N, 3), N >= 1."""
+    try:
+        out = np.array(value, dtype=float)
+    except (TypeError, ValueError):
+        raise ParameterError(f"{name} must be an (N, 3) array of numbers") from None
+    if out.ndim != 2 or out.shape[1] != 3 or out.shape[0] < 1:
+        raise ParameterError(f"{name} must have shape (N, 3) with N >= 1, got {out.shape}")
+    if not np.all(np.isfinite(out)):
+        raise ParameterError(f"{name} must be finite")
+    out.setflags(write=False)
+    return out

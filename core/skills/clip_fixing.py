@@ -1,0 +1,144 @@
+"""The paper's contact-aware clip-fixing skill (Fig. "fix skill") and its parameters."""
+
+from __future__ import annotations
+
+import dataclasses
+import math
+from dataclasses import dataclass
+
+from core import validate
+from core.errors import ParameterError
+from core.skills.graph import Edge, SkillGraph, guard_edges
+from core.skills.primitives import Error, EstablishContact, Hold, PushIn, Stretch, Success
+from core.skills.runner import SkillRunner
+from core.skills.status import StatusThresholds
+from core.skills.task import ClipTask
+from core.skills.triggers import (
+    AllOf,
+    Always,
+    ContactIs,
+    ElapsedAbove,
+    ForceNormAbove,
+    PastMark,
+    TensityIs,
+    Trigger,
+)
+
+CONTACT_AWARE = "contact_aware"
+
+
+@dataclass(frozen=True)
+class ClipFixingParams:
+    """Parameters of the clip-fixing skill and its baseline, in SI units.
+
+    The paper gives F_c = 5 N and, for the baseline, the 4 cm move; every other value is chosen
+    here for a 2 cm clip and a ~1 m USB cable, as noted per attribute.
+
+    Attributes:
+        F_s_N: Tension threshold F_s for T = 1, in [N] (chosen: half of ``f_s_N``).
+        F_c_N: Contact threshold F_c on f_u, in [N] (paper: 5 N).
+        f_s_N: Stretching force f_s along x', on for the whole skill, in [N] (chosen).
+        f_p_N: Push force f_p along -u, in [N] (chosen: twice F_c, above a clip's snap force).
+        F_max_N: Error when |f_ext| exceeds this, in [N] (chosen).
+        t_max_s: Error when the skill runs longer, in [s] (chosen).
+        approach_speed_m_s: Speed along -u in contact establishment and the baseline's move,
+            in [m/s] (chosen).
+        hysteresis_N: Release band of T and C below F_s and F_c, in [N] (chosen: 2 sigma of the
+            0.5 N force noise of the robustness trials; 0 gives the paper's plain thresholds).
+        debounce_ticks: Consecutive ticks a T, C or seating trigger must hold before its edge fires
+            (chosen: 10, i.e. 10 ms at a 1 kHz tick, which with the 1 N band keeps sigma = 0.5 N
+            noise from faking contact or its loss near F_c; 1 fires on the first tick, as in the
+            paper). Safety edges never wait.
+    """
+
+    F_s_N: float = 2.0
+    F_c_N: float = 5.0
+    f_s_N: float = 4.0
+    f_p_N: float = 10.0
+    F_max_N: float = 30.0
+    t_max_s: float = 15.0
+    approach_speed_m_s: float = 0.01
+    hysteresis_N: float = 1.0
+    debounce_ticks: int = 10
+
+    def __post_init__(self) -> None:
+        for name in (
+            "F_s_N",
+            "F_c_N",
+            "f_s_N",
+            "f_p_N",
+            "F_max_N",
+            "t_max_s",
+            "approach_speed_m_s",
+        ):
+            validate.positive(name, getattr(self, name))
+        validate.at_least("debounce_ticks", self.debounce_ticks, 1)
+        if self.F_s_N >= self.f_s_N:
+            raise ParameterError(
+                f"F_s_N ({self.F_s_N:g} N) must be below the stretching force f_s_N "
+                f"({self.f_s_N:g} N), else the cable never reads taut"
+            )
+        if self.F_c_N >= self.f_p_N:
+            raise ParameterError(
+                f"F_c_N ({self.F_c_N:g} N) must be below the push force f_p_N ({self.f_p_N:g} N), "
+                "else pushing cannot hold contact and seating is declared at once"
+            )
+        if self.F_max_N <= math.hypot(self.f_s_N, self.f_p_N):
+            raise ParameterError(
+                f"F_max_N ({self.F_max_N:g} N) must exceed the skill's own force "
+                f"|f_s + f_p| = {math.hypot(self.f_s_N, self.f_p_N):.3g} N"
+            )
+        # The thresholds' own checks bound the hysteresis by F_s and F_c.
+        StatusThresholds(self.F_s_N, self.F_c_N, self.hysteresis_N)
+
+    @property
+    def thresholds(self) -> StatusThresholds:
+        """The status estimator's thresholds."""
+        return StatusThresholds(self.F_s_N, self.F_c_N, self.hysteresis_N)
+
+    @property
+    def safety_triggers(self) -> tuple[Trigger, ...]:
+        """The conditions that send any node to Error: |f_ext| > F_max, t > t_max."""
+        return (ForceNormAbove(self.F_max_N), ElapsedAbove(self.t_max_s))
+
+    def replace(self, **changes: object) -> ClipFixingParams:
+        """Return a copy with ``changes`` applied (validated again)."""
+        return dataclasses.replace(self, **changes)
+
+    def to_dict(self) -> dict:
+        """Every parameter as JSON-ready values."""
+        return dataclasses.asdict(self)
+
+
+def clip_fixing_graph(params: ClipFixingParams | None = None) -> SkillGraph:
+    """The paper's graph: Init -> stretch -> establish contact -> push in -> Success, + Error.
+
+    Stretch leaves when T = 1; contact establishment leaves when C = 1 and remembers the contact
+    point ``x_c``; push in leaves when the leader is past ``x_c`` along -u and f_u < F_c (eq.
+    lose_contact, C = 0) while the cable is still taut (C is only trusted while T = 1). Any
+    non-terminal node goes to Error on |f_ext| > F_max or t > t_max.
+    """
+    p = params or ClipFixingParams()
+    n = p.debounce_ticks
+    nodes = (
+        Hold("init"),
+        Stretch(p.f_s_N),
+        EstablishContact(p.f_s_N, p.approach_speed_m_s),
+        PushIn(p.f_s_N, p.f_p_N),
+        Success(),
+        Error(),
+    )
+    seated = AllOf((PastMark("x_c"), ContactIs(False), TensityIs(True)))
+    edges = guard_edges(nodes, "error", p.safety_triggers) + (
+        Edge("init", "stretch", Always()),
+        Edge("stretch", "establish_contact", TensityIs(True), n),
+        Edge("establish_contact", "push_in", ContactIs(True), n, mark="x_c"),
+        Edge("push_in", "success", seated, n),
+    )
+    return SkillGraph(CONTACT_AWARE, nodes, edges, initial="init")
+
+
+def start_clip_fixing(task: ClipTask, params: ClipFixingParams | None = None) -> SkillRunner:
+    """A runner of the contact-aware skill on ``task``, before its first tick."""
+    p = params or ClipFixingParams()
+    return SkillRunner(clip_fixing_graph(p), task, p.thresholds)

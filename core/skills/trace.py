@@ -1,0 +1,127 @@
+"""What a running skill records: its transitions, per-tick traces, and contact-stage counting."""
+
+from __future__ import annotations
+
+from collections.abc import Mapping
+from dataclasses import dataclass, fields
+from types import MappingProxyType
+
+import numpy as np
+
+from core import validate
+
+
+@dataclass(frozen=True)
+class Transition:
+    """One fired edge.
+
+    Attributes:
+        t_s: Skill time of the tick the edge fired, in [s].
+        source: Node left.
+        target: Node entered.
+        trigger: The trigger's description.
+        values: The values the trigger read at that tick (unit in the key).
+    """
+
+    t_s: float
+    source: str
+    target: str
+    trigger: str
+    values: Mapping[str, float]
+
+    def __post_init__(self) -> None:
+        object.__setattr__(self, "values", MappingProxyType(dict(self.values)))
+
+    def to_dict(self) -> dict:
+        """JSON-ready form."""
+        return {
+            "t": self.t_s,
+            "from": self.source,
+            "to": self.target,
+            "trigger": self.trigger,
+            "values": dict(self.values),
+        }
+
+
+def _frozen(values: object, dtype: object) -> np.ndarray:
+    out = np.array(values, dtype=dtype)
+    out.setflags(write=False)
+    return out
+
+
+@dataclass(frozen=True)
+class SkillTrace:
+    """Per-tick arrays of a skill run (K ticks); ``node`` is the node commanding after that tick.
+
+    Attributes:
+        t_s: Skill time, in [s].  # (K,)
+        f_ext_N: External force on the leader, world, in [N].  # (K, 3)
+        f_u_N: Its projection on the opening u, in [N].  # (K,)
+        tension_N: Tension read by the leader, in [N].  # (K,)
+        depth_m: Leader position along -u relative to the clip entry, in [m].  # (K,)
+        tensity: T.  # (K,)
+        contact: C.  # (K,)
+        node: Node name.  # (K,)
+    """
+
+    t_s: np.ndarray
+    f_ext_N: np.ndarray
+    f_u_N: np.ndarray
+    tension_N: np.ndarray
+    depth_m: np.ndarray
+    tensity: np.ndarray
+    contact: np.ndarray
+    node: np.ndarray
+
+    def __post_init__(self) -> None:
+        object.__setattr__(self, "t_s", _frozen(self.t_s, float))
+        object.__setattr__(self, "f_ext_N", _frozen(self.f_ext_N, float).reshape(-1, 3))
+        for name in ("f_u_N", "tension_N", "depth_m"):
+            object.__setattr__(self, name, _frozen(getattr(self, name), float))
+        object.__setattr__(self, "tensity", _frozen(self.tensity, bool))
+        object.__setattr__(self, "contact", _frozen(self.contact, bool))
+        object.__setattr__(self, "node", _frozen(self.node, str))
+
+    def __len__(self) -> int:
+        return int(self.t_s.shape[0])
+
+    def to_dict(self) -> dict:
+        """JSON-ready lists, keyed by field name without unit suffix (t, f_ext, f_u, ...)."""
+        out = {}
+        for field in fields(self):
+            key = field.name.removesuffix("_s").removesuffix("_N").removesuffix("_m")
+            out[key] = getattr(self, field.name).tolist()
+        return out
+
+
+def contact_stages(
+    f_u_N: np.ndarray, threshold_N: float = 5.0, hysteresis_N: float = 0.0, min_ticks: int = 1
+) -> int:
+    """Count contact stages: rising edges of ``f_u_N`` above ``threshold_N``.
+
+    A rise counts once the force has stayed above ``threshold_N`` for ``min_ticks`` consecutive
+    samples; the next rise can only count after the force has stayed below
+    ``threshold_N - hysteresis_N`` as long. Defaults count plain crossings of a clean signal; a
+    noisy one needs a band and a few samples (the skill's own hysteresis and debounce suit it).
+
+    Args:
+        f_u_N: Force on the opening over time, in [N].  # (K,)
+        threshold_N: The contact threshold F_c, in [N].
+        hysteresis_N: Release band below the threshold, in [N].
+        min_ticks: Consecutive samples a rise or a release must last (>= 1).
+    """
+    validate.non_negative("hysteresis_N", hysteresis_N)
+    validate.at_least("min_ticks", min_ticks, 1)
+    release_N = threshold_N - hysteresis_N
+    stages = 0
+    touching = False
+    run = 0
+    for value in np.asarray(f_u_N, dtype=float).reshape(-1):
+        switching = value < release_N if touching else value > threshold_N
+        run = run + 1 if switching else 0
+        if run >= min_ticks:
+            touching = not touching
+            run = 0
+            if touching:
+                stages += 1
+    return stages
