@@ -41,3 +41,7 @@ class SkillError(ClipwrightError):
 
 class SessionError(InputError):
     """A saved workbench session is missing, malformed or has an invalid name."""
+
+
+class PerceptionError(ClipwrightError):
+    """The camera image does not show a usable cable (none in view, or too little of it)."""
