@@ -1,0 +1,1 @@
+"""The browser workbench (viser): draw, plan, run, replay and save cable-routing sessions."""

@@ -1,0 +1,1 @@
+"""The workbench's GUI panels, one per folder: Shape, Fixtures, Execution, Session."""

@@ -1,0 +1,65 @@
+"""What every panel shares: it builds its folder once; the loop pushes each tick's view to it."""
+
+from __future__ import annotations
+
+from abc import ABC, abstractmethod
+from dataclasses import dataclass
+
+import viser
+
+from core.planning.layout import Layout
+from workbench.recording import Frame
+from workbench.state import Snapshot, WorkbenchState
+from workbench.status_trace import StatusSample
+
+
+@dataclass(frozen=True)
+class View:
+    """What the loop shows in one tick.
+
+    Attributes:
+        snapshot: The state's inputs of this tick.
+        layout: The current layout, if planning succeeded.
+        plan_error: Why planning failed, if it did.
+        frame: The run's frame on display, if a run is shown.
+        frame_index: Its index in the run.
+        frame_count: Frames available in the run.
+        status: The status of the frame on display.
+        trace: The status of every frame so far (for the plots).
+    """
+
+    snapshot: Snapshot
+    layout: Layout | None
+    plan_error: str | None
+    frame: Frame | None = None
+    frame_index: int = 0
+    frame_count: int = 0
+    status: StatusSample | None = None
+    trace: tuple[StatusSample, ...] = ()
+
+
+class Panel(ABC):
+    """One GUI folder; callbacks write ``state`` only, :meth:`sync` runs in the loop."""
+
+    #: The folder title (a contract: Shape, Fixtures, Execution, Session).
+    title: str = ""
+
+    def __init__(self, server: viser.ViserServer, state: WorkbenchState) -> None:
+        self.server = server
+        self.state = state
+        with server.gui.add_folder(self.title):
+            self.build()
+
+    @abstractmethod
+    def build(self) -> None:
+        """Add the folder's controls (called inside the folder's context)."""
+
+    @abstractmethod
+    def sync(self, view: View, changed: frozenset[str]) -> None:
+        """Show ``view`` in the panel.
+
+        Args:
+            view: What the loop shows this tick.
+            changed: What moved since the last tick: ``shape``, ``params``, ``layout``,
+                ``source``, ``frame``.
+        """

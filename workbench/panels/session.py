@@ -1,0 +1,70 @@
+"""The Session panel: save and load named sessions, replay with a timeline, export the layout."""
+
+from __future__ import annotations
+
+import viser
+
+from workbench.panels.base import Panel, View
+from workbench.session_store import SessionStore
+from workbench.state import Request, WorkbenchState
+
+
+class SessionPanel(Panel):
+    """Names, save/load buttons, the replay timeline and the engineers' export."""
+
+    title = "Session"
+
+    def __init__(
+        self, server: viser.ViserServer, state: WorkbenchState, store: SessionStore
+    ) -> None:
+        self._store = store
+        super().__init__(server, state)
+
+    def build(self) -> None:
+        """Name field, save, saved-session picker, load, timeline, export."""
+        gui, state = self.server.gui, self.state
+        self.name = gui.add_text("Name", "session", hint="1-64 letters, digits, '_' or '-'")
+        self.save = gui.add_button("Save session")
+        names = self._store.names()
+        self.saved = gui.add_dropdown("Saved sessions", names or ["(none)"])
+        self.load = gui.add_button("Load session", disabled=not names)
+        self.timeline = gui.add_slider(
+            "Timeline [frame]", min=0, max=1, step=1, initial_value=0, disabled=True
+        )
+        self.export = gui.add_button("Export CSV + SVG + PDF")
+        self.info = gui.add_markdown(f"Sessions folder: `{self._store.root}`")
+
+        @self.save.on_click
+        def _(event: viser.GuiEvent) -> None:
+            state.request(Request("save", event.client_id, self.name.value.strip()))
+
+        @self.load.on_click
+        def _(event: viser.GuiEvent) -> None:
+            state.request(Request("load", event.client_id, self.saved.value))
+
+        @self.timeline.on_update
+        def _(event: viser.GuiEvent) -> None:
+            if event.client is not None:
+                state.seek(int(self.timeline.value))
+
+        @self.export.on_click
+        def _(event: viser.GuiEvent) -> None:
+            state.request(Request("export", event.client_id, self.name.value.strip()))
+
+    def refresh_names(self, selected: str | None = None) -> None:
+        """Re-read the saved sessions (after a save)."""
+        names = self._store.names()
+        self.saved.options = names or ["(none)"]
+        if selected in names:
+            self.saved.value = selected
+        self.load.disabled = not names
+
+    def sync(self, view: View, changed: frozenset[str]) -> None:
+        """Timeline range and position follow the run on display."""
+        if "frame" not in changed and "source" not in changed:
+            return
+        count = view.frame_count
+        self.timeline.disabled = count < 2
+        if count >= 2:
+            self.timeline.max = count - 1
+        self.timeline.value = min(view.frame_index, max(count - 1, 1))

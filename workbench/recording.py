@@ -1,0 +1,187 @@
+"""A recorded routing run: the ``clipwright route --record`` npz arrays, replayable frame by frame.
+
+The npz holds ``t`` (T,), ``q_leader`` and ``q_follower`` (T, 9), ``wrench_leader`` and
+``wrench_follower`` (T, 6), ``cable_board`` (T, N, 3) and ``node`` (T,) strings; it is read with
+``allow_pickle=False``. Wrenches are [f_x, f_y, f_z, m_x, m_y, m_z] in [N] and [N m], expressed in
+the board frame; cable vertices are in the board frame in [m] (z is the height above plane M).
+"""
+
+from __future__ import annotations
+
+import io
+import os
+import zipfile
+from collections.abc import Iterable
+from dataclasses import dataclass
+from pathlib import Path
+
+import numpy as np
+
+from core.atomic import write_atomic
+from core.errors import SessionError
+
+ARRAYS: tuple[str, ...] = (
+    "t",
+    "q_leader",
+    "q_follower",
+    "wrench_leader",
+    "wrench_follower",
+    "cable_board",
+    "node",
+)
+ARM_DOF = 9  # 7 arm joints + 2 fingers, the order of panda.urdf.
+WRENCH_DIM = 6
+
+
+def _frozen(array: np.ndarray, dtype: type | str = float) -> np.ndarray:
+    out = np.array(array, dtype=dtype)
+    out.setflags(write=False)
+    return out
+
+
+@dataclass(frozen=True)
+class Frame:
+    """One sample of a run.
+
+    Attributes:
+        t: Simulated time, in [s].
+        q_leader: Leader joint positions (7 arm joints, 2 fingers), in [rad] and [m].  # (9,)
+        q_follower: Follower joint positions, in [rad] and [m].  # (9,)
+        wrench_leader: Estimated external wrench at the leader flange, board frame.  # (6,)
+        wrench_follower: Estimated external wrench at the follower flange, board frame.  # (6,)
+        cable_board: Cable vertices in the board frame, in [m].  # (N, 3)
+        node: Name of the skill node (manipulation primitive) active at ``t``.
+    """
+
+    t: float
+    q_leader: np.ndarray
+    q_follower: np.ndarray
+    wrench_leader: np.ndarray
+    wrench_follower: np.ndarray
+    cable_board: np.ndarray
+    node: str
+
+
+@dataclass(frozen=True)
+class Recording:
+    """A whole run as stacked arrays (see the module docstring for shapes and frames)."""
+
+    t: np.ndarray
+    q_leader: np.ndarray
+    q_follower: np.ndarray
+    wrench_leader: np.ndarray
+    wrench_follower: np.ndarray
+    cable_board: np.ndarray
+    node: np.ndarray
+
+    def __post_init__(self) -> None:
+        for name in ARRAYS[:-1]:
+            object.__setattr__(self, name, _frozen(getattr(self, name)))
+        object.__setattr__(self, "node", _frozen(self.node, dtype=str))
+        n = self.t.shape[0] if self.t.ndim == 1 else -1
+        if n < 1:
+            raise SessionError(f"recording: t must be a non-empty (T,) array, got {self.t.shape}")
+        expected = {
+            "q_leader": (n, ARM_DOF),
+            "q_follower": (n, ARM_DOF),
+            "wrench_leader": (n, WRENCH_DIM),
+            "wrench_follower": (n, WRENCH_DIM),
+            "node": (n,),
+        }
+        for name, shape in expected.items():
+            if getattr(self, name).shape != shape:
+                got = getattr(self, name).shape
+                raise SessionError(f"recording: {name} must have shape {shape}, got {got}")
+        cable = self.cable_board
+        if cable.ndim != 3 or cable.shape[0] != n or cable.shape[2] != 3 or cable.shape[1] < 2:
+            raise SessionError(
+                f"recording: cable_board must have shape ({n}, N>=2, 3), got {cable.shape}"
+            )
+        for name in ARRAYS[:-1]:
+            if not np.all(np.isfinite(getattr(self, name))):
+                raise SessionError(f"recording: {name} holds NaN or infinite values")
+        if n > 1 and np.any(np.diff(self.t) <= 0.0):
+            raise SessionError("recording: t must be strictly increasing")
+
+    def __len__(self) -> int:
+        return int(self.t.shape[0])
+
+    @property
+    def duration(self) -> float:
+        """Time from the first to the last sample, in [s]."""
+        return float(self.t[-1] - self.t[0])
+
+    def frame(self, index: int) -> Frame:
+        """The sample at ``index`` (clamped to the recording)."""
+        i = int(np.clip(index, 0, len(self) - 1))
+        return Frame(
+            t=float(self.t[i]),
+            q_leader=self.q_leader[i],
+            q_follower=self.q_follower[i],
+            wrench_leader=self.wrench_leader[i],
+            wrench_follower=self.wrench_follower[i],
+            cable_board=self.cable_board[i],
+            node=str(self.node[i]),
+        )
+
+    def index_at(self, t: float) -> int:
+        """Index of the last sample at or before time ``t`` [s] (clamped)."""
+        return int(np.clip(np.searchsorted(self.t, t, side="right") - 1, 0, len(self) - 1))
+
+    def primitive_starts(self) -> np.ndarray:
+        """Indices where a new skill node begins (the first sample included).  # (P,)."""
+        changes = np.flatnonzero(self.node[1:] != self.node[:-1]) + 1
+        return np.concatenate(([0], changes)).astype(int)
+
+    def next_primitive(self, index: int) -> int:
+        """Start index of the primitive after the one at ``index`` (the last sample if none)."""
+        starts = self.primitive_starts()
+        later = starts[starts > index]
+        return int(later[0]) if later.size else len(self) - 1
+
+    def previous_primitive(self, index: int) -> int:
+        """Start index of the primitive at ``index``, or of the one before if already there."""
+        starts = self.primitive_starts()
+        earlier = starts[starts < index]
+        return int(earlier[-1]) if earlier.size else 0
+
+    @classmethod
+    def from_frames(cls, frames: Iterable[Frame]) -> Recording:
+        """Stack frames (in time order) into a recording."""
+        items = list(frames)
+        if not items:
+            raise SessionError("recording: no frames to stack")
+        return cls(
+            t=np.array([f.t for f in items]),
+            q_leader=np.stack([f.q_leader for f in items]),
+            q_follower=np.stack([f.q_follower for f in items]),
+            wrench_leader=np.stack([f.wrench_leader for f in items]),
+            wrench_follower=np.stack([f.wrench_follower for f in items]),
+            cable_board=np.stack([f.cable_board for f in items]),
+            node=np.array([f.node for f in items], dtype=str),
+        )
+
+    def to_npz_bytes(self) -> bytes:
+        """The compressed npz document."""
+        buffer = io.BytesIO()
+        np.savez_compressed(buffer, **{name: getattr(self, name) for name in ARRAYS})
+        return buffer.getvalue()
+
+    def save(self, path: str | os.PathLike) -> Path:
+        """Write the npz atomically to ``path``."""
+        return write_atomic(path, self.to_npz_bytes())
+
+    @classmethod
+    def load(cls, path: str | os.PathLike) -> Recording:
+        """Read a recording npz (``allow_pickle=False``); raises SessionError when malformed."""
+        p = Path(path)
+        try:
+            with np.load(p, allow_pickle=False) as data:
+                missing = [name for name in ARRAYS if name not in data.files]
+                if missing:
+                    raise SessionError(f"{p}: recording lacks arrays {missing}")
+                return cls(**{name: data[name] for name in ARRAYS})
+        except FileNotFoundError:
+            raise SessionError(f"{p}: no such recording file") from None
+        except (OSError, ValueError, zipfile.BadZipFile) as exc:
+            raise SessionError(f"{p}: not a readable npz recording ({exc})") from None

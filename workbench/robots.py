@@ -1,0 +1,53 @@
+"""The two Pandas in the browser: viser's URDF display over example-robot-data's ``panda.urdf``.
+
+One yourdfpy model (with visual meshes) is shared by both displays and the forward kinematics;
+only the main loop touches it, so its configuration is never updated from two threads.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+import viser
+from viser.extras import ViserUrdf
+
+from core.sim import panda_asset
+from workbench.board import ArmMount, arm_mounts
+
+URDF_DOF = 8  # yourdfpy drives 7 arm joints + finger 1 (finger 2 mimics it)
+BASE_LINK = "panda_link0"
+
+
+def _T_board_base(mount: ArmMount) -> np.ndarray:  # noqa: N802 (frame-named transform)
+    c, s = np.cos(mount.yaw), np.sin(mount.yaw)
+    T = np.eye(4)
+    T[:3, :3] = [[c, -s, 0.0], [s, c, 0.0], [0.0, 0.0, 1.0]]
+    T[:3, 3] = mount.position
+    return T
+
+
+class ArmsDisplay:
+    """Both arms as URDF meshes under ``/arms/<name>``, posed from (9,) joint vectors."""
+
+    def __init__(self, server: viser.ViserServer) -> None:
+        self._urdf = panda_asset.load_yourdfpy(build_scene_graph=True, load_meshes=True)
+        self._mounts = {m.name: m for m in arm_mounts()}
+        self._T_board_base = {name: _T_board_base(m) for name, m in self._mounts.items()}
+        self._displays: dict[str, ViserUrdf] = {}
+        for name, mount in self._mounts.items():
+            server.scene.add_frame(
+                f"/arms/{name}",
+                show_axes=False,
+                position=mount.position,
+                wxyz=(np.cos(mount.yaw / 2), 0.0, 0.0, np.sin(mount.yaw / 2)),
+            )
+            self._displays[name] = ViserUrdf(server, self._urdf, root_node_name=f"/arms/{name}")
+
+    def show(self, arm: str, q: np.ndarray) -> None:
+        """Pose ``arm`` at joint positions ``q`` (7 arm joints in [rad], 2 fingers in [m])."""
+        self._displays[arm].update_cfg(np.asarray(q, dtype=float)[:URDF_DOF])
+
+    def tcp_board(self, arm: str, q: np.ndarray) -> np.ndarray:
+        """Tool centre point of ``arm`` at ``q`` in the board frame, in [m].  # (3,)."""
+        self._urdf.update_cfg(np.asarray(q, dtype=float)[:URDF_DOF])
+        T_base_tcp = self._urdf.get_transform(panda_asset.TCP_LINK, BASE_LINK)
+        return (self._T_board_base[arm] @ T_base_tcp)[:3, 3]

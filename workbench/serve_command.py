@@ -1,0 +1,35 @@
+"""``clipwright serve``: the browser workbench."""
+
+from __future__ import annotations
+
+import argparse
+
+NAME = "serve"
+HELP = "Open the browser workbench: draw a shape, plan fixtures, run and replay, save sessions."
+
+
+def add_arguments(parser: argparse.ArgumentParser) -> None:
+    """Options of ``clipwright serve``."""
+    parser.add_argument("--host", default="127.0.0.1", help="interface to bind (default: loopback)")
+    parser.add_argument("--port", type=int, default=8080, help="port to ask for (a busy one moves)")
+    parser.add_argument("--session", default=None, help="session JSON file to start with")
+    parser.add_argument("--sessions-dir", default="sessions", help="folder of saved sessions")
+
+
+def run(args: argparse.Namespace) -> int:
+    """Start the server, print where to open it, and serve until interrupted."""
+    from workbench.app import Workbench  # noqa: PLC0415 (viser loads only for this command)
+
+    if not 0 <= args.port <= 65535:
+        from core.errors import ParameterError  # noqa: PLC0415
+
+        raise ParameterError(f"--port must be in [0, 65535], got {args.port}")
+    bench = Workbench(
+        host=args.host, port=args.port, sessions_dir=args.sessions_dir, session=args.session
+    )
+    print(f"Clipwright workbench: open {bench.url} in a browser (Ctrl+C stops it)", flush=True)
+    try:
+        bench.serve_forever()
+    finally:
+        bench.stop()
+    return 0

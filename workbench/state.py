@@ -1,0 +1,330 @@
+"""The workbench's shared state: GUI callbacks write it, the main loop reads it and does the work.
+
+viser runs callbacks in a thread pool, so every field is guarded by one lock, and callbacks only
+record what the user asked for: an edited shape or parameter bumps a version counter, anything
+heavier (parsing an upload, saving, loading, exporting, starting a run) is queued as a
+:class:`Request`. The loop (:mod:`workbench.app`) wakes on :attr:`WorkbenchState.wake`, takes a
+consistent :class:`Snapshot`, plans, edits the scene and shows notifications.
+"""
+
+from __future__ import annotations
+
+import threading
+from collections import deque
+from dataclasses import dataclass, field
+from typing import Literal
+
+import numpy as np
+
+from core.errors import ClipwrightError, ShapeError
+from core.planning.layout import Layout
+from core.planning.params import PlanParams
+from workbench import shape_edit
+from workbench.run_source import RunSource
+from workbench.session_store import CableSettings, ClipSettings
+
+EditMode = Literal["add", "move", "delete"]
+EDIT_MODES: tuple[str, ...] = ("add", "move", "delete")
+RequestKind = Literal[
+    "upload", "example", "save", "load", "export", "start_run", "stop_run", "clear_shape"
+]
+
+
+@dataclass(frozen=True)
+class Request:
+    """Work a callback asks the loop to do.
+
+    Attributes:
+        kind: What to do.
+        client_id: The tab that asked (its notifications go there), or None.
+        name: File, example, session or run-source name the request is about.
+        content: Uploaded bytes, if any.
+        scale: Metres per unit of an uploaded image or SVG.
+    """
+
+    kind: RequestKind
+    client_id: int | None = None
+    name: str = ""
+    content: bytes = b""
+    scale: float = 0.001
+
+
+@dataclass(frozen=True)
+class Notice:
+    """A notification for one tab (``client_id``) or all of them (None)."""
+
+    title: str
+    body: str
+    error: bool = True
+    client_id: int | None = None
+
+
+@dataclass(frozen=True)
+class Snapshot:
+    """A consistent copy of what the loop needs for one tick (arrays are read-only)."""
+
+    control_points: np.ndarray
+    shape_source: str
+    shape_version: int
+    edit_mode: str
+    selected: int | None
+    params: PlanParams
+    half_gripper: bool
+    params_version: int
+    cable: CableSettings
+    clip: ClipSettings
+    source: RunSource | None
+    source_version: int
+    playing: bool
+    speed: float
+    play_index: int
+    seek_version: int
+
+    @property
+    def planner_params(self) -> PlanParams:
+        """Parameters the planner gets: the gripper halved under the paper's 0.5 l_g option."""
+        if not self.half_gripper:
+            return self.params
+        return self.params.replace(gripper=0.5 * self.params.gripper)
+
+
+@dataclass
+class WorkbenchState:
+    """Everything the panels share; mutate only through the methods (they take the lock)."""
+
+    control_points: np.ndarray = field(default_factory=lambda: np.zeros((0, 2)))
+    shape_source: str = "drawn"
+    shape_version: int = 0
+    edit_mode: str = "add"
+    selected: int | None = None
+    params: PlanParams = field(default_factory=PlanParams)
+    half_gripper: bool = False
+    params_version: int = 0
+    cable: CableSettings = field(default_factory=CableSettings)
+    clip: ClipSettings = field(default_factory=ClipSettings)
+    source: RunSource | None = None
+    source_version: int = 0
+    playing: bool = False
+    speed: float = 1.0
+    play_index: int = 0
+    seek_version: int = 0
+    # Written by the loop only; read by tests and the bench.
+    layout: Layout | None = None
+    layout_version: int = 0
+    plan_error: str | None = None
+
+    def __post_init__(self) -> None:
+        self.lock = threading.RLock()
+        self.wake = threading.Event()
+        self._requests: deque[Request] = deque()
+        self._notices: deque[Notice] = deque()
+
+    # --- shape -----------------------------------------------------------------------------
+
+    def click(self, xy: np.ndarray, client_id: int | None = None) -> None:
+        """Apply a click on plane M at board ``xy`` [m] according to the edit mode."""
+        with self.lock:
+            pts = self.control_points
+            try:
+                if self.edit_mode == "add":
+                    self._set_points(shape_edit.add_point(pts, xy))
+                elif self.edit_mode == "delete":
+                    hit = shape_edit.nearest_point(pts, xy)
+                    if hit is not None:
+                        self._set_points(shape_edit.delete_point(pts, hit))
+                elif self.selected is None:
+                    self.selected = shape_edit.nearest_point(pts, xy)
+                    self.shape_version += 1
+                else:
+                    index, self.selected = self.selected, None
+                    self._set_points(shape_edit.move_point(pts, index, xy))
+            except ShapeError as exc:
+                self.notify("Shape", str(exc), client_id=client_id)
+        self.wake.set()
+
+    def move_selected(self, xy: np.ndarray) -> None:
+        """Drag the selected control point to board ``xy`` [m] (transform-gizmo updates)."""
+        with self.lock:
+            if self.selected is not None and self.selected < len(self.control_points):
+                self._set_points(shape_edit.move_point(self.control_points, self.selected, xy))
+        self.wake.set()
+
+    def set_shape(self, points: np.ndarray, source: str) -> None:
+        """Replace the whole shape's control points (an upload, an example, a session)."""
+        with self.lock:
+            self.selected = None
+            self._set_points(np.asarray(points, dtype=float).reshape(-1, 2))
+            self.shape_source = source
+        self.wake.set()
+
+    def set_edit_mode(self, mode: str) -> None:
+        """Choose what a click does: ``add``, ``move`` or ``delete``."""
+        if mode not in EDIT_MODES:
+            raise ShapeError(f"edit mode must be one of {EDIT_MODES}, got {mode!r}")
+        with self.lock:
+            self.edit_mode = mode
+            self.selected = None
+            self.shape_version += 1
+        self.wake.set()
+
+    def _set_points(self, points: np.ndarray) -> None:
+        points = np.array(points, dtype=float)
+        points.setflags(write=False)
+        self.control_points = points
+        self.shape_version += 1
+        if self.shape_source != "drawn" and not self.shape_source.endswith(" (edited)"):
+            self.shape_source += " (edited)"
+
+    # --- parameters ------------------------------------------------------------------------
+
+    def set_params(self, client_id: int | None = None, **changes: object) -> None:
+        """Change planner parameters; an invalid value is reported and leaves them as they were."""
+        with self.lock:
+            try:
+                self.params = self.params.replace(**changes)
+            except ClipwrightError as exc:
+                self.notify("Fixtures", str(exc), client_id=client_id)
+                return
+            self.params_version += 1
+        self.wake.set()
+
+    def set_half_gripper(self, on: bool) -> None:
+        """Switch the paper's 0.5 l_g option."""
+        with self.lock:
+            self.half_gripper = bool(on)
+            self.params_version += 1
+        self.wake.set()
+
+    def load_settings(
+        self, params: PlanParams, half_gripper: bool, cable: CableSettings, clip: ClipSettings
+    ) -> None:
+        """Replace every planner parameter and setting at once (a loaded session)."""
+        with self.lock:
+            self.params, self.half_gripper = params, bool(half_gripper)
+            self.cable, self.clip = cable, clip
+            self.params_version += 1
+        self.wake.set()
+
+    def set_settings(
+        self, cable: CableSettings | None = None, clip: ClipSettings | None = None
+    ) -> None:
+        """Replace the cable and/or clip settings."""
+        with self.lock:
+            self.cable = cable or self.cable
+            self.clip = clip or self.clip
+            self.params_version += 1
+        self.wake.set()
+
+    # --- runs and playback -----------------------------------------------------------------
+
+    def set_source(self, source: RunSource | None) -> None:
+        """Show ``source`` in the Execution panel (closing the previous one), from its start."""
+        with self.lock:
+            previous, self.source = self.source, source
+            self.source_version += 1
+            self.play_index = 0
+            self.seek_version += 1
+        if previous is not None and previous is not source:
+            previous.close()
+        self.wake.set()
+
+    def set_playing(self, playing: bool) -> None:
+        """Play or pause the run shown (a live run pauses its simulation too)."""
+        with self.lock:
+            self.playing = bool(playing)
+            if self.source is not None:
+                self.source.set_paused(not playing)
+        self.wake.set()
+
+    def set_speed(self, speed: float) -> None:
+        """Playback speed relative to simulated time (> 0)."""
+        with self.lock:
+            self.speed = max(float(speed), 1e-3)
+            if self.source is not None:
+                self.source.set_speed(self.speed)
+        self.wake.set()
+
+    def seek(self, index: int) -> None:
+        """Show frame ``index`` of the run (the timeline slider)."""
+        with self.lock:
+            self.play_index = max(int(index), 0)
+            self.seek_version += 1
+        self.wake.set()
+
+    def step_primitive(self, forward: bool = True) -> None:
+        """Jump to the next (or previous) manipulation primitive of the run, then pause."""
+        with self.lock:
+            self.playing = False
+            source = self.source
+            if source is None:
+                return
+            if forward and source.live and not source.finished:
+                source.run_to_next_primitive()
+            else:
+                self.play_index = source.step_primitive(self.play_index, forward)
+                self.seek_version += 1
+        self.wake.set()
+
+    def advance(self, index: int) -> None:
+        """The loop moved playback on to ``index`` (no seek: other tabs just follow)."""
+        with self.lock:
+            self.play_index = index
+
+    # --- requests and notices --------------------------------------------------------------
+
+    def request(self, request: Request) -> None:
+        """Queue work for the loop."""
+        with self.lock:
+            self._requests.append(request)
+        self.wake.set()
+
+    def take_requests(self) -> list[Request]:
+        """Remove and return every queued request, oldest first."""
+        with self.lock:
+            out = list(self._requests)
+            self._requests.clear()
+        return out
+
+    def notify(
+        self, title: str, body: str, error: bool = True, client_id: int | None = None
+    ) -> None:
+        """Queue a notification for one tab or all."""
+        with self.lock:
+            self._notices.append(Notice(title, body, error, client_id))
+        self.wake.set()
+
+    def take_notices(self) -> list[Notice]:
+        """Remove and return every queued notification, oldest first."""
+        with self.lock:
+            out = list(self._notices)
+            self._notices.clear()
+        return out
+
+    def set_layout(self, layout: Layout | None, error: str | None = None) -> None:
+        """The loop's planning result (or the error that prevented one)."""
+        with self.lock:
+            self.layout = layout
+            self.plan_error = error
+            self.layout_version += 1
+
+    def snapshot(self) -> Snapshot:
+        """A consistent copy of the inputs of one loop tick."""
+        with self.lock:
+            return Snapshot(
+                control_points=self.control_points,
+                shape_source=self.shape_source,
+                shape_version=self.shape_version,
+                edit_mode=self.edit_mode,
+                selected=self.selected,
+                params=self.params,
+                half_gripper=self.half_gripper,
+                params_version=self.params_version,
+                cable=self.cable,
+                clip=self.clip,
+                source=self.source,
+                source_version=self.source_version,
+                playing=self.playing,
+                speed=self.speed,
+                play_index=self.play_index,
+                seek_version=self.seek_version,
+            )
