@@ -1,0 +1,278 @@
+"""Cable shape S_t from one overhead RGB image: mask -> ordered path V_t -> board-plane spline.
+
+The paper tracks the cable with FASTDLO plus a single-cable assumption that carries the path
+through the arms' occlusions. FASTDLO's learned weights cannot be fetched here, and
+non-learning pipelines do this task well (mBEST, Choi et al. 2023; DLOFTBs, Kicki et al.
+2023), so the pipeline is classical:
+
+1. :func:`core.perception.segment.segment_cable`: HSV threshold and morphology;
+2. :func:`core.shape.skeleton.trace_stroke` with bridging: skeletonise each visible piece,
+   keep its longest path (spurs fall away), move it to the centre line and chain the pieces by
+   continuity of position and direction (one cable in view, so every piece belongs to it);
+3. :meth:`core.perception.camera.PinholeCamera.pixels_to_plane`: each path pixel's ray meets
+   the plane of the cable's centre line, its radius above the board (the silhouette's
+   mid-line is the image of the axis, whatever the viewing angle);
+4. a smoothing spline through the board points, resampled at a fixed arc-length step;
+5. the direction, which one image cannot tell, from a hint: the known head position (forward
+   kinematics of the arm holding it) or the previous observation.
+
+Each resampled point records whether the camera saw it or it lies on a bridge across a gap.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field
+
+import cv2
+import numpy as np
+from scipy import interpolate
+
+from core.errors import ParameterError, PerceptionError
+from core.perception.camera import PinholeCamera
+from core.perception.segment import SegmentParams, segment_cable
+from core.shape.curve import arc_length, resample
+from core.shape.skeleton import TraceParams, trace_stroke
+from core.validate import at_least, in_range, non_negative, positive
+
+# The spline is evaluated this many times more densely than the output step, then resampled.
+_DENSE_FACTOR = 4
+
+
+@dataclass(frozen=True)
+class TrackerParams:
+    """Options of the cable tracker; lengths in [m] on the board unless marked [px].
+
+    Attributes:
+        segment: Colour window and morphology of the segmentation.
+        height_m: Height above the board of the plane the path is mapped to: the cable's
+            centre line, i.e. its radius when it lies on the board.
+        step_m: Arc-length spacing of the returned points.
+        smoothing_m: RMS distance the spline may keep from the traced points (pixel noise).
+        max_gap_m: Longest occlusion gap bridged between two visible pieces.
+        max_turn_deg: Largest angle between a piece's end direction and the gap it bridges.
+        min_area_px: Smallest mask component that counts as a piece of cable, in [px].
+        min_length_m: A traced path shorter than this is not a cable (PerceptionError).
+        confidence_decay_m: Along a bridge, confidence decays as exp(-d / this) with the arc
+            distance d to the nearest seen point.
+    """
+
+    segment: SegmentParams = field(default_factory=SegmentParams)
+    height_m: float = 0.002
+    step_m: float = 0.005
+    smoothing_m: float = 0.0003
+    max_gap_m: float = 0.35
+    max_turn_deg: float = 75.0
+    min_area_px: int = 30
+    min_length_m: float = 0.03
+    confidence_decay_m: float = 0.02
+
+    def __post_init__(self) -> None:
+        non_negative("height_m", self.height_m)
+        positive("step_m", self.step_m)
+        non_negative("smoothing_m", self.smoothing_m)
+        positive("max_gap_m", self.max_gap_m)
+        in_range("max_turn_deg", self.max_turn_deg, 0.0, 180.0)
+        at_least("min_area_px", self.min_area_px, 1)
+        positive("min_length_m", self.min_length_m)
+        positive("confidence_decay_m", self.confidence_decay_m)
+
+
+@dataclass(frozen=True, eq=False)
+class CableObservation:
+    """One observation of the cable's shape S_t, ordered from head to tail when oriented.
+
+    Attributes:
+        points_board: Points along the cable's centre line at equal arc-length steps, board
+            frame, z = the tracker's plane height, in [m].  # (N, 3)
+        observed: True where the camera saw the cable, False on bridges across occlusions.
+            # (N,)
+        confidence: 1 where seen, decaying along bridges with the distance to the nearest seen
+            point, in [0, 1].  # (N,)
+        coverage: Fraction of the path's length that was seen, in [0, 1].
+        length_m: Arc length of ``points_board`` in [m].
+        path_px: The ordered image path V_t, (col, row) in [px], same direction as
+            ``points_board``.  # (K, 2)
+        pieces: Number of visible pieces chained into the path.
+        oriented: True if a hint decided the direction; False: the path runs from the image's
+            left end (smaller column) to the other, an arbitrary choice.
+    """
+
+    points_board: np.ndarray
+    observed: np.ndarray
+    confidence: np.ndarray
+    coverage: float
+    length_m: float
+    path_px: np.ndarray
+    pieces: int
+    oriented: bool
+
+    @property
+    def head_board(self) -> np.ndarray:
+        """First point (the head when oriented), (3,) in the board frame, in [m]."""
+        return self.points_board[0].copy()
+
+    @property
+    def tail_board(self) -> np.ndarray:
+        """Last point, (3,) in the board frame, in [m]."""
+        return self.points_board[-1].copy()
+
+
+class CableTracker:
+    """Observe the single cable on the board in images of one calibrated camera.
+
+    Args:
+        camera: The camera's pinhole model (intrinsics and pose in the board frame).
+        params: Tracking options; defaults if None.
+    """
+
+    def __init__(self, camera: PinholeCamera, params: TrackerParams | None = None) -> None:
+        self.camera = camera
+        self.params = params or TrackerParams()
+        m_per_px = camera.metres_per_pixel(self.params.height_m)
+        self.trace_params = TraceParams(
+            min_area_px=self.params.min_area_px,
+            bridge=True,
+            max_gap_px=self.params.max_gap_m / m_per_px,
+            max_turn_deg=self.params.max_turn_deg,
+        )
+
+    def segment(self, rgb: np.ndarray) -> np.ndarray:
+        """The cable mask of an image, (H, W) uint8, 255 = cable (see :func:`segment_cable`)."""
+        rgb = np.asarray(rgb)
+        expected = (self.camera.height_px, self.camera.width_px, 3)
+        if rgb.shape != expected:
+            raise ParameterError(f"image shape {rgb.shape} does not match the camera's {expected}")
+        return segment_cable(rgb, self.params.segment)
+
+    def observe(
+        self,
+        rgb: np.ndarray,
+        *,
+        head_hint_board: np.ndarray | None = None,
+        previous: CableObservation | None = None,
+    ) -> CableObservation:
+        """Observe the cable's shape in one image.
+
+        Args:
+            rgb: The camera's RGB image.  # (H, W, 3) uint8
+            head_hint_board: A point near the cable's head in the board frame, (2,) or (3,) in
+                [m] (e.g. the leader's grasp point from forward kinematics): the path is
+                oriented to start at the end nearer to it.
+            previous: The last observation; without a head hint the path is oriented so its
+                ends match the previous head and tail best.
+
+        Returns:
+            The observation.
+
+        Raises:
+            PerceptionError: No cable-coloured component in view, or the traced path is
+                shorter than ``min_length_m``.
+        """
+        mask = self.segment(rgb)
+        trace = trace_stroke(mask, self.trace_params)
+        if len(trace.points) < 2:
+            pixels = int(np.count_nonzero(mask))
+            raise PerceptionError(
+                f"no cable in view: {pixels} cable-coloured pixels and no component of at "
+                f"least {self.params.min_area_px} px (hue {self.params.segment.hue_deg:g} "
+                f"+- {self.params.segment.hue_tol_deg:g} deg)"
+            )
+        path_px = trace.points
+        traced_board = self.camera.pixels_to_plane(path_px, self.params.height_m)
+        traced_length = float(arc_length(traced_board)[-1])
+        if traced_length < self.params.min_length_m:
+            raise PerceptionError(
+                f"no cable in view: the longest cable-coloured path is {traced_length:.4f} m, "
+                f"shorter than min_length_m = {self.params.min_length_m:g} m"
+            )
+        points = self._fit(traced_board)
+        hint = _orientation_hint(head_hint_board, previous)
+        oriented = hint is not None
+        if oriented and _should_reverse(points, hint):
+            points, path_px = points[::-1].copy(), path_px[::-1].copy()
+        observed = self._seen(points, mask)
+        s = arc_length(points)
+        confidence = _confidence(s, observed, self.params.confidence_decay_m)
+        return CableObservation(
+            points_board=points,
+            observed=observed,
+            confidence=confidence,
+            coverage=_coverage(s, observed),
+            length_m=float(s[-1]),
+            path_px=path_px,
+            pieces=trace.pieces,
+            oriented=oriented,
+        )
+
+    def _fit(self, traced_board: np.ndarray) -> np.ndarray:
+        """Smoothing cubic spline through the traced board points, resampled at ``step_m``."""
+        height = traced_board[0, 2]
+        xy = traced_board[:, :2]
+        s = arc_length(xy)
+        keep = np.concatenate([[True], np.diff(s) > 1e-9])  # splprep needs increasing u
+        xy, s = xy[keep], s[keep]
+        smoothing = len(xy) * self.params.smoothing_m**2
+        tck, _ = interpolate.splprep(xy.T, u=s / s[-1], k=3, s=smoothing)
+        dense_count = max(8, math.ceil(_DENSE_FACTOR * s[-1] / self.params.step_m) + 1)
+        dense = np.column_stack(interpolate.splev(np.linspace(0.0, 1.0, dense_count), tck))
+        out = resample(dense, self.params.step_m)
+        return np.column_stack([out, np.full(len(out), height)])
+
+    def _seen(self, points_board: np.ndarray, mask: np.ndarray) -> np.ndarray:
+        """Whether each point's pixel (or a neighbour) is in the cable mask, (N,) bool."""
+        near = cv2.dilate(mask, np.ones((3, 3), np.uint8))
+        uv = np.rint(self.camera.project(points_board)).astype(int)
+        h, w = mask.shape
+        inside = (uv[:, 0] >= 0) & (uv[:, 0] < w) & (uv[:, 1] >= 0) & (uv[:, 1] < h)
+        seen = np.zeros(len(uv), dtype=bool)
+        seen[inside] = near[uv[inside, 1], uv[inside, 0]] > 0
+        return seen
+
+
+def _orientation_hint(
+    head_hint_board: np.ndarray | None, previous: CableObservation | None
+) -> tuple[np.ndarray, np.ndarray | None] | None:
+    """The (head, tail or None) xy positions the path's ends should match, or None."""
+    if head_hint_board is not None:
+        hint = np.asarray(head_hint_board, dtype=float).ravel()
+        if hint.shape not in ((2,), (3,)) or not np.isfinite(hint).all():
+            raise ParameterError(
+                f"head_hint_board must be a finite (2,) or (3,) point, got {hint.shape}"
+            )
+        return hint[:2], None
+    if previous is not None:
+        return previous.points_board[0, :2], previous.points_board[-1, :2]
+    return None
+
+
+def _should_reverse(points: np.ndarray, hint: tuple[np.ndarray, np.ndarray | None]) -> bool:
+    """True if the path's last point matches the hinted head better than its first."""
+    head, tail = hint
+    first, last = points[0, :2], points[-1, :2]
+    keep = np.linalg.norm(first - head)
+    flip = np.linalg.norm(last - head)
+    if tail is not None:
+        keep += np.linalg.norm(last - tail)
+        flip += np.linalg.norm(first - tail)
+    return bool(flip < keep)
+
+
+def _confidence(s: np.ndarray, observed: np.ndarray, decay_m: float) -> np.ndarray:
+    """1 where observed, exp(-d / decay) elsewhere, d the arc distance to a seen point."""
+    if not observed.any():
+        return np.zeros(len(s))
+    seen_s = s[observed]
+    k = np.clip(np.searchsorted(seen_s, s), 1, len(seen_s) - 1) if len(seen_s) > 1 else None
+    if k is None:
+        d = np.abs(s - seen_s[0])
+    else:
+        d = np.minimum(np.abs(s - seen_s[k - 1]), np.abs(s - seen_s[k]))
+    return np.where(observed, 1.0, np.exp(-d / decay_m))
+
+
+def _coverage(s: np.ndarray, observed: np.ndarray) -> float:
+    """Fraction of the arc length whose segments have both ends observed."""
+    seg = np.diff(s)
+    both = observed[1:] & observed[:-1]
+    return float(seg[both].sum() / s[-1])

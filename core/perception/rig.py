@@ -1,0 +1,185 @@
+"""A small simulated perception rig and the tracker's error against the simulator's truth.
+
+The rig is the work cell's board and overhead camera (built by :mod:`core.sim.scene`, so
+placement and field of view are the cell's) with a cable on the board and optional
+gripper-like boxes hovering over it; tests and ``bench/perception_bench.py`` render it and
+compare the tracker's observation with the cable's vertices.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import mujoco
+import numpy as np
+
+from core.errors import ParameterError
+from core.perception.camera import PinholeCamera
+from core.sim import scene
+from core.sim.cable import CableHandle, CableParams, add_cable, configure_cable_options
+
+#: Geom group of the occluders (rendered by default), so ray tests can see them alone.
+OCCLUDER_GROUP = 2
+_OCCLUDER_RGBA = (0.85, 0.85, 0.87, 1.0)  # the Franka hand's off-white, saturation ~0
+
+
+@dataclass(frozen=True)
+class Occluder:
+    """A box hovering above the board like a gripper, hiding the cable below it.
+
+    Attributes:
+        centre_board: Box centre in the board frame, in [m].  # (3,)
+        half_size_m: Half extents along the box's axes, in [m].  # (3,)
+        yaw_deg: Rotation about the board's z axis, in [deg].
+    """
+
+    centre_board: tuple[float, float, float]
+    half_size_m: tuple[float, float, float]
+    yaw_deg: float = 0.0
+
+    def __post_init__(self) -> None:
+        if len(self.centre_board) != 3 or len(self.half_size_m) != 3:
+            raise ParameterError("an occluder needs a 3-D centre and 3 half sizes")
+        if min(self.half_size_m) <= 0.0:
+            raise ParameterError(f"occluder half sizes must be > 0, got {self.half_size_m}")
+
+
+@dataclass(frozen=True)
+class TrackingError:
+    """Distances between an observed and the true cable centre line in the board plane, [m].
+
+    Attributes:
+        mean_m: Mean over every true vertex's distance to the observed polyline and every
+            observed point's distance to the true polyline.
+        max_m: Largest of those distances.
+        head_m: Distance between the first observed point and the first true vertex.
+        tail_m: Distance between the last observed point and the last true vertex.
+    """
+
+    mean_m: float
+    max_m: float
+    head_m: float
+    tail_m: float
+
+
+class CableRig:
+    """The board, the overhead camera, a cable and occluders, compiled and ready to render.
+
+    Args:
+        points_board: Polyline to lay the cable along, (M, 3) in [m], at least as long as the
+            cable (see :func:`core.sim.cable.add_cable`).
+        cable: Cable parameters.
+        occluders: Boxes hovering over the board.
+        board: Board geometry (the camera is placed to see all of it).
+    """
+
+    def __init__(
+        self,
+        points_board: np.ndarray,
+        cable: CableParams | None = None,
+        occluders: tuple[Occluder, ...] = (),
+        board: scene.BoardParams | None = None,
+    ) -> None:
+        self.board = board or scene.BoardParams()
+        self.cable_params = cable or CableParams()
+        spec = mujoco.MjSpec()
+        scene.add_board(spec, self.board)
+        scene.add_overhead_camera(spec, self.board)
+        configure_cable_options(spec, 0.002)
+        self.cable: CableHandle = add_cable(spec, self.cable_params, points_board)
+        for k, occ in enumerate(occluders):
+            yaw = math.radians(occ.yaw_deg)
+            spec.worldbody.add_geom(
+                name=f"occluder_{k}", type=mujoco.mjtGeom.mjGEOM_BOX,
+                size=list(occ.half_size_m), pos=list(occ.centre_board),
+                quat=[math.cos(yaw / 2), 0.0, 0.0, math.sin(yaw / 2)],
+                rgba=list(_OCCLUDER_RGBA), contype=0, conaffinity=0, group=OCCLUDER_GROUP,
+            )
+        self.model = spec.compile()
+        self.data = mujoco.MjData(self.model)
+        self.cable.place(self.model, self.data)
+        width, height = scene.CAMERA_SIZE_PX
+        self._renderer = mujoco.Renderer(self.model, height, width)
+
+    def close(self) -> None:
+        """Free the renderer's GL context."""
+        self._renderer.close()
+
+    def __enter__(self) -> CableRig:
+        return self
+
+    def __exit__(self, *exc: object) -> None:
+        self.close()
+
+    def camera(self) -> PinholeCamera:
+        """The overhead camera's pinhole model."""
+        return PinholeCamera.from_mujoco(self.model, self.data, scene.CAMERA)
+
+    def render(self) -> np.ndarray:
+        """The overhead camera's RGB image, (H, W, 3) uint8."""
+        self._renderer.update_scene(self.data, camera=scene.CAMERA)
+        return self._renderer.render()
+
+    def vertices_board(self) -> np.ndarray:
+        """The cable's vertex positions in the board frame (= world), (V, 3) in [m]."""
+        return self.cable.vertex_positions(self.model, self.data)
+
+    def hidden_fraction(self, samples_per_edge: int = 10) -> float:
+        """Fraction of the cable's length that the occluders hide from the camera.
+
+        Each edge is sampled ``samples_per_edge`` times; a sample is hidden when the ray from
+        the camera to it meets an occluder first.
+        """
+        verts = self.vertices_board()
+        t = (np.arange(samples_per_edge) + 0.5) / samples_per_edge
+        samples = (verts[:-1, None] + t[None, :, None] * np.diff(verts, axis=0)[:, None]).reshape(
+            -1, 3
+        )
+        eye = self.camera().position_board
+        groups = np.zeros(mujoco.mjNGROUP, dtype=np.uint8)
+        groups[OCCLUDER_GROUP] = 1
+        geom = np.zeros(1, dtype=np.int32)
+        hidden = 0
+        for p in samples:
+            # mj_ray returns the hit distance in units of ``vec``: below 1 means before p.
+            dist = mujoco.mj_ray(self.model, self.data, eye, p - eye, groups, 1, -1, geom)
+            hidden += 0.0 <= dist < 1.0
+        return hidden / len(samples)
+
+
+def tracking_error(observed_board: np.ndarray, true_board: np.ndarray) -> TrackingError:
+    """Compare an observed centre line with the true one in the board plane (x, y).
+
+    Args:
+        observed_board: Observed points, head first, in [m].  # (N, 2 or 3)
+        true_board: True vertices (the simulator's), head first, in [m].  # (V, 2 or 3)
+    """
+    obs = np.asarray(observed_board, dtype=float)[:, :2]
+    true = np.asarray(true_board, dtype=float)[:, :2]
+    d = np.concatenate([point_to_polyline(true, obs), point_to_polyline(obs, true)])
+    return TrackingError(
+        mean_m=float(d.mean()),
+        max_m=float(d.max()),
+        head_m=float(np.linalg.norm(obs[0] - true[0])),
+        tail_m=float(np.linalg.norm(obs[-1] - true[-1])),
+    )
+
+
+def point_to_polyline(points: np.ndarray, polyline: np.ndarray) -> np.ndarray:
+    """Distance of each point to the nearest point of a polyline.
+
+    Args:
+        points: Query points.  # (N, D)
+        polyline: Vertices, at least 2.  # (M, D)
+
+    Returns:
+        Distances in the points' units.  # (N,)
+    """
+    p = np.asarray(points, dtype=float)
+    a, b = polyline[:-1], polyline[1:]
+    ab = b - a
+    denom = np.maximum(np.einsum("sd,sd->s", ab, ab), 1e-300)
+    t = np.clip(np.einsum("nsd,sd->ns", p[:, None] - a[None], ab) / denom, 0.0, 1.0)
+    nearest = a[None] + t[..., None] * ab[None]
+    return np.linalg.norm(p[:, None] - nearest, axis=2).min(axis=1)
