@@ -399,7 +399,7 @@ def _chain_pieces(pieces: list[_Piece], params: TraceParams) -> tuple[np.ndarray
     ends within ``max_turn_deg`` of their directions, is a candidate; candidates are taken
     cheapest first (gap length, penalised by turning) as long as each end is used once and no
     cycle forms. Of the resulting chains the longest (with its bridges) is returned, each gap
-    filled by a cubic Hermite curve matching the end directions.
+    filled by a cubic continuing both sides (:func:`_bridge`).
     """
     n = len(pieces)
     end_xy = np.empty((2 * n, 2))
@@ -467,23 +467,29 @@ def _walk_chain(
             break
         nk, nside = nxt // 2, nxt % 2
         nxt_pts = pieces[nk].points if nside == 0 else pieces[nk].points[::-1]
-        parts.append(_hermite_bridge(pts, nxt_pts))
+        parts.append(_bridge(pts, nxt_pts))
         k, entry_side = nk, nside
     return order, np.concatenate(parts)
 
 
-def _hermite_bridge(before: np.ndarray, after: np.ndarray) -> np.ndarray:
-    """Return points strictly between two path ends, a cubic Hermite curve at about 1 px."""
+def _bridge(before: np.ndarray, after: np.ndarray, context_px: float = 20.0) -> np.ndarray:
+    """Return points strictly between two path ends, at about 1 px, continuing both sides.
+
+    A cubic in arc length is fitted through the last ``context_px`` of ``before`` and the
+    first of ``after`` (the gap's length taken as the chord), so the bridge keeps the
+    position, direction and bending of both sides.
+    """
     p0, p1 = before[-1], after[0]
-    dist = float(np.linalg.norm(p1 - p0))
-    if dist < 1.0:
+    gap = float(np.linalg.norm(p1 - p0))
+    if gap < 1.0:
         return np.empty((0, 2))
-    look = min(len(before) - 1, len(after) - 1, 5)
-    t0 = before[-1] - before[-1 - look]
-    t1 = after[look] - after[0]
-    t0 = t0 / max(float(np.linalg.norm(t0)), 1e-12) * dist
-    t1 = t1 / max(float(np.linalg.norm(t1)), 1e-12) * dist
-    s = np.linspace(0.0, 1.0, math.ceil(dist) + 1)[1:-1, None]
-    h00, h10 = 2 * s**3 - 3 * s**2 + 1, s**3 - 2 * s**2 + s
-    h01, h11 = -2 * s**3 + 3 * s**2, s**3 - s**2
-    return h00 * p0 + h10 * t0 + h01 * p1 + h11 * t1
+    s_before = arc_length(before[::-1])
+    s_after = arc_length(after)
+    tail = before[::-1][s_before <= context_px][::-1]
+    head = after[s_after <= context_px]
+    s = np.concatenate([-s_before[: len(tail)][::-1], gap + s_after[: len(head)]])
+    xy = np.concatenate([tail, head])
+    s_new = np.linspace(0.0, gap, math.ceil(gap) + 1)[1:-1]
+    # Polynomial.fit maps s to [-1, 1] internally, which keeps the fit well conditioned.
+    fit = [np.polynomial.Polynomial.fit(s, xy[:, k], deg=min(3, len(s) - 1)) for k in (0, 1)]
+    return np.column_stack([f(s_new) for f in fit])
