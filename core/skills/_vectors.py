@@ -30,7 +30,7 @@ def vec3(name: str, value: object) -> np.ndarray:
         raise ParameterError(f"{name} must be a 3-vector of numbers, got {value!r}") from None
     if out.shape != (3,):
         raise ParameterError(f"{name} must be a 3-vector, got {out.size} values")
-    if not np.all(np.isfinite(out)):
+    if not np.isfinite(out).all():
         raise ParameterError(f"{name} must be finite, got {out.tolist()}")
     out.setflags(write=False)
     return out
@@ -55,7 +55,7 @@ def points3(name: str, value: object) -> np.ndarray:
         raise ParameterError(f"{name} must be an (N, 3) array of numbers") from None
     if out.ndim != 2 or out.shape[1] != 3 or out.shape[0] < 1:
         raise ParameterError(f"{name} must have shape (N, 3) with N >= 1, got {out.shape}")
-    if not np.all(np.isfinite(out)):
+    if not np.isfinite(out).all():
         raise ParameterError(f"{name} must be finite")
     out.setflags(write=False)
     return out

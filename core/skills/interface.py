@@ -70,7 +70,7 @@ class ArmCommand:
     def __post_init__(self) -> None:
         velocity = vec3("velocity_world", self.velocity_world)
         force = vec3("force_world_N", self.force_world_N)
-        if self.hold and (np.any(velocity) or np.any(force)):
+        if self.hold and (velocity.any() or force.any()):
             raise ParameterError("a holding ArmCommand must have zero velocity and zero force")
         object.__setattr__(self, "velocity_world", velocity)
         object.__setattr__(self, "force_world_N", force)

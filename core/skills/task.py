@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 from dataclasses import dataclass
+from functools import cached_property
 
 import numpy as np
 
@@ -50,15 +51,19 @@ class ClipTask:
         object.__setattr__(self, "opening_world", u)
         object.__setattr__(self, "tangent_world", tangent)
 
-    @property
+    @cached_property
     def normal_world(self) -> np.ndarray:
         """Third skill axis x' x u (normal to the board plane), in world.  # (3,)."""
-        return np.cross(self.tangent_world, self.opening_world)
+        out = np.cross(self.tangent_world, self.opening_world)
+        out.setflags(write=False)
+        return out
 
-    @property
-    def R_world_skill(self) -> np.ndarray:  # noqa: N802 (frame-named rotation)
+    @cached_property
+    def R_world_skill(self) -> np.ndarray:
         """Rotation from skill to world coordinates; columns x', u, x' x u.  # (3, 3)."""
-        return np.column_stack([self.tangent_world, self.opening_world, self.normal_world])
+        out = np.column_stack([self.tangent_world, self.opening_world, self.normal_world])
+        out.setflags(write=False)
+        return out
 
     def depth(self, x_world: np.ndarray) -> float:
         """How far the point ``x_world`` has passed the entry along -u, in [m] (< 0 above it)."""

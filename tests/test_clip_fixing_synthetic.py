@@ -1,0 +1,393 @@
+"""Clip fixing on synthetic force streams and on a 1-D snap-fit clip driven in closed loop."""
+
+import numpy as np
+import pytest
+
+from core.errors import ParameterError, SkillError
+from core.skills import (
+    ArmCommand,
+    ArmCommands,
+    ClipFixingParams,
+    ClipTask,
+    Measurement,
+    contact_stages,
+    start_clip_fixing,
+    start_motion_only,
+)
+
+TASK = ClipTask(entry_world=[0.5, 0.2, 0.03], opening_world=[0, 1, 0], tangent_world=[1, 0, 0])
+X, U = TASK.tangent_world, TASK.opening_world
+DT = 1e-3
+EXACT = ClipFixingParams(debounce_ticks=1, hysteresis_N=0.0)  # the paper's plain thresholds
+
+
+def reading(k: int, tension: float, f_u: float, depth: float) -> Measurement:
+    """Tick ``k``: leader ``depth`` past the entry along -u, with the given forces."""
+    return Measurement(k * DT, TASK.entry_world + 0.1 * X - depth * U, -tension * X + f_u * U)
+
+
+class Script:
+    """Feeds (tension, f_u, depth) rows to a runner, one tick each, counting ticks."""
+
+    def __init__(self, runner):
+        self.runner = runner
+        self.k = 0
+
+    def feed(self, *rows):
+        for tension, f_u, depth in rows:
+            self.runner.step(reading(self.k, tension, f_u, depth))
+            self.k += 1
+        return self.runner.node
+
+
+def at_push_in(params=EXACT, depth_c=0.002):
+    """A contact-aware runner that entered push in with x_c at ``depth_c``."""
+    script = Script(start_clip_fixing(TASK, params))
+    script.feed((0.0, 0.0, -0.01), (3.0, 0.0, -0.01), (3.0, 6.0, depth_c))
+    assert script.runner.node == "push_in"
+    return script
+
+
+# ---- thresholds on synthetic streams --------------------------------------------------------
+
+
+def test_stretching_ends_the_tick_tension_exceeds_F_s():
+    script = Script(start_clip_fixing(TASK, EXACT))
+    nodes = [script.feed((t, 0.0, -0.01)) for t in (0.0, 1.0, 1.999, 2.0, 2.001, 2.5)]
+    assert nodes == ["stretch"] * 4 + ["establish_contact"] * 2
+    log = script.runner.transitions
+    assert [(tr.source, tr.target) for tr in log] == [
+        ("init", "stretch"),
+        ("stretch", "establish_contact"),
+    ]
+    assert log[1].t_s == pytest.approx(4 * DT)
+    assert log[1].values["tension_N"] == pytest.approx(2.001)
+    assert log[1].values["T"] == 1.0
+
+
+def test_contact_establishment_ends_the_tick_f_u_exceeds_F_c_and_records_x_c():
+    script = Script(start_clip_fixing(TASK, EXACT))
+    script.feed((0.0, 0.0, -0.01), (3.0, 0.0, -0.01))
+    rows = [
+        (3.0, 0.0, -0.002),
+        (3.0, 2.0, 0.0),
+        (3.0, 5.0, 0.001),
+        (3.0, 5.001, 0.0015),
+        (3.0, 7.0, 0.002),
+    ]
+    nodes = [script.feed(row) for row in rows]
+    assert nodes == ["establish_contact"] * 3 + ["push_in"] * 2
+    contact = script.runner.transitions[-1]
+    assert (contact.source, contact.target) == ("establish_contact", "push_in")
+    assert contact.values == {"C": 1.0, "f_u_N": pytest.approx(5.001)}
+    assert contact.t_s == pytest.approx(5 * DT)
+    np.testing.assert_allclose(script.runner.marks["x_c"], TASK.entry_world + 0.1 * X - 0.0015 * U)
+
+
+def test_contact_is_ignored_while_the_cable_is_slack():
+    script = Script(start_clip_fixing(TASK, EXACT))
+    script.feed((0.0, 0.0, -0.01), (3.0, 0.0, -0.01))
+    assert script.feed((1.0, 9.0, 0.001), (1.5, 9.0, 0.001)) == "establish_contact"
+    assert script.feed((3.0, 9.0, 0.001)) == "push_in"
+
+
+@pytest.mark.parametrize(
+    ("row", "seated"),
+    [
+        ((3.0, 4.99, 0.002), False),  # f_u < F_c but not further than x_c (equal depth)
+        ((3.0, 4.99, 0.001), False),  # f_u < F_c but shallower than x_c
+        ((3.0, 7.00, 0.004), False),  # past x_c but still in contact
+        ((1.0, 4.99, 0.004), False),  # both, but slack: C is not trusted
+        ((3.0, 4.99, 0.004), True),  # both conditions of eq. (lose_contact)
+        ((3.0, -2.0, 0.0021), True),
+    ],
+)
+def test_push_in_ends_only_when_past_x_c_and_out_of_contact(row, seated):
+    script = at_push_in()
+    assert script.feed(row) == ("success" if seated else "push_in")
+    if seated:
+        last = script.runner.transitions[-1]
+        assert last.trigger == "past x_c along -u and C = 0 and T = 1"
+        assert last.values["past_x_c_m"] == pytest.approx(row[2] - 0.002)
+        assert last.values["f_u_N"] == pytest.approx(row[1])
+        assert script.runner.succeeded
+        assert script.runner.commands.leader.hold and script.runner.commands.follower.hold
+
+
+def test_default_debounce_waits_ten_ticks_and_marks_the_first():
+    params = ClipFixingParams()
+    assert params.debounce_ticks == 10 and params.hysteresis_N == 1.0
+    script = Script(start_clip_fixing(TASK, params))
+    script.feed((0.0, 0.0, -0.01), *[(3.0, 0.0, -0.01)] * 10)
+    assert script.runner.node == "establish_contact"
+    depths = 0.001 + 0.0001 * np.arange(10)
+    nodes = [script.feed((3.0, 6.0, d)) for d in depths]
+    assert nodes == ["establish_contact"] * 9 + ["push_in"]
+    assert TASK.depth(script.runner.marks["x_c"]) == pytest.approx(depths[0])
+    # Inside the 1 N band, contact is kept: f_u = 4.5 N does not seat the cable.
+    assert script.feed(*[(3.0, 4.5, 0.004)] * 20) == "push_in"
+    assert script.feed(*[(3.0, 3.9, 0.004)] * 9) == "push_in"
+    assert script.feed((3.0, 3.9, 0.004)) == "success"
+
+
+def test_trace_records_every_tick():
+    script = at_push_in()
+    script.feed((3.0, 4.0, 0.004))
+    trace = script.runner.trace
+    assert len(trace) == 4
+    np.testing.assert_allclose(trace.t_s, [0.0, DT, 2 * DT, 3 * DT])
+    np.testing.assert_allclose(trace.f_u_N, [0.0, 0.0, 6.0, 4.0])
+    np.testing.assert_allclose(trace.tension_N, [0.0, 3.0, 3.0, 3.0])
+    np.testing.assert_allclose(trace.depth_m, [-0.01, -0.01, 0.002, 0.004])
+    np.testing.assert_allclose(trace.f_ext_N[2], -3.0 * X + 6.0 * U)
+    assert trace.node.tolist() == ["stretch", "establish_contact", "push_in", "success"]
+    assert trace.tensity.tolist() == [False, True, True, True]
+    assert trace.contact.tolist() == [False, False, True, False]
+    data = trace.to_dict()
+    assert sorted(data) == sorted(
+        ["t", "f_ext", "f_u", "tension", "depth", "tensity", "contact", "node"]
+    )
+    assert data["node"][-1] == "success" and len(data["f_ext"][0]) == 3
+    assert [t.to_dict()["to"] for t in script.runner.transitions] == [
+        "stretch",
+        "establish_contact",
+        "push_in",
+        "success",
+    ]
+
+
+def test_motion_only_commands_exactly_4_cm_whatever_the_contact():
+    runner = start_motion_only(TASK, EXACT)
+    target = TASK.entry_world + 0.1 * X + 0.01 * U  # 1 cm above the entry
+    follower_travel = 0.0
+    k = 0
+    while not runner.done:
+        # Perfect tracking, and the clip pushes back hard all along the move: ignored.
+        f_u = 8.0 if runner.node == "move" else 0.0
+        cmds = runner.step(Measurement(k * DT, target, -3.0 * X + f_u * U))
+        target = target + cmds.leader.velocity_world * DT
+        follower_travel += float(cmds.follower.velocity_world @ -U) * DT
+        k += 1
+    assert runner.node == "done" and runner.succeeded
+    assert TASK.depth(target) == pytest.approx(0.03, abs=1e-12)
+    assert follower_travel == pytest.approx(0.04, abs=1e-12)
+    last = runner.transitions[-1]
+    assert (last.source, last.target) == ("move", "done")
+    assert last.values["travel_m"] == pytest.approx(0.04, abs=1e-12)
+    # Tick 0 leaves init, tick 1 enters move, 4000 periods of 10 um, tick 4001 ends it.
+    assert k == 4002
+
+
+def test_step_primitive_runs_one_node_at_a_time():
+    rows = iter(
+        [
+            (0.0, 0.0, -0.01),
+            (1.0, 0.0, -0.01),
+            (3.0, 0.0, -0.01),
+            (3.0, 2.0, 0.0),
+            (3.0, 6.0, 0.001),
+            (3.0, 7.0, 0.002),
+            (3.0, 1.0, 0.005),
+        ]
+    )
+
+    class Replay:
+        k = 0
+
+        def measure(self):
+            return reading(self.k, *next(rows))
+
+        def apply(self, commands):
+            assert isinstance(commands, ArmCommands)
+            self.k += 1
+
+    runner, plant = start_clip_fixing(TASK, EXACT), Replay()
+    steps = []
+    while not runner.done:
+        tr = runner.step_primitive(plant)
+        steps.append((tr.target, plant.k))
+    assert steps == [("stretch", 1), ("establish_contact", 3), ("push_in", 5), ("success", 7)]
+
+
+def test_step_primitive_gives_up_after_max_ticks():
+    class Still:
+        k = 0
+
+        def measure(self):
+            return reading(self.k, 0.0, 0.0, -0.01)
+
+        def apply(self, commands):
+            self.k += 1
+
+    runner, plant = start_clip_fixing(TASK, EXACT), Still()
+    runner.step_primitive(plant)
+    with pytest.raises(SkillError, match="not left within 50 ticks"):
+        runner.step_primitive(plant, max_ticks=50)
+
+
+def test_params_validation():
+    with pytest.raises(ParameterError, match="below the stretching force"):
+        ClipFixingParams(F_s_N=4.0, f_s_N=4.0)
+    with pytest.raises(ParameterError, match="below the push force"):
+        ClipFixingParams(f_p_N=5.0)
+    with pytest.raises(ParameterError, match="must exceed"):
+        ClipFixingParams(F_max_N=10.0)
+    with pytest.raises(ParameterError, match="hysteresis_N must be below"):
+        ClipFixingParams(hysteresis_N=2.5)
+    with pytest.raises(ParameterError, match="debounce_ticks"):
+        ClipFixingParams(debounce_ticks=0)
+    assert ClipFixingParams().replace(F_c_N=6.0).to_dict()["F_c_N"] == 6.0
+
+
+# ---- contact stages ---------------------------------------------------------------------------
+
+
+def test_contact_stages_counts_rising_edges():
+    hump = np.concatenate([np.linspace(0, 8, 20), np.linspace(8, 0, 5)])
+    assert contact_stages(np.zeros(10)) == 0
+    assert contact_stages(hump) == 1
+    assert contact_stages(np.concatenate([hump, np.zeros(5), hump * 2])) == 2
+    assert contact_stages([5.0, 5.0, 5.0]) == 0  # not above
+    chatter = np.tile([4.9, 5.1], 30)  # noise around F_c: a plain crossing every other sample
+    assert contact_stages(chatter) == 30
+    assert contact_stages(chatter, hysteresis_N=1.0) == 1
+    assert contact_stages(chatter, hysteresis_N=1.0, min_ticks=2) == 0
+    with pytest.raises(ParameterError, match="min_ticks"):
+        contact_stages(chatter, min_ticks=0)
+
+
+# ---- closed loop on a 1-D snap-fit clip -------------------------------------------------------
+
+
+class SnapClip:
+    """Clip reaction along +u vs cable depth s along -u: lips, snap, seat and back wall.
+
+    The lips resist up to 8 N at 4 mm, snap through their apex at 4.2 mm (beyond it they pull the
+    cable in), the cable sits freely from 5 mm, and the back wall 2 cm behind the entry is stiff.
+    """
+
+    APEX_M = 0.0042
+    WALL_M = 0.02
+
+    def force_N(self, s: float) -> float:
+        lips = np.interp(
+            s, [0.0, 0.004, self.APEX_M, 0.0043, 0.005], [0, 8.0, 0, -3.0, 0], left=0.0, right=0.0
+        )
+        return float(lips) + 20000.0 * max(s - self.WALL_M, 0.0)
+
+
+class ImpedanceCell:
+    """The leader as a 2-D impedance-controlled mass (along x' and -u) holding a taut cable.
+
+    Targets integrate the commanded velocity, the feed-forward force adds to the spring-damper,
+    ``hold`` freezes the target at the current position. The cable has 1 mm slack and 5 kN/m
+    stiffness; the soft x' axis lets the stretching force tension it.
+    """
+
+    def __init__(self, noise_N: float = 0.0, seed: int = 0):
+        self.clip = SnapClip()
+        self.mass, self.k_u, self.k_x = 2.0, 2000.0, 300.0
+        self.d_u, self.d_x = 2 * np.sqrt(self.k_u * self.mass), 2 * np.sqrt(self.k_x * self.mass)
+        self.k = 0
+        self.s = self.s_target = -0.01  # 1 cm above the entry
+        self.p = self.p_target = 0.0
+        self.vs = self.vp = 0.0
+        self.noise_N, self.rng = noise_N, np.random.default_rng(seed)
+        self.depths, self.clip_forces = [], []
+
+    def tension_N(self):
+        return 5000.0 * max(self.p - 0.001, 0.0)
+
+    def measure(self):
+        f = -self.tension_N() * X + self.clip.force_N(self.s) * U
+        if self.noise_N:
+            f = f + self.rng.normal(0.0, self.noise_N, 3)
+        return Measurement(self.k * DT, TASK.entry_world + (0.1 + self.p) * X - self.s * U, f)
+
+    def apply(self, commands):
+        cmd = commands.leader
+        if cmd.hold:
+            self.s_target, self.p_target = self.s, self.p
+        self.s_target += float(cmd.velocity_world @ -U) * DT
+        self.p_target += float(cmd.velocity_world @ X) * DT
+        a_s = (
+            self.k_u * (self.s_target - self.s)
+            - self.d_u * self.vs
+            + float(cmd.force_world_N @ -U)
+            - self.clip.force_N(self.s)
+        ) / self.mass
+        a_p = (
+            self.k_x * (self.p_target - self.p)
+            - self.d_x * self.vp
+            + float(cmd.force_world_N @ X)
+            - self.tension_N()
+        ) / self.mass
+        self.vs += a_s * DT
+        self.s += self.vs * DT
+        self.vp += a_p * DT
+        self.p += self.vp * DT
+        self.k += 1
+        self.depths.append(self.s)
+        self.clip_forces.append(self.clip.force_N(self.s))
+
+    def settle(self, ticks: int = 500):
+        hold = ArmCommands(ArmCommand.holding(), ArmCommand.holding())
+        for _ in range(ticks):
+            self.apply(hold)
+
+    @property
+    def seated(self):
+        return SnapClip.APEX_M < self.s < SnapClip.WALL_M
+
+    @property
+    def hit_back_wall(self):
+        return max(self.depths) > SnapClip.WALL_M
+
+
+@pytest.mark.parametrize("params", [ClipFixingParams(), EXACT], ids=["default", "exact"])
+def test_contact_aware_seats_the_cable_with_one_contact_stage(params):
+    cell = ImpedanceCell()
+    runner = start_clip_fixing(TASK, params)
+    assert runner.run(cell)
+    cell.settle()
+    assert cell.seated and not cell.hit_back_wall
+    assert contact_stages(runner.trace.f_u_N, params.F_c_N) == 1
+    assert contact_stages(cell.clip_forces, params.F_c_N) == 1
+    assert [t.target for t in runner.transitions] == [
+        "stretch",
+        "establish_contact",
+        "push_in",
+        "success",
+    ]
+    # x_c is where f_u first exceeded F_c: the lips' ramp crosses 5 N at 2.5 mm.
+    assert TASK.depth(runner.marks["x_c"]) == pytest.approx(0.0025, abs=2e-4)
+    assert max(cell.clip_forces) < 8.0 + 1e-9
+
+
+def test_motion_only_hits_the_back_wall():
+    aware, blind = ImpedanceCell(), ImpedanceCell()
+    start_clip_fixing(TASK).run(aware)
+    runner = start_motion_only(TASK)
+    assert runner.run(blind)  # the motion completes ...
+    assert blind.hit_back_wall  # ... into the back wall: a second rise of force
+    assert contact_stages(runner.trace.f_u_N, 5.0) == 2
+    assert contact_stages(blind.clip_forces, 5.0) == 2
+    assert max(blind.clip_forces) > max(aware.clip_forces) + 5.0
+
+
+@pytest.mark.slow
+def test_noisy_force_needs_the_debounce():
+    """With sigma = 0.5 N noise the defaults seat every run; the plain thresholds do not."""
+    seated_default, seated_exact = [], []
+    for seed in range(8):
+        for params, seated in ((ClipFixingParams(), seated_default), (EXACT, seated_exact)):
+            cell = ImpedanceCell(noise_N=0.5, seed=seed)
+            runner = start_clip_fixing(TASK, params)
+            assert runner.run(cell)
+            cell.settle()
+            seated.append(cell.seated and not cell.hit_back_wall)
+            if params is not EXACT:
+                assert contact_stages(cell.clip_forces, 5.0) == 1
+                assert contact_stages(runner.trace.f_u_N, 5.0, 1.0, 10) == 1
+    assert all(seated_default)
+    assert not any(seated_exact)  # noise near F_c fakes contact, then its loss
