@@ -45,3 +45,12 @@ class SessionError(InputError):
 
 class PerceptionError(ClipwrightError):
     """The camera image does not show a usable cable (none in view, or too little of it)."""
+
+
+class SimulationDiverged(SimulationError):
+    """The simulation produced NaN or runaway motion; carries the time and the last good state."""
+
+    def __init__(self, message: str, time_s: float, last_state: object) -> None:
+        super().__init__(message)
+        self.time_s = time_s
+        self.last_state = last_state

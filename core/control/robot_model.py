@@ -46,6 +46,7 @@ class ArmDynamics:
 
     Attributes:
         M: Joint-space inertia incl. armature, in [kg m^2].  # (7, 7)
+        M_fingers: Arm-finger coupling block of the 9-dof mass matrix, in [kg m].  # (7, 2)
         nle: Coriolis/centrifugal plus gravity torque C(q, qd) qd + G(q), in [N m].  # (7,)
         gravity: Gravity torque G(q), in [N m].  # (7,)
         damping_torque: Viscous joint friction torque D qd, in [N m].  # (7,)
@@ -56,6 +57,7 @@ class ArmDynamics:
     """
 
     M: np.ndarray
+    M_fingers: np.ndarray
     nle: np.ndarray
     gravity: np.ndarray
     damping_torque: np.ndarray
@@ -107,6 +109,7 @@ class RobotModel:
         M = M + np.triu(M, 1).T
         return ArmDynamics(
             M=M[:ARM_DOF, :ARM_DOF],
+            M_fingers=M[:ARM_DOF, ARM_DOF:],
             nle=d.nle[:ARM_DOF].copy(),
             gravity=d.g[:ARM_DOF].copy(),
             damping_torque=self.damping[:ARM_DOF] * np.asarray(dq)[:ARM_DOF],
@@ -145,6 +148,11 @@ class RobotModel:
             pin.ReferenceFrame.LOCAL_WORLD_ALIGNED,
         )
         return self._R6 @ J[:, :ARM_DOF]
+
+    def tcp_pose_and_jacobian(self, q: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """Board-frame TCP pose (4, 4) and Jacobian (6, 7) from one kinematics pass (for IK)."""
+        pin.computeJointJacobians(self.model, self.data, self._full(q))
+        return self._pose(self.tcp_frame), self._jacobian(self.tcp_frame)
 
     def _full(self, q: np.ndarray) -> np.ndarray:
         q = np.asarray(q, dtype=float)

@@ -12,7 +12,7 @@ gives Pinocchio, so both models stay the same multibody.
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass, field
+from dataclasses import dataclass
 
 import mujoco
 import numpy as np
@@ -20,8 +20,11 @@ import numpy as np
 from core import validate
 from core.control import robot_model
 from core.errors import SceneError
-from core.planning.layout import Layout
+from core.planning.layout import Fixture, Layout
 from core.sim import panda_asset
+from core.sim.cable import CableHandle, CableParams, add_cable
+from core.sim.clip import ClipHandle, ClipParams, add_clip
+from core.sim.reach import check_layout_reachable
 
 ARM_NAMES: tuple[str, str] = ("leader", "follower")
 CAMERA = "overhead"
@@ -30,6 +33,7 @@ CAMERA_SIZE_PX: tuple[int, int] = (640, 480)
 CAMERA_FOVY_DEG = 65.0
 FINGER_FORCE_LIMIT_N = 140.0  # Franka Hand peak force, both fingers together
 FINGER_FRICTION = (1.5, 0.02, 0.002)  # rubber pads: sliding, torsional, rolling
+_CLIP_WALL_M = 0.002  # the clip's plate thickness around its seat (core.sim.clip)
 
 
 @dataclass(frozen=True)
@@ -42,8 +46,7 @@ class BoardParams:
         thickness: Board thickness below its top surface, in [m].
         arm_spacing: Distance between the two arm bases across the board, in [m].
         mount_offset: Height of the arms' mounting plane above the board top, in [m].
-        platform_height: Height z_f of each fixture platform above the board top, in [m].
-        platform_size: Edge of the square fixture platform, in [m].
+        table_drop: How far the table around the board lies below the board top, in [m].
     """
 
     length: float = 0.7
@@ -51,15 +54,13 @@ class BoardParams:
     thickness: float = 0.02
     arm_spacing: float = 0.96
     mount_offset: float = 0.0
-    platform_height: float = 0.02
-    platform_size: float = 0.03
+    table_drop: float = 0.02
 
     def __post_init__(self) -> None:
         validate.positive("board length", self.length)
         validate.positive("board width", self.width)
         validate.positive("board thickness", self.thickness)
-        validate.positive("platform_size", self.platform_size)
-        validate.non_negative("platform_height", self.platform_height)
+        validate.non_negative("table_drop", self.table_drop)
         validate.in_range("mount_offset", self.mount_offset, -0.02, 0.02)
         if self.arm_spacing <= self.width:
             raise SceneError(
@@ -81,6 +82,10 @@ class BoardParams:
         T[:3, :3] = _rot_z(yaw)
         T[:3, 3] = self.center + [0.0, sign * self.arm_spacing / 2, self.mount_offset]
         return T
+
+    def base_poses(self) -> dict[str, np.ndarray]:
+        """``T_board_base`` (4, 4) of every arm, by name."""
+        return {arm: self.base_pose(arm) for arm in ARM_NAMES}
 
     def overhang(self, points_xy: np.ndarray) -> float:
         """How far, in [m], the farthest of ``points_xy`` lies outside the board (0 if inside)."""
@@ -122,16 +127,145 @@ class Scene:
     Attributes:
         model: The compiled MuJoCo model (world frame = board frame).
         board: Board geometry.
-        arms: Handles by arm name.
+        arms: Handles by arm name (``leader``, ``follower``).
+        cable: The cable's handle, or None for a cell without cable.
+        clips: One clip handle per layout fixture, in layout order.
         layout: The layout the fixtures came from, if any.
-        extras: Handles of further scene parts (cable, clips) by name.
     """
 
     model: mujoco.MjModel
     board: BoardParams
     arms: dict[str, ArmHandle]
+    cable: CableHandle | None = None
+    clips: tuple[ClipHandle, ...] = ()
     layout: Layout | None = None
-    extras: dict = field(default_factory=dict)
+
+
+def build_scene(
+    layout: Layout | None = None,
+    *,
+    board: BoardParams | None = None,
+    cable: CableParams | None = None,
+    clip: ClipParams | None = None,
+    cable_points: np.ndarray | None = None,
+    timestep_s: float = 1e-3,
+    check_reach: bool = True,
+) -> Scene:
+    """Build and compile the work cell for ``layout``.
+
+    Args:
+        layout: Fixture layout in the board frame; None for a board without fixtures.
+        board: Board geometry (default 0.7 m x 0.4 m).
+        cable: Cable parameters; None for no cable.
+        clip: Clip parameters of every fixture (default the paper's 2 cm clip).
+        cable_points: Polyline (N, 3) in [m] to lay the cable along; default straight along x,
+            3 cm inside the leader's board edge, centred, its ends drooping onto the table.
+        timestep_s: Physics timestep, in [s].
+        check_reach: Check every fixture against both arms' top-down reach.
+
+    Returns:
+        The compiled scene.
+
+    Raises:
+        SceneError: A shape or fixture overhangs the board, two fixtures overlap, a fixture is
+            out of an arm's reach, or the cable is shorter than the shape.
+    """
+    board = board or BoardParams()
+    clip = clip or ClipParams()
+    if layout is not None:
+        check_layout(layout, board, clip, cable)
+        if check_reach:
+            check_layout_reachable(board, layout)
+    spec = mujoco.MjSpec()
+    spec.modelname = "clipwright_cell"
+    set_physics_options(spec, timestep_s)
+    add_board(spec, board)
+    add_overhead_camera(spec, board)
+    for name in ARM_NAMES:
+        add_arm(spec, name, board.base_pose(name))
+    fixtures = layout.fixtures if layout is not None else ()
+    clips = tuple(add_clip(spec, f.id, f.position, f.opening, clip) for f in fixtures)
+    cable_handle = None
+    if cable is not None:
+        points = default_cable_points(board, cable) if cable_points is None else cable_points
+        cable_handle = add_cable(spec, cable, np.asarray(points, dtype=float))
+    try:
+        model = spec.compile()
+    except ValueError as exc:
+        raise SceneError(f"the work cell does not compile: {exc}") from exc
+    arms = {name: arm_handle(model, name, board.base_pose(name)) for name in ARM_NAMES}
+    return Scene(model=model, board=board, arms=arms, cable=cable_handle, clips=clips,
+                 layout=layout)
+
+
+def default_cable_points(board: BoardParams, cable: CableParams) -> np.ndarray:
+    """A straight cable (2, 3) along x, 3 cm inside the leader's edge, resting on the board."""
+    y = min(0.03, board.width / 2)
+    x0 = board.length / 2 - cable.length_m / 2
+    z = cable.radius_m
+    return np.array([[x0, y, z], [x0 + cable.length_m, y, z]])
+
+
+def check_layout(
+    layout: Layout, board: BoardParams, clip: ClipParams, cable: CableParams | None
+) -> None:
+    """Raise SceneError on an overhanging shape or clip, overlapping clips or a short cable."""
+    over = board.overhang(layout.points)
+    if over > 0.0:
+        raise SceneError(
+            f"the shape overhangs the {board.length:g} m x {board.width:g} m board by "
+            f"{over * 1000:.1f} mm"
+        )
+    footprints = [clip_footprint(f, clip) for f in layout.fixtures]
+    for fixture, corners in zip(layout.fixtures, footprints, strict=True):
+        over = board.overhang(corners)
+        if over > 0.0:
+            raise SceneError(
+                f"fixture {fixture.id}'s clip overhangs the board by {over * 1000:.1f} mm"
+            )
+    for i, a in enumerate(layout.fixtures):
+        for j in range(i + 1, len(layout.fixtures)):
+            if _rectangles_overlap(footprints[i], footprints[j]):
+                b = layout.fixtures[j]
+                gap = float(np.linalg.norm(a.position - b.position))
+                raise SceneError(
+                    f"fixtures {a.id} and {b.id} overlap: their clips stand {gap * 1000:.1f} mm "
+                    f"apart, closer than their {clip.depth_m * 1000:.0f} x "
+                    f"{clip.width_m * 1000:.0f} mm footprints allow"
+                )
+    if cable is not None and cable.length_m < layout.length:
+        beyond = [f.id for f in layout.fixtures if f.arc_length > cable.length_m]
+        where = f"; it cannot reach fixture {', '.join(beyond)}" if beyond else ""
+        raise SceneError(
+            f"the cable ({cable.length_m:g} m) is shorter than the shape "
+            f"({layout.length:.3f} m){where}"
+        )
+
+
+def clip_footprint(fixture: Fixture, clip: ClipParams) -> np.ndarray:
+    """Board-plane corners (4, 2) of a fixture's platform, in [m] (it extends along -u)."""
+    u = np.asarray(fixture.opening, dtype=float)
+    u = u / np.linalg.norm(u)
+    v = np.array([-u[1], u[0]])
+    half_v = clip.width_m / 2 + _CLIP_WALL_M
+    back = clip.depth_m + 2 * _CLIP_WALL_M
+    p = np.asarray(fixture.position, dtype=float)
+    return np.array([
+        p + _CLIP_WALL_M * u + half_v * v, p + _CLIP_WALL_M * u - half_v * v,
+        p - back * u - half_v * v, p - back * u + half_v * v,
+    ])
+
+
+def _rectangles_overlap(a: np.ndarray, b: np.ndarray) -> bool:
+    """Separating-axis test of two convex quadrilaterals (4, 2)."""
+    for poly in (a, b):
+        edges = np.roll(poly, -1, axis=0) - poly
+        for edge in edges:
+            axis = np.array([-edge[1], edge[0]])
+            pa, pb = a @ axis, b @ axis
+            if pa.max() < pb.min() or pb.max() < pa.min():
+                return False
+    return True
 
 
 def panda_spec() -> mujoco.MjSpec:
@@ -183,11 +317,15 @@ def set_physics_options(spec: mujoco.MjSpec, timestep_s: float) -> None:
 
 
 def add_board(spec: mujoco.MjSpec, board: BoardParams) -> None:
-    """The board: a box whose top face is z = 0, with lower-left corner at the origin."""
+    """The board (top face z = 0, lower-left corner at the origin) on a table plane."""
     half = [board.length / 2, board.width / 2, board.thickness / 2]
     spec.worldbody.add_geom(
         name="board", type=mujoco.mjtGeom.mjGEOM_BOX, size=half,
         pos=[half[0], half[1], -half[2]], rgba=[0.55, 0.45, 0.35, 1.0],
+    )
+    spec.worldbody.add_geom(
+        name="table", type=mujoco.mjtGeom.mjGEOM_PLANE, size=[2.0, 2.0, 0.1],
+        pos=[half[0], half[1], -board.table_drop], rgba=[0.3, 0.3, 0.32, 1.0],
     )
     spec.worldbody.add_light(name="sun", pos=[half[0], half[1], 2.0], dir=[0, 0, -1])
 

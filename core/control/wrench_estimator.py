@@ -1,0 +1,134 @@
+"""External wrench at the flange, estimated as the real Panda does: from joint torques and a model.
+
+Only what a real robot has is used: measured q and qd, the measured joint torque (the applied
+motor torque plus configurable sensor noise) and the Pinocchio model. A generalized-momentum
+observer (De Luca et al. 2005) turns them into the external joint torque without differentiating
+qd: with ``p = M qd`` and ``p_dot = tau + C^T qd - G - D qd + tau_ext``, the residual
+
+    r = K_O ( p - p(0) - integral(tau + M_dot qd - nle - D qd + r) dt )
+
+follows ``tau_ext`` through a first-order lag of bandwidth K_O (``C^T qd - G = M_dot qd - nle``;
+M_dot qd is integrated as the change of M over the tick times the mean qd). The flange wrench is
+``F = pinv(J_flange^T) r``, optionally low-pass filtered. Signs: F is the wrench the environment
+exerts *on* the robot, at the flange origin, in board axes (force [N], torque [N m]).
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import numpy as np
+
+from core import validate
+from core.control.robot_model import ARM_DOF, ArmDynamics
+
+
+@dataclass(frozen=True)
+class EstimatorParams:
+    """Options of the wrench estimator.
+
+    Attributes:
+        observer_gain: Bandwidth K_O of the momentum observer, in [1/s].
+        torque_noise_Nm: Standard deviation of the joint torque sensor noise, in [N m].
+        cutoff_hz: Corner of the first-order low-pass on the wrench, in [Hz] (0: none).
+        seed: Seed of the noise generator.
+    """
+
+    observer_gain: float = 100.0
+    torque_noise_Nm: float = 0.0
+    cutoff_hz: float = 0.0
+    seed: int = 0
+
+    def __post_init__(self) -> None:
+        validate.positive("observer_gain", self.observer_gain)
+        validate.non_negative("torque_noise_Nm", self.torque_noise_Nm)
+        validate.non_negative("cutoff_hz", self.cutoff_hz)
+
+
+class MomentumObserver:
+    """Generalized-momentum observer of the external joint torque of the 7 arm joints."""
+
+    def __init__(self, gain: float) -> None:
+        self.gain = validate.positive("observer gain", gain)
+        self._integral = np.zeros(ARM_DOF)
+        self._p0: np.ndarray | None = None
+        self._last: tuple[np.ndarray, np.ndarray, np.ndarray] | None = None
+        self.residual = np.zeros(ARM_DOF)
+
+    def update(
+        self, dyn: ArmDynamics, dq: np.ndarray, dq_full: np.ndarray, tau: np.ndarray, dt_s: float
+    ) -> np.ndarray:
+        """Advance by one tick and return tau_ext (7,) in [N m].
+
+        Args:
+            dyn: Model terms at the new state.
+            dq: Arm joint velocities at the new state, in [rad/s].  # (7,)
+            dq_full: All 9 joint velocities (fingers ride in the arm's momentum).  # (9,)
+            tau: Joint torque measured over the tick that just ended, in [N m].  # (7,)
+            dt_s: Length of that tick, in [s].
+        """
+        M_rows = np.hstack([dyn.M, dyn.M_fingers])  # arm rows of the 9-dof mass matrix
+        p = M_rows @ dq_full
+        known = dyn.nle + dyn.damping_torque
+        if self._last is None:
+            self._p0 = p
+        else:
+            M_prev, known_prev, dq_prev = self._last
+            # M_dot qd over the tick, and the model torques by the trapezoid rule.
+            m_dot_qd = (M_rows - M_prev) @ (0.5 * (dq_full + dq_prev))
+            self._integral += (tau - 0.5 * (known + known_prev) + self.residual) * dt_s
+            self._integral += m_dot_qd
+            self.residual = self.gain * (p - self._p0 - self._integral)
+        self._last = (M_rows, known, np.array(dq_full, dtype=float))
+        return self.residual.copy()
+
+
+class WrenchEstimator:
+    """Flange wrench of one arm from its momentum observer, with sensor noise and low-pass.
+
+    Args:
+        params: Observer bandwidth, noise and filter options.
+        dt_s: Control period the estimator is updated at, in [s].
+    """
+
+    def __init__(self, params: EstimatorParams, dt_s: float) -> None:
+        self.params = params
+        self.dt_s = validate.positive("dt_s", dt_s)
+        self.observer = MomentumObserver(params.observer_gain)
+        self._rng = np.random.default_rng(params.seed)
+        self._wrench = np.zeros(6)
+        self._alpha = (
+            1.0 - math.exp(-2.0 * math.pi * params.cutoff_hz * dt_s) if params.cutoff_hz else 1.0
+        )
+
+    @property
+    def wrench(self) -> np.ndarray:
+        """The latest estimate (6,) of the external wrench on the flange ([N], [N m])."""
+        return self._wrench.copy()
+
+    def update(
+        self, dyn: ArmDynamics, dq_full: np.ndarray, tau_applied: np.ndarray
+    ) -> np.ndarray:
+        """One tick: measure torques, run the observer, map to the flange, filter.
+
+        Args:
+            dyn: Model terms at the new state.
+            dq_full: All 9 joint velocities, in [rad/s, m/s].  # (9,)
+            tau_applied: Motor torques applied over the last tick, in [N m].  # (7,)
+
+        Returns:
+            The external wrench (6,) on the flange, board axes.
+        """
+        tau_measured = np.asarray(tau_applied, dtype=float)
+        if self.params.torque_noise_Nm:
+            tau_measured = tau_measured + self._rng.normal(
+                scale=self.params.torque_noise_Nm, size=ARM_DOF
+            )
+        dq_full = np.asarray(dq_full, dtype=float)
+        tau_ext = self.observer.update(dyn, dq_full[:ARM_DOF], dq_full, tau_measured, self.dt_s)
+        # pinv(J^T) tau = (J J^T)^-1 J tau for the full-rank 6 x 7 Jacobian, without an SVD.
+        J = dyn.J_flange
+        raw = np.linalg.solve(J @ J.T, J @ tau_ext)
+        self._wrench += self._alpha * (raw - self._wrench)
+        return self._wrench.copy()

@@ -1,0 +1,361 @@
+"""The headless work cell: two impedance-controlled Pandas, cable and clips, one tick per step.
+
+:meth:`Cell.step` is one control tick (default 1 kHz): sense (joint state, Pinocchio terms,
+wrench observer), control (impedance law, stiffness, gripper), then physics substeps. The
+physics step is coarse (1 ms) in free motion and fine (0.25 ms) while any cable vertex is near
+a clip, where the cable-clip contacts need it; clip contacts stiffen with the step by
+themselves, since MuJoCo clamps their solref time constant to two timesteps.
+
+A tick that produces NaN, a MuJoCo bad-acceleration warning or runaway speeds raises
+:class:`core.errors.SimulationDiverged` carrying the time and the last good :class:`CellState`.
+"""
+
+from __future__ import annotations
+
+import time
+from dataclasses import dataclass, field
+
+import mujoco
+import numpy as np
+
+from core import validate
+from core.control.adaptive_stiffness import AdaptiveStiffness, AdaptiveStiffnessParams
+from core.control.gripper import GripperController
+from core.control.impedance import CartesianImpedance, ImpedanceGains, ImpedanceTarget
+from core.control.robot_model import ARM_DOF, RobotModel
+from core.control.wrench_estimator import EstimatorParams, WrenchEstimator
+from core.errors import ParameterError, SimulationDiverged
+from core.sim.cell_state import ArmCommand, ArmState, CellState, ClipStatus
+from core.sim.reach import ReachParams, solve_top_down
+from core.sim.scene import ARM_NAMES, ArmHandle, Scene
+
+_DOWN_TCP = np.diag([1.0, -1.0, -1.0])  # tool z along -z of the board
+
+
+def _default_stiffness() -> np.ndarray:
+    return np.array([1000.0, 1000.0, 1000.0, 60.0, 60.0, 60.0])
+
+
+@dataclass(frozen=True)
+class CellConfig:
+    """Rates, gains and sensing options of a :class:`Cell`.
+
+    Attributes:
+        control_dt_s: Control period, in [s].
+        physics_dt_s: Physics step in free motion, in [s]; divides the control period.
+        fine_dt_s: Physics step while the cable is near a clip, in [s].
+        clip_zone_m: Distance of a cable vertex from a clip's entry that selects the fine step.
+        stiffness: Default fixed Cartesian stiffness ([N/m] x3, [N m/rad] x3).  # (6,)
+        gains: Damping ratio and posture gains of the impedance law.
+        adaptive: Parameters of the adaptive stiffness law.
+        estimator: Wrench observer, noise and filter options.
+        home_tcp: Home TCP positions (3,) per arm, board frame, in [m].
+        max_speed: Joint or vertex speed regarded as divergence, in [rad/s] or [m/s].
+    """
+
+    control_dt_s: float = 1e-3
+    physics_dt_s: float = 1e-3
+    fine_dt_s: float = 2.5e-4
+    clip_zone_m: float = 0.03
+    stiffness: np.ndarray = field(default_factory=_default_stiffness)
+    gains: ImpedanceGains = field(default_factory=ImpedanceGains)
+    adaptive: AdaptiveStiffnessParams = field(default_factory=AdaptiveStiffnessParams)
+    estimator: EstimatorParams = field(default_factory=EstimatorParams)
+    home_tcp: dict[str, tuple[float, float, float]] | None = None
+    max_speed: float = 50.0
+
+    def __post_init__(self) -> None:
+        validate.positive("control_dt_s", self.control_dt_s)
+        for name in ("physics_dt_s", "fine_dt_s"):
+            dt = validate.positive(name, getattr(self, name))
+            ratio = self.control_dt_s / dt
+            if abs(ratio - round(ratio)) > 1e-9 or round(ratio) < 1:
+                raise ParameterError(
+                    f"{name} ({dt:g} s) must divide control_dt_s ({self.control_dt_s:g} s)"
+                )
+        validate.non_negative("clip_zone_m", self.clip_zone_m)
+        validate.positive("max_speed", self.max_speed)
+
+
+@dataclass
+class Timings:
+    """Wall time spent per phase since the cell was made, in [s]."""
+
+    physics_s: float = 0.0
+    control_s: float = 0.0
+    sensing_s: float = 0.0
+    simulated_s: float = 0.0
+    fine_simulated_s: float = 0.0
+
+
+class _Arm:
+    """Controller state of one arm (private to the cell)."""
+
+    def __init__(self, handle: ArmHandle, config: CellConfig, q_home: np.ndarray) -> None:
+        self.handle = handle
+        self.model = RobotModel(T_board_base=handle.T_board_base)
+        self.impedance = CartesianImpedance(config.gains, q_home)
+        self.adaptive = AdaptiveStiffness(config.adaptive)
+        self.estimator = WrenchEstimator(config.estimator, config.control_dt_s)
+        self.gripper = GripperController()
+        self.command = ArmCommand()
+        self.target = _DOWN_TCP
+        self.stiffness = np.array(config.stiffness, dtype=float)
+        self.tau = np.zeros(ARM_DOF)
+        self.wrench_true = np.zeros(6)
+        self.dyn = None
+
+
+class Cell:
+    """Two impedance-controlled Pandas, the cable and the clips of a :class:`Scene`.
+
+    Args:
+        scene: The compiled scene (see :func:`core.sim.scene.build_scene`).
+        config: Rates, gains and sensing options.
+    """
+
+    def __init__(self, scene: Scene, config: CellConfig | None = None) -> None:
+        self.scene = scene
+        self.config = config or CellConfig()
+        self.model = scene.model
+        self.data = mujoco.MjData(self.model)
+        self.timings = Timings()
+        self._substeps_coarse = round(self.config.control_dt_s / self.config.physics_dt_s)
+        self._substeps_fine = round(self.config.control_dt_s / self.config.fine_dt_s)
+        self._clip_entries = np.array([c.entry_world for c in scene.clips]).reshape(-1, 3)
+        self._flex_id = scene.cable.flex_id(self.model) if scene.cable is not None else -1
+        self._bad_qacc = 0
+        homes = self.config.home_tcp or _home_positions(scene)
+        self._arms: dict[str, _Arm] = {}
+        for name in ARM_NAMES:
+            handle = scene.arms[name]
+            model = RobotModel(T_board_base=handle.T_board_base)
+            sol = solve_top_down(model, np.asarray(homes[name], dtype=float), ReachParams())
+            if not sol.ok:
+                raise ParameterError(f"home TCP {homes[name]} of the {name} is out of reach")
+            arm = _Arm(handle, self.config, sol.q)
+            self.data.qpos[handle.qpos_adr[:ARM_DOF]] = sol.q
+            self.data.qpos[handle.qpos_adr[ARM_DOF:]] = arm.gripper.command.width_m / 2
+            arm.target = model.tcp_pose(np.r_[sol.q, 0.0, 0.0])
+            self._arms[name] = arm
+        mujoco.mj_forward(self.model, self.data)
+        if scene.cable is not None:
+            scene.cable.place(self.model, self.data)
+        self._sense()
+        self._state = self._snapshot()
+
+    @property
+    def time_s(self) -> float:
+        """Simulated time, in [s]."""
+        return float(self.data.time)
+
+    def set_command(self, arm: str, command: ArmCommand) -> None:
+        """Give ``arm`` a new command; its target pose is replaced only if the command has one."""
+        a = self._arm(arm)
+        a.command = command
+        if command.T_board_tcp is not None:
+            a.target = np.array(command.T_board_tcp)
+        if command.gripper is not None:
+            a.gripper.set_command(command.gripper)
+
+    def state(self) -> CellState:
+        """The snapshot after the last tick."""
+        return self._state
+
+    def step(self) -> CellState:
+        """One control tick: controller, physics substeps, sensing; returns the new snapshot."""
+        dt = self.config.control_dt_s
+        t0 = time.perf_counter()
+        for arm in self._arms.values():
+            self._control(arm, dt)
+        t1 = time.perf_counter()
+        fine = self._near_clip()
+        substeps = self._substeps_fine if fine else self._substeps_coarse
+        self.model.opt.timestep = dt / substeps
+        for _ in range(substeps):
+            mujoco.mj_step(self.model, self.data)
+        t2 = time.perf_counter()
+        self._check_divergence()
+        self._sense()
+        self._state = self._snapshot()
+        t3 = time.perf_counter()
+        tm = self.timings
+        tm.control_s += t1 - t0
+        tm.physics_s += t2 - t1
+        tm.sensing_s += t3 - t2
+        tm.simulated_s += dt
+        tm.fine_simulated_s += dt if fine else 0.0
+        return self._state
+
+    def run(self, duration_s: float) -> CellState:
+        """Step for ``duration_s`` [s] of simulated time; returns the last snapshot."""
+        ticks = round(validate.non_negative("duration_s", duration_s) / self.config.control_dt_s)
+        for _ in range(ticks):
+            self.step()
+        return self._state
+
+    def apply_wrench(self, arm: str, wrench: np.ndarray) -> None:
+        """Apply an external wrench (6,) [N, N m] to ``arm``'s hand at its flange origin.
+
+        A test and disturbance input (MuJoCo's xfrc_applied, kept until changed).
+        """
+        handle = self._arm(arm).handle
+        w = np.asarray(wrench, dtype=float)
+        body = handle.hand_bodies[0]
+        # xfrc_applied acts at the body's centre of mass; move the torque there.
+        lever = self.data.xipos[body] - self.data.xpos[handle.flange_body]
+        self.data.xfrc_applied[body, :3] = w[:3]
+        self.data.xfrc_applied[body, 3:] = w[3:] - _cross(lever, w[:3])
+
+    def _arm(self, name: str) -> _Arm:
+        try:
+            return self._arms[name]
+        except KeyError:
+            raise ParameterError(f"unknown arm {name!r}; valid: {ARM_NAMES}") from None
+
+    def _control(self, arm: _Arm, dt: float) -> None:
+        cmd = arm.command
+        h = arm.handle
+        q = self.data.qpos[h.qpos_adr[:ARM_DOF]]
+        dq = self.data.qvel[h.dof_adr[:ARM_DOF]]
+        twist = cmd.twist
+        if np.any(twist):
+            arm.target = _integrate(arm.target, twist, dt)
+        target = ImpedanceTarget(arm.target, twist, np.zeros(6), cmd.wrench)
+        if cmd.adaptive:
+            out = arm.impedance.torque(arm.dyn, q, dq, target, arm.adaptive.stiffness)
+            arm.stiffness = arm.adaptive.update(out.error, out.error_rate, dt)
+        else:
+            arm.stiffness = self.config.stiffness if cmd.stiffness is None else cmd.stiffness
+            out = arm.impedance.torque(arm.dyn, q, dq, target, arm.stiffness)
+        self.data.ctrl[h.arm_actuators] = out.tau
+        fingers = self.data.qpos[h.qpos_adr[ARM_DOF:]]
+        rates = self.data.qvel[h.dof_adr[ARM_DOF:]]
+        force = arm.gripper.update(float(fingers.sum()), float(rates.sum()), dt)
+        # One motor drives the mimic-coupled pair: it carries both fingers' force.
+        self.data.ctrl[h.finger_actuator] = 2.0 * force
+
+    def _sense(self) -> None:
+        d = self.data
+        for arm in self._arms.values():
+            h = arm.handle
+            q_full = d.qpos[h.qpos_adr]
+            dq_full = d.qvel[h.dof_adr]
+            arm.dyn = arm.model.compute(q_full, dq_full)
+            arm.tau = d.actuator_force[h.arm_actuators].copy()
+            arm.estimator.update(arm.dyn, dq_full, arm.tau)
+            arm.wrench_true = self._true_wrench(h)
+
+    def _true_wrench(self, h: ArmHandle) -> np.ndarray:
+        """Contact plus applied wrench on the hand and fingers, at the flange, board axes."""
+        m, d = self.model, self.data
+        origin = d.xpos[h.flange_body]
+        total = np.zeros(6)
+        local = np.zeros(6)
+        geoms = d.contact.geom[: d.ncon]  # (ncon, 2), -1 for a flex side
+        mine = np.isin(m.geom_bodyid[geoms], h.hand_bodies) & (geoms >= 0)
+        # Skip contacts not touching this hand, and the fingers touching each other.
+        for i in np.flatnonzero(mine[:, 0] != mine[:, 1]):
+            c = d.contact[i]
+            mujoco.mj_contactForce(m, d, i, local)
+            frame = c.frame.reshape(3, 3).T
+            # The contact force acts on object 2 along +normal; object 1 receives the opposite.
+            sign = 1.0 if mine[i, 1] else -1.0
+            f = sign * frame @ local[:3]
+            total[:3] += f
+            total[3:] += sign * frame @ local[3:] + _cross(c.pos - origin, f)
+        for body in h.hand_bodies:
+            f, tq = d.xfrc_applied[body, :3], d.xfrc_applied[body, 3:]
+            if f.any() or tq.any():
+                total[:3] += f
+                total[3:] += tq + _cross(d.xipos[body] - origin, f)
+        return total
+
+    def _near_clip(self) -> bool:
+        if self.scene.cable is None or not len(self._clip_entries):
+            return False
+        v = self.scene.cable.vertex_positions(self.model, self.data)
+        gaps = np.linalg.norm(v[:, None, :] - self._clip_entries[None, :, :], axis=2)
+        return bool(gaps.min() < self.config.clip_zone_m)
+
+    def _check_divergence(self) -> None:
+        d = self.data
+        bad = int(d.warning[mujoco.mjtWarning.mjWARN_BADQACC].number)
+        reason = None
+        if not (np.all(np.isfinite(d.qpos)) and np.all(np.isfinite(d.qvel))):
+            reason = "NaN in the state"
+        elif bad > self._bad_qacc:
+            reason = "MuJoCo reported a bad acceleration and reset the state"
+        elif np.abs(d.qvel).max(initial=0.0) > self.config.max_speed:
+            dof = int(np.argmax(np.abs(d.qvel)))
+            reason = (
+                f"speed {abs(d.qvel[dof]):.3g} of dof {dof} exceeds {self.config.max_speed:g}"
+            )
+        self._bad_qacc = bad
+        if reason is not None:
+            last = self._state
+            raise SimulationDiverged(
+                f"simulation diverged at t = {d.time:.4f} s: {reason}; last good state at "
+                f"t = {last.time_s:.4f} s",
+                time_s=float(d.time),
+                last_state=last,
+            )
+
+    def _snapshot(self) -> CellState:
+        d = self.data
+        arms = {}
+        for name, arm in self._arms.items():
+            h = arm.handle
+            arms[name] = ArmState(
+                name=name,
+                q=d.qpos[h.qpos_adr[:ARM_DOF]],
+                dq=d.qvel[h.dof_adr[:ARM_DOF]],
+                tau=arm.tau,
+                T_board_flange=arm.dyn.T_board_flange,
+                T_board_tcp=arm.dyn.T_board_tcp,
+                T_board_target=arm.target,
+                wrench_estimate=arm.estimator.wrench,
+                wrench_true=arm.wrench_true,
+                stiffness=arm.stiffness,
+                gripper=arm.gripper.state,
+            )
+        cable = self.scene.cable
+        vertices = cable.vertex_positions(self.model, d) if cable is not None else np.zeros((0, 3))
+        clips = tuple(
+            ClipStatus(c.name, c.state(self.model, d, vertices)) for c in self.scene.clips
+        )
+        return CellState(
+            time_s=float(d.time), leader=arms["leader"], follower=arms["follower"],
+            cable_vertices=vertices, clips=clips,
+        )
+
+
+def _home_positions(scene: Scene) -> dict[str, tuple[float, float, float]]:
+    """Home TCPs: 0.2 m above the board, a quarter of its width in from each arm's edge."""
+    b = scene.board
+    return {
+        "leader": (b.length / 2, b.width * 0.3, 0.2),
+        "follower": (b.length / 2, b.width * 0.7, 0.2),
+    }
+
+
+def _cross(a: np.ndarray, b: np.ndarray) -> np.ndarray:
+    """Cross product of two 3-vectors (np.cross costs ~20 us per call)."""
+    return np.array([
+        a[1] * b[2] - a[2] * b[1], a[2] * b[0] - a[0] * b[2], a[0] * b[1] - a[1] * b[0]
+    ])
+
+
+def _integrate(T: np.ndarray, twist: np.ndarray, dt: float) -> np.ndarray:
+    """Move pose ``T`` by board-frame twist (v, w) over ``dt`` [s]."""
+    out = T.copy()
+    out[:3, 3] += twist[:3] * dt
+    w = twist[3:] * dt
+    angle = float(np.linalg.norm(w))
+    if angle > 0.0:
+        R = np.empty(9)
+        quat = np.empty(4)
+        mujoco.mju_axisAngle2Quat(quat, w / angle, angle)
+        mujoco.mju_quat2Mat(R, quat)
+        out[:3, :3] = R.reshape(3, 3) @ T[:3, :3]
+    return out

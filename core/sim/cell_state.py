@@ -1,0 +1,153 @@
+"""Values crossing the :class:`core.sim.cell.Cell` interface: arm commands and frozen snapshots.
+
+Everything is in the board frame and SI units. Wrenches are 6-vectors (force [N], torque
+[N m]); the estimated and true wrenches are those the environment exerts *on* the arm, taken at
+the flange origin in board axes. The commanded ``wrench`` is the one the arm applies *to* the
+environment (the paper's f^d).
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+from typing import NamedTuple
+
+import numpy as np
+
+from core.control.gripper import GripperCommand, GripperState
+from core.errors import ParameterError
+
+
+def _frozen(value: object, shape: tuple[int, ...], name: str) -> np.ndarray:
+    out = np.array(value, dtype=float)
+    if out.shape != shape:
+        raise ParameterError(f"{name} must have shape {shape}, got {out.shape}")
+    if not np.all(np.isfinite(out)):
+        raise ParameterError(f"{name} must be finite, got {out}")
+    out.setflags(write=False)
+    return out
+
+
+@dataclass(frozen=True)
+class ArmCommand:
+    """What one arm should do from now on (see :meth:`Cell.set_command`).
+
+    Attributes:
+        T_board_tcp: New target TCP pose x*; None keeps the current target.  # (4, 4)
+        twist: Desired TCP velocity x_dot^d (v [m/s], w [rad/s]); the target moves with it
+            every tick.  # (6,)
+        wrench: Feed-forward wrench f^d the TCP applies to the environment ([N], [N m]).  # (6,)
+        stiffness: Fixed Cartesian stiffness ([N/m] x3, [N m/rad] x3); None: the cell's
+            default.  # (6,)
+        adaptive: Use the adaptive stiffness K_c(t) instead of a fixed one.
+        gripper: New gripper goal; None keeps the last one.
+    """
+
+    T_board_tcp: np.ndarray | None = None
+    twist: np.ndarray = field(default_factory=lambda: np.zeros(6))
+    wrench: np.ndarray = field(default_factory=lambda: np.zeros(6))
+    stiffness: np.ndarray | None = None
+    adaptive: bool = False
+    gripper: GripperCommand | None = None
+
+    def __post_init__(self) -> None:
+        if self.T_board_tcp is not None:
+            T = _frozen(self.T_board_tcp, (4, 4), "T_board_tcp")
+            R = T[:3, :3]
+            if not np.allclose(R @ R.T, np.eye(3), atol=1e-6) or np.linalg.det(R) < 0.0:
+                raise ParameterError("T_board_tcp must hold a proper rotation matrix")
+            object.__setattr__(self, "T_board_tcp", T)
+        object.__setattr__(self, "twist", _frozen(self.twist, (6,), "twist"))
+        object.__setattr__(self, "wrench", _frozen(self.wrench, (6,), "wrench"))
+        if self.stiffness is not None:
+            k = _frozen(self.stiffness, (6,), "stiffness")
+            if np.any(k < 0.0):
+                raise ParameterError(f"stiffness must be >= 0, got {k}")
+            object.__setattr__(self, "stiffness", k)
+
+
+@dataclass(frozen=True)
+class ArmState:
+    """One arm after a control tick.
+
+    Attributes:
+        name: ``leader`` or ``follower``.
+        q: Arm joint positions, in [rad].  # (7,)
+        dq: Arm joint velocities, in [rad/s].  # (7,)
+        tau: Joint torques applied over the tick, in [N m].  # (7,)
+        T_board_flange: Flange (``panda_link8``) pose.  # (4, 4)
+        T_board_tcp: TCP (``panda_hand_tcp``) pose.  # (4, 4)
+        T_board_target: Current impedance target x*.  # (4, 4)
+        wrench_estimate: Estimated external wrench on the flange.  # (6,)
+        wrench_true: True contact (plus applied) wrench on hand and fingers, at the flange.  # (6,)
+        stiffness: Cartesian stiffness used this tick.  # (6,)
+        gripper: Finger opening, force and grasp flag.
+    """
+
+    name: str
+    q: np.ndarray
+    dq: np.ndarray
+    tau: np.ndarray
+    T_board_flange: np.ndarray
+    T_board_tcp: np.ndarray
+    T_board_target: np.ndarray
+    wrench_estimate: np.ndarray
+    wrench_true: np.ndarray
+    stiffness: np.ndarray
+    gripper: GripperState
+
+    def __post_init__(self) -> None:
+        for name in ("q", "dq", "tau", "T_board_flange", "T_board_tcp", "T_board_target",
+                     "wrench_estimate", "wrench_true", "stiffness"):
+            value = np.array(getattr(self, name), dtype=float)
+            value.setflags(write=False)
+            object.__setattr__(self, name, value)
+
+    @property
+    def tcp_position(self) -> np.ndarray:
+        """TCP position (3,), in [m]."""
+        return self.T_board_tcp[:3, 3]
+
+
+class ClipStatus(NamedTuple):
+    """A clip's name (its fixture id) and whether the cable is seated in it."""
+
+    name: str
+    state: str
+
+
+@dataclass(frozen=True)
+class CellState:
+    """A frozen snapshot of the whole cell.
+
+    Attributes:
+        time_s: Simulated time, in [s].
+        leader: The leader arm.
+        follower: The follower arm.
+        cable_vertices: Cable centre line, in [m]; (0, 3) without cable.  # (V, 3)
+        clips: Each clip's state (``empty`` / ``seated``), in layout order.
+    """
+
+    time_s: float
+    leader: ArmState
+    follower: ArmState
+    cable_vertices: np.ndarray
+    clips: tuple[ClipStatus, ...] = ()
+
+    def __post_init__(self) -> None:
+        vertices = np.array(self.cable_vertices, dtype=float).reshape(-1, 3)
+        vertices.setflags(write=False)
+        object.__setattr__(self, "cable_vertices", vertices)
+        object.__setattr__(self, "clips", tuple(self.clips))
+
+    def arm(self, name: str) -> ArmState:
+        """The arm called ``name``."""
+        if name == "leader":
+            return self.leader
+        if name == "follower":
+            return self.follower
+        raise ParameterError(f"unknown arm {name!r}; valid: ('leader', 'follower')")
+
+    @property
+    def seated(self) -> tuple[str, ...]:
+        """Names of the clips holding the cable."""
+        return tuple(c.name for c in self.clips if c.state == "seated")
