@@ -141,7 +141,10 @@ class CableHandle:
 
     def flex_id(self, model: mujoco.MjModel) -> int:
         """Index of the cable's flex in ``model``."""
-        return _require_id(model, mujoco.mjtObj.mjOBJ_FLEX, self.flex_name)
+        index = mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_FLEX, self.flex_name)
+        if index < 0:
+            raise ParameterError(f"model has no flex named {self.flex_name!r}")
+        return index
 
     def vertex_positions(self, model: mujoco.MjModel, data: mujoco.MjData) -> np.ndarray:
         """Current vertex positions in the world frame, (V, 3) [m] (after mj_forward / mj_step)."""
@@ -151,7 +154,7 @@ class CableHandle:
 
     def vertex_qpos_addresses(self, model: mujoco.MjModel) -> np.ndarray:
         """Qpos address of the first slide joint of each movable vertex body, (M,)."""
-        ids = [_require_id(model, mujoco.mjtObj.mjOBJ_BODY, n) for n in self.vertex_body_names]
+        ids = [model.body(n).id for n in self.vertex_body_names]
         return np.array([model.jnt_qposadr[model.body_jntadr[b]] for b in ids], dtype=int)
 
     def place(
@@ -185,7 +188,7 @@ class CableHandle:
         fid = self.flex_id(model)
         start = model.flex_vertadr[fid]
         bodies = model.flex_vertbodyid[start : start + model.flex_vertnum[fid]]
-        own = {_require_id(model, mujoco.mjtObj.mjOBJ_BODY, n) for n in self.vertex_body_names}
+        own = {model.body(n).id for n in self.vertex_body_names}
         return np.array([i for i, b in enumerate(bodies) if b in own], dtype=int)
 
     def _own_joint_ids(self, model: mujoco.MjModel) -> list[int]:
@@ -305,9 +308,3 @@ def _flexcomp_xml(name: str, p: CableParams, rest: np.ndarray, pinned: tuple[int
   </flexcomp>
 </worldbody></mujoco>"""
 
-
-def _require_id(model: mujoco.MjModel, kind: mujoco.mjtObj, name: str) -> int:
-    index = mujoco.mj_name2id(model, kind, name)
-    if index < 0:
-        raise ParameterError(f"model has no {kind.name[6:].lower()} named {name!r}")
-    return index

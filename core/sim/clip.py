@@ -1,0 +1,368 @@
+"""A snap-fit cable clip on a fixture platform, with spring-loaded jaws.
+
+The clip frame: origin at the entry point (the middle of the mouth between the two lips, at the
+height of a seated cable's axis), x along the opening direction u (out of the clip), z up, and
+y = z x u along the cable when it is seated. The cable enters moving along -u.
+
+Geometry (all edges the cable can touch are rounded):
+
+- two jaws, an upper and a lower lip, each a capsule along y on its own slide joint along z,
+  preloaded against a stop so that the mouth rests at ``entry_gap_m`` (narrower than the cable)
+  and opens against a spring of ``jaw_stiffness_N_m``;
+- behind the lips a seat, a slot a little taller than the cable, closed by a back wall
+  ``depth_m`` behind the entry;
+- below it a platform of height ``platform_height_m`` (the paper's z_f) standing on the board.
+
+Contacts between the cable and the clip only hold with near-hard contact parameters: default
+soft contacts let the light flex vertices walk through the lips and even the back wall. The clip
+geoms therefore carry ``priority`` 1 with solimp (0.99, 0.999) and a solref time constant of two
+fine timesteps (see :mod:`core.sim.contact`).
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+from typing import Literal
+
+import mujoco
+import numpy as np
+
+from core import validate
+from core.errors import ParameterError, SceneError
+from core.sim.contact import contact_force_on_flex
+
+ClipState = Literal["empty", "seated"]
+CLIP_STATES: tuple[str, ...] = ("empty", "seated")
+
+#: Contact parameters of the clip geoms (they win over the cable's through ``priority``).
+CLIP_SOLIMP = (0.99, 0.999, 0.001, 0.5, 2.0)
+CLIP_PRIORITY = 1
+_WALL_M = 0.002  # thickness of the seat plates and the back wall
+_RGBA_CLIP = (0.15, 0.15, 0.17, 1.0)
+_RGBA_JAW = (0.25, 0.45, 0.8, 1.0)
+_RGBA_PLATFORM = (0.6, 0.6, 0.62, 1.0)
+
+
+@dataclass(frozen=True)
+class ClipParams:
+    """Geometry and compliance of a snap-fit clip, in SI units; defaults: the paper's 2 cm clip.
+
+    Attributes:
+        depth_m: Distance from the entry (lip line) back to the back wall along -u, in [m].
+        entry_gap_m: Rest gap between the two lips in [m]; narrower than the cable.
+        jaw_stiffness_N_m: Spring stiffness of each jaw in [N/m].
+        retention_N: Rated pull-out force in [N]: the clip holds a seated cable against pulls
+            along +u below it. It must not exceed :attr:`snap_force_N`, what the jaws deliver.
+        platform_height_m: Height z_f of the platform under the clip, in [m].
+        friction: Sliding friction coefficient between cable and clip.
+        cable_diameter_m: Diameter of the cable the clip is made for, in [m].
+        width_m: Extent of the clip along the cable, in [m].
+        lip_radius_m: Radius of the rounded lips in [m].
+        seat_clearance_m: How much taller the seat slot is than the cable, in [m].
+        jaw_mass_kg: Moving mass of each jaw in [kg].
+        jaw_damping_ratio: Damping ratio of each jaw's spring-mass system.
+        contact_timeconst_s: solref time constant of cable-clip contacts in [s]; about two fine
+            timesteps (MuJoCo stiffens it to what a coarser step resolves).
+    """
+
+    depth_m: float = 0.02
+    entry_gap_m: float = 0.003
+    jaw_stiffness_N_m: float = 25_000.0
+    retention_N: float = 5.0
+    platform_height_m: float = 0.02
+    friction: float = 0.3
+    cable_diameter_m: float = 0.004
+    width_m: float = 0.012
+    lip_radius_m: float = 0.0015
+    seat_clearance_m: float = 0.0005
+    jaw_mass_kg: float = 0.002
+    jaw_damping_ratio: float = 0.5
+    contact_timeconst_s: float = 5e-4
+
+    def __post_init__(self) -> None:
+        for name in (
+            "depth_m", "entry_gap_m", "jaw_stiffness_N_m", "retention_N", "platform_height_m",
+            "cable_diameter_m", "width_m", "lip_radius_m", "seat_clearance_m", "jaw_mass_kg",
+            "contact_timeconst_s",
+        ):
+            validate.positive(name, getattr(self, name))
+        validate.non_negative("friction", self.friction)
+        validate.non_negative("jaw_damping_ratio", self.jaw_damping_ratio)
+        if self.entry_gap_m >= self.cable_diameter_m:
+            raise ParameterError(
+                f"entry_gap_m ({self.entry_gap_m:g} m) must be narrower than the cable diameter "
+                f"({self.cable_diameter_m:g} m), or the clip cannot snap"
+            )
+        shallowest = self.lip_radius_m + self.cable_diameter_m + 0.001
+        if self.depth_m < shallowest:
+            raise ParameterError(
+                f"depth_m ({self.depth_m:g} m) leaves no seat behind the lips; "
+                f"need >= {shallowest:g} m"
+            )
+        if self.retention_N > self.snap_force_N:
+            raise ParameterError(
+                f"retention_N ({self.retention_N:g} N) exceeds the {self.snap_force_N:.3g} N "
+                f"the jaws resist with jaw_stiffness_N_m={self.jaw_stiffness_N_m:g}; raise the "
+                f"stiffness or lower the retention"
+            )
+
+    @property
+    def cable_radius_m(self) -> float:
+        """Radius of the cable the clip is made for, in [m]."""
+        return self.cable_diameter_m / 2.0
+
+    @property
+    def jaw_travel_m(self) -> float:
+        """How far each jaw opens for the cable to pass, (diameter - gap) / 2, in [m]."""
+        return (self.cable_diameter_m - self.entry_gap_m) / 2.0
+
+    @property
+    def snap_force_N(self) -> float:
+        """Quasi-static peak force along u to push the cable past both lips (or pull it out).
+
+        A cylinder of the cable's radius slides over two rounded lips on springs; with the
+        contact normal at angle phi to the push, each jaw resists k d (mu + tan phi) /
+        (1 - mu tan phi) at opening d. The peak over the passage is returned, in [N].
+        """
+        return float(self._passage_force_N(np.linspace(0.0, self.jaw_travel_m, 400)).max())
+
+    @property
+    def seat_height_m(self) -> float:
+        """Inner height of the seat slot in [m]."""
+        return self.cable_diameter_m + self.seat_clearance_m
+
+    @property
+    def lip_clear_m(self) -> float:
+        """Distance behind the lip line at which a centred cable clears the resting lips, [m]."""
+        reach = self.cable_radius_m + self.lip_radius_m
+        return math.sqrt(reach**2 - (self.entry_gap_m / 2 + self.lip_radius_m) ** 2)
+
+    def _passage_force_N(self, opening_m: np.ndarray) -> np.ndarray:
+        reach = self.cable_radius_m + self.lip_radius_m
+        lever = self.entry_gap_m / 2 + self.lip_radius_m + opening_m  # lip centre height
+        along = np.sqrt(np.maximum(reach**2 - lever**2, 0.0))  # cable centre before the lips
+        mu = self.friction
+        denominator = lever - mu * along
+        with np.errstate(divide="ignore", invalid="ignore"):
+            per_jaw = self.jaw_stiffness_N_m * opening_m * (mu * lever + along) / denominator
+        return np.where(denominator > 0.0, 2.0 * per_jaw, np.inf)
+
+
+@dataclass(frozen=True, eq=False)
+class ClipHandle:
+    """A clip added to a spec: its names and its geometry in the world (= board) frame.
+
+    Attributes:
+        name: Clip name; its bodies and geoms are named ``<name>/...``.
+        params: The clip's parameters.
+        T_world_clip: Pose of the clip frame (see the module docstring), (4, 4).
+        geom_names: Every clip geom the cable can touch (seat, wall, lips).
+        jaw_joint_names: The upper and lower jaws' slide joints.
+    """
+
+    name: str
+    params: ClipParams
+    T_world_clip: np.ndarray
+    geom_names: tuple[str, ...]
+    jaw_joint_names: tuple[str, str]
+
+    @property
+    def entry_world(self) -> np.ndarray:
+        """The middle of the mouth between the lips, at seated-cable axis height, (3,) [m]."""
+        return self.T_world_clip[:3, 3].copy()
+
+    @property
+    def opening_world(self) -> np.ndarray:
+        """Unit opening direction u (out of the clip), (3,)."""
+        return self.T_world_clip[:3, 0].copy()
+
+    @property
+    def axis_world(self) -> np.ndarray:
+        """Unit direction of a seated cable, (3,)."""
+        return self.T_world_clip[:3, 1].copy()
+
+    @property
+    def seat_world(self) -> np.ndarray:
+        """Where a snugly seated cable's axis lies: just behind the lips, (3,) [m]."""
+        behind = self.params.lip_radius_m + self.params.cable_radius_m
+        return self.entry_world - behind * self.opening_world
+
+    @property
+    def back_wall_world(self) -> np.ndarray:
+        """The middle of the back wall's inner face, (3,) [m]."""
+        return self.entry_world - self.params.depth_m * self.opening_world
+
+    def bounds_clip(self) -> tuple[np.ndarray, np.ndarray]:
+        """Axis-aligned bounds (lower, upper) of the clip without its platform, clip frame [m]."""
+        p = self.params
+        half_z = p.seat_height_m / 2 + p.jaw_travel_m + 2 * p.lip_radius_m
+        lower = np.array([-p.depth_m - _WALL_M, -p.width_m / 2, -half_z])
+        upper = np.array([p.lip_radius_m, p.width_m / 2, half_z])
+        return lower, upper
+
+    def to_clip(self, points_world: np.ndarray) -> np.ndarray:
+        """World points (N, 3) [m] expressed in the clip frame, (N, 3) [m]."""
+        R, p = self.T_world_clip[:3, :3], self.T_world_clip[:3, 3]
+        return (np.asarray(points_world, dtype=float) - p) @ R
+
+    def state(
+        self, model: mujoco.MjModel, data: mujoco.MjData, cable_vertices: np.ndarray
+    ) -> ClipState:
+        """``"seated"`` if the cable's centre line crosses the clip's middle plane inside the seat.
+
+        The seat is the slot behind the lips' ridge (the lip line, where the jaws open widest, so
+        that the lips push a cable behind it inwards) and in front of the back wall. ``model`` and
+        ``data`` keep the (model, data) convention of every sensor; the state depends only on the
+        vertices.
+
+        Args:
+            model: The compiled model (unused).
+            data: The simulation state (unused).
+            cable_vertices: Cable centre line in the world frame, (V, 3) [m].
+        """
+        del model, data
+        p = self.params
+        local = self.to_clip(cable_vertices)
+        y = local[:, 1]
+        crossing = np.flatnonzero((y[:-1] <= 0.0) != (y[1:] <= 0.0))
+        for i in crossing:
+            w = y[i] / (y[i] - y[i + 1])
+            x, _, z = local[i] + w * (local[i + 1] - local[i])
+            behind_lips = -p.depth_m < x < 0.0
+            in_slot = abs(z) < p.seat_height_m / 2 + p.cable_radius_m / 2
+            if behind_lips and in_slot:
+                return "seated"
+        return "empty"
+
+    def geom_ids(self, model: mujoco.MjModel) -> np.ndarray:
+        """Ids of :attr:`geom_names` in ``model``."""
+        return np.array([model.geom(n).id for n in self.geom_names])
+
+    def contact_force_world(
+        self, model: mujoco.MjModel, data: mujoco.MjData, flex_id: int
+    ) -> np.ndarray:
+        """Total contact force the clip exerts on flex ``flex_id`` (the cable), world frame, [N]."""
+        return contact_force_on_flex(model, data, flex_id, self.geom_ids(model))
+
+    def jaw_openings_m(self, model: mujoco.MjModel, data: mujoco.MjData) -> np.ndarray:
+        """How far the upper and lower jaws are open, (2,) [m]."""
+        return np.array([data.joint(n).qpos[0] for n in self.jaw_joint_names])
+
+
+def add_clip(
+    parent: mujoco.MjSpec | mujoco.MjsBody,
+    name: str,
+    position_board: np.ndarray,
+    opening_u: np.ndarray,
+    params: ClipParams,
+    *,
+    board_height: float = 0.0,
+) -> ClipHandle:
+    """Add a fixture (platform and snap-fit clip) standing on the board.
+
+    Args:
+        parent: The spec (its world body) or a static body whose frame is the board frame at
+            the world origin; the handle's geometry is in that frame.
+        name: Unique clip name, the prefix of its bodies, joints and geoms.
+        position_board: Fixture position (x, y) on the board in [m].
+        opening_u: Opening direction u in the board plane, (2,); normalised here.
+        params: Clip parameters.
+        board_height: z of the board's top surface in [m].
+
+    Returns:
+        The clip's handle.
+    """
+    body_parent = parent.worldbody if isinstance(parent, mujoco.MjSpec) else parent
+    _check_board_frame(body_parent)
+    xy = np.asarray(position_board, dtype=float).reshape(-1)
+    u2 = np.asarray(opening_u, dtype=float).reshape(-1)
+    if xy.shape != (2,) or not np.isfinite(xy).all():
+        raise ParameterError(f"clip {name}: position_board must be a finite (x, y), got {xy}")
+    if u2.shape != (2,) or not np.isfinite(u2).all() or np.linalg.norm(u2) < 1e-9:
+        raise ParameterError(f"clip {name}: opening_u must be a non-zero (ux, uy), got {u2}")
+    u = np.array([*u2 / np.linalg.norm(u2), 0.0])
+    z = np.array([0.0, 0.0, 1.0])
+    R = np.stack([u, np.cross(z, u), z], axis=1)
+    p = params
+    base_m = p.lip_radius_m * 2 + p.jaw_travel_m + p.entry_gap_m / 2  # lower lip's travel room
+    entry = np.array([xy[0], xy[1], board_height + p.platform_height_m + base_m])
+    T = np.eye(4)
+    T[:3, :3], T[:3, 3] = R, entry
+
+    quat = np.empty(4)
+    mujoco.mju_mat2Quat(quat, R.reshape(-1))
+    body = body_parent.add_body(name=f"{name}/clip", pos=entry.tolist(), quat=quat.tolist())
+    contact = {
+        "friction": [p.friction, 0.005, 0.0001],
+        "solref": [p.contact_timeconst_s, 1.0],
+        "solimp": list(CLIP_SOLIMP),
+        "priority": CLIP_PRIORITY,
+        "condim": 3,
+    }
+    box = mujoco.mjtGeom.mjGEOM_BOX
+    half_w = p.width_m / 2
+    half_seat = p.seat_height_m / 2
+    seat_len = p.depth_m - p.lip_radius_m
+    seat_x = -(p.lip_radius_m + p.depth_m) / 2
+    geoms = []
+    for side, sign in (("ceiling", 1.0), ("floor", -1.0)):
+        geoms.append(body.add_geom(
+            name=f"{name}/{side}", type=box, rgba=list(_RGBA_CLIP),
+            size=[seat_len / 2, half_w, _WALL_M / 2],
+            pos=[seat_x, 0.0, sign * (half_seat + _WALL_M / 2)], **contact,
+        ))
+    geoms.append(body.add_geom(
+        name=f"{name}/back_wall", type=box, rgba=list(_RGBA_CLIP),
+        size=[_WALL_M / 2, half_w, half_seat + _WALL_M],
+        pos=[-p.depth_m - _WALL_M / 2, 0.0, 0.0], **contact,
+    ))
+    platform_top = -base_m
+    body.add_geom(
+        name=f"{name}/platform", type=box, rgba=list(_RGBA_PLATFORM),
+        size=[p.depth_m / 2 + _WALL_M, half_w + _WALL_M, p.platform_height_m / 2],
+        pos=[-p.depth_m / 2, 0.0, platform_top - p.platform_height_m / 2],
+    )
+
+    damping = 2.0 * p.jaw_damping_ratio * math.sqrt(p.jaw_stiffness_N_m * p.jaw_mass_kg)
+    joints = []
+    for side, sign in (("upper", 1.0), ("lower", -1.0)):
+        jaw = body.add_body(
+            name=f"{name}/{side}_jaw",
+            pos=[0.0, 0.0, sign * (p.entry_gap_m / 2 + p.lip_radius_m)],
+        )
+        joint = jaw.add_joint(
+            name=f"{name}/{side}_jaw", type=mujoco.mjtJoint.mjJNT_SLIDE, axis=[0.0, 0.0, sign],
+            range=[0.0, 2.0 * p.jaw_travel_m + p.seat_clearance_m], limited=True,
+            stiffness=[p.jaw_stiffness_N_m, 0.0, 0.0], damping=[damping, 0.0, 0.0],
+            solref_limit=[p.contact_timeconst_s, 1.0], armature=0.0,
+        )
+        joints.append(joint.name)
+        jaw.mass = p.jaw_mass_kg
+        jaw.inertia = [1e-8, 1e-8, 1e-8]
+        jaw.explicitinertial = True
+        # A capsule along the clip's y axis: the rounded lip.
+        geoms.append(jaw.add_geom(
+            name=f"{name}/{side}_lip", type=mujoco.mjtGeom.mjGEOM_CAPSULE, rgba=list(_RGBA_JAW),
+            size=[p.lip_radius_m, half_w, 0.0], quat=[math.sqrt(0.5), math.sqrt(0.5), 0.0, 0.0],
+            **contact,
+        ))
+    return ClipHandle(
+        name=name,
+        params=params,
+        T_world_clip=T,
+        geom_names=tuple(g.name for g in geoms),
+        jaw_joint_names=(joints[0], joints[1]),
+    )
+
+
+def _check_board_frame(body: mujoco.MjsBody) -> None:
+    if body.name == "world":
+        return
+    at_origin = np.allclose(body.pos, 0.0) and np.allclose(body.quat, [1.0, 0.0, 0.0, 0.0])
+    if not at_origin or body.first_joint() is not None:
+        raise SceneError(
+            f"clips must be added to the world body or a fixed body at the origin, not "
+            f"{body.name!r}"
+        )
+

@@ -1,0 +1,143 @@
+"""Contact with the clips: the fine-step policy near clips and the true contact force.
+
+Why a policy: a snap-fit clip holds a light flex cable only with near-hard contacts (solimp
+0.99/0.999, solref time constant about two timesteps) integrated at a 0.25 ms step; at 1 ms the
+cable walks through the lips. The fine step costs four times the coarse one for the whole model,
+so :class:`ContactPhase` uses it only while the cable is within a margin of some clip, and
+switches the step and the clips' contact time constant (two steps) together. The trade-off: a
+margin too small lets a fast cable reach a lip during a coarse step (at 0.1 m/s it moves 0.1 mm
+per 1 ms step, far below the 10 mm default), a margin too large spends fine steps where nothing
+touches; the exit margin is larger than the entry margin so the phase does not flicker.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Sequence
+from typing import TYPE_CHECKING
+
+import mujoco
+import numpy as np
+
+from core import validate
+from core.errors import ParameterError
+
+if TYPE_CHECKING:  # clip.py imports this module for contact_force_on_flex
+    from core.sim.cable import CableHandle
+    from core.sim.clip import ClipHandle
+
+#: Points sampled along each cable element when measuring its distance to a clip.
+_SAMPLES_PER_ELEMENT = 6
+
+
+class ContactPhase:
+    """Switches the model between a coarse and a fine timestep as the cable nears the clips.
+
+    Args:
+        cable: The cable's handle.
+        clips: The clips' handles.
+        fine_step_s: Step while the cable is near a clip, in [s].
+        coarse_step_s: Step otherwise, in [s]; a whole multiple of ``fine_step_s`` so that a
+            control tick of the coarse step is a whole number of fine steps.
+        enter_m: Distance from the cable's surface to a clip's bounding box below which the fine
+            phase starts, in [m].
+        exit_m: Distance above which it ends again, in [m] (>= ``enter_m``).
+    """
+
+    def __init__(
+        self,
+        cable: CableHandle,
+        clips: Sequence[ClipHandle],
+        *,
+        fine_step_s: float = 2.5e-4,
+        coarse_step_s: float = 1e-3,
+        enter_m: float = 0.01,
+        exit_m: float = 0.02,
+    ) -> None:
+        self.cable = cable
+        self.clips = tuple(clips)
+        self.fine_step_s = validate.positive("fine_step_s", fine_step_s)
+        self.coarse_step_s = validate.positive("coarse_step_s", coarse_step_s)
+        ratio = coarse_step_s / fine_step_s
+        if ratio < 1.0 or abs(ratio - round(ratio)) > 1e-9:
+            raise ParameterError(
+                f"coarse_step_s ({coarse_step_s:g} s) must be a whole multiple of fine_step_s "
+                f"({fine_step_s:g} s)"
+            )
+        self.enter_m = validate.non_negative("enter_m", enter_m)
+        self.exit_m = validate.non_negative("exit_m", exit_m)
+        if exit_m < enter_m:
+            raise ParameterError(f"exit_m ({exit_m:g} m) must be >= enter_m ({enter_m:g} m)")
+        self.fine = False
+        self._geom_ids: np.ndarray | None = None
+
+    @property
+    def steps_per_coarse(self) -> int:
+        """Fine steps in one coarse step."""
+        return round(self.coarse_step_s / self.fine_step_s)
+
+    def clearance_m(self, model: mujoco.MjModel, data: mujoco.MjData) -> float:
+        """Smallest distance from the cable's surface to any clip's bounding box, in [m]."""
+        vertices = self.cable.vertex_positions(model, data)
+        t = np.linspace(0.0, 1.0, _SAMPLES_PER_ELEMENT, endpoint=False)
+        samples = (vertices[:-1, None, :] + t[None, :, None] * np.diff(vertices, axis=0)[:, None])
+        samples = np.concatenate([samples.reshape(-1, 3), vertices[-1:]])
+        best = np.inf
+        for clip in self.clips:
+            lo, hi = clip.bounds_clip()
+            local = clip.to_clip(samples)
+            outside = np.maximum(np.maximum(lo - local, local - hi), 0.0)
+            best = min(best, float(np.linalg.norm(outside, axis=1).min()))
+        return best - self.cable.params.radius_m
+
+    def update(self, model: mujoco.MjModel, data: mujoco.MjData) -> bool:
+        """Choose the phase for the current state; returns True while the fine phase is on.
+
+        On a change, sets ``model.opt.timestep`` and the clip geoms' solref time constant to
+        two steps of the new phase.
+        """
+        if not self.clips:
+            fine = False
+        else:
+            clearance = self.clearance_m(model, data)
+            fine = clearance < (self.exit_m if self.fine else self.enter_m)
+        if fine != self.fine or model.opt.timestep != self.timestep_s(fine):
+            self.fine = fine
+            self._apply(model)
+        return self.fine
+
+    def timestep_s(self, fine: bool) -> float:
+        """The step of the fine (True) or coarse (False) phase, in [s]."""
+        return self.fine_step_s if fine else self.coarse_step_s
+
+    def _apply(self, model: mujoco.MjModel) -> None:
+        if self._geom_ids is None:
+            self._geom_ids = np.concatenate([c.geom_ids(model) for c in self.clips])
+        dt = self.timestep_s(self.fine)
+        model.opt.timestep = dt
+        model.geom_solref[self._geom_ids, 0] = 2.0 * dt
+
+
+def contact_force_on_flex(
+    model: mujoco.MjModel, data: mujoco.MjData, flex_id: int, geom_ids: np.ndarray
+) -> np.ndarray:
+    """Sum of the contact forces that the geoms ``geom_ids`` exert on flex ``flex_id``, world [N].
+
+    MuJoCo's force/torque site sensor does not see flex contacts; this reads the contacts.
+    """
+    total = np.zeros(3)
+    wrench = np.zeros(6)
+    geoms = {int(g) for g in geom_ids}
+    for i in range(data.ncon):
+        contact = data.contact[i]
+        if contact.flex[0] == flex_id and contact.geom[1] in geoms:
+            cable_is_first = True
+        elif contact.flex[1] == flex_id and contact.geom[0] in geoms:
+            cable_is_first = False
+        else:
+            continue
+        mujoco.mj_contactForce(model, data, i, wrench)
+        # contact.frame rows are the contact axes in the world frame (normal first, pointing
+        # from object 1 to object 2); the force pushes object 2 along it, object 1 against it.
+        force = contact.frame.reshape(3, 3).T @ wrench[:3]
+        total += -force if cable_is_first else force
+    return total
