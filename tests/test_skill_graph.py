@@ -97,21 +97,17 @@ def test_move_follower_moves_the_same():
     np.testing.assert_allclose(cmds.follower.force_world_N, -4.0 * X)
 
 
-@pytest.mark.parametrize("node", [Hold("init"), Success(), Error()])
-def test_hold_nodes_hold_without_force(node):
-    graph = SkillGraph(
-        "h",
-        (Hold("init"), Success(), Error()),
-        (Edge("init", "success", ElapsedAbove(100.0)),),
-        "init",
-    )
-    cmds = (
-        node.commands(None, TASK) if node.terminal else context_runner(graph).step(measurement(0))
-    )
-    for cmd in (cmds.leader, cmds.follower):
-        assert cmd.hold
-        np.testing.assert_array_equal(cmd.velocity_world, 0.0)
-        np.testing.assert_array_equal(cmd.force_world_N, 0.0)
+@pytest.mark.parametrize("end", [Success(), Error()])
+def test_hold_nodes_hold_without_force(end):
+    graph = SkillGraph("h", (Hold("init"), end), (Edge("init", end.name, TensityIs()),), "init")
+    runner = context_runner(graph)
+    commands = [runner.step(measurement(0)), runner.step(measurement(1, tension=3.0))]
+    assert runner.node == end.name and runner.succeeded == end.succeeded
+    for cmds in commands:  # Init, then the terminal node
+        for cmd in (cmds.leader, cmds.follower):
+            assert cmd.hold
+            np.testing.assert_array_equal(cmd.velocity_world, 0.0)
+            np.testing.assert_array_equal(cmd.force_world_N, 0.0)
 
 
 def test_mirror_maps():

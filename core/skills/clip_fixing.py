@@ -114,8 +114,10 @@ def clip_fixing_graph(params: ClipFixingParams | None = None) -> SkillGraph:
     """The paper's graph: Init -> stretch -> establish contact -> push in -> Success, + Error.
 
     Stretch leaves when T = 1; contact establishment leaves when C = 1 and remembers the contact
-    point ``x_c``; push in leaves when the leader is past ``x_c`` along -u and f_u < F_c (eq.
-    lose_contact, C = 0) while the cable is still taut (C is only trusted while T = 1). Any
+    point ``x_c``; push in leaves when the leader is past ``x_c`` along -u and contact is lost
+    (eq. lose_contact) while the cable is still taut, since C is only trusted while T = 1. Lost
+    contact is C = 0, i.e. f_u <= F_c, the complement of the contact test f_u > F_c (the paper
+    writes f_u < F_c; they differ only at equality), or f_u < F_c - hysteresis with a band. Any
     non-terminal node goes to Error on |f_ext| > F_max or t > t_max.
     """
     p = params or ClipFixingParams()

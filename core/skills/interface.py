@@ -20,8 +20,11 @@ class Measurement:
             tool offset), in [m].  # (3,)
         f_leader_ext_N: Estimated external force the environment exerts on the leader, in
             [N].  # (3,)
-        x_follower_world: The follower's grasp point, in [m], if known.  # (3,)
-        f_follower_ext_N: Estimated external force on the follower, in [N], if known.  # (3,)
+        x_follower_world: The follower's grasp point, in [m], if known; not read by the
+            clip-fixing skill.  # (3,)
+        f_follower_ext_N: Estimated external force on the follower, in [N], if known; not read
+            by the clip-fixing skill, which like the paper trusts the leader only (the follower
+            also feels the previous fixture).  # (3,)
         shape_world: The cable's vertices S_t, in [m], if observed.  # (N, 3)
     """
 

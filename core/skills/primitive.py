@@ -62,14 +62,15 @@ class ManipulationPrimitive(ABC):
 
     def commands(self, ctx: TickContext, task: ClipTask) -> ArmCommands:
         """Both arms' world-frame commands at this tick."""
-        if self.holds:
-            return ArmCommands(ArmCommand.holding(), ArmCommand.holding())
         setpoint = self.leader_setpoint(ctx)
         rotation = task.R_world_skill
-        leader = ArmCommand(rotation @ setpoint.velocity_skill, rotation @ setpoint.force_skill_N)
+        leader = ArmCommand(
+            rotation @ setpoint.velocity_skill, rotation @ setpoint.force_skill_N, self.holds
+        )
         follower = ArmCommand(
             rotation @ self.mirror.apply(setpoint.velocity_skill),
             rotation @ self.mirror.apply(setpoint.force_skill_N),
+            self.holds,
         )
         return ArmCommands(leader, follower)
 

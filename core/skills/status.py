@@ -3,7 +3,9 @@
 Sign convention: ``f_ext`` is the force the environment exerts on the robot. The leader pulls
 the cable along +x' (away from the follower), so a taut cable pulls the leader back along -x' and
 the tension read by the leader is ``-f_ext . x'``. When the cable is pushed into the clip along -u
-the clip pushes back along +u, so ``f_u = f_ext . u`` is positive during contact.
+the clip pushes back along +u, so ``f_u = f_ext . u`` is positive during contact. Contact is
+the signed test f_u > F_c (the paper's "magnitude of the projection in the moving direction"): a
+force pulling the cable into the clip is not a contact with its entry.
 """
 
 from __future__ import annotations
