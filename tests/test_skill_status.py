@@ -48,6 +48,21 @@ def test_task_projects_a_slightly_skew_tangent_and_rejects_a_parallel_one():
         ClipTask([0, 0], [0, 1, 0], [1, 0, 0])
 
 
+def test_task_on_board_maps_board_values_to_world():
+    T = np.eye(4)
+    T[:3, :3] = [[0, -1, 0], [1, 0, 0], [0, 0, 1]]  # board rotated 90 deg about z
+    T[:3, 3] = [1.0, 2.0, 0.5]
+    task = ClipTask.on_board(T, [0.1, 0.2, 0.03], opening_board=[0, 1], tangent_board=[1, 0])
+    np.testing.assert_allclose(task.entry_world, [0.8, 2.1, 0.53])
+    np.testing.assert_allclose(task.opening_world, [-1, 0, 0], atol=1e-12)
+    np.testing.assert_allclose(task.tangent_world, [0, 1, 0], atol=1e-12)
+    np.testing.assert_allclose(task.normal_world, [0, 0, 1], atol=1e-12)
+    with pytest.raises(ParameterError, match="rigid transform"):
+        ClipTask.on_board(2 * T, [0, 0, 0], [0, 1], [1, 0])
+    with pytest.raises(ParameterError, match="board plane"):
+        ClipTask.on_board(T, [0, 0, 0], [0, 1, 0], [1, 0])
+
+
 def test_depth_is_positive_past_the_entry_along_minus_u():
     assert TASK.depth(TASK.entry_world - 0.02 * TASK.opening_world) == pytest.approx(0.02)
     assert TASK.depth(TASK.entry_world + 0.01 * TASK.opening_world) == pytest.approx(-0.01)

@@ -51,6 +51,35 @@ class ClipTask:
         object.__setattr__(self, "opening_world", u)
         object.__setattr__(self, "tangent_world", tangent)
 
+    @classmethod
+    def on_board(
+        cls,
+        T_world_board: np.ndarray,
+        entry_board: np.ndarray,
+        opening_board: np.ndarray,
+        tangent_board: np.ndarray,
+    ) -> ClipTask:
+        """A task from board-frame values (the layout's fixture position and opening).
+
+        Args:
+            T_world_board: Pose of the board frame in world (z normal to the board).  # (4, 4)
+            entry_board: Clip entry (x, y, height above the board) in the board frame, in [m].
+                # (3,)
+            opening_board: Opening direction u in the board plane.  # (2,)
+            tangent_board: Cable tangent x' in the board plane, follower to leader.  # (2,)
+        """
+        T = np.asarray(T_world_board, dtype=float)
+        if T.shape != (4, 4) or not np.allclose(T[:3, :3].T @ T[:3, :3], np.eye(3), atol=1e-6):
+            raise ParameterError("T_world_board must be a (4, 4) rigid transform")
+        entry = vec3("entry_board", entry_board)
+        planar = {}
+        for name, value in (("opening_board", opening_board), ("tangent_board", tangent_board)):
+            xy = np.asarray(value, dtype=float).reshape(-1)
+            if xy.shape != (2,):
+                raise ParameterError(f"{name} must be a 2-vector in the board plane, got {xy}")
+            planar[name] = T[:3, :3] @ np.array([xy[0], xy[1], 0.0])
+        return cls(T[:3, :3] @ entry + T[:3, 3], planar["opening_board"], planar["tangent_board"])
+
     @cached_property
     def normal_world(self) -> np.ndarray:
         """Third skill axis x' x u (normal to the board plane), in world.  # (3,)."""
