@@ -41,16 +41,18 @@ def _text(data: bytes, source: str) -> str:
 def load_csv(data: bytes, source: str, scale: float) -> np.ndarray:
     """Parse ``x,y`` rows in [m], skipping blank lines and an optional header (``scale`` unused)."""
     del scale  # CSV coordinates are already metres
-    text = _text(data, source)
-    if text.count("\n") > MAX_POINTS + 1:
-        raise ShapeError(f"{source}: has more than {MAX_POINTS} rows; at most {MAX_POINTS} points")
-    lines = text.splitlines()
+    lines = _text(data, source).splitlines()
     body_start = 0
     first = next((k for k, line in enumerate(lines) if line.strip()), None)
     if first is None:
         raise ShapeError(f"{source}: the file has no points")
     if not _is_numeric_row(lines[first]):
         body_start = first + 1  # a header line
+    rows = len(lines) - body_start
+    if rows > MAX_POINTS:  # count exactly only when it matters; parsing would take seconds
+        rows = sum(1 for line in lines[body_start:] if line.strip())
+        if rows > MAX_POINTS:
+            raise ShapeError(f"{source}: has {rows} points; at most {MAX_POINTS} are allowed")
     if not any(line.strip() for line in lines[body_start:]):
         raise ShapeError(f"{source}: the file has a header but no points")
     try:

@@ -200,10 +200,12 @@ class _PathReader:
                 raise self.error("unexpected character")
             token = match.group(1)
             if token.isalpha():
+                if not self.subpaths and token not in "Mm":
+                    raise self.error("path data must start with a moveto (M)")
                 cmd = token
                 self.pos = match.end()
             elif not cmd:
-                raise self.error("path data must start with a command (M)")
+                raise self.error("a number where a command was expected")
             elif cmd in "Zz":
                 raise self.error("numbers after Z")
             self._command(cmd)
