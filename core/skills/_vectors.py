@@ -24,15 +24,26 @@ def finite(name: str, value: object) -> float:
 
 def vec3(name: str, value: object) -> np.ndarray:
     """Return ``value`` as a read-only finite float array of shape (3,)."""
-    try:
-        out = np.array(value, dtype=float).reshape(-1)
-    except (TypeError, ValueError):
-        raise ParameterError(f"{name} must be a 3-vector of numbers, got {value!r}") from None
-    if out.shape != (3,):
-        raise ParameterError(f"{name} must be a 3-vector, got {out.size} values")
+    if (
+        isinstance(value, np.ndarray)
+        and value.shape == (3,)
+        and value.dtype == np.float64
+        and not value.flags.writeable
+        and value.base is None
+    ):
+        out = value  # a read-only array owning its data cannot change: no copy per tick
+    else:
+        try:
+            out = np.array(value, dtype=float)
+        except (TypeError, ValueError):
+            raise ParameterError(f"{name} must be a 3-vector of numbers, got {value!r}") from None
+        if out.ndim != 1:
+            out = out.reshape(-1).copy()  # a copy owns its data, unlike a reshaped view
+        if out.shape != (3,):
+            raise ParameterError(f"{name} must be a 3-vector, got {out.size} values")
+        out.setflags(write=False)
     if not np.isfinite(out).all():
         raise ParameterError(f"{name} must be finite, got {out.tolist()}")
-    out.setflags(write=False)
     return out
 
 

@@ -4,6 +4,7 @@ from __future__ import annotations
 
 from collections.abc import Iterable
 from dataclasses import dataclass
+from functools import cached_property
 
 from core import validate
 from core.errors import SkillError
@@ -102,7 +103,11 @@ class SkillGraph:
 
     def outgoing(self, name: str) -> tuple[Edge, ...]:
         """The edges leaving ``name``, in priority order."""
-        return tuple(e for e in self.edges if e.source == name)
+        return self._outgoing.get(name, ())
+
+    @cached_property
+    def _outgoing(self) -> dict[str, tuple[Edge, ...]]:
+        return {n.name: tuple(e for e in self.edges if e.source == n.name) for n in self.nodes}
 
     def describe(self) -> tuple[str, ...]:
         """One line per edge, in order, for logs and the workbench."""
