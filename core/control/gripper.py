@@ -34,7 +34,7 @@ class GripperCommand:
     """
 
     width_m: float
-    speed_m_s: float = 0.05
+    speed_m_s: float = 0.1
     force_N: float | None = None
 
     def __post_init__(self) -> None:
@@ -44,13 +44,13 @@ class GripperCommand:
             validate.in_range("gripper force_N", self.force_N, 0.0, MAX_FORCE_N)
 
     @classmethod
-    def open(cls, speed_m_s: float = 0.05) -> GripperCommand:
+    def open(cls, speed_m_s: float = 0.1) -> GripperCommand:
         """Open fully."""
         return cls(MAX_WIDTH_M, speed_m_s)
 
     @classmethod
     def grasp(
-        cls, force_N: float = 20.0, width_m: float = 0.0, speed_m_s: float = 0.05
+        cls, force_N: float = 20.0, width_m: float = 0.0, speed_m_s: float = 0.1
     ) -> GripperCommand:
         """Close toward ``width_m`` and hold whatever is between the fingers with ``force_N``."""
         return cls(width_m, speed_m_s, force_N)

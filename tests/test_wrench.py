@@ -1,0 +1,67 @@
+"""External wrench estimation at the flange: momentum observer vs known and true wrenches."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from core.control.wrench_estimator import EstimatorParams
+from core.errors import ParameterError
+from core.sim.cell import Cell, CellConfig
+from core.sim.cell_state import ArmCommand
+from core.sim.scene import build_scene
+
+KNOWN = np.array([3.0, -2.0, 5.0, 0.2, -0.1, 0.05])
+
+
+@pytest.fixture(scope="module")
+def bare_scene():
+    return build_scene()
+
+
+def test_estimator_params_validate():
+    with pytest.raises(ParameterError, match="observer_gain"):
+        EstimatorParams(observer_gain=0.0)
+
+
+@pytest.mark.slow
+def test_known_hand_force_is_recovered_within_0p2_N(bare_scene):
+    cell = Cell(bare_scene)
+    cell.run(0.1)
+    cell.apply_wrench("leader", KNOWN)
+    state = cell.run(0.5)
+    est = state.leader.wrench_estimate
+    assert np.abs(est[:3] - KNOWN[:3]).max() < 0.2
+    assert np.abs(est[3:] - KNOWN[3:]).max() < 0.02
+    # The lever of the applied force was fixed at application; the hand has since turned a bit.
+    np.testing.assert_allclose(state.leader.wrench_true, KNOWN, atol=2e-3)
+    assert np.abs(state.follower.wrench_estimate[:3]).max() < 0.05  # the other arm feels nothing
+
+
+@pytest.mark.slow
+def test_noisy_torques_low_pass_filtered_stay_within_0p2_N(bare_scene):
+    sensing = EstimatorParams(observer_gain=100.0, torque_noise_Nm=0.2, cutoff_hz=5.0, seed=1)
+    cell = Cell(bare_scene, CellConfig(estimator=sensing))
+    cell.apply_wrench("follower", KNOWN)
+    cell.run(0.6)
+    samples = np.array([cell.step().follower.wrench_estimate[:3] for _ in range(300)])
+    assert np.abs(samples.mean(axis=0) - KNOWN[:3]).max() < 0.2
+    assert samples.std(axis=0).max() > 1e-4  # the noise is really there
+
+
+@pytest.mark.slow
+def test_estimate_tracks_true_contact_wrench_when_pressing_the_board(bare_scene):
+    cell = Cell(bare_scene)
+    T = cell.state().leader.T_board_tcp.copy()
+    T[2, 3] = 0.0  # fingertips reach ~9 mm below the TCP: they press into the board
+    cell.set_command("leader", ArmCommand(T_board_tcp=T, stiffness=[800.0] * 3 + [60.0] * 3))
+    cell.run(1.5)
+    est, true = [], []
+    for _ in range(300):
+        s = cell.step().leader
+        est.append(s.wrench_estimate[:3])
+        true.append(s.wrench_true[:3])
+    est, true = np.array(est), np.array(true)
+    assert true[:, 2].mean() > 3.0  # the board pushes up on the fingers
+    rms = np.sqrt(np.mean(np.sum((est - true) ** 2, axis=1)))
+    assert rms < 0.5
