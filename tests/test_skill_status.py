@@ -10,6 +10,7 @@ from core.skills import (
     ClipTask,
     DloStatus,
     DloStatusEstimator,
+    Measurement,
     StatusThresholds,
     opening_force_N,
     tension_N,
@@ -156,3 +157,18 @@ def test_status_rejects_contact_without_tension():
 def test_thresholds_validation(kwargs, message):
     with pytest.raises(ParameterError, match=message):
         StatusThresholds(**kwargs)
+
+
+def test_measurement_copies_views_of_mutable_buffers():
+    buffer = np.array([0.1, 0.2, 0.3, 1.0, 2.0, 3.0])
+    view = buffer[3:]
+    view.setflags(write=False)  # a read-only view, as a simulator state might hand out
+    m = Measurement(0.0, buffer[:3], view)
+    buffer[:] = 0.0
+    np.testing.assert_array_equal(m.x_leader_world, [0.1, 0.2, 0.3])
+    np.testing.assert_array_equal(m.f_leader_ext_N, [1.0, 2.0, 3.0])
+    assert not m.f_leader_ext_N.flags.writeable
+    with pytest.raises(ParameterError, match="finite"):
+        Measurement(0.0, [0, 0, 0], [0, np.inf, 0])
+    with pytest.raises(ParameterError, match="t_s must be a number"):
+        Measurement("now", [0, 0, 0], [0, 0, 0])
