@@ -51,6 +51,8 @@ class TrackerParams:
         smoothing_m: RMS distance the spline may keep from the traced points (pixel noise).
         max_gap_m: Longest occlusion gap bridged between two visible pieces.
         max_turn_deg: Largest angle between a piece's end direction and the gap it bridges.
+            Loose, since every visible piece belongs to the one cable: a gripper over a bend
+            hides a turn, so the ends on either side of the gap point well away from it.
         min_area_px: Smallest mask component that counts as a piece of cable, in [px].
         min_length_m: A traced path shorter than this is not a cable (PerceptionError).
         confidence_decay_m: Along a bridge, confidence decays as exp(-d / this) with the arc
@@ -62,7 +64,7 @@ class TrackerParams:
     step_m: float = 0.005
     smoothing_m: float = 0.0003
     max_gap_m: float = 0.35
-    max_turn_deg: float = 75.0
+    max_turn_deg: float = 150.0
     min_area_px: int = 30
     min_length_m: float = 0.03
     confidence_decay_m: float = 0.02
@@ -94,6 +96,9 @@ class CableObservation:
         path_px: The ordered image path V_t, (col, row) in [px], same direction as
             ``points_board``.  # (K, 2)
         pieces: Number of visible pieces chained into the path.
+        dropped_pieces: Cable-coloured components left out of the path (too far from it, or
+            joining it only by doubling back); nonzero means something besides the cable
+            matched the colour or a gap was too long to bridge.
         oriented: True if a hint decided the direction; False: the path runs from the image's
             left end (smaller column) to the other, an arbitrary choice.
     """
@@ -105,6 +110,7 @@ class CableObservation:
     length_m: float
     path_px: np.ndarray
     pieces: int
+    dropped_pieces: int
     oriented: bool
 
     @property
@@ -202,6 +208,7 @@ class CableTracker:
             length_m=float(s[-1]),
             path_px=path_px,
             pieces=trace.pieces,
+            dropped_pieces=trace.components - trace.pieces,
             oriented=oriented,
         )
 

@@ -148,6 +148,34 @@ class CableRig:
         return hidden / len(samples)
 
 
+def sine_layout(
+    board: scene.BoardParams,
+    amplitude_m: float,
+    periods: float,
+    *,
+    margin_m: float = 0.05,
+    height_m: float = 0.002,
+    samples: int = 400,
+) -> np.ndarray:
+    """A sine-wave cable layout along the board's long edge, centred across it.
+
+    Args:
+        board: Board geometry.
+        amplitude_m: Amplitude across the board (y), in [m].
+        periods: Number of periods over the board's length minus both margins.
+        margin_m: Distance kept from the board's short edges, in [m].
+        height_m: Height of the centre line above the board (the cable radius), in [m].
+        samples: Number of polyline points.
+
+    Returns:
+        The polyline in the board frame, in [m].  # (samples, 3)
+    """
+    s = np.linspace(0.0, 1.0, samples)
+    x = margin_m + (board.length - 2.0 * margin_m) * s
+    y = board.width / 2.0 + amplitude_m * np.sin(2.0 * math.pi * periods * s)
+    return np.column_stack([x, y, np.full(samples, height_m)])
+
+
 def tracking_error(observed_board: np.ndarray, true_board: np.ndarray) -> TrackingError:
     """Compare an observed centre line with the true one in the board plane (x, y).
 
