@@ -113,7 +113,7 @@ def test_missing_file_and_directory(tmp_path):
 
 
 def test_too_many_points_in_csv_is_rejected_before_parsing(tmp_path):
-    rows = "\n".join(f"{k * 1e-6:.6f},0" for k in range(1_000_001))
+    rows = "0,0\n" * 1_000_001  # the row count is checked before any parsing
     expect_error(write(tmp_path, "big.csv", rows), "has 1000001 points", "at most 1000000")
 
 

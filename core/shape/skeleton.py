@@ -41,7 +41,7 @@ class TraceParams:
             are cut; longer ones are reported in :attr:`StrokeTrace.loops`. None: 6 stroke
             widths, at least 16 px.
         smooth_px: Gaussian sigma of the centre-line smoothing along the path. None: half the
-            stroke width, at least 1 px.
+            stroke width, clipped to [1, 2] px (more would round off corners).
         bridge: Chain the pieces of several components into one path (for occlusions).
         max_gap_px: Longest gap bridged between two pieces.
         max_turn_deg: Largest angle between a piece's end direction and the gap it bridges.
@@ -194,7 +194,7 @@ def _trace_component(labels: np.ndarray, comp: np.ndarray, params: TraceParams) 
     loop = params.loop_px if params.loop_px is not None else max(16.0, 6.0 * width)
     loops = _long_cycles(graph, tree, loop)
     path, branches = _longest_path(tree, spur)
-    sigma = params.smooth_px if params.smooth_px is not None else max(1.0, 0.5 * width)
+    sigma = params.smooth_px if params.smooth_px is not None else min(max(1.0, 0.5 * width), 2.0)
     points = _refine(xy[path], crop, width, sigma)
     return _Piece(points + origin, width, xy[branches] + origin, xy[loops] + origin)
 
