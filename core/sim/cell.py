@@ -6,7 +6,7 @@ physics step is coarse (1 ms) in free motion and fine (0.25 ms) while any cable 
 a clip, where the cable-clip contacts need it; clip contacts stiffen with the step by
 themselves, since MuJoCo clamps their solref time constant to two timesteps.
 
-A tick that produces NaN, a MuJoCo bad-acceleration warning or runaway speeds raises
+A tick that produces NaN, a MuJoCo reset warning (bad qpos, qvel or qacc) or runaway speeds raises
 :class:`core.errors.SimulationDiverged` carrying the time and the last good :class:`CellState`.
 """
 
@@ -30,6 +30,10 @@ from core.sim.reach import ReachParams, solve_top_down
 from core.sim.scene import ARM_NAMES, ArmHandle, Scene
 
 _DOWN_TCP = np.diag([1.0, -1.0, -1.0])  # tool z along -z of the board
+_RESET_WARNINGS = (
+    mujoco.mjtWarning.mjWARN_BADQPOS, mujoco.mjtWarning.mjWARN_BADQVEL,
+    mujoco.mjtWarning.mjWARN_BADQACC,
+)
 
 
 def _default_stiffness() -> np.ndarray:
@@ -280,12 +284,13 @@ class Cell:
 
     def _check_divergence(self) -> None:
         d = self.data
-        bad = int(d.warning[mujoco.mjtWarning.mjWARN_BADQACC].number)
+        # MuJoCo resets the state by itself on a bad qpos/qvel/qacc: its warning counters tell.
+        bad = sum(int(d.warning[w].number) for w in _RESET_WARNINGS)
         reason = None
         if not (np.all(np.isfinite(d.qpos)) and np.all(np.isfinite(d.qvel))):
             reason = "NaN in the state"
         elif bad > self._bad_qacc:
-            reason = "MuJoCo reported a bad acceleration and reset the state"
+            reason = "MuJoCo found NaN or a bad acceleration and reset the state"
         elif np.abs(d.qvel).max(initial=0.0) > self.config.max_speed:
             dof = int(np.argmax(np.abs(d.qvel)))
             reason = (

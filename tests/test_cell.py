@@ -1,0 +1,84 @@
+"""The Cell interface: frozen snapshots, commands, step switching near clips, divergence."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+from test_scene import make_layout  # pytest puts tests/ on sys.path (no package)
+
+from core.errors import ParameterError, SimulationDiverged, SimulationError
+from core.sim.cable import CableParams
+from core.sim.cell import Cell, CellConfig
+from core.sim.cell_state import ArmCommand
+from core.sim.scene import build_scene
+
+
+@pytest.fixture(scope="module")
+def clip_scene():
+    layout = make_layout([[0.1, 0.05], [0.6, 0.05]], [("F1", [0.35, 0.05], [0.0, -1.0], 0.25)])
+    return build_scene(layout, cable=CableParams())
+
+
+@pytest.mark.slow
+def test_snapshot_is_frozen_and_complete(clip_scene):
+    cell = Cell(clip_scene)
+    state = cell.step()
+    assert state.time_s == pytest.approx(cell.config.control_dt_s)
+    assert state.cable_vertices.shape == (CableParams().n_segments + 1, 3)
+    assert state.clips[0].name == "F1" and state.clips[0].state == "empty"
+    arm = state.arm("leader")
+    assert arm.q.shape == (7,) and arm.T_board_flange.shape == (4, 4)
+    assert arm.wrench_estimate.shape == arm.wrench_true.shape == (6,)
+    np.testing.assert_allclose(arm.T_board_tcp[:3, 2], [0, 0, -1], atol=1e-6)  # top-down home
+    with pytest.raises(ValueError):
+        arm.q[0] = 1.0
+    with pytest.raises(ParameterError, match="unknown arm"):
+        state.arm("third")
+
+
+@pytest.mark.slow
+def test_fine_step_only_while_the_cable_is_near_a_clip(clip_scene):
+    far = Cell(clip_scene, CellConfig(clip_zone_m=0.01))
+    far.run(0.01)
+    assert far.model.opt.timestep == pytest.approx(far.config.physics_dt_s)
+    near = Cell(clip_scene, CellConfig(clip_zone_m=0.06))
+    near.run(0.01)
+    assert near.model.opt.timestep == pytest.approx(near.config.fine_dt_s)
+    assert near.timings.fine_simulated_s == pytest.approx(0.01)
+
+
+@pytest.mark.slow
+def test_twist_command_moves_the_target_at_that_speed(clip_scene):
+    cell = Cell(clip_scene)
+    start = cell.state().leader.T_board_target[:3, 3].copy()
+    cell.set_command("leader", ArmCommand(twist=[0.05, 0.0, 0.0, 0.0, 0.0, 0.0]))
+    state = cell.run(0.2)
+    np.testing.assert_allclose(state.leader.T_board_target[:3, 3] - start, [0.01, 0, 0], atol=1e-9)
+
+
+@pytest.mark.slow
+def test_runaway_raises_with_time_and_last_good_state(clip_scene):
+    cell = Cell(clip_scene)
+    cell.run(0.005)
+    cell.apply_wrench("follower", [0.0, 0.0, 5e5, 0.0, 0.0, 0.0])
+    with pytest.raises(SimulationDiverged, match="diverged at t = ") as info:
+        cell.run(0.5)
+    assert isinstance(info.value, SimulationError)
+    last = info.value.last_state
+    assert last.time_s < info.value.time_s
+    assert np.all(np.isfinite(last.follower.q)) and np.all(np.isfinite(last.cable_vertices))
+
+
+@pytest.mark.slow
+def test_nan_state_raises_instead_of_returning_nan(clip_scene):
+    cell = Cell(clip_scene)
+    cell.data.qvel[0] = np.nan
+    with pytest.raises(SimulationDiverged, match="NaN|bad acceleration"):
+        cell.step()
+
+
+def test_arm_command_validates_shapes():
+    with pytest.raises(ParameterError, match="twist"):
+        ArmCommand(twist=[0.0, 1.0])
+    with pytest.raises(ParameterError, match="rotation"):
+        ArmCommand(T_board_tcp=np.diag([1.0, 1.0, -1.0, 1.0]))
