@@ -173,30 +173,68 @@ def trace_stroke(mask: np.ndarray, params: TraceParams | None = None) -> StrokeT
 def _trace_component(labels: np.ndarray, comp: np.ndarray, params: TraceParams) -> _Piece:
     """Trace one labelled component; ``comp`` is its stats row plus its label."""
     left, top, w, h, area, label = (int(v) for v in comp)
+    origin = np.array([left - 1, top - 1], dtype=float)  # crop (col, row) -> image
     # Crop with a 1 px frame so neighbour look-ups and the skeleton never touch the border.
     crop = np.zeros((h + 2, w + 2), dtype=bool)
     crop[1:-1, 1:-1] = labels[top : top + h, left : left + w] == label
-    skel = skeletonize(crop)
-    rows, cols = np.nonzero(skel)
-    origin = np.array([left - 1, top - 1], dtype=float)  # crop (col, row) -> image
-    if len(rows) < 2:
+    skeleton = _skeleton(crop)
+    if skeleton is None:
         return _Piece(np.empty((0, 2)), 0.0, np.empty((0, 2)), np.empty((0, 2)))
-    graph = _pixel_graph(skel, rows, cols)
-    n_comp, node_comp = csgraph.connected_components(graph, directed=False)
-    if n_comp > 1:  # keep the skeleton's largest piece (skeletonize keeps 8-connectivity)
-        keep = node_comp == np.argmax(np.bincount(node_comp))
-        graph = graph[keep][:, keep]
-        rows, cols = rows[keep], cols[keep]
-    xy = np.column_stack([cols, rows]).astype(float)
-    tree = csgraph.minimum_spanning_tree(graph)
-    width = area / max(float(tree.sum()) + 1.0, 1.0)
-    spur = params.spur_px if params.spur_px is not None else max(8.0, 3.0 * width)
+    xy, graph, tree = skeleton
+    width = area / (float(tree.sum()) + 1.0)
     loop = params.loop_px if params.loop_px is not None else max(16.0, 6.0 * width)
+    if graph.nnz // 2 > len(xy) - 1:
+        # Cycles. Holes no larger than a loop_px perimeter encloses are pen skips or ragged
+        # edges: fill them and skeletonize again, or the path would detour around them.
+        filled = _fill_holes(crop, loop**2 / (4.0 * math.pi))
+        if filled is not crop:
+            crop = filled
+            xy, graph, tree = _skeleton(crop) or skeleton
+    spur = params.spur_px if params.spur_px is not None else max(8.0, 3.0 * width)
     loops = _long_cycles(graph, tree, loop)
     path, branches = _longest_path(tree, spur)
     sigma = params.smooth_px if params.smooth_px is not None else min(max(1.0, 0.5 * width), 2.0)
     points = _refine(xy[path], crop, width, sigma)
     return _Piece(points + origin, width, xy[branches] + origin, xy[loops] + origin)
+
+
+def _skeleton(
+    crop: np.ndarray,
+) -> tuple[np.ndarray, sparse.csr_matrix, sparse.csr_matrix] | None:
+    """Skeletonize a one-component mask into ``(xy, graph, tree)``, or None if under 2 px.
+
+    ``xy`` are the skeleton pixels (col, row), ``graph`` their 8-neighbour graph and ``tree`` a
+    minimum spanning tree of it; only the largest connected piece of the skeleton is kept.
+    """
+    skel = skeletonize(crop)
+    rows, cols = np.nonzero(skel)
+    if len(rows) < 2:
+        return None
+    graph = _pixel_graph(skel, rows, cols)
+    n_comp, node_comp = csgraph.connected_components(graph, directed=False)
+    if n_comp > 1:  # skeletonize keeps 8-connectivity, so this is rare
+        keep = node_comp == np.argmax(np.bincount(node_comp))
+        graph = graph[keep][:, keep]
+        rows, cols = rows[keep], cols[keep]
+    xy = np.column_stack([cols, rows]).astype(float)
+    return xy, graph, csgraph.minimum_spanning_tree(graph)
+
+
+def _fill_holes(crop: np.ndarray, max_area_px: float) -> np.ndarray:
+    """Return ``crop`` with its enclosed background regions up to ``max_area_px`` filled.
+
+    Returns the same object when there is nothing to fill.
+    """
+    # 4-connected background is the correct dual of an 8-connected foreground.
+    n, background, stats, _ = cv2.connectedComponentsWithStats(
+        (~crop).astype(np.uint8), connectivity=4
+    )
+    outside = background[0, 0]  # the crop's 1 px frame is background
+    small = np.flatnonzero(stats[:, cv2.CC_STAT_AREA] <= max_area_px)
+    small = small[(small != outside) & (small != 0)]
+    if len(small) == 0:
+        return crop
+    return crop | np.isin(background, small)
 
 
 def _pixel_graph(skel: np.ndarray, rows: np.ndarray, cols: np.ndarray) -> sparse.csr_matrix:
