@@ -2,9 +2,9 @@
 
 :meth:`Cell.step` is one control tick (default 1 kHz): sense (joint state, Pinocchio terms,
 wrench observer), control (impedance law, stiffness, gripper), then physics substeps. The
-physics step is coarse (1 ms) in free motion and fine (0.25 ms) while any cable vertex is near
-a clip, where the cable-clip contacts need it; clip contacts stiffen with the step by
-themselves, since MuJoCo clamps their solref time constant to two timesteps.
+physics step is coarse (1 ms) in free motion and fine (0.25 ms) while the cable is near a clip,
+where the cable-clip contacts need it: :class:`core.sim.contact.ContactPhase` switches the step
+and the clips' contact time constant together.
 
 A tick that produces NaN, a MuJoCo reset warning (bad qpos, qvel or qacc) or runaway speeds raises
 :class:`core.errors.SimulationDiverged` carrying the time and the last good :class:`CellState`.
@@ -26,6 +26,7 @@ from core.control.robot_model import ARM_DOF, RobotModel
 from core.control.wrench_estimator import EstimatorParams, WrenchEstimator
 from core.errors import ParameterError, SimulationDiverged
 from core.sim.cell_state import ArmCommand, ArmState, CellState, ClipStatus
+from core.sim.contact import ContactPhase
 from core.sim.reach import ReachParams, solve_top_down
 from core.sim.scene import ARM_NAMES, ArmHandle, Scene
 
@@ -48,7 +49,8 @@ class CellConfig:
         control_dt_s: Control period, in [s].
         physics_dt_s: Physics step in free motion, in [s]; divides the control period.
         fine_dt_s: Physics step while the cable is near a clip, in [s].
-        clip_zone_m: Distance of a cable vertex from a clip's entry that selects the fine step.
+        clip_zone_m: Clearance between the cable and a clip's bounding box below which the fine
+            step starts, in [m]; it ends again 1 cm farther out.
         stiffness: Default fixed Cartesian stiffness ([N/m] x3, [N m/rad] x3).  # (6,)
         gains: Damping ratio and posture gains of the impedance law.
         adaptive: Parameters of the adaptive stiffness law.
@@ -60,7 +62,7 @@ class CellConfig:
     control_dt_s: float = 1e-3
     physics_dt_s: float = 1e-3
     fine_dt_s: float = 2.5e-4
-    clip_zone_m: float = 0.03
+    clip_zone_m: float = 0.01
     stiffness: np.ndarray = field(default_factory=_default_stiffness)
     gains: ImpedanceGains = field(default_factory=ImpedanceGains)
     adaptive: AdaptiveStiffnessParams = field(default_factory=AdaptiveStiffnessParams)
@@ -124,10 +126,14 @@ class Cell:
         self.model = scene.model
         self.data = mujoco.MjData(self.model)
         self.timings = Timings()
-        self._substeps_coarse = round(self.config.control_dt_s / self.config.physics_dt_s)
-        self._substeps_fine = round(self.config.control_dt_s / self.config.fine_dt_s)
-        self._clip_entries = np.array([c.entry_world for c in scene.clips]).reshape(-1, 3)
-        self._flex_id = scene.cable.flex_id(self.model) if scene.cable is not None else -1
+        self._phase = None
+        if scene.cable is not None and scene.clips:
+            self._phase = ContactPhase(
+                scene.cable, scene.clips, fine_step_s=self.config.fine_dt_s,
+                coarse_step_s=self.config.physics_dt_s, enter_m=self.config.clip_zone_m,
+                exit_m=self.config.clip_zone_m + 0.01,
+            )
+        self.model.opt.timestep = self.config.physics_dt_s
         self._bad_qacc = 0
         homes = self.config.home_tcp or _home_positions(scene)
         self._arms: dict[str, _Arm] = {}
@@ -173,9 +179,8 @@ class Cell:
         for arm in self._arms.values():
             self._control(arm, dt)
         t1 = time.perf_counter()
-        fine = self._near_clip()
-        substeps = self._substeps_fine if fine else self._substeps_coarse
-        self.model.opt.timestep = dt / substeps
+        fine = self._phase is not None and self._phase.update(self.model, self.data)
+        substeps = round(dt / self.model.opt.timestep)
         for _ in range(substeps):
             mujoco.mj_step(self.model, self.data)
         t2 = time.perf_counter()
@@ -274,13 +279,6 @@ class Cell:
                 total[:3] += f
                 total[3:] += tq + _cross(d.xipos[body] - origin, f)
         return total
-
-    def _near_clip(self) -> bool:
-        if self.scene.cable is None or not len(self._clip_entries):
-            return False
-        v = self.scene.cable.vertex_positions(self.model, self.data)
-        gaps = np.linalg.norm(v[:, None, :] - self._clip_entries[None, :, :], axis=2)
-        return bool(gaps.min() < self.config.clip_zone_m)
 
     def _check_divergence(self) -> None:
         d = self.data
