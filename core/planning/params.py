@@ -22,7 +22,8 @@ class PlanParams:
         sag_limit: Maximum allowed midspan sag J_d between consecutive supports, in [m].
         linear_density: Cable mass per length, in [kg/m].
         bending_stiffness: Cable bending stiffness EI, in [N m^2].
-        cost_threshold: Shape cost J_s* at which extra fixtures stop, in [m^2].
+        cost_threshold: Shape cost J_s* at which extra fixtures stop, in [m^2]; the default,
+            4e-3, is a 4 mm mean deviation from the taut chords over a 1 m cable.
         sag_table: Optional measured (span [m], sag [m]) pairs replacing beam theory.
         scale: Metres per input unit for images and SVG (unused for CSV/JSON in metres).
     """
@@ -34,7 +35,7 @@ class PlanParams:
     sag_limit: float = 0.005
     linear_density: float = 0.03
     bending_stiffness: float = 6e-4
-    cost_threshold: float = 2e-4
+    cost_threshold: float = 4e-3
     sag_table: tuple[tuple[float, float], ...] | None = None
     scale: float = 0.001
 

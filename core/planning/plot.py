@@ -5,6 +5,7 @@ from __future__ import annotations
 import io
 
 import matplotlib
+import numpy as np
 
 matplotlib.use("Agg")
 import matplotlib.pyplot as plt  # noqa: E402
@@ -35,7 +36,7 @@ def _draw_shape(ax, layout: Layout) -> None:
     supports = [pts[0], *(f.position for f in layout.fixtures), pts[-1]]
     xs, ys = zip(*supports, strict=True)
     ax.plot(xs, ys, ls=":", color="tab:blue", lw=1.2, label="taut cable through fixtures")
-    arrow = 0.04 * max(float(pts[:, 0].ptp()), float(pts[:, 1].ptp()), 1e-3)
+    arrow = 0.04 * max(float(np.ptp(pts[:, 0])), float(np.ptp(pts[:, 1])), 1e-3)
     for reason, colour in REASON_COLOURS.items():
         chosen = [f for f in layout.fixtures if f.reason == reason]
         if not chosen:
@@ -58,15 +59,19 @@ def _draw_shape(ax, layout: Layout) -> None:
 
 def _draw_roc(ax, layout: Layout) -> None:
     c = layout.curvature
-    ax.plot(c.arc_length, c.raw, color="0.7", lw=0.8, label="raw ROC $r_i$")
-    ax.plot(c.arc_length, c.smoothed, color="tab:blue", lw=1.5, label="smoothed ROC $r(v)$")
+    ax.plot(c.arc_length, np.abs(c.raw), color="0.7", lw=0.8, label="raw ROC $|r_i|$")
+    ax.plot(c.arc_length, np.abs(c.smoothed), color="tab:blue", lw=1.5,
+            label="smoothed ROC $|r(v)|$")
     if c.extrema:
         idx = list(c.extrema)
-        ax.scatter(c.arc_length[idx], c.smoothed[idx], marker="v", color="tab:red", zorder=3,
-                   label="bend apexes (extrema)")
-    ax.set_yscale("symlog", linthresh=0.05)
+        ax.scatter(c.arc_length[idx], np.abs(c.smoothed[idx]), marker="v", color="tab:red",
+                   zorder=3, label="bend apexes (extrema)")
+    for f in layout.fixtures:
+        ax.axvline(f.arc_length, color=REASON_COLOURS[f.reason], lw=0.8, alpha=0.6)
+    ax.set_yscale("log")
     ax.set_xlabel("arc length s [m]")
-    ax.set_ylabel("signed ROC [m] (capped where straight)")
-    ax.set_title(f"ROC, window {layout.params.window}, {layout.params.passes} passes", fontsize=10)
-    ax.grid(alpha=0.3)
+    ax.set_ylabel("radius of curvature [m] (capped where straight)")
+    ax.set_title(f"ROC, window {layout.params.window}, {layout.params.passes} passes; "
+                 "lines: fixtures", fontsize=10)
+    ax.grid(alpha=0.3, which="both")
     ax.legend(fontsize=8, loc="best")

@@ -1,0 +1,92 @@
+"""`clipwright plan` end to end: outputs, one-line errors with exit 2, nothing written on error."""
+
+import json
+
+import numpy as np
+import pytest
+
+from workbench.cli import main
+
+SHAPES = "assets/shapes"
+
+
+def test_plan_writes_layout_and_plot(tmp_path, capsys):
+    out, plot = tmp_path / "layout.json", tmp_path / "layout.png"
+    code = main(["plan", f"{SHAPES}/polyline.csv", "--out", str(out), "--plot", str(plot)])
+    assert code == 0
+    doc = json.loads(out.read_text())
+    assert doc["schema"] == "clipwright.layout/1"
+    assert doc["fixtures"] and doc["params"]["gripper"] == 0.08
+    assert plot.read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
+    assert "fixtures" in capsys.readouterr().out
+
+
+def test_plan_bundled_drawn_stroke_image(tmp_path):
+    out = tmp_path / "layout.json"
+    assert main(["plan", f"{SHAPES}/drawn_stroke.png", "--scale", "0.001", "--out", str(out)]) == 0
+    doc = json.loads(out.read_text())
+    assert 0.5 < doc["shape"]["length"] < 1.2
+    assert sum(f["reason"] == "curvature" for f in doc["fixtures"]) >= 3
+
+
+def test_sag_table_option_changes_the_layout(tmp_path):
+    table = tmp_path / "sag.csv"
+    # A cable ten times floppier than beam theory says: much shorter spans.
+    table.write_text("span,sag\n0.05,0.0005\n0.1,0.008\n0.2,0.128\n")
+    line = tmp_path / "line.csv"
+    line.write_text("x,y\n0,0\n0.5,0\n1,0\n")
+    out_beam, out_table = tmp_path / "beam.json", tmp_path / "table.json"
+    assert main(["plan", str(line), "--out", str(out_beam)]) == 0
+    assert main(["plan", str(line), "--sag-table", str(table), "--out", str(out_table)]) == 0
+    beam = json.loads(out_beam.read_text())
+    with_table = json.loads(out_table.read_text())
+    assert len(with_table["fixtures"]) > len(beam["fixtures"])
+    assert with_table["max_span"] <= 0.1
+
+
+@pytest.mark.parametrize(
+    ("option", "value", "message"),
+    [
+        ("--step", "0", "step must be > 0"),
+        ("--step", "nan", "step must be finite"),
+        ("--gripper", "-0.1", "gripper must be > 0"),
+        ("--sag-limit", "0", "sag_limit must be > 0"),
+        ("--linear-density", "-1", "linear_density must be > 0"),
+        ("--bending-stiffness", "0", "bending_stiffness must be > 0"),
+        ("--window", "0", "window must be an integer >= 1"),
+        ("--passes", "-1", "passes must be an integer >= 0"),
+        ("--cost-threshold", "inf", "cost_threshold must be finite"),
+        ("--scale", "0", "scale must be > 0"),
+    ],
+)
+def test_invalid_options_exit_2_with_one_line_and_keep_old_output(
+    tmp_path, capsys, option, value, message
+):
+    out = tmp_path / "layout.json"
+    out.write_text("previous run")
+    code = main(["plan", f"{SHAPES}/polyline.csv", "--out", str(out), option, value])
+    err = capsys.readouterr().err
+    assert code == 2
+    assert message in err
+    assert len(err.strip().splitlines()) == 1 and "Traceback" not in err
+    assert out.read_text() == "previous run"
+
+
+def test_bad_shape_file_exits_2_and_writes_nothing(tmp_path, capsys):
+    bad = tmp_path / "cross.csv"
+    t = np.linspace(0, 1.8 * np.pi, 200)  # a figure eight, open, crossing at the origin
+    np.savetxt(bad, np.c_[0.2 * np.sin(t), 0.1 * np.sin(2 * t)], delimiter=",")
+    out, plot = tmp_path / "layout.json", tmp_path / "plot.png"
+    code = main(["plan", str(bad), "--out", str(out), "--plot", str(plot)])
+    err = capsys.readouterr().err
+    assert code == 2 and "crosses itself" in err and "cross.csv" in err
+    assert not out.exists() and not plot.exists()
+    assert main(["plan", str(tmp_path / "missing.csv")]) == 2
+    assert "missing.csv" in capsys.readouterr().err
+
+
+def test_non_numeric_option_is_a_usage_error(capsys):
+    with pytest.raises(SystemExit) as exc:
+        main(["plan", f"{SHAPES}/polyline.csv", "--window", "three"])
+    assert exc.value.code == 2
+    assert "invalid int value" in capsys.readouterr().err
