@@ -12,8 +12,9 @@ setup: system $(STAMP)
 system:
 	@missing=""; \
 	command -v chromium >/dev/null 2>&1 || missing="$$missing chromium"; \
-	ldconfig -p | grep -q libEGL.so.1 || missing="$$missing libegl1"; \
-	ldconfig -p | grep -q libOSMesa || missing="$$missing libosmesa6"; \
+	ldconfig -p | grep -q 'libEGL.so.1 ' || missing="$$missing libegl1"; \
+	ldconfig -p | grep -q libEGL_mesa.so.0 || missing="$$missing libegl-mesa0 libgl1-mesa-dri"; \
+	ldconfig -p | grep -q libOpenGL.so.0 || missing="$$missing libopengl0"; \
 	if [ -n "$$missing" ]; then \
 	  echo "installing Debian packages:$$missing"; \
 	  apt-get update -qq && DEBIAN_FRONTEND=noninteractive apt-get install -y -qq --no-install-recommends $$missing; \
