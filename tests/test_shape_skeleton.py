@@ -149,3 +149,12 @@ def test_bridging_refuses_a_piece_that_turns_away():
 def test_trace_params_are_validated(kwargs):
     with pytest.raises(ParameterError):
         TraceParams(**kwargs)
+
+
+def test_mask_dtypes_agree_and_a_3d_mask_is_refused():
+    mask = draw(np.zeros((200, 300), np.uint8), np.array([[20.0, 100.0], [280.0, 60.0]]))
+    as_bool = trace_stroke(mask > 0).points
+    assert np.array_equal(trace_stroke(mask).points, as_bool)
+    assert np.array_equal(trace_stroke(mask.astype(np.float32) / 255.0).points, as_bool)
+    with pytest.raises(ParameterError, match="2-D"):
+        trace_stroke(np.zeros((4, 4, 3), np.uint8))

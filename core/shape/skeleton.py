@@ -22,6 +22,7 @@ from scipy.ndimage import convolve1d
 from scipy.sparse import csgraph
 from skimage.morphology import skeletonize
 
+from core.errors import ParameterError
 from core.shape.curve import arc_length, resample
 from core.validate import at_least, in_range, non_negative, positive
 
@@ -108,7 +109,9 @@ def stroke_components(mask: np.ndarray, min_area_px: int) -> tuple[np.ndarray, n
         ``[left, top, width, height, area, label]`` per kept component (image pixels), largest
         area first.  # (C, 6)
     """
-    m = np.ascontiguousarray(mask, dtype=np.uint8)
+    mask = np.asarray(mask)
+    m = mask.view(np.uint8) if mask.dtype == bool else (mask != 0).view(np.uint8)
+    m = np.ascontiguousarray(m)
     labels = np.zeros(m.shape, dtype=np.int32)
     # Labelling only the foreground's bounding box is several times faster for a thin stroke.
     left, top, w, h = cv2.boundingRect(m)
@@ -142,7 +145,7 @@ def trace_stroke(mask: np.ndarray, params: TraceParams | None = None) -> StrokeT
     params = params or TraceParams()
     mask = np.asarray(mask)
     if mask.ndim != 2:
-        raise ValueError(f"mask must be a 2-D image, got shape {mask.shape}")
+        raise ParameterError(f"mask must be a 2-D image, got an array of shape {mask.shape}")
     labels, comps = stroke_components(mask, params.min_area_px)
     empty = np.empty((0, 2))
     if len(comps) == 0:
@@ -449,22 +452,25 @@ def _chain_pieces(pieces: list[_Piece], params: TraceParams) -> tuple[np.ndarray
             d = end - inner
             end_xy[2 * k + side] = end
             end_dir[2 * k + side] = d / max(float(np.linalg.norm(d)), 1e-12)
+    # All end pairs at once: gap vectors e -> f, their lengths and both turning cosines.
+    gap = end_xy[None, :, :] - end_xy[:, None, :]
+    dist = np.linalg.norm(gap, axis=2)
+    unit = gap / np.maximum(dist, 1e-12)[..., None]
+    cos_e = np.einsum("ek,efk->ef", end_dir, unit)
+    cos_f = -np.einsum("fk,efk->ef", end_dir, unit)
+    touching = dist < 1e-9  # ends that meet need no direction check
+    cos_e[touching], cos_f[touching] = 1.0, 1.0
     cos_max = math.cos(math.radians(params.max_turn_deg))
-    candidates = []
-    for e in range(2 * n):
-        for f in range(e + 1, 2 * n):
-            if e // 2 == f // 2:
-                continue
-            gap = end_xy[f] - end_xy[e]
-            dist = float(np.linalg.norm(gap))
-            if dist > params.max_gap_px:
-                continue
-            g = gap / dist if dist > 0 else end_dir[e]
-            ce, cf = float(end_dir[e] @ g), float(-end_dir[f] @ g)
-            if dist > 0 and (ce < cos_max or cf < cos_max):
-                continue
-            candidates.append((dist * (1.0 + (1.0 - ce) + (1.0 - cf)), e, f))
-    candidates.sort()
+    piece = np.arange(2 * n) // 2
+    ok = (
+        (piece[:, None] < piece[None, :])  # each pair once, never a piece with itself
+        & (dist <= params.max_gap_px)
+        & (cos_e >= cos_max)
+        & (cos_f >= cos_max)
+    )
+    e_idx, f_idx = np.nonzero(ok)
+    cost = dist[ok] * (3.0 - cos_e[ok] - cos_f[ok])  # gap length, penalised by turning
+    candidates = sorted(zip(cost.tolist(), e_idx.tolist(), f_idx.tolist(), strict=True))
     partner = np.full(2 * n, -1)
     root = list(range(n))
 
