@@ -1,0 +1,137 @@
+"""Cable perception on 640x480 overhead renders: frame rate and accuracy against the simulator.
+
+Each scenario renders the work cell's board and overhead camera with the simulated cable (and
+gripper-like boxes hiding part of it) once; the tracker then runs on that image repeatedly.
+Timings exclude the render. Targets (issue 5): >= 60 frames/s for segmentation + ordering,
+mean error <= 2 mm and max <= 6 mm unoccluded, ends within 1 cm with 30% hidden.
+
+Columns: ``seg`` the HSV segmentation alone, ``order`` segmentation + tracing into one ordered
+path (skeleton, spurs, bridging), ``full`` everything :meth:`CableTracker.observe` does (also the
+board-plane mapping, spline and resampling); fps from the median wall time, and ``full cpu``
+from the median CPU time of this process, which other load on a shared machine does not
+inflate (the load average is printed with the table). Errors in [mm]: ``mean``
+and ``max`` over both directions between the observed and true centre lines, ``seen max`` only
+the observed (not bridged) points against the truth, ``head``/``tail`` the end distances.
+
+Usage: python bench/perception_bench.py [--frames N] [--json]
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import os
+import statistics
+import time
+from collections.abc import Callable
+
+import core  # noqa: F401  (sets MUJOCO_GL=egl before mujoco is imported)
+
+# isort: split
+import numpy as np
+
+from core.perception.cable_tracker import CableTracker
+from core.perception.rig import CableRig, Occluder, point_to_polyline, sine_layout, tracking_error
+from core.shape.skeleton import trace_stroke
+from core.sim.cable import CableParams
+from core.sim.scene import BoardParams
+
+BOARD = BoardParams()
+_DIAGONAL = np.column_stack(
+    [np.linspace(0.02, 0.68, 200), np.linspace(0.02, 0.38, 200), np.full(200, 0.002)]
+)
+SCENARIOS = {
+    "sine": (sine_layout(BOARD, 0.13, 1.5), CableParams(), ()),
+    "tight-sine": (sine_layout(BOARD, 0.08, 2.5), CableParams(), ()),
+    "diagonal": (_DIAGONAL, CableParams(length_m=0.75, n_segments=30), ()),
+    "one-gripper": (
+        sine_layout(BOARD, 0.13, 1.5),
+        CableParams(),
+        (Occluder((0.35, 0.13, 0.06), (0.075, 0.07, 0.03)),),
+    ),
+    "two-grippers": (
+        sine_layout(BOARD, 0.13, 1.5),
+        CableParams(),
+        (
+            Occluder((0.215, 0.245, 0.06), (0.055, 0.06, 0.03)),
+            Occluder((0.485, 0.155, 0.06), (0.055, 0.06, 0.03)),
+        ),
+    ),
+}
+
+
+def median_s(fn: Callable[[], object], frames: int) -> tuple[float, float]:
+    """Median wall and CPU time of ``fn`` over ``frames`` calls after one warm-up, in [s]."""
+    fn()
+    wall, cpu = [], []
+    for _ in range(frames):
+        w0, c0 = time.perf_counter(), time.process_time()
+        fn()
+        wall.append(time.perf_counter() - w0)
+        cpu.append(time.process_time() - c0)
+    return statistics.median(wall), statistics.median(cpu)
+
+
+def run_scenario(name: str, frames: int) -> dict:
+    """Render one scenario, time the tracker on it and compare with the cable's vertices."""
+    layout, cable, occluders = SCENARIOS[name]
+    with CableRig(layout, cable=cable, occluders=occluders, board=BOARD) as rig:
+        rgb = rig.render()
+        truth = rig.vertices_board()
+        hidden = rig.hidden_fraction()
+        tracker = CableTracker(rig.camera())
+    obs = tracker.observe(rgb, head_hint_board=truth[0])
+    err = tracking_error(obs.points_board, truth)
+    seen = point_to_polyline(obs.points_board[obs.observed, :2], truth[:, :2])
+    t_seg, _ = median_s(lambda: tracker.segment(rgb), frames)
+    t_order, _ = median_s(
+        lambda: trace_stroke(tracker.segment(rgb), tracker.trace_params), frames
+    )
+    t_full, c_full = median_s(lambda: tracker.observe(rgb, head_hint_board=truth[0]), frames)
+    return {
+        "scenario": name,
+        "hidden": hidden,
+        "coverage": obs.coverage,
+        "pieces": obs.pieces,
+        "seg_fps": 1.0 / t_seg,
+        "order_fps": 1.0 / t_order,
+        "full_fps": 1.0 / t_full,
+        "full_cpu_fps": 1.0 / c_full,
+        "full_ms": 1e3 * t_full,
+        "mean_mm": 1e3 * err.mean_m,
+        "max_mm": 1e3 * err.max_m,
+        "seen_max_mm": 1e3 * float(seen.max()),
+        "head_mm": 1e3 * err.head_m,
+        "tail_mm": 1e3 * err.tail_m,
+    }
+
+
+def main() -> None:
+    parser = argparse.ArgumentParser(description=__doc__)
+    parser.add_argument("--frames", type=int, default=200, help="timed frames per scenario")
+    parser.add_argument("--json", action="store_true", help="print JSON rows instead of a table")
+    args = parser.parse_args()
+    rows = [run_scenario(name, args.frames) for name in SCENARIOS]
+    load = os.getloadavg()[0]
+    if args.json:
+        print(json.dumps({"load_average_1min": load, "cpus": os.cpu_count(), "rows": rows},
+                         indent=1))
+        return
+    print(f"load average {load:.2f} on {os.cpu_count()} CPUs; 640x480, {args.frames} frames")
+    print(
+        f"{'scenario':<13} {'hidden':>6} {'cover':>6} {'pcs':>3} {'seg fps':>8} "
+        f"{'order fps':>9} {'full fps':>8} {'full cpu':>8} {'mean':>6} {'max':>6} "
+        f"{'seen max':>8} {'head':>5} {'tail':>5}"
+    )
+    for r in rows:
+        print(
+            f"{r['scenario']:<13} {r['hidden']:>6.1%} {r['coverage']:>6.1%} {r['pieces']:>3} "
+            f"{r['seg_fps']:>8.0f} {r['order_fps']:>9.0f} {r['full_fps']:>8.0f} "
+            f"{r['full_cpu_fps']:>8.0f} "
+            f"{r['mean_mm']:>6.2f} {r['max_mm']:>6.1f} {r['seen_max_mm']:>8.2f} "
+            f"{r['head_mm']:>5.1f} {r['tail_mm']:>5.1f}"
+        )
+
+
+if __name__ == "__main__":
+    main()
