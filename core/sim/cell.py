@@ -134,6 +134,11 @@ class Cell:
                 exit_m=self.config.clip_zone_m + 0.01,
             )
         self.model.opt.timestep = self.config.physics_dt_s
+        # Per arm, which geoms belong to its hand or fingers (the last entry serves index -1).
+        self._hand_geoms = {
+            name: np.r_[np.isin(self.model.geom_bodyid, h.hand_bodies), False]
+            for name, h in scene.arms.items()
+        }
         self._bad_qacc = 0
         homes = self.config.home_tcp or _home_positions(scene)
         self._arms: dict[str, _Arm] = {}
@@ -262,7 +267,7 @@ class Cell:
         total = np.zeros(6)
         local = np.zeros(6)
         geoms = d.contact.geom[: d.ncon]  # (ncon, 2), -1 for a flex side
-        mine = np.isin(m.geom_bodyid[geoms], h.hand_bodies) & (geoms >= 0)
+        mine = self._hand_geoms[h.name][geoms] & (geoms >= 0)
         # Skip contacts not touching this hand, and the fingers touching each other.
         for i in np.flatnonzero(mine[:, 0] != mine[:, 1]):
             c = d.contact[i]

@@ -1,0 +1,110 @@
+"""Real-time factor of the full work cell: two impedance-controlled arms, cable, 4 clips.
+
+Two phases, each timed separately (wall time split into physics, control and sensing):
+
+- free motion: the cable rests on the board far from the clips, both arms sweep their TCPs
+  above the board under impedance control (coarse 1 ms physics step);
+- clip contact: the cable lies against the four clips' mouths, where the contact phase
+  switches to the fine 0.25 ms step, while the arms sweep the same way.
+
+The arms do not carry the cable in this benchmark; it measures the cost of simulating the
+whole cell (arms, cable, clips and their contacts) under each step.
+
+Usage: ``python bench/sim_bench.py [--seconds 2] [--json]``.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import math
+import time
+
+import numpy as np
+
+from core.planning.layout import CurvatureProfile, Fixture, Layout
+from core.planning.params import PlanParams
+from core.sim.cable import CableParams
+from core.sim.cell import Cell
+from core.sim.cell_state import ArmCommand
+from core.sim.scene import build_scene
+
+CLIP_Y = 0.2
+CLIP_XS = (0.2, 0.3, 0.4, 0.5)
+
+
+def _layout() -> Layout:
+    points = np.array([[0.1, CLIP_Y], [0.6, CLIP_Y]])
+    zeros = np.zeros(2)
+    fixtures = tuple(
+        Fixture(f"F{i + 1}", np.array([x, CLIP_Y]), x - 0.1, np.array([0.0, -1.0]), "curvature")
+        for i, x in enumerate(CLIP_XS)
+    )
+    return Layout(
+        points=points, length=0.5, params=PlanParams(),
+        curvature=CurvatureProfile(np.array([0.0, 0.5]), zeros, zeros),
+        fixtures=fixtures, shape_cost=0.0, converged=True, max_span=0.1,
+    )
+
+
+def _run(cell: Cell, seconds: float) -> dict[str, float]:
+    homes = {a: cell.state().arm(a).T_board_tcp.copy() for a in ("leader", "follower")}
+    before = dict(vars(cell.timings))
+    wall = time.perf_counter()
+    ticks = round(seconds / cell.config.control_dt_s)
+    for k in range(ticks):
+        if k % 10 == 0:  # a new target every 10 ms: a 0.5 Hz, 5 cm sweep along x
+            t = k * cell.config.control_dt_s
+            for arm, sign in (("leader", 1.0), ("follower", -1.0)):
+                target = homes[arm].copy()
+                target[0, 3] += sign * 0.05 * math.sin(math.pi * t)
+                cell.set_command(arm, ArmCommand(T_board_tcp=target))
+        cell.step()
+    wall = time.perf_counter() - wall
+    spent = {k: vars(cell.timings)[k] - before[k] for k in before}
+    return {
+        "rtf": seconds / wall,
+        "physics_s": spent["physics_s"],
+        "control_s": spent["control_s"],
+        "sensing_s": spent["sensing_s"],
+        "fine_share": spent["fine_simulated_s"] / seconds,
+        "wall_s": wall,
+    }
+
+
+def main() -> None:
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--seconds", type=float, default=2.0, help="simulated time per phase")
+    parser.add_argument("--json", action="store_true", help="print the JSON summary only")
+    args = parser.parse_args()
+
+    cable = CableParams()
+    layout = _layout()
+    y_free = 0.03
+    free_points = np.array([[-0.15, y_free, cable.radius_m], [0.85, y_free, cable.radius_m]])
+    y_clip = CLIP_Y - 0.006  # the cable touching the clips' mouths (they open toward -y)
+    scene_free = build_scene(layout, cable=cable, cable_points=free_points)
+    entry_z = scene_free.clips[0].entry_world[2]
+    clip_points = np.array([[-0.15, y_clip, entry_z], [0.85, y_clip, entry_z]])
+    scene_clip = build_scene(layout, cable=cable, cable_points=clip_points)
+
+    free = _run(Cell(scene_free), args.seconds)
+    clip = _run(Cell(scene_clip), args.seconds)
+    if args.json:
+        print(json.dumps({
+            "rtf": round(free["rtf"], 3), "rtf_clip": round(clip["rtf"], 3),
+            "physics_s": round(free["physics_s"], 3), "control_s": round(free["control_s"], 3),
+            "sensing_s": round(free["sensing_s"], 3),
+        }))
+        return
+    print(f"{'phase':<14}{'RTF':>7}{'physics s':>11}{'control s':>11}{'sensing s':>11}"
+          f"{'fine step':>11}")
+    for name, row in (("free motion", free), ("clip contact", clip)):
+        print(f"{name:<14}{row['rtf']:>7.2f}{row['physics_s']:>11.3f}{row['control_s']:>11.3f}"
+              f"{row['sensing_s']:>11.3f}{row['fine_share']:>10.0%}")
+    print(f"({args.seconds:g} s simulated per phase, 1 kHz control, 2 arms, "
+          f"{cable.n_segments}-segment cable, {len(CLIP_XS)} clips)")
+
+
+if __name__ == "__main__":
+    main()
