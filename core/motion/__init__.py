@@ -1,0 +1,1 @@
+"""Motion planning of the arms: IK, MuJoCo collision checks, joint-space RRT*, tracking poses."""
