@@ -273,6 +273,26 @@ def test_jpeg_and_alpha_png_are_read(tmp_path):
         assert cKDTree(pts).query(truth)[0].max() < 2.0
 
 
+def with_exif_orientation(jpeg: bytes, orientation: int) -> bytes:
+    """Insert an APP1 Exif segment holding only the orientation tag (0x0112) after SOI."""
+    ifd = struct.pack(">H", 1) + struct.pack(">HHIHH", 0x0112, 3, 1, orientation, 0)
+    tiff = b"MM\x00*" + struct.pack(">I", 8) + ifd + struct.pack(">I", 0)
+    payload = b"Exif\x00\x00" + tiff
+    return jpeg[:2] + b"\xff\xe1" + struct.pack(">H", len(payload) + 2) + payload + jpeg[2:]
+
+
+def test_jpeg_exif_orientation_is_applied(tmp_path):
+    image = np.full((200, 400), 230, np.uint8)
+    cv2.line(image, (50, 100), (350, 120), 30, 5)  # nearly horizontal as stored
+    ok, jpg = cv2.imencode(".jpg", image)
+    assert ok
+    upright = load_shape(write(tmp_path, "a.jpg", jpg.tobytes()), scale=1.0)
+    rotated = load_shape(write(tmp_path, "b.jpg", with_exif_orientation(jpg.tobytes(), 6)), 1.0)
+    assert np.ptp(upright[:, 0]) > 250 and np.ptp(upright[:, 1]) < 30
+    # Orientation 6: the viewer turns the picture 90 degrees clockwise, so the line stands up.
+    assert np.ptp(rotated[:, 1]) > 250 and np.ptp(rotated[:, 0]) < 30
+
+
 def test_several_strokes_are_counted(tmp_path):
     image = np.full((400, 700), 235, np.uint8)
     for row in (80, 200, 320):

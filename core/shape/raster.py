@@ -85,7 +85,10 @@ def decode_gray(data: bytes, source: str) -> np.ndarray:
         )
     if width == 0 or height == 0:
         raise ShapeError(f"{source}: image has no pixels ({width} x {height})")
-    image = cv2.imdecode(np.frombuffer(data, dtype=np.uint8), cv2.IMREAD_UNCHANGED)
+    # JPEG has no alpha, and IMREAD_GRAYSCALE applies its EXIF orientation (phone photos);
+    # PNG is read unchanged to keep transparency and 16-bit depth.
+    flags = cv2.IMREAD_UNCHANGED if data.startswith(_PNG_SIGNATURE) else cv2.IMREAD_GRAYSCALE
+    image = cv2.imdecode(np.frombuffer(data, dtype=np.uint8), flags)
     if image is None:
         raise ShapeError(f"{source}: the image data is corrupt and could not be decoded")
     if image.dtype != np.uint8:  # 16-bit PNG
