@@ -201,6 +201,15 @@ def test_crossing_point_of_a_known_x():
     assert np.allclose(point, [1.0, 1.0])
 
 
+def test_repeated_vertices_are_no_crossing_and_indices_refer_to_the_input():
+    pts = np.array([[0.0, 0.0], [1.0, 0.0], [1.0, 0.0], [2.0, 0.0], [2.0, 1.0]])
+    assert find_self_intersection(pts) is None
+    x = np.array([[0.0, 0.0], [0.0, 0.0], [2.0, 2.0], [2.0, 0.0], [2.0, 0.0], [0.0, 2.0]])
+    i, j, point = find_self_intersection(x)
+    assert (i, j) == (1, 4)  # the input's segments 1: (0,0)-(2,2) and 4: (2,0)-(0,2)
+    assert np.allclose(point, [1.0, 1.0])
+
+
 def test_adjacent_segments_and_a_sharp_v_do_not_count():
     assert find_self_intersection(np.array([[0.0, 0.0], [1.0, 1.0], [2.0, 0.0]])) is None
     assert find_self_intersection(np.array([[0.0, 0.0], [1.0, 0.0], [0.0, 1e-9]])) is None
@@ -256,6 +265,7 @@ def test_validate_curve_returns_a_clean_copy():
         ([[0, 0], [1, float("inf")], [2, 0]], "not finite"),
         ([[0, 0], [1, 1]], "2 distinct points"),
         ([[0, 0], [1, 1], [0, 0], [1, 1]], "2 distinct points"),
+        (np.empty((0, 2)), "no points"),
         ([[1, 1], [1, 1], [1, 1]], "zero length"),
         ([[0, 0], [1, 0], [1, 1], [0, 0]], "closed"),
         ([[0, 0], [2, 2], [2, 0], [0, 2]], r"crosses itself near \(1, 1\) m between samples 1 and"),
@@ -268,6 +278,12 @@ def test_validate_curve_rejects_bad_shapes_with_one_line(points, problem):
         validate_curve(points, "shape.csv")
     assert str(info.value).startswith("shape.csv: ")
     assert "\n" not in str(info.value)
+
+
+def test_crossing_message_numbers_the_input_rows():
+    pts = [[0, 0], [0, 0], [2, 2], [2, 0], [2, 0], [0, 2]]
+    with pytest.raises(ShapeError, match="between samples 2 and 5"):
+        validate_curve(pts, "dup.csv")
 
 
 def test_validate_curve_rejects_too_many_points_before_other_checks():

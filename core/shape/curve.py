@@ -97,14 +97,17 @@ def find_self_intersection(points: np.ndarray) -> Crossing | None:
     so only nearby pieces are tested: about O(N log N) instead of O(N^2).
 
     Args:
-        points: Polyline vertices without consecutive duplicates.  # (N, 2)
+        points: Polyline vertices; consecutive duplicates are skipped.  # (N, 2)
 
     Returns:
-        The crossing with the smallest ``(i, j)`` among the candidate pairs, or None.
+        The crossing with the smallest ``(i, j)`` (indices into ``points``), or None.
     """
     p = np.asarray(points, dtype=float)
     if p.ndim != 2 or p.shape[1] != 2:
         raise ShapeError(f"expected an (N, 2) array of points, got shape {p.shape}")
+    # A repeated vertex is a zero-length segment that would touch both its neighbours.
+    kept = np.flatnonzero(np.concatenate([[True], np.any(p[1:] != p[:-1], axis=1)]))
+    p = p[kept]
     if len(p) < 4:
         return None
     a, b = p[:-1], p[1:]
@@ -126,7 +129,9 @@ def find_self_intersection(points: np.ndarray) -> Crossing | None:
     i, j = i[hit], j[hit]
     first = np.lexsort((j, i))[0]
     i0, j0 = int(i[first]), int(j[first])
-    return Crossing(i0, j0, _intersection_point(a[i0], b[i0], a[j0], b[j0]))
+    point = _intersection_point(a[i0], b[i0], a[j0], b[j0])
+    # Segment k of the cleaned polyline is segment kept[k + 1] - 1 of the input.
+    return Crossing(int(kept[i0 + 1] - 1), int(kept[j0 + 1] - 1), point)
 
 
 def _candidate_pairs(a: np.ndarray, b: np.ndarray, length: np.ndarray, piece: float) -> np.ndarray:
@@ -182,12 +187,22 @@ def _intersection_point(
     return p2.copy()
 
 
+def _distinct_up_to_3(p: np.ndarray) -> int:
+    """Count the distinct rows of ``p`` (N >= 1), stopping at 3, in O(N)."""
+    other = np.any(p != p[0], axis=1)
+    if not other.any():
+        return 1
+    second = p[np.argmax(other)]
+    return 3 if np.any(other & np.any(p != second, axis=1)) else 2
+
+
 def validate_curve(points: np.ndarray, source: str) -> np.ndarray:
     """Check that points form a usable open shape and return them cleaned.
 
     Checks, in order: an ``(N, 2)`` numeric array, at most :data:`MAX_POINTS` points, finite
     values, nonzero length, at least 3 distinct points, open (the ends differ) and no
-    self-intersection. Consecutive duplicates are dropped.
+    self-intersection. Consecutive duplicates are dropped. Sample numbers in messages are the
+    1-based rows of ``points``; a crossing names the first sample of each crossing segment.
 
     Args:
         points: Shape vertices in [m], board frame.  # (N, 2)
@@ -213,10 +228,12 @@ def validate_curve(points: np.ndarray, source: str) -> np.ndarray:
         raise ShapeError(
             f"{source}: point {k + 1} ({p[k, 0]:g}, {p[k, 1]:g}) is not finite (NaN or inf)"
         )
-    p = drop_repeats(p)
+    raw, p = p, drop_repeats(p)
+    if len(p) == 0:
+        raise ShapeError(f"{source}: has no points; a shape needs at least {MIN_DISTINCT_POINTS}")
     if len(p) == 1:  # without consecutive repeats, any two points span a positive length
         raise ShapeError(f"{source}: the shape has zero length (all points coincide)")
-    distinct = len(np.unique(p, axis=0))
+    distinct = _distinct_up_to_3(p)
     if distinct < MIN_DISTINCT_POINTS:
         raise ShapeError(
             f"{source}: has {distinct} distinct points; a shape needs at least "
@@ -226,7 +243,7 @@ def validate_curve(points: np.ndarray, source: str) -> np.ndarray:
         raise ShapeError(
             f"{source}: the shape is closed (it ends where it starts); it must be an open curve"
         )
-    crossing = find_self_intersection(p)
+    crossing = find_self_intersection(raw)  # numbers the input's points, repeats included
     if crossing is not None:
         x, y = crossing.point
         raise ShapeError(
