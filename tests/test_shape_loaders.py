@@ -97,6 +97,8 @@ def test_json_points(tmp_path):
         ("s.json", "[[0,0],[1,0],[2,1]]", ['{"points"']),
         ("s.json", '{"points": [[0,0],[NaN,0],[2,1]]}', ["not finite"]),
         ("s.json", '{"points": [[0,0],[1,1]]}', ["2 distinct points"]),
+        ("s.json", '{"points": []}', ["no points"]),
+        ("s.json", "[" * 100_000 + "]" * 100_000, ["nested too deeply"]),
         ("s.txt", "0,0\n1,0\n2,1\n", ["unknown shape format", ".txt", ".csv", ".svg", ".png"]),
         ("s", "0,0\n1,0\n2,1\n", ["unknown shape format", "no extension"]),
         ("s.csv", b"\xff\xfe0,0\n", ["not UTF-8"]),

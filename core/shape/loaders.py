@@ -102,6 +102,8 @@ def load_json(data: bytes, source: str, scale: float) -> np.ndarray:
         raise ShapeError(
             f"{source}: not valid JSON (line {exc.lineno}, column {exc.colno}: {exc.msg})"
         ) from None
+    except RecursionError:
+        raise ShapeError(f"{source}: JSON nested too deeply to be a list of points") from None
     if not isinstance(doc, dict) or not isinstance(doc.get("points"), list):
         raise ShapeError(f'{source}: expected an object {{"points": [[x, y], ...]}}')
     raw = doc["points"]
