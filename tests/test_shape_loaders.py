@@ -98,7 +98,6 @@ def test_json_points(tmp_path):
         ("s.json", '{"points": [[0,0],[NaN,0],[2,1]]}', ["not finite"]),
         ("s.json", '{"points": [[0,0],[1,1]]}', ["2 distinct points"]),
         ("s.json", '{"points": []}', ["no points"]),
-        ("s.json", "[" * 100_000 + "]" * 100_000, ["nested too deeply"]),
         ("s.txt", "0,0\n1,0\n2,1\n", ["unknown shape format", ".txt", ".csv", ".svg", ".png"]),
         ("s", "0,0\n1,0\n2,1\n", ["unknown shape format", "no extension"]),
         ("s.csv", b"\xff\xfe0,0\n", ["not UTF-8"]),
@@ -106,6 +105,10 @@ def test_json_points(tmp_path):
 )
 def test_bad_text_inputs_get_one_line_errors(tmp_path, name, content, problems):
     expect_error(write(tmp_path, name, content), *problems)
+
+
+def test_deeply_nested_json(tmp_path):
+    expect_error(write(tmp_path, "deep.json", "[" * 100_000 + "]" * 100_000), "nested too deeply")
 
 
 def test_missing_file_and_directory(tmp_path):
