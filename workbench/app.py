@@ -30,7 +30,7 @@ from workbench.panels.fixtures import FixturesPanel
 from workbench.panels.session import SessionPanel
 from workbench.panels.shape import EXAMPLES_DIR, ShapePanel
 from workbench.recording import Frame
-from workbench.robots import ArmsDisplay
+from workbench.robots import ArmsDisplay, MeshDetail
 from workbench.run_source import FrameProducer, LiveSource, ReplaySource, RunSource
 from workbench.scene_view import SceneView
 from workbench.session_store import Session, SessionStore, load_session_file, validate_name
@@ -50,7 +50,8 @@ class Workbench:
         port: Port to ask for; viser moves to a free one if it is taken (see :attr:`port`).
         sessions_dir: Folder of saved sessions and exports.
         session: A session file to start with.
-        show_arms: Load and display the two Pandas (off only for headless benches of the planner).
+        arm_detail: How to draw the two Pandas: ``visual`` meshes, coarse ``collision`` meshes
+            (for software-rendered browsers), or None for no arms.
     """
 
     def __init__(
@@ -59,13 +60,13 @@ class Workbench:
         port: int = 8080,
         sessions_dir: str | os.PathLike = "sessions",
         session: str | os.PathLike | None = None,
-        show_arms: bool = True,
+        arm_detail: MeshDetail | None = "visual",
     ) -> None:
         self.server = viser.ViserServer(host=host, port=port, label="Clipwright", verbose=False)
         self.state = WorkbenchState()
         self.store = SessionStore(sessions_dir)
         self.scene = SceneView(self.server)
-        self.arms = ArmsDisplay(self.server) if show_arms else None
+        self.arms = None if arm_detail is None else ArmsDisplay(self.server, arm_detail)
         self.run_names = [SYNTHETIC_RUN]
         self.shape_panel = ShapePanel(self.server, self.state)
         self.fixtures_panel = FixturesPanel(self.server, self.state)
@@ -80,7 +81,7 @@ class Workbench:
         centre = board_centre()
         self.server.initial_camera.up = (0.0, 0.0, 1.0)
         self.server.initial_camera.look_at = tuple(centre)
-        self.server.initial_camera.position = (centre[0], centre[1] - 0.55, 0.75)
+        self.server.initial_camera.position = (centre[0], centre[1] - 0.9, 1.1)
 
         self._seen: dict[str, int] = {"shape": -1, "params": -1, "source": -1, "seek": -1}
         self._frame_index = -1

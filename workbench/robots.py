@@ -6,13 +6,19 @@ only the main loop touches it, so its configuration is never updated from two th
 
 from __future__ import annotations
 
+from typing import Literal
+
 import numpy as np
 import viser
 from viser.extras import ViserUrdf
 
+from core.errors import ParameterError
 from core.sim import panda_asset
 from workbench.board import ArmMount, arm_mounts
 
+MeshDetail = Literal["visual", "collision"]
+MESH_DETAILS: tuple[str, ...] = ("visual", "collision")
+ARM_COLOUR = (235, 235, 235)
 URDF_DOF = 8  # yourdfpy drives 7 arm joints + finger 1 (finger 2 mimics it)
 BASE_LINK = "panda_link0"
 
@@ -26,10 +32,24 @@ def _T_board_base(mount: ArmMount) -> np.ndarray:  # noqa: N802 (frame-named tra
 
 
 class ArmsDisplay:
-    """Both arms as URDF meshes under ``/arms/<name>``, posed from (9,) joint vectors."""
+    """Both arms as URDF meshes under ``/arms/<name>``, posed from (9,) joint vectors.
 
-    def __init__(self, server: viser.ViserServer) -> None:
-        self._urdf = panda_asset.load_yourdfpy(build_scene_graph=True, load_meshes=True)
+    Args:
+        server: The viser server.
+        detail: ``visual`` shows the URDF's visual meshes (135k triangles an arm), ``collision``
+            its coarse collision meshes (2.4k), which software-rendered browsers can afford.
+    """
+
+    def __init__(self, server: viser.ViserServer, detail: MeshDetail = "visual") -> None:
+        if detail not in MESH_DETAILS:
+            raise ParameterError(f"mesh detail must be one of {MESH_DETAILS}, got {detail!r}")
+        collision = detail == "collision"
+        self._urdf = panda_asset.load_yourdfpy(
+            build_scene_graph=True,
+            load_meshes=not collision,
+            build_collision_scene_graph=collision,
+            load_collision_meshes=collision,
+        )
         self._mounts = {m.name: m for m in arm_mounts()}
         self._T_board_base = {name: _T_board_base(m) for name, m in self._mounts.items()}
         self._displays: dict[str, ViserUrdf] = {}
@@ -40,7 +60,14 @@ class ArmsDisplay:
                 position=mount.position,
                 wxyz=(np.cos(mount.yaw / 2), 0.0, 0.0, np.sin(mount.yaw / 2)),
             )
-            self._displays[name] = ViserUrdf(server, self._urdf, root_node_name=f"/arms/{name}")
+            self._displays[name] = ViserUrdf(
+                server,
+                self._urdf,
+                root_node_name=f"/arms/{name}",
+                load_meshes=not collision,
+                load_collision_meshes=collision,
+                collision_mesh_color_override=ARM_COLOUR,
+            )
 
     def show(self, arm: str, q: np.ndarray) -> None:
         """Pose ``arm`` at joint positions ``q`` (7 arm joints in [rad], 2 fingers in [m])."""

@@ -38,6 +38,9 @@ class SceneView:
         self._server = server
         scene = server.scene
         scene.set_up_direction("+z")
+        # No image-based lighting: prefiltering the environment map stalls software-rendered
+        # WebGL (headless or GPU-less browsers) for seconds; the default lights suffice.
+        scene.configure_environment_map(hdri=None)
         length, width = BOARD_SIZE_M
         centre = board_centre()
         scene.add_box(

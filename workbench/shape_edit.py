@@ -10,6 +10,7 @@ import numpy as np
 from scipy.interpolate import make_interp_spline
 
 from core.errors import ShapeError
+from core.shape.curve import arc_length, resample
 
 PREVIEW_STEP_M = 0.002  # spacing of the spline preview, well below the planner's 5 mm step
 PICK_RADIUS_M = 0.02  # a click this close to a control point picks it
@@ -72,15 +73,16 @@ def _check_index(points: np.ndarray, index: int) -> None:
 
 
 def control_points_from_curve(curve: np.ndarray, spacing: float = 0.01) -> np.ndarray:
-    """Thin a dense curve to control points about ``spacing`` [m] apart (ends kept)."""
+    """Control points every ~``spacing`` [m] along a loaded curve (ends kept).
+
+    Sampled uniformly by arc length, not picked among the file's vertices, so a sparse polyline's
+    corners are followed closely by the spline through them.
+    """
     curve = np.asarray(curve, dtype=float).reshape(-1, 2)
-    s = np.concatenate(([0.0], np.cumsum(np.linalg.norm(np.diff(curve, axis=0), axis=1))))
-    if s[-1] <= 0.0:
+    length = float(arc_length(curve)[-1])
+    if length <= 0.0:
         raise ShapeError("the shape has zero length")
-    count = int(np.clip(round(s[-1] / spacing) + 1, 2, MAX_CONTROL_POINTS))
-    picks = np.searchsorted(s, np.linspace(0.0, s[-1], count))
-    picks = np.unique(np.clip(picks, 0, len(curve) - 1))
-    return curve[picks]
+    return resample(curve, max(spacing, length / (MAX_CONTROL_POINTS - 1)))
 
 
 def spline_through(points: np.ndarray, step: float = PREVIEW_STEP_M) -> np.ndarray:

@@ -14,6 +14,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from core.planning.layout import Fixture, Layout
+from core.shape.curve import arc_length
 from core.skills.clip_fixing import ClipFixingParams
 from core.skills.status import DloStatusEstimator, StatusThresholds, opening_force_N
 from core.skills.task import ClipTask
@@ -47,7 +48,7 @@ class StatusSample:
 
 def fixture_tangent(layout: Layout, fixture: Fixture) -> np.ndarray:
     """Unit tangent of the shape at ``fixture``, along increasing arc length, in 3-D.  # (3,)."""
-    s = np.concatenate(([0.0], np.cumsum(np.linalg.norm(np.diff(layout.points, axis=0), axis=1))))
+    s = arc_length(layout.points)
     i = int(np.clip(np.searchsorted(s, fixture.arc_length), 1, len(s) - 1))
     d = layout.points[i] - layout.points[i - 1]
     d = d / max(float(np.linalg.norm(d)), 1e-12)

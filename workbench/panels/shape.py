@@ -7,6 +7,7 @@ from pathlib import Path
 import numpy as np
 import viser
 
+from core.shape.curve import arc_length
 from workbench import shape_edit
 from workbench.panels.base import Panel, View
 from workbench.state import EDIT_MODES, Request, WorkbenchState
@@ -96,9 +97,8 @@ class ShapePanel(Panel):
             return
         self.mode.value = snap.edit_mode
         pts = snap.control_points
-        length = float(
-            np.sum(np.linalg.norm(np.diff(shape_edit.spline_through(pts), axis=0), axis=1))
-        )
+        curve = shape_edit.spline_through(pts)
+        length = float(arc_length(curve)[-1]) if len(curve) else 0.0
         self.summary.content = (
             f"{len(pts)} points, length {length:.3f} m, source: {snap.shape_source}"
             if len(pts)
