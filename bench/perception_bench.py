@@ -1,7 +1,8 @@
 """Cable perception on 640x480 overhead renders: frame rate and accuracy against the simulator.
 
 Each scenario renders the work cell's board and overhead camera with the simulated cable (and
-gripper-like boxes hiding part of it) once; the tracker then runs on that image repeatedly.
+gripper-like boxes hiding part of it, or in ``cell-wrist`` the full cell with the leader's hand
+over the cable) once; the tracker then runs on that image repeatedly.
 Timings exclude the render. Targets (issue 5): >= 60 frames/s for segmentation + ordering,
 mean error <= 2 mm and max <= 6 mm unoccluded, ends within 1 cm with 30% hidden.
 
@@ -37,26 +38,29 @@ from core.sim.cable import CableParams
 from core.sim.scene import BoardParams
 
 BOARD = BoardParams()
+_SINE = sine_layout(BOARD, 0.13, 1.5)
 _DIAGONAL = np.column_stack(
     [np.linspace(0.02, 0.68, 200), np.linspace(0.02, 0.38, 200), np.full(200, 0.002)]
 )
-SCENARIOS = {
-    "sine": (sine_layout(BOARD, 0.13, 1.5), CableParams(), ()),
-    "tight-sine": (sine_layout(BOARD, 0.08, 2.5), CableParams(), ()),
-    "diagonal": (_DIAGONAL, CableParams(length_m=0.75, n_segments=30), ()),
-    "one-gripper": (
-        sine_layout(BOARD, 0.13, 1.5),
-        CableParams(),
-        (Occluder((0.35, 0.13, 0.06), (0.075, 0.07, 0.03)),),
+_WRIST_OVER_CABLE = {"leader": np.array([0.0, 0.6, 0.0, -2.4, 0.0, 3.0, 0.8])}
+SCENARIOS: dict[str, Callable[[], CableRig]] = {
+    "sine": lambda: CableRig.board_only(_SINE, board=BOARD),
+    "tight-sine": lambda: CableRig.board_only(sine_layout(BOARD, 0.08, 2.5), board=BOARD),
+    "diagonal": lambda: CableRig.board_only(
+        _DIAGONAL, CableParams(length_m=0.75, n_segments=30), board=BOARD
     ),
-    "two-grippers": (
-        sine_layout(BOARD, 0.13, 1.5),
-        CableParams(),
-        (
+    "one-gripper": lambda: CableRig.board_only(
+        _SINE, occluders=(Occluder((0.35, 0.13, 0.06), (0.075, 0.07, 0.03)),), board=BOARD
+    ),
+    "two-grippers": lambda: CableRig.board_only(
+        _SINE,
+        occluders=(
             Occluder((0.215, 0.245, 0.06), (0.055, 0.06, 0.03)),
             Occluder((0.485, 0.155, 0.06), (0.055, 0.06, 0.03)),
         ),
+        board=BOARD,
     ),
+    "cell-wrist": lambda: CableRig.work_cell(_SINE, _WRIST_OVER_CABLE, board=BOARD),
 }
 
 
@@ -74,8 +78,7 @@ def median_s(fn: Callable[[], object], frames: int) -> tuple[float, float]:
 
 def run_scenario(name: str, frames: int) -> dict:
     """Render one scenario, time the tracker on it and compare with the cable's vertices."""
-    layout, cable, occluders = SCENARIOS[name]
-    with CableRig(layout, cable=cable, occluders=occluders, board=BOARD) as rig:
+    with SCENARIOS[name]() as rig:
         rgb = rig.render()
         truth = rig.vertices_board()
         hidden = rig.hidden_fraction()

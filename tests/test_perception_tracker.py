@@ -148,8 +148,8 @@ def test_polyline_distance_known_answers():
 _BOARD = BoardParams()
 
 
-def _render_observe(layout, cable=None, occluders=()):
-    with CableRig(layout, cable=cable, occluders=occluders, board=_BOARD) as rig:
+def _render_observe(rig):
+    with rig:
         rgb = rig.render()
         truth = rig.vertices_board()
         hidden = rig.hidden_fraction()
@@ -170,7 +170,7 @@ def _render_observe(layout, cable=None, occluders=()):
     ids=["sine", "tight-sine", "diagonal"],
 )
 def test_rendered_cable_matches_the_simulator_vertices(layout, cable):
-    obs, truth, hidden = _render_observe(layout, cable)
+    obs, truth, hidden = _render_observe(CableRig.board_only(layout, cable, board=_BOARD))
     assert hidden == 0.0
     err = tracking_error(obs.points_board, truth)
     assert err.mean_m <= 0.002, err
@@ -190,7 +190,8 @@ def test_rendered_cable_matches_the_simulator_vertices(layout, cable):
     ids=["one-gripper-over-a-bend", "two-grippers-over-peaks"],
 )
 def test_occluded_cable_still_spans_end_to_end(occluders):
-    obs, truth, hidden = _render_observe(sine_layout(_BOARD, 0.13, 1.5), occluders=occluders)
+    rig = CableRig.board_only(sine_layout(_BOARD, 0.13, 1.5), occluders=occluders, board=_BOARD)
+    obs, truth, hidden = _render_observe(rig)
     assert 0.25 <= hidden <= 0.31
     err = tracking_error(obs.points_board, truth)
     assert err.head_m < 0.01 and err.tail_m < 0.01, err
@@ -199,5 +200,19 @@ def test_occluded_cable_still_spans_end_to_end(occluders):
     seen_length = obs.coverage * obs.length_m
     assert seen_length == pytest.approx((1.0 - hidden) * CableParams().length_m, abs=0.03)
     # What the camera saw is as accurate as without occlusion.
+    seen = point_to_polyline(obs.points_board[obs.observed, :2], truth[:, :2])
+    assert seen.mean() <= 0.002 and seen.max() <= 0.006
+
+
+@pytest.mark.slow
+def test_work_cell_with_a_panda_wrist_over_the_cable():
+    """The full cell: the leader's hand hides over 30% of the cable, arm and shadow in view."""
+    rig = CableRig.work_cell(sine_layout(_BOARD, 0.13, 1.5),
+                             {"leader": [0.0, 0.6, 0.0, -2.4, 0.0, 3.0, 0.8]}, board=_BOARD)
+    obs, truth, hidden = _render_observe(rig)
+    assert 0.3 <= hidden <= 0.4
+    err = tracking_error(obs.points_board, truth)
+    assert err.head_m < 0.01 and err.tail_m < 0.01, err
+    assert obs.pieces == 2 and obs.dropped_pieces == 0
     seen = point_to_polyline(obs.points_board[obs.observed, :2], truth[:, :2])
     assert seen.mean() <= 0.002 and seen.max() <= 0.006

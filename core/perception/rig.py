@@ -1,9 +1,10 @@
 """A small simulated perception rig and the tracker's error against the simulator's truth.
 
-The rig is the work cell's board and overhead camera (built by :mod:`core.sim.scene`, so
-placement and field of view are the cell's) with a cable on the board and optional
-gripper-like boxes hovering over it; tests and ``bench/perception_bench.py`` render it and
-compare the tracker's observation with the cable's vertices.
+The rig is either the work cell's board and overhead camera alone (built by
+:mod:`core.sim.scene`, so placement and field of view are the cell's) with a cable and optional
+gripper-like boxes hovering over it, or the full cell with its arms posed; tests and
+``bench/perception_bench.py`` render it and compare the tracker's observation with the cable's
+vertices.
 """
 
 from __future__ import annotations
@@ -19,8 +20,7 @@ from core.perception.camera import PinholeCamera
 from core.sim import scene
 from core.sim.cable import CableHandle, CableParams, add_cable, configure_cable_options
 
-#: Geom group of the occluders (rendered by default), so ray tests can see them alone.
-OCCLUDER_GROUP = 2
+_WORLD_BODY = 0
 _OCCLUDER_RGBA = (0.85, 0.85, 0.87, 1.0)  # the Franka hand's off-white, saturation ~0
 
 
@@ -64,43 +64,89 @@ class TrackingError:
 
 
 class CableRig:
-    """The board, the overhead camera, a cable and occluders, compiled and ready to render.
+    """A compiled scene with a cable and the overhead camera, ready to render.
+
+    Build one with :meth:`board_only` (board, camera, cable, gripper-like boxes) or
+    :meth:`work_cell` (the full cell of :func:`core.sim.scene.build_scene`, arms posed).
 
     Args:
-        points_board: Polyline to lay the cable along, (M, 3) in [m], at least as long as the
-            cable (see :func:`core.sim.cable.add_cable`).
-        cable: Cable parameters.
-        occluders: Boxes hovering over the board.
-        board: Board geometry (the camera is placed to see all of it).
+        model: Compiled model whose world frame is the board frame, with the overhead camera.
+        data: Its data, the cable placed and ``mj_forward`` run.
+        cable: The cable's handle in ``model``.
     """
 
-    def __init__(
-        self,
+    def __init__(self, model: mujoco.MjModel, data: mujoco.MjData, cable: CableHandle) -> None:
+        self.model = model
+        self.data = data
+        self.cable = cable
+        width, height = scene.CAMERA_SIZE_PX
+        self._renderer = mujoco.Renderer(model, height, width)
+
+    @classmethod
+    def board_only(
+        cls,
         points_board: np.ndarray,
         cable: CableParams | None = None,
         occluders: tuple[Occluder, ...] = (),
         board: scene.BoardParams | None = None,
-    ) -> None:
-        self.board = board or scene.BoardParams()
-        self.cable_params = cable or CableParams()
+    ) -> CableRig:
+        """The board, the overhead camera, a cable and occluder boxes (no arms).
+
+        Args:
+            points_board: Polyline to lay the cable along, (M, 3) in [m], at least as long as
+                the cable (see :func:`core.sim.cable.add_cable`).
+            cable: Cable parameters; default :class:`CableParams`.
+            occluders: Boxes hovering over the board, on a static body of their own.
+            board: Board geometry (the camera is placed to see all of it).
+        """
+        board = board or scene.BoardParams()
         spec = mujoco.MjSpec()
-        scene.add_board(spec, self.board)
-        scene.add_overhead_camera(spec, self.board)
+        scene.add_board(spec, board)
+        scene.add_overhead_camera(spec, board)
         configure_cable_options(spec, 0.002)
-        self.cable: CableHandle = add_cable(spec, self.cable_params, points_board)
+        handle = add_cable(spec, cable or CableParams(), points_board)
+        # Not on the world body, so that excluding it in ray tests leaves the occluders in.
+        holder = spec.worldbody.add_body(name="occluders")
         for k, occ in enumerate(occluders):
             yaw = math.radians(occ.yaw_deg)
-            spec.worldbody.add_geom(
+            holder.add_geom(
                 name=f"occluder_{k}", type=mujoco.mjtGeom.mjGEOM_BOX,
                 size=list(occ.half_size_m), pos=list(occ.centre_board),
                 quat=[math.cos(yaw / 2), 0.0, 0.0, math.sin(yaw / 2)],
-                rgba=list(_OCCLUDER_RGBA), contype=0, conaffinity=0, group=OCCLUDER_GROUP,
+                rgba=list(_OCCLUDER_RGBA), contype=0, conaffinity=0,
             )
-        self.model = spec.compile()
-        self.data = mujoco.MjData(self.model)
-        self.cable.place(self.model, self.data)
-        width, height = scene.CAMERA_SIZE_PX
-        self._renderer = mujoco.Renderer(self.model, height, width)
+        model = spec.compile()
+        data = mujoco.MjData(model)
+        handle.place(model, data)
+        return cls(model, data, handle)
+
+    @classmethod
+    def work_cell(
+        cls,
+        points_board: np.ndarray,
+        arm_qpos: dict[str, np.ndarray],
+        cable: CableParams | None = None,
+        board: scene.BoardParams | None = None,
+    ) -> CableRig:
+        """The full work cell with the cable laid along ``points_board`` and the arms posed.
+
+        Args:
+            points_board: Polyline to lay the cable along, (M, 3) in [m].
+            arm_qpos: Joint angles (7,) in [rad] of the arms to pose, by arm name; the others
+                keep their zero pose.
+            cable: Cable parameters; default :class:`CableParams`.
+            board: Board geometry.
+        """
+        cell = scene.build_scene(
+            board=board, cable=cable or CableParams(), cable_points=points_board
+        )
+        data = mujoco.MjData(cell.model)
+        for name, q in arm_qpos.items():
+            if name not in cell.arms:
+                raise ParameterError(f"unknown arm {name!r}; valid: {sorted(cell.arms)}")
+            data.qpos[cell.arms[name].qpos_adr[:7]] = np.asarray(q, dtype=float)
+        cell.cable.place(cell.model, data)
+        return cls(cell.model, data, cell.cable)
 
     def close(self) -> None:
         """Free the renderer's GL context."""
@@ -126,24 +172,22 @@ class CableRig:
         return self.cable.vertex_positions(self.model, self.data)
 
     def hidden_fraction(self, samples_per_edge: int = 10) -> float:
-        """Fraction of the cable's length that the occluders hide from the camera.
+        """Fraction of the cable's length hidden from the camera by bodies above it.
 
         Each edge is sampled ``samples_per_edge`` times; a sample is hidden when the ray from
-        the camera to it meets an occluder first.
+        the camera to it meets a geom first. Geoms of the world body (the board, whose top the
+        cable lies on) are left out; MuJoCo's ray test does not see the cable's own flex.
         """
         verts = self.vertices_board()
         t = (np.arange(samples_per_edge) + 0.5) / samples_per_edge
-        samples = (verts[:-1, None] + t[None, :, None] * np.diff(verts, axis=0)[:, None]).reshape(
-            -1, 3
-        )
+        edges = np.diff(verts, axis=0)
+        samples = (verts[:-1, None] + t[None, :, None] * edges[:, None]).reshape(-1, 3)
         eye = self.camera().position_board
-        groups = np.zeros(mujoco.mjNGROUP, dtype=np.uint8)
-        groups[OCCLUDER_GROUP] = 1
         geom = np.zeros(1, dtype=np.int32)
         hidden = 0
         for p in samples:
             # mj_ray returns the hit distance in units of ``vec``: below 1 means before p.
-            dist = mujoco.mj_ray(self.model, self.data, eye, p - eye, groups, 1, -1, geom)
+            dist = mujoco.mj_ray(self.model, self.data, eye, p - eye, None, 1, _WORLD_BODY, geom)
             hidden += 0.0 <= dist < 1.0
         return hidden / len(samples)
 
