@@ -59,6 +59,8 @@ def _jpeg_size(data: bytes, source: str) -> tuple[int, int]:
         if marker in (0xD8, 0x01) or 0xD0 <= marker <= 0xD7:  # markers without a length
             pos += 2
             continue
+        if marker in (0xD9, 0xDA):  # end of image or start of scan before any frame header
+            break
         (length,) = struct.unpack(">H", data[pos + 2 : pos + 4])
         if marker in _JPEG_SOF:
             if pos + 9 > len(data):
