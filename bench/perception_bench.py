@@ -31,7 +31,6 @@ import core  # noqa: F401  (sets MUJOCO_GL=egl before mujoco is imported)
 # isort: split
 import numpy as np
 
-from core.perception.cable_tracker import CableTracker
 from core.perception.rig import CableRig, Occluder, point_to_polyline, sine_layout, tracking_error
 from core.shape.skeleton import trace_stroke
 from core.sim.cable import CableParams
@@ -82,7 +81,7 @@ def run_scenario(name: str, frames: int) -> dict:
         rgb = rig.render()
         truth = rig.vertices_board()
         hidden = rig.hidden_fraction()
-        tracker = CableTracker(rig.camera())
+        tracker = rig.tracker()
     obs = tracker.observe(rgb, head_hint_board=truth[0])
     err = tracking_error(obs.points_board, truth)
     seen = point_to_polyline(obs.points_board[obs.observed, :2], truth[:, :2])

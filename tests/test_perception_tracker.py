@@ -153,7 +153,7 @@ def _render_observe(rig):
         rgb = rig.render()
         truth = rig.vertices_board()
         hidden = rig.hidden_fraction()
-        tracker = CableTracker(rig.camera())
+        tracker = rig.tracker()
     return tracker.observe(rgb, head_hint_board=truth[0]), truth, hidden
 
 
@@ -216,3 +216,21 @@ def test_work_cell_with_a_panda_wrist_over_the_cable():
     assert obs.pieces == 2 and obs.dropped_pieces == 0
     seen = point_to_polyline(obs.points_board[obs.observed, :2], truth[:, :2])
     assert seen.mean() <= 0.002 and seen.max() <= 0.006
+
+
+@pytest.mark.slow
+def test_tracker_for_a_simulated_cable_takes_its_colour_and_radius():
+    cable = CableParams(radius_m=0.003, n_segments=30)
+    with CableRig.board_only(sine_layout(_BOARD, 0.13, 1.5), cable, board=_BOARD) as rig:
+        rig.model.flex_rgba[rig.cable.flex_id(rig.model)] = (0.1, 0.2, 0.8, 1.0)  # blue
+        rgb = rig.render()
+        truth = rig.vertices_board()
+        tracker = rig.tracker()
+        with pytest.raises(PerceptionError, match="no cable in view"):
+            CableTracker(rig.camera()).observe(rgb)  # the default window looks for red
+    assert tracker.params.height_m == 0.003
+    assert tracker.params.segment.hue_deg == pytest.approx(231.43, abs=0.01)
+    obs = tracker.observe(rgb, head_hint_board=truth[0])
+    err = tracking_error(obs.points_board, truth)
+    assert err.mean_m <= 0.002 and err.max_m <= 0.006, err
+    np.testing.assert_allclose(obs.points_board[:, 2], 0.003)

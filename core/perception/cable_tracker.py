@@ -21,10 +21,12 @@ Each resampled point records whether the camera saw it or it lies on a bridge ac
 
 from __future__ import annotations
 
+import dataclasses
 import math
 from dataclasses import dataclass, field
 
 import cv2
+import mujoco
 import numpy as np
 from scipy import interpolate
 
@@ -33,6 +35,7 @@ from core.perception.camera import PinholeCamera
 from core.perception.segment import SegmentParams, segment_cable
 from core.shape.curve import arc_length, resample
 from core.shape.skeleton import TraceParams, trace_stroke
+from core.sim.cable import CableHandle
 from core.validate import at_least, in_range, non_negative, positive
 
 # The spline is evaluated this many times more densely than the output step, then resampled.
@@ -142,6 +145,34 @@ class CableTracker:
             max_gap_px=self.params.max_gap_m / m_per_px,
             max_turn_deg=self.params.max_turn_deg,
         )
+
+    @classmethod
+    def for_cable(
+        cls,
+        model: mujoco.MjModel,
+        data: mujoco.MjData,
+        camera: str,
+        cable: CableHandle,
+        params: TrackerParams | None = None,
+    ) -> CableTracker:
+        """A tracker for a simulated cable seen by a named camera of the scene.
+
+        The hue window is centred on the cable flex's colour and the mapping plane set at its
+        radius above the board; the other options come from ``params``.
+
+        Args:
+            model: Compiled model (world frame = board frame).
+            data: Its data after ``mj_forward``.
+            camera: Name of the camera (the work cell's is ``overhead``).
+            cable: The cable's handle.
+            params: Base options; defaults if None.
+        """
+        params = params or TrackerParams()
+        rgba = tuple(float(c) for c in model.flex_rgba[cable.flex_id(model)])
+        hue = SegmentParams.for_color(rgba).hue_deg
+        segment = dataclasses.replace(params.segment, hue_deg=hue)
+        params = dataclasses.replace(params, segment=segment, height_m=cable.params.radius_m)
+        return cls(PinholeCamera.from_mujoco(model, data, camera), params)
 
     def segment(self, rgb: np.ndarray) -> np.ndarray:
         """The cable mask of an image, (H, W) uint8, 255 = cable (see :func:`segment_cable`)."""

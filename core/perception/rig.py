@@ -16,6 +16,7 @@ import mujoco
 import numpy as np
 
 from core.errors import ParameterError
+from core.perception.cable_tracker import CableTracker, TrackerParams
 from core.perception.camera import PinholeCamera
 from core.sim import scene
 from core.sim.cable import CableHandle, CableParams, add_cable, configure_cable_options
@@ -161,6 +162,10 @@ class CableRig:
     def camera(self) -> PinholeCamera:
         """The overhead camera's pinhole model."""
         return PinholeCamera.from_mujoco(self.model, self.data, scene.CAMERA)
+
+    def tracker(self, params: TrackerParams | None = None) -> CableTracker:
+        """A tracker for this rig's cable and overhead camera (:meth:`CableTracker.for_cable`)."""
+        return CableTracker.for_cable(self.model, self.data, scene.CAMERA, self.cable, params)
 
     def render(self) -> np.ndarray:
         """The overhead camera's RGB image, (H, W, 3) uint8."""
