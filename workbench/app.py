@@ -14,6 +14,7 @@ import sys
 import threading
 import time
 import traceback
+from collections import deque
 from pathlib import Path
 
 import numpy as np
@@ -34,7 +35,7 @@ from workbench.robots import ArmsDisplay, MeshDetail
 from workbench.run_source import FrameProducer, LiveSource, ReplaySource, RunSource
 from workbench.scene_view import SceneView
 from workbench.session_store import Session, SessionStore, load_session_file, validate_name
-from workbench.state import Request, Snapshot, WorkbenchState
+from workbench.state import Notice, Request, Snapshot, WorkbenchState
 from workbench.status_trace import StatusSample, StatusTracker
 from workbench.synthetic_run import synthetic_frames
 
@@ -95,6 +96,8 @@ class Workbench:
         #: perf_counter() when a new layout, a new frame, had last reached the scene (benches).
         self.layout_shown_at = 0.0
         self.frames_shown = 0
+        #: The latest notifications shown (for logs and tests).
+        self.notice_log: deque[Notice] = deque(maxlen=100)
         if session is not None:
             self.apply_session(load_session_file(session))
 
@@ -397,6 +400,7 @@ class Workbench:
     def _flush_notices(self) -> None:
         clients = self.server.get_clients()
         for notice in self.state.take_notices():
+            self.notice_log.append(notice)
             targets = (
                 clients.values() if notice.client_id is None else [clients.get(notice.client_id)]
             )

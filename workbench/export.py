@@ -10,6 +10,7 @@ from pathlib import Path
 from typing import NamedTuple
 
 # Figures are built without pyplot: its global state is not safe in the server's worker threads.
+from matplotlib import rc_context
 from matplotlib.figure import Figure
 from matplotlib.patches import Rectangle
 
@@ -119,7 +120,9 @@ def _dimension(ax, start, end, text: str, vertical: bool = False) -> None:
 def drawing_bytes(layout: Layout, fmt: str) -> bytes:
     """The board drawing rendered as ``svg`` or ``pdf`` bytes."""
     buffer = io.BytesIO()
-    board_drawing(layout).savefig(buffer, format=fmt)
+    # SVG text stays text (searchable, editable in CAD tools) instead of glyph outlines.
+    with rc_context({"svg.fonttype": "none"}):
+        board_drawing(layout).savefig(buffer, format=fmt)
     return buffer.getvalue()
 
 

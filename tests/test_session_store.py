@@ -1,0 +1,139 @@
+"""Sessions as data: schema, atomic save/load round trip, name validation, recordings."""
+
+from __future__ import annotations
+
+import json
+
+import numpy as np
+import pytest
+
+from core.errors import SessionError
+from core.planning.params import PlanParams
+from core.planning.planner import plan_fixtures
+from workbench.recording import Recording
+from workbench.session_store import (
+    SCHEMA,
+    CableSettings,
+    ClipSettings,
+    Session,
+    SessionStore,
+    load_session_file,
+    validate_name,
+)
+from workbench.synthetic_run import synthetic_recording
+
+SHAPE = np.column_stack([np.linspace(0.05, 0.65, 30), 0.2 + 0.05 * np.sin(np.linspace(0, 6, 30))])
+
+
+@pytest.fixture(scope="module")
+def layout():
+    return plan_fixtures(SHAPE, PlanParams())
+
+
+@pytest.mark.parametrize("name", ["a", "run_01", "Line-7", "x" * 64])
+def test_valid_names_pass(name):
+    assert validate_name(name) == name
+
+
+@pytest.mark.parametrize("name", ["", "x" * 65, "bad name", "../etc", "a.b", "é", "a/b"])
+def test_invalid_names_are_refused_with_the_rule(name):
+    with pytest.raises(SessionError, match="letters, digits"):
+        validate_name(name)
+
+
+def test_round_trip_keeps_everything(tmp_path, layout):
+    store = SessionStore(tmp_path)
+    recording = synthetic_recording(layout, rate_hz=10.0)
+    session = Session(
+        shape=SHAPE,
+        shape_source="example:polyline.csv",
+        params=PlanParams(window=11, gripper=0.06),
+        half_gripper=True,
+        layout=layout,
+        cable=CableSettings(length=1.2, radius=0.0025),
+        clip=ClipSettings(depth=0.025),
+        recording=recording,
+    )
+    path = store.save("demo", session)
+    assert path == tmp_path / "demo.json" and (tmp_path / "demo.npz").is_file()
+    assert json.loads(path.read_text())["schema"] == SCHEMA
+    back = store.load("demo")
+    np.testing.assert_allclose(back.shape, SHAPE, atol=1e-9)
+    assert back.params == session.params and back.half_gripper
+    assert back.cable == session.cable and back.clip == session.clip
+    assert [f.id for f in back.layout.fixtures] == [f.id for f in layout.fixtures]
+    np.testing.assert_allclose(back.recording.cable_board, recording.cable_board)
+    assert list(back.recording.node) == list(recording.node)
+    assert store.names() == ["demo"]
+
+
+def test_saving_without_a_recording_removes_a_stale_one(tmp_path, layout):
+    store = SessionStore(tmp_path)
+    store.save("s", Session(shape=SHAPE, recording=synthetic_recording(layout, rate_hz=5.0)))
+    store.save("s", Session(shape=SHAPE))
+    assert not (tmp_path / "s.npz").exists()
+    assert store.load("s").recording is None
+
+
+def test_bad_documents_raise_session_errors(tmp_path):
+    (tmp_path / "wrong.json").write_text(json.dumps({"schema": "clipwright.layout/1"}))
+    with pytest.raises(SessionError, match="schema must be"):
+        load_session_file(tmp_path / "wrong.json")
+    (tmp_path / "broken.json").write_text("{not json")
+    with pytest.raises(SessionError, match="not valid JSON"):
+        load_session_file(tmp_path / "broken.json")
+    with pytest.raises(SessionError, match="no such session"):
+        load_session_file(tmp_path / "missing.json")
+    doc = Session(shape=SHAPE).to_dict()
+    doc["params"]["window"] = 0
+    (tmp_path / "badparam.json").write_text(json.dumps(doc))
+    with pytest.raises(SessionError, match="window"):
+        load_session_file(tmp_path / "badparam.json")
+
+
+def test_a_failed_save_leaves_the_previous_session(tmp_path, monkeypatch):
+    store = SessionStore(tmp_path)
+    store.save("keep", Session(shape=SHAPE))
+    before = (tmp_path / "keep.json").read_text()
+
+    def explode(self, recording_file=None):
+        raise RuntimeError("disk full")
+
+    monkeypatch.setattr(Session, "to_dict", explode)
+    with pytest.raises(RuntimeError):
+        store.save("keep", Session(shape=SHAPE[:5]))
+    assert (tmp_path / "keep.json").read_text() == before
+
+
+def test_recording_npz_loads_without_pickle_and_validates(tmp_path, layout):
+    rec = synthetic_recording(layout, rate_hz=10.0)
+    path = rec.save(tmp_path / "r.npz")
+    with np.load(path, allow_pickle=False) as data:
+        assert data["node"].dtype.kind == "U"
+        assert data["q_leader"].shape == (len(rec), 9)
+    assert len(Recording.load(path)) == len(rec)
+    with pytest.raises(SessionError, match="strictly increasing"):
+        Recording(**{**_arrays(rec), "t": np.zeros(len(rec))})
+    with pytest.raises(SessionError, match="q_leader must have shape"):
+        Recording(**{**_arrays(rec), "q_leader": np.zeros((len(rec), 7))})
+    (tmp_path / "junk.npz").write_bytes(b"junk")
+    with pytest.raises(SessionError, match="not a readable npz"):
+        Recording.load(tmp_path / "junk.npz")
+
+
+def test_primitive_stepping_finds_every_node_change(layout):
+    rec = synthetic_recording(layout, rate_hz=10.0)
+    starts = rec.primitive_starts()
+    assert starts[0] == 0
+    assert all(rec.node[i] != rec.node[i - 1] for i in starts[1:])
+    assert rec.next_primitive(0) == starts[1]
+    assert rec.next_primitive(starts[1]) == starts[2]
+    assert rec.previous_primitive(starts[2] + 1) == starts[2]
+    assert rec.previous_primitive(starts[2]) == starts[1]
+    assert rec.next_primitive(len(rec) - 1) == len(rec) - 1
+
+
+def _arrays(rec: Recording) -> dict:
+    from workbench.recording import ARRAYS
+
+    return {name: getattr(rec, name) for name in ARRAYS}

@@ -1,0 +1,95 @@
+"""The workbench server without a browser: errors become notices, the loop keeps serving."""
+
+from __future__ import annotations
+
+import socket
+
+import numpy as np
+import pytest
+
+from workbench import serve_command
+from workbench.app import SYNTHETIC_RUN, Workbench
+from workbench.session_store import SessionStore
+from workbench.state import Request
+
+SINE = np.column_stack(
+    [np.linspace(0.05, 0.65, 40), 0.2 + 0.08 * np.sin(np.linspace(0.0, 3 * np.pi, 40))]
+)
+
+
+@pytest.fixture
+def bench(tmp_path):
+    wb = Workbench(port=0, sessions_dir=tmp_path, arm_detail=None)
+    yield wb
+    wb.stop()
+
+
+def _titles(wb: Workbench) -> list[str]:
+    return [n.title for n in wb.notice_log]
+
+
+def test_a_shape_is_planned_and_shown(bench):
+    bench.state.set_shape(SINE, "drawn")
+    bench.tick()
+    assert bench.state.layout is not None and bench.state.layout.fixtures
+    assert "fixtures" in bench.fixtures_panel.summary.content
+
+
+def test_bad_upload_is_a_notice_and_the_server_goes_on(bench):
+    bench.state.request(Request("upload", None, "shape.csv", b"x,y\n1,nope\n", 0.001))
+    bench.state.request(Request("upload", None, "shape.docx", b"PK\x03\x04", 0.001))
+    bench.tick()
+    assert _titles(bench) == ["Upload failed", "Upload failed"]
+    assert "shape.csv" in bench.notice_log[0].body
+    bench.state.set_shape(SINE, "drawn")
+    bench.tick()
+    assert bench.state.layout is not None
+
+
+def test_planner_failure_is_reported_once(bench):
+    crossing = np.array([[0.1, 0.1], [0.4, 0.3], [0.4, 0.1], [0.1, 0.3]])  # an X: self-crossing
+    bench.state.set_shape(crossing, "drawn")
+    bench.tick()
+    bench.state.set_params(window=11)  # the same failure again is not repeated
+    bench.tick()
+    assert bench.state.layout is None and bench.state.plan_error
+    assert _titles(bench) == ["Planning failed"]
+    assert "No layout" in bench.fixtures_panel.summary.content
+
+
+def test_run_export_and_save_through_requests(bench, tmp_path):
+    bench.state.request(Request("export", None, "early"))
+    bench.tick()
+    assert _titles(bench) == ["Export failed"]
+    bench.state.set_shape(SINE, "drawn")
+    bench.tick()
+    bench.state.request(Request("start_run", None, SYNTHETIC_RUN))
+    bench.tick()
+    assert bench.state.source is not None and bench.state.playing
+    bench.state.request(Request("stop_run"))
+    bench.state.request(Request("save", None, "after_run"))
+    bench.state.request(Request("export", None, "after_run"))
+    bench.state.request(Request("save", None, "no good"))
+    bench.tick()
+    assert _titles(bench)[1:] == ["Session saved", "Exported", "Save failed"]
+    assert SessionStore(tmp_path).load("after_run").recording is not None
+    assert (tmp_path / "exports" / "after_run.pdf").is_file()
+
+
+def test_a_busy_port_moves_and_the_url_says_where(tmp_path):
+    with socket.socket() as taken:
+        taken.bind(("127.0.0.1", 0))
+        taken.listen()
+        port = taken.getsockname()[1]
+        wb = Workbench(port=port, sessions_dir=tmp_path, arm_detail=None)
+        try:
+            assert wb.port != port and wb.url.endswith(f":{wb.port}")
+            assert wb.server.get_host() == "127.0.0.1"
+        finally:
+            wb.stop()
+
+
+def test_serve_rejects_an_invalid_port():
+    from core.cli import main
+
+    assert main(["serve", "--port", "70000"], extra=(serve_command,)) == 2
