@@ -57,6 +57,8 @@ def test_traces_a_drawn_cable_to_sub_millimetre_accuracy():
     np.testing.assert_allclose(obs.confidence, 1.0)
     assert (obs.pieces, obs.dropped_pieces, obs.oriented) == (1, 0, False)
     np.testing.assert_allclose(obs.points_board[:, 2], RADIUS_M)
+    with pytest.raises(ValueError, match="read-only"):
+        obs.points_board[0, 0] = 0.0
     steps = np.linalg.norm(np.diff(obs.points_board, axis=0), axis=1)
     assert steps.max() <= TrackerParams().step_m + 1e-12
     np.testing.assert_allclose(steps, steps.mean(), rtol=0.01)

@@ -116,6 +116,10 @@ class CableObservation:
     dropped_pieces: int
     oriented: bool
 
+    def __post_init__(self) -> None:
+        for name in ("points_board", "observed", "confidence", "path_px"):
+            getattr(self, name).setflags(write=False)
+
     @property
     def head_board(self) -> np.ndarray:
         """First point (the head when oriented), (3,) in the board frame, in [m]."""
@@ -205,6 +209,7 @@ class CableTracker:
         Raises:
             PerceptionError: No cable-coloured component in view, or the traced path is
                 shorter than ``min_length_m``.
+            ParameterError: The image does not match the camera, or the hint is malformed.
         """
         mask = self.segment(rgb)
         trace = trace_stroke(mask, self.trace_params)
@@ -251,7 +256,8 @@ class CableTracker:
         keep = np.concatenate([[True], np.diff(s) > 1e-9])  # splprep needs increasing u
         xy, s = xy[keep], s[keep]
         smoothing = len(xy) * self.params.smoothing_m**2
-        tck, _ = interpolate.splprep(xy.T, u=s / s[-1], k=3, s=smoothing)
+        degree = min(3, len(xy) - 1)  # a cubic needs 4 points; a far-off short path has fewer
+        tck, _ = interpolate.splprep(xy.T, u=s / s[-1], k=degree, s=smoothing)
         dense_count = max(8, math.ceil(_DENSE_FACTOR * s[-1] / self.params.step_m) + 1)
         dense = np.column_stack(interpolate.splev(np.linspace(0.0, 1.0, dense_count), tck))
         out = resample(dense, self.params.step_m)
@@ -301,11 +307,11 @@ def _confidence(s: np.ndarray, observed: np.ndarray, decay_m: float) -> np.ndarr
     if not observed.any():
         return np.zeros(len(s))
     seen_s = s[observed]
-    k = np.clip(np.searchsorted(seen_s, s), 1, len(seen_s) - 1) if len(seen_s) > 1 else None
-    if k is None:
-        d = np.abs(s - seen_s[0])
-    else:
-        d = np.minimum(np.abs(s - seen_s[k - 1]), np.abs(s - seen_s[k]))
+    k = np.searchsorted(seen_s, s)
+    last = len(seen_s) - 1
+    before = seen_s[np.clip(k - 1, 0, last)]
+    after = seen_s[np.clip(k, 0, last)]
+    d = np.minimum(np.abs(s - before), np.abs(after - s))
     return np.where(observed, 1.0, np.exp(-d / decay_m))
 
 
