@@ -211,6 +211,7 @@ class CableTracker:
                 shorter than ``min_length_m``.
             ParameterError: The image does not match the camera, or the hint is malformed.
         """
+        hint = _orientation_hint(head_hint_board, previous)
         mask = self.segment(rgb)
         trace = trace_stroke(mask, self.trace_params)
         if len(trace.points) < 2:
@@ -229,7 +230,6 @@ class CableTracker:
                 f"shorter than min_length_m = {self.params.min_length_m:g} m"
             )
         points = self._fit(traced_board)
-        hint = _orientation_hint(head_hint_board, previous)
         oriented = hint is not None
         if oriented and _should_reverse(points, hint):
             points, path_px = points[::-1].copy(), path_px[::-1].copy()
