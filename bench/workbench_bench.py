@@ -1,0 +1,160 @@
+"""Workbench benchmarks: layout update latency, and scene updates reaching a browser during a run.
+
+1. Latency: with the loop running, a planner parameter is changed (as a slider callback does)
+   and the time until the new layout's scene edits have been sent is measured, for a 1 m shape.
+2. Streaming: headless Chromium opens the workbench, a run streams at real time, and the page
+   counts how often the Execution panel's frame readout changes (each change arrives in the same
+   atomic message batch as that frame's arm, cable and clip updates). Needs Debian ``chromium``.
+
+Usage: ``python bench/workbench_bench.py [--json] [--repeats 40] [--seconds 6] [--arms collision]``
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import shutil
+import statistics
+import tempfile
+import time
+
+import numpy as np
+
+from core.shape.curve import arc_length
+from workbench.app import SYNTHETIC_RUN, Workbench
+from workbench.state import Request
+
+CHROMIUM_ARGS = [
+    "--headless",
+    "--no-sandbox",
+    "--disable-gpu",
+    "--disable-quic",
+    "--no-first-run",
+    "--disable-background-networking",
+    "--disable-component-update",
+    "--disable-sync",
+]
+# Count distinct "frame i/N" readouts of the Execution panel for the given time.
+_COUNT_JS = """
+(ms) => new Promise((resolve) => {
+  const seen = new Set();
+  const read = () => {
+    const m = document.body.innerText.match(/frame (\\d+)\\//);
+    if (m) seen.add(m[1]);
+  };
+  const obs = new MutationObserver(read);
+  obs.observe(document.body, {subtree: true, childList: true, characterData: true});
+  setTimeout(() => { obs.disconnect(); resolve(seen.size); }, ms);
+})
+"""
+
+
+def one_metre_shape() -> np.ndarray:
+    """A 1 m wavy shape that fits the 0.7 x 0.4 m board, as control points.  # (K, 2)"""
+    x = np.linspace(0.05, 0.65, 60)
+    for amplitude in np.linspace(0.02, 0.15, 200):
+        pts = np.column_stack([x, 0.2 + amplitude * np.sin(x * 2 * np.pi / 0.2)])
+        if arc_length(pts)[-1] >= 1.0:
+            return pts
+    raise RuntimeError("no 1 m shape found on the board")
+
+
+def bench_latency(repeats: int) -> dict:
+    """Median, p95 and max seconds from a parameter change to its layout in the scene."""
+    with tempfile.TemporaryDirectory() as sessions:
+        wb = Workbench(port=0, sessions_dir=sessions, arm_detail=None).start()
+        try:
+            wb.state.set_shape(one_metre_shape(), "drawn")
+            while wb.state.layout is None:
+                time.sleep(0.01)
+            length = wb.state.layout.length
+            latencies, plans = [], []
+            for k in range(repeats):
+                t0 = time.perf_counter()
+                wb.state.set_params(window=9 + 2 * (k % 2), sag_limit=0.005 + 0.001 * (k % 3))
+                while wb.layout_shown_at < t0:
+                    time.sleep(0.0005)
+                latencies.append(wb.layout_shown_at - t0)
+                plans.append(wb.state.layout.plan_s)
+                time.sleep(0.02)
+        finally:
+            wb.stop()
+    lat = sorted(latencies)
+    return {
+        "shape_length_m": round(length, 3),
+        "latency_median_s": statistics.median(lat),
+        "latency_p95_s": lat[int(0.95 * (len(lat) - 1))],
+        "latency_max_s": lat[-1],
+        "plan_median_s": statistics.median(plans),
+    }
+
+
+def bench_streaming(seconds: float, arms: str, speed: float) -> dict:
+    """Scene updates per second counted in the browser while a synthetic run streams."""
+    from playwright.sync_api import sync_playwright
+
+    executable = shutil.which("chromium")
+    if executable is None:
+        return {"error": "Debian chromium is not installed"}
+    with tempfile.TemporaryDirectory() as sessions:
+        wb = Workbench(port=0, sessions_dir=sessions, arm_detail=arms).start()
+        try:
+            wb.state.set_shape(one_metre_shape(), "drawn")
+            with sync_playwright() as pw:
+                browser = pw.chromium.launch(executable_path=executable, args=CHROMIUM_ARGS)
+                page = browser.new_page(viewport={"width": 1280, "height": 800})
+                messages = []
+                page.on(
+                    "websocket", lambda ws: ws.on("framereceived", lambda _: messages.append(1))
+                )
+                page.goto(f"http://127.0.0.1:{wb.port}/")
+                page.get_by_text("Execution", exact=True).first.wait_for(timeout=60_000)
+                page.wait_for_timeout(3000)  # first draw and shader compilation
+                wb.state.set_speed(speed)
+                wb.state.request(Request("start_run", None, SYNTHETIC_RUN))
+                page.wait_for_timeout(500)
+                shown0, msg0, t0 = wb.frames_shown, len(messages), time.perf_counter()
+                seen = page.evaluate(_COUNT_JS, int(seconds * 1000))
+                wall = time.perf_counter() - t0
+                shown, msgs = wb.frames_shown - shown0, len(messages) - msg0
+                browser.close()
+        finally:
+            wb.stop()
+    return {
+        "arms": arms,
+        "run_speed": speed,
+        "run_frames_per_sim_s": 30,
+        "server_frames_per_s": shown / wall,
+        "browser_updates_per_s": seen / wall,
+        "websocket_messages_per_s": msgs / wall,
+    }
+
+
+def main() -> None:
+    """Run both benchmarks and print a table (or JSON)."""
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--json", action="store_true", help="print one JSON object")
+    parser.add_argument("--repeats", type=int, default=40, help="parameter changes to time")
+    parser.add_argument("--seconds", type=float, default=6.0, help="streaming window [s]")
+    parser.add_argument("--arms", default="collision", choices=("visual", "collision"))
+    parser.add_argument("--speed", type=float, default=1.0, help="run speed (x real time)")
+    args = parser.parse_args()
+    result = {
+        "latency": bench_latency(args.repeats),
+        "streaming": bench_streaming(args.seconds, args.arms, args.speed),
+    }
+    if args.json:
+        print(json.dumps(result, indent=1))
+        return
+    print("layout update latency (1 m shape, parameter change -> scene edits sent)")
+    for key, value in result["latency"].items():
+        print(
+            f"  {key:<26} {value * 1e3:8.1f} ms" if key.endswith("_s") else f"  {key:<26} {value}"
+        )
+    print("scene updates reaching the browser while a run streams")
+    for key, value in result["streaming"].items():
+        print(f"  {key:<26} {value:8.1f}" if isinstance(value, float) else f"  {key:<26} {value}")
+
+
+if __name__ == "__main__":
+    main()
