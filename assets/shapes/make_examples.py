@@ -3,7 +3,7 @@
 Like the paper's Fig. exp_placing, one hand-drawn stroke and one polyline, both on a
 0.7 m x 0.4 m harness board:
 
-- ``drawn_stroke.png``: a dark pen stroke with 4 bends on light paper, 1 mm per pixel
+- ``drawn_stroke.png``: a dark pen stroke with 3 bends on light paper, 1 mm per pixel
   (load with ``--scale 0.001``), drawn with OpenCV plus slight tremor, pen-width and paper noise.
 - ``polyline.csv`` / ``polyline.json`` / ``polyline.svg``: the same 6-vertex polyline with 4
   corners, in [m] (the SVG in mm user units with a 700 x 400 viewBox: ``--scale 0.001``).
@@ -27,7 +27,7 @@ POLYLINE_M = np.array(
     [[0.08, 0.10], [0.24, 0.10], [0.31, 0.27], [0.45, 0.30], [0.54, 0.14], [0.63, 0.29]]
 )
 
-# Knots of the drawn stroke, board frame in [mm]: spans about 500 x 250 mm with 4 bends.
+# Knots of the drawn stroke, board frame in [mm]: spans about 500 x 230 mm with 3 bends.
 STROKE_KNOTS_MM = np.array(
     [[100, 160], [150, 270], [215, 300], [270, 200], [320, 105], [390, 95], [440, 200],
      [490, 300], [550, 290], [600, 170]]
