@@ -4,6 +4,8 @@ from __future__ import annotations
 
 import math
 
+import numpy as np
+
 from core.errors import ParameterError
 
 
@@ -41,6 +43,40 @@ def in_range(name: str, value: float, low: float, high: float) -> float:
     if not low <= value <= high:
         raise ParameterError(f"{name} must be in [{low:g}, {high:g}], got {value:g}")
     return value
+
+
+def frozen_array(
+    value: object,
+    dtype: object = float,
+    *,
+    name: str = "array",
+    shape: tuple[int, ...] | None = None,
+    require_finite: bool = False,
+) -> np.ndarray:
+    """A read-only copy of ``value`` for immutable result types.
+
+    Args:
+        value: Anything :func:`numpy.array` accepts.
+        dtype: Element type of the copy.
+        name: What the value is, for error messages.
+        shape: If given, the exact shape required.
+        require_finite: Reject NaN and infinity (numeric dtypes only).
+
+    Raises:
+        ParameterError: The shape is wrong or a value is not finite.
+    """
+    out = np.array(value, dtype=dtype)
+    if shape is not None and out.shape != shape:
+        raise ParameterError(f"{name} must have shape {shape}, got {out.shape}")
+    if require_finite and not np.all(np.isfinite(out)):
+        raise ParameterError(f"{name} must be finite, got {out}")
+    out.setflags(write=False)
+    return out
+
+
+def finite(name: str, value: object) -> float:
+    """Return ``value`` as a finite float, else raise ParameterError."""
+    return _finite(name, value)
 
 
 def _finite(name: str, value: float) -> float:

@@ -14,16 +14,11 @@ import numpy as np
 from core.atomic import write_atomic
 from core.errors import InputError
 from core.planning.params import PlanParams
+from core.validate import frozen_array
 
 SCHEMA = "clipwright.layout/1"
 Reason = Literal["curvature", "shape_error", "sag"]
 REASONS: tuple[str, ...] = ("curvature", "shape_error", "sag")
-
-
-def _frozen(array: np.ndarray) -> np.ndarray:
-    out = np.array(array, dtype=float)
-    out.setflags(write=False)
-    return out
 
 
 @dataclass(frozen=True)
@@ -45,8 +40,8 @@ class Fixture:
     reason: Reason
 
     def __post_init__(self) -> None:
-        object.__setattr__(self, "position", _frozen(self.position))
-        object.__setattr__(self, "opening", _frozen(self.opening))
+        object.__setattr__(self, "position", frozen_array(self.position))
+        object.__setattr__(self, "opening", frozen_array(self.opening))
         if self.reason not in REASONS:
             raise InputError(
                 f"fixture {self.id}: reason must be one of {REASONS}, got {self.reason!r}"
@@ -84,7 +79,7 @@ class CurvatureProfile:
 
     def __post_init__(self) -> None:
         for name in ("arc_length", "raw", "smoothed"):
-            object.__setattr__(self, name, _frozen(getattr(self, name)))
+            object.__setattr__(self, name, frozen_array(getattr(self, name)))
         object.__setattr__(self, "extrema", tuple(int(i) for i in self.extrema))
 
 
@@ -119,7 +114,7 @@ class Layout:
     cost_history: tuple[float, ...] = ()
 
     def __post_init__(self) -> None:
-        object.__setattr__(self, "points", _frozen(self.points))
+        object.__setattr__(self, "points", frozen_array(self.points))
         object.__setattr__(self, "fixtures", tuple(self.fixtures))
         object.__setattr__(self, "warnings", tuple(self.warnings))
         object.__setattr__(self, "cost_history", tuple(float(c) for c in self.cost_history))

@@ -15,16 +15,11 @@ import numpy as np
 
 from core.control.gripper import GripperCommand, GripperState
 from core.errors import ParameterError
+from core.validate import frozen_array
 
 
-def _frozen(value: object, shape: tuple[int, ...], name: str) -> np.ndarray:
-    out = np.array(value, dtype=float)
-    if out.shape != shape:
-        raise ParameterError(f"{name} must have shape {shape}, got {out.shape}")
-    if not np.all(np.isfinite(out)):
-        raise ParameterError(f"{name} must be finite, got {out}")
-    out.setflags(write=False)
-    return out
+def _finite_array(value: object, name: str, shape: tuple[int, ...]) -> np.ndarray:
+    return frozen_array(value, name=name, shape=shape, require_finite=True)
 
 
 @dataclass(frozen=True)
@@ -51,15 +46,15 @@ class ArmCommand:
 
     def __post_init__(self) -> None:
         if self.T_board_tcp is not None:
-            T = _frozen(self.T_board_tcp, (4, 4), "T_board_tcp")
+            T = _finite_array(self.T_board_tcp, "T_board_tcp", (4, 4))
             R = T[:3, :3]
             if not np.allclose(R @ R.T, np.eye(3), atol=1e-6) or np.linalg.det(R) < 0.0:
                 raise ParameterError("T_board_tcp must hold a proper rotation matrix")
             object.__setattr__(self, "T_board_tcp", T)
-        object.__setattr__(self, "twist", _frozen(self.twist, (6,), "twist"))
-        object.__setattr__(self, "wrench", _frozen(self.wrench, (6,), "wrench"))
+        object.__setattr__(self, "twist", _finite_array(self.twist, "twist", (6,)))
+        object.__setattr__(self, "wrench", _finite_array(self.wrench, "wrench", (6,)))
         if self.stiffness is not None:
-            k = _frozen(self.stiffness, (6,), "stiffness")
+            k = _finite_array(self.stiffness, "stiffness", (6,))
             if np.any(k < 0.0):
                 raise ParameterError(f"stiffness must be >= 0, got {k}")
             object.__setattr__(self, "stiffness", k)

@@ -2,24 +2,11 @@
 
 from __future__ import annotations
 
-import math
-
 import numpy as np
 
 from core.errors import ParameterError
 
 _UNIT_EPS = 1e-9
-
-
-def finite(name: str, value: object) -> float:
-    """Return ``value`` as a finite float, else raise ParameterError."""
-    try:
-        out = float(value)
-    except (TypeError, ValueError):
-        raise ParameterError(f"{name} must be a number, got {value!r}") from None
-    if not math.isfinite(out):
-        raise ParameterError(f"{name} must be finite, got {out}")
-    return out
 
 
 def vec3(name: str, value: object) -> np.ndarray:

@@ -7,7 +7,8 @@ from dataclasses import dataclass
 import numpy as np
 
 from core.errors import ParameterError
-from core.skills._vectors import finite, points3, vec3
+from core.skills._vectors import points3, vec3
+from core.validate import finite
 
 
 @dataclass(frozen=True)

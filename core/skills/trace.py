@@ -9,6 +9,7 @@ from types import MappingProxyType
 import numpy as np
 
 from core import validate
+from core.validate import frozen_array
 
 
 @dataclass(frozen=True)
@@ -43,12 +44,6 @@ class Transition:
         }
 
 
-def _frozen(values: object, dtype: object) -> np.ndarray:
-    out = np.array(values, dtype=dtype)
-    out.setflags(write=False)
-    return out
-
-
 @dataclass(frozen=True)
 class SkillTrace:
     """Per-tick arrays of a skill run (K ticks); ``node`` is the node commanding after that tick.
@@ -74,13 +69,13 @@ class SkillTrace:
     node: np.ndarray
 
     def __post_init__(self) -> None:
-        object.__setattr__(self, "t_s", _frozen(self.t_s, float))
-        object.__setattr__(self, "f_ext_N", _frozen(self.f_ext_N, float).reshape(-1, 3))
+        object.__setattr__(self, "t_s", frozen_array(self.t_s, float))
+        object.__setattr__(self, "f_ext_N", frozen_array(self.f_ext_N, float).reshape(-1, 3))
         for name in ("f_u_N", "tension_N", "depth_m"):
-            object.__setattr__(self, name, _frozen(getattr(self, name), float))
-        object.__setattr__(self, "tensity", _frozen(self.tensity, bool))
-        object.__setattr__(self, "contact", _frozen(self.contact, bool))
-        object.__setattr__(self, "node", _frozen(self.node, str))
+            object.__setattr__(self, name, frozen_array(getattr(self, name), float))
+        object.__setattr__(self, "tensity", frozen_array(self.tensity, bool))
+        object.__setattr__(self, "contact", frozen_array(self.contact, bool))
+        object.__setattr__(self, "node", frozen_array(self.node, str))
 
     def __len__(self) -> int:
         return int(self.t_s.shape[0])
