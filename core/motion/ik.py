@@ -148,7 +148,8 @@ class IkSolver:
             A converged :class:`IkResult` when any seed converged, else the descent with the
             smallest remaining error (``converged`` False).
         """
-        found, best_failure = self._run(T_board_tcp, q_ref, seeds, first_only=q_ref is None)
+        limit = 1 if q_ref is None else None
+        found, best_failure = self._run(T_board_tcp, q_ref, seeds, limit)
         return found[0] if found else best_failure
 
     def solutions(
@@ -157,7 +158,7 @@ class IkSolver:
         q_ref: np.ndarray | None = None,
         seeds: Sequence[np.ndarray] | None = None,
         *,
-        first_only: bool = False,
+        max_solutions: int | None = None,
         distinct_rad: float = 1e-2,
     ) -> tuple[IkResult, ...]:
         """All distinct converged solutions from every seed, nearest to ``q_ref`` first.
@@ -166,20 +167,22 @@ class IkSolver:
             T_board_tcp: Target TCP pose (4, 4) in the board frame.
             q_ref: Reference configuration (7,) in [rad], tried first and used for sorting.
             seeds: Seeds (7,) to use instead of the fixed and random ones (after ``q_ref``).
-            first_only: Stop at the first converged seed.
+            max_solutions: Stop after this many distinct solutions (None: try every seed).
             distinct_rad: Solutions closer than this (max-norm) to a kept one are dropped.
 
         Returns:
             The converged results, possibly empty.
         """
-        return self._run(T_board_tcp, q_ref, seeds, first_only, distinct_rad)[0]
+        if max_solutions is not None:
+            validate.at_least("max_solutions", max_solutions, 1)
+        return self._run(T_board_tcp, q_ref, seeds, max_solutions, distinct_rad)[0]
 
     def _run(
         self,
         T_board_tcp: np.ndarray,
         q_ref: np.ndarray | None,
         seeds: Sequence[np.ndarray] | None,
-        first_only: bool,
+        max_solutions: int | None,
         distinct_rad: float = 1e-2,
     ) -> tuple[tuple[IkResult, ...], IkResult | None]:
         """Converged solutions (sorted) and the best failed descent (None if none failed)."""
@@ -197,7 +200,7 @@ class IkSolver:
                 continue
             if all(np.max(np.abs(result.q - r.q)) > distinct_rad for r in found):
                 found.append(result)
-            if first_only:
+            if max_solutions is not None and len(found) >= max_solutions:
                 break
         if ref is not None:
             found.sort(key=lambda r: float(np.linalg.norm(r.q - ref)))

@@ -2,28 +2,34 @@
 
 Every end-effector pose is the paper's ``p' = ((x', z'_d), w')``: a point ``x'`` on the board
 plane M, a height ``z'_d`` above the fixture tops M_fixture (``z = z_f + z'_d`` in the board
-frame), and Euler angles ``w' = (w_x', w_y', w_z')`` of the TCP in the DLO frame at ``x'``
-(x' along the cable, tail to head; z' the normal of M, up; y' = z' x x'). The angles are
-extrinsic x-y-z: ``R_dlo_tcp = Rz(w_z') Ry(w_y') Rx(w_x')``.
+frame), and Euler angles ``w' = (w_x', w_y', w_z')`` of the TCP in a DLO frame (x' along the
+cable, tail to head; z' the normal of M, up; y' = z' x x'), extrinsic x-y-z:
+``R_dlo_tcp = Rz(w_z') Ry(w_y') Rx(w_x')``.
 
 For fixture psi_i, with both polylines ordered from the cable's tail (the routed part) to its
 head (the leader's end):
 
 - Leader: ``x'_1`` is where the desired shape V* leaves the circle of radius
   ``leader_distance_m`` around psi_i, beyond psi_i. ``z'_d`` is ``d(M_free, M_fixture)`` while
-  moving and 0 at the fixture. ``w'_1 = (pi, 0, 0)``: the flange normal to M, the gripper's x
-  axis along the desired shape (fingers closing across the cable).
-- Follower: ``x'_2`` is where the observed cable V_t leaves the circle of radius ``l_p`` around
-  psi_i on the other (tail) side. The follow constraint keeps ``w_x'2 = w_x'1`` and
-  ``w_z'2 = w_z'1``; the free angle ``w_y'2`` tilts the gripper about the finger axis.
+  moving and 0 at the fixture. The DLO frame is V*'s tangent frame at ``x'_1`` (the leader
+  "maintains its heading to S*") and ``w'_1 = (pi, 0, 0)``: the flange normal to M, the
+  gripper's x axis along the shape (fingers closing across it).
+- Follower: ``x'_2`` is where the observed cable V_t leaves the circle of radius ``l_p``
+  around psi_i on the other (tail) side. Its angles are taken in the *leader's* DLO frame, so
+  the follow constraint ``w_x'2 = w_x'1``, ``w_z'2 = w_z'1`` makes the two grippers parallel
+  (on a curved cable the follower's fingers close across the stretched segment rather than the
+  local tangent, which is what clip fixing pulls straight anyway). The free angle ``w_y'2``
+  tilts the gripper about the finger axis y'.
 - ``w_y'2`` solves the paper's eq. collision_plane: maximise ``sum_k b_k . n_k / |n_k|`` over
-  the obstacles k in {leader, psi_i, psi_(i-1)}, where n_k is the normal of obstacle k's Y'-Z'
-  plane (its own x' axis, horizontal) and b_k points from the follower's end effector to that
-  plane. The end effector that tilts with ``w_y'2`` is taken at the flange, ``wrist_offset_m``
-  up the tool axis from the TCP, and each n_k is oriented from the grasp point toward its
-  obstacle, so every term is the flange's clearance on the follower's side of that plane. The
-  sum is ``C - L sin(w_y'2) (x'_2 . sum_k n_k)``: monotonic in the tilt, so the optimum is at
-  ``-sign(x'_2 . sum_k n_k) * max_tilt_rad`` (0 when the planes balance out).
+  the obstacles k in {leader, psi_i, psi_(i-1)}. With the follow constraint every obstacle's
+  Y'-Z' plane is parallel to the follower's (normal x'), which is the paper's step from
+  eq. collision to eq. collision_plane. b_k points from the follower's end effector to plane k;
+  the end effector that moves with the tilt is taken at the flange, ``wrist_offset_m`` up the
+  tool axis from the TCP, and each n_k is oriented from the grasp point toward its obstacle,
+  so every term is the flange's clearance on the follower's side of that plane. The sum is
+  ``C - L sin(w_y'2) (x' . sum_k n_k)``: monotonic in the tilt, so the optimum is
+  ``-sign(x' . sum_k n_k) * max_tilt_rad`` (0 when the planes balance out), i.e. the flange
+  leans away from the side with more obstacles.
 """
 
 from __future__ import annotations
@@ -64,11 +70,11 @@ class TrackingParams:
             plane distances are maximised (default: the flange), in [m].
     """
 
-    leader_distance_m: float = 0.06
-    grasp_distance_m: float = 0.05
+    leader_distance_m: float = 0.12
+    grasp_distance_m: float = 0.08
     fixture_height_m: float = 0.03
     free_height_m: float = 0.12
-    max_tilt_rad: float = math.radians(20.0)
+    max_tilt_rad: float = math.radians(30.0)
     wrist_offset_m: float = PANDA_TCP_TO_FLANGE_M
 
     def __post_init__(self) -> None:
@@ -99,7 +105,8 @@ class SurfacePose:
         x: Position ``x'`` on M, board frame, in [m].  # (2,)
         z_d: Height ``z'_d`` above M_fixture, in [m].
         w: Euler angles ``(w_x', w_y', w_z')`` of the TCP in the DLO frame, in [rad].  # (3,)
-        tangent: Unit DLO x' axis at ``x'`` (tail to head), board frame.  # (2,)
+        tangent: Unit x' axis (tail to head) of the DLO frame ``w`` is expressed in, board
+            frame; for the follower, the leader's.  # (2,)
         fixture_height_m: Height ``z_f`` of M_fixture above M, in [m].
     """
 
@@ -147,8 +154,8 @@ class ObstaclePlane:
     Attributes:
         name: ``leader`` or the fixture's index as ``psi_<i>``.
         point: A point of the plane (the obstacle's position), board frame, in [m].  # (3,)
-        normal: Unit horizontal normal, the obstacle's x' axis oriented from the follower's
-            grasp point toward the obstacle.  # (3,)
+        normal: Unit horizontal normal, the common x' axis oriented from the follower's grasp
+            point toward the obstacle.  # (3,)
     """
 
     name: str
@@ -228,17 +235,16 @@ def tracking_poses(
 
     x1, arc1, t1 = circle_exit(desired, psi, params.leader_distance_m, forward=True)
     leader = SurfacePose(x1, z_d, LEADER_EULER_RAD, t1, params.fixture_height_m)
-    x2, arc2, t2 = circle_exit(observed, psi, params.grasp_distance_m, forward=False)
+    x2, arc2, _ = circle_exit(observed, psi, params.grasp_distance_m, forward=False)
 
     planes = [_plane("leader", leader.position_m, t1, x2)]
     for k in (index, index - 1):
         if k >= 0:
-            tangent = tangent_at(desired, fixtures[k])
             point = np.r_[fixtures[k], params.fixture_height_m]
-            planes.append(_plane(f"psi_{k}", point, tangent, x2))
-    w_y = best_tilt(planes, t2, params.max_tilt_rad)
+            planes.append(_plane(f"psi_{k}", point, t1, x2))
+    w_y = best_tilt(planes, t1, params.max_tilt_rad)
     wx, _, wz = leader.w
-    follower = SurfacePose(x2, z_d, (wx, w_y, wz), t2, params.fixture_height_m)
+    follower = SurfacePose(x2, z_d, (wx, w_y, wz), t1, params.fixture_height_m)
     objective = plane_objective(planes, follower, params.wrist_offset_m)
     return TrackingPoses(
         fixture_index=index, phase=phase, leader=leader, follower=follower, leader_arc_m=arc1,
@@ -251,7 +257,7 @@ def best_tilt(planes: list[ObstaclePlane], tangent: np.ndarray, max_tilt_rad: fl
 
     Args:
         planes: The obstacles' Y'-Z' planes, normals oriented toward each obstacle.
-        tangent: The follower's DLO x' axis (2,) on M.
+        tangent: The x' axis (2,) of the frame the tilt is taken in (the leader's).
         max_tilt_rad: Bound of the tilt, in [rad].
     """
     # The flange moves by L sin(w) along x', so the sum falls with slope L (x' . sum n_k).
