@@ -50,7 +50,7 @@ _COUNT_JS = """
 
 
 def one_metre_shape() -> np.ndarray:
-    """A 1 m wavy shape that fits the 0.7 x 0.4 m board, as control points.  # (K, 2)"""
+    """A 1 m wavy shape that fits the 0.7 x 0.4 m board, as (K, 2) control points."""
     x = np.linspace(0.05, 0.65, 60)
     for amplitude in np.linspace(0.02, 0.15, 200):
         pts = np.column_stack([x, 0.2 + amplitude * np.sin(x * 2 * np.pi / 0.2)])

@@ -98,10 +98,12 @@ def test_replay_steps_primitive_by_primitive(layout):
 
 
 def test_live_source_pauses_at_the_next_primitive(layout):
-    source = LiveSource(lambda: synthetic_frames(layout), "synthetic", paced=False)
+    source = LiveSource(
+        lambda: synthetic_frames(layout), "synthetic", paced=False, start_paused=True
+    )
     try:
-        source.set_paused(True)
         time.sleep(0.05)
+        assert source.count() == 1  # paused after the first frame
         source.run_to_next_primitive()
         deadline = time.monotonic() + 5
         while source.count() < 2 or source.frame(source.count() - 1).node == source.frame(0).node:

@@ -99,12 +99,18 @@ class LiveSource(RunSource):
         name: Label shown in the panel.
         speed: Initial pace, simulated seconds per wall second.
         paced: Sleep to keep simulated time at ``speed`` times wall time (False: run flat out).
+        start_paused: Wait after the first frame until resumed (e.g. to step from the start).
     """
 
     live = True
 
     def __init__(
-        self, producer: FrameProducer, name: str, speed: float = 1.0, paced: bool = True
+        self,
+        producer: FrameProducer,
+        name: str,
+        speed: float = 1.0,
+        paced: bool = True,
+        start_paused: bool = False,
     ) -> None:
         super().__init__(name)
         self._producer = producer
@@ -112,7 +118,8 @@ class LiveSource(RunSource):
         self._lock = threading.Lock()
         self._stop = threading.Event()
         self._running = threading.Event()
-        self._running.set()
+        if not start_paused:
+            self._running.set()
         self._stop_at_node_change = False
         self._speed = speed
         self._paced = paced
