@@ -124,7 +124,8 @@ def main() -> None:
           f"{'IK ms':>6} {'sampled':>8}")
     for s in table:
         print(f"{s['moves']:>9} {s['n']:>4} {s['success']:>8.0%} {s['median_ms']:>10.1f} "
-              f"{s['p90_ms']:>8.1f} {s['max_ms']:>8.1f} {s['ik_median_ms']:>6.1f} {s['sampled']:>8}")
+              f"{s['p90_ms']:>8.1f} {s['max_ms']:>8.1f} {s['ik_median_ms']:>6.1f} "
+              f"{s['sampled']:>8}")
     for r in rows:
         if not r["ok"]:
             print(f"failed: trial {r['trial']} fixture {r['fixture']} {r['move']}: {r['error']}")

@@ -170,19 +170,27 @@ class JointPlanner:
         q_goal = self._check_end("goal", q_goal)
         if self.checker.segment_free(q_start, q_goal, self.params.verify_step_rad):
             return JointPath(np.stack([q_start, q_goal]), "straight", time.perf_counter() - t0)
-        path = self._sample(q_start, q_goal, t0)
-        raw = self._waypoints(path)
-        if self.params.simplify_time_s > 0.0:
-            og.PathSimplifier(self.si).simplify(path, self.params.simplify_time_s)
-        for candidate in (self._waypoints(path), raw):
-            if self._path_free(candidate):
-                return JointPath(candidate, self.params.algorithm, time.perf_counter() - t0)
-        raise PlanningError(
-            f"{self.params.algorithm} returned a path that collides between its checked states; "
-            f"lower step_rad (now {self.params.step_rad:g} rad)"
-        )
+        # Planning checks states every step_rad; a path grazing an obstacle between two of them
+        # fails the finer verification, and the search runs again while the budget lasts.
+        deadline = t0 + self.params.time_budget_s
+        while True:
+            path = self._sample(q_start, q_goal, deadline)
+            raw = self._waypoints(path)
+            if self.params.simplify_time_s > 0.0:
+                og.PathSimplifier(self.si).simplify(path, self.params.simplify_time_s)
+            for candidate in (self._waypoints(path), raw):
+                if self._path_free(candidate):
+                    return JointPath(candidate, self.params.algorithm, time.perf_counter() - t0)
+            if time.perf_counter() >= deadline:
+                raise PlanningError(
+                    f"every {self.params.algorithm} path within {self.params.time_budget_s:g} s "
+                    f"collided between its checked states; lower step_rad "
+                    f"(now {self.params.step_rad:g} rad)"
+                )
 
-    def _sample(self, q_start: np.ndarray, q_goal: np.ndarray, t0: float) -> og.PathGeometric:
+    def _sample(
+        self, q_start: np.ndarray, q_goal: np.ndarray, deadline: float
+    ) -> og.PathGeometric:
         p = self.params
         pdef = ob.ProblemDefinition(self.si)
         pdef.setStartAndGoalStates(self._state(q_start), self._state(q_goal))
@@ -195,7 +203,6 @@ class JointPlanner:
             planner.setGoalBias(p.goal_bias)
         planner.setProblemDefinition(pdef)
         planner.setup()
-        deadline = t0 + p.time_budget_s
         first_solution_s: list[float] = []
 
         def stop() -> bool:
