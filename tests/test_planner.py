@@ -66,7 +66,7 @@ def test_sine_gets_fixtures_at_peaks_and_troughs(noise):
 def test_shape_cost_never_rises_and_matches_final_supports():
     x = np.linspace(0.0, 0.6, 600)
     pts = np.c_[x, 0.04 * np.sin(2 * np.pi * x / 0.5) + 0.02 * np.sin(2 * np.pi * x / 0.13)]
-    layout = plan_fixtures(pts, DEFAULT.replace(gripper=0.04))
+    layout = plan_fixtures(pts, DEFAULT.replace(gripper=0.04, cost_threshold=1e-5))
     history = np.array(layout.cost_history)
     assert history.size > 1
     assert np.all(np.diff(history) <= 1e-15)
