@@ -45,6 +45,12 @@ lint: setup
 
 bench: setup
 	$(PY) bench/plan_bench.py
+	$(PY) bench/shape_bench.py
+	$(PY) bench/perception_bench.py
+	$(PY) bench/sim_bench.py
+	$(PY) bench/workbench_bench.py
+	$(PY) bench/clip_probe.py
+	$(PY) bench/motion_bench.py
 
 clean:
 	rm -rf $(VENV) out .pytest_cache
