@@ -9,7 +9,8 @@ previous configuration), and the follower makes the two moves of the shape-track
   pose above the grasp point at d(M_free, M_fixture) (leader moving), and
 - ``descend``: from there down to the grasp pose at M_fixture (leader at the fixture).
 
-Usage: python bench/motion_bench.py [--trials N] [--algorithm aorrtc|rrtstar] [--json]
+Usage: python bench/motion_bench.py [--trials N] [--algorithm aorrtc|rrtstar]
+       [--max-tilt-deg D] [--grasp-distance M] [--json]
 """
 
 from __future__ import annotations
@@ -50,12 +51,14 @@ def observed_cable(desired: np.ndarray, rng: np.random.Generator) -> np.ndarray:
     return desired + rng.uniform(-0.005, 0.005) * normal + rng.normal(0.0, 0.001, desired.shape)
 
 
-def run(trials: int, algorithm: str, seed: int) -> list[dict]:
+def run(trials: int, algorithm: str, seed: int, tracking: dict) -> list[dict]:
     layout = plan_fixtures(wave())
     scene = build_scene(layout, cable=CableParams(length_m=1.0), check_reach=False)
     leader, follower = scene.arms["leader"], scene.arms["follower"]
     top = max(c.T_world_clip[2, 3] + c.bounds_clip()[1][2] for c in scene.clips)
-    params = TrackingParams(fixture_height_m=float(top), free_height_m=float(top) + 0.09)
+    params = TrackingParams(
+        fixture_height_m=float(top), free_height_m=float(top) + 0.09, **tracking
+    )
     ik_leader = IkSolver(RobotModel(leader.T_board_base))
     follower_model = RobotModel(follower.T_board_base)
     checker = CollisionChecker(scene.model, follower, clearance_m=CLEARANCE_M)
@@ -109,9 +112,14 @@ def main() -> None:
     parser.add_argument("--trials", type=int, default=5)
     parser.add_argument("--algorithm", choices=("aorrtc", "rrtstar"), default="aorrtc")
     parser.add_argument("--seed", type=int, default=0)
+    parser.add_argument("--max-tilt-deg", type=float, default=45.0)
+    parser.add_argument("--grasp-distance", type=float, default=0.08, help="l_p in [m]")
     parser.add_argument("--json", action="store_true", help="print JSON instead of a table")
     args = parser.parse_args()
-    rows = run(args.trials, args.algorithm, args.seed)
+    tracking = {
+        "max_tilt_rad": math.radians(args.max_tilt_deg), "grasp_distance_m": args.grasp_distance
+    }
+    rows = run(args.trials, args.algorithm, args.seed, tracking)
     table = [summary(rows, "all")] + [
         summary([r for r in rows if r["move"] == kind], kind) for kind in ("approach", "descend")
     ]
@@ -119,7 +127,8 @@ def main() -> None:
         print(json.dumps({"algorithm": args.algorithm, "summary": table, "moves": rows}, indent=1))
         return
     print(f"algorithm {args.algorithm}, {args.trials} trials, 4 fixtures, clearance "
-          f"{CLEARANCE_M * 1000:.0f} mm")
+          f"{CLEARANCE_M * 1000:.0f} mm, max tilt {args.max_tilt_deg:g} deg, "
+          f"l_p {args.grasp_distance:g} m")
     print(f"{'moves':>9} {'n':>4} {'success':>8} {'median ms':>10} {'p90 ms':>8} {'max ms':>8} "
           f"{'IK ms':>6} {'sampled':>8}")
     for s in table:

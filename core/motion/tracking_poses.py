@@ -74,7 +74,7 @@ class TrackingParams:
     grasp_distance_m: float = 0.08
     fixture_height_m: float = 0.03
     free_height_m: float = 0.12
-    max_tilt_rad: float = math.radians(30.0)
+    max_tilt_rad: float = math.radians(45.0)
     wrist_offset_m: float = PANDA_TCP_TO_FLANGE_M
 
     def __post_init__(self) -> None:
