@@ -322,13 +322,6 @@ def circle_exit(
     )
 
 
-def tangent_at(points: np.ndarray, point: np.ndarray) -> np.ndarray:
-    """Unit tangent (2,) of a polyline (N, 2) at its point closest to ``point`` (2,)."""
-    seg, _, _ = _closest(points, np.asarray(point, dtype=float))
-    d = points[seg + 1] - points[seg]
-    return d / np.linalg.norm(d)
-
-
 def _closest(points: np.ndarray, p: np.ndarray) -> tuple[int, float, np.ndarray]:
     """Segment index, fraction along it and the polyline's point closest to ``p``."""
     a, d = points[:-1], np.diff(points, axis=0)
