@@ -137,3 +137,21 @@ def _arrays(rec: Recording) -> dict:
     from workbench.recording import ARRAYS
 
     return {name: getattr(rec, name) for name in ARRAYS}
+
+
+def test_bundled_example_session_matches_a_fresh_plan():
+    """The session `make run` opens must not drift from what the planner gives today."""
+    import importlib.util
+    from pathlib import Path
+
+    from workbench.session_store import load_session_file
+
+    path = Path("assets/sessions/make_example.py")
+    spec = importlib.util.spec_from_file_location("make_example", path)
+    module = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(module)
+    fresh = module.example_session().layout
+    stored = load_session_file("assets/sessions/example.json").layout
+    assert [(f.id, f.reason) for f in stored.fixtures] == [(f.id, f.reason) for f in fresh.fixtures]
+    for a, b in zip(stored.fixtures, fresh.fixtures, strict=True):
+        assert abs(a.position - b.position).max() < 1e-6

@@ -32,7 +32,7 @@ SLIDERS: tuple[SliderSpec, ...] = (
     SliderSpec("sag_limit", "Sag limit [mm]", 0.5, 30.0, 0.5, 1e-3),
     SliderSpec("bending_stiffness", "Stiffness EI [mN m²]", 0.05, 10.0, 0.05, 1e-3),
     SliderSpec("linear_density", "Density [g/m]", 5.0, 200.0, 1.0, 1e-3),
-    SliderSpec("cost_threshold", "Cost threshold J_s* [cm²]", 0.0, 20.0, 0.1, 1e-4),
+    SliderSpec("cost_threshold", "Cost threshold J_s* [cm²]", 0.0, 200.0, 1.0, 1e-4),
 )
 INTEGER_FIELDS = frozenset({"window", "passes"})
 
