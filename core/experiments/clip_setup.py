@@ -96,7 +96,7 @@ class ClipSetupParams:
     clip: ClipParams = field(default_factory=ClipParams)
     leader_offset_m: float = 0.03
     follower_offset_m: float = 0.06
-    standoff_m: float = 0.006
+    standoff_m: float = 0.004
     clip_error_m: tuple[float, float] = (0.0, 0.0)
     clip_error_rad: float = 0.0
     grasp_force_N: float = 20.0

@@ -1,0 +1,71 @@
+"""``clipwright clip-test``: the contact-aware clip-fixing skill against pure motion control."""
+
+from __future__ import annotations
+
+import argparse
+from pathlib import Path
+
+from core import validate
+from core.experiments.clip_plot import plot_clip_test, plot_trial_peaks
+from core.experiments.clip_test import ClipTestConfig, run_clip_test
+from core.experiments.trials import TrialOutcome, run_trials
+
+NAME = "clip-test"
+HELP = (
+    "Fix the cable into one 2 cm clip with the contact-aware skill and with pure motion "
+    "(JSON and plot of f_u); with --trials, robustness trials of both."
+)
+
+
+def add_arguments(parser: argparse.ArgumentParser) -> None:
+    """Register the output and trial options."""
+    parser.add_argument("--out", type=Path, default=None,
+                        help="write the runs (or with --trials the statistics) as JSON here")
+    parser.add_argument("--plot", type=Path, default=None,
+                        help="write f_u over time (with --trials: the peak forces) as PNG here")
+    parser.add_argument("--trials", type=int, default=None,
+                        help="run this many robustness trials instead of the single test")
+    parser.add_argument("--seed", type=int, default=0, help="seed of the trials [0]")
+    parser.add_argument("--jobs", type=int, default=1, help="worker processes for the trials [1]")
+
+
+def run(args: argparse.Namespace) -> int:
+    """Run the test or the trials, print a summary, write the requested files."""
+    validate.at_least("--jobs", args.jobs, 1)
+    if args.trials is not None:
+        return _run_trials(args)
+    config = ClipTestConfig()
+    result = run_clip_test(config)
+    print(f"{'strategy':<14}{'success':>8}{'seated':>7}{'stages':>7}{'peak N':>8}"
+          f"{'depth mm':>9}{'seat mm':>8}{'wall':>6}{'t s':>6}{'est RMS N':>10}{'wall s':>7}")
+    for r in result.runs:
+        print(f"{r.strategy:<14}{r.success!s:>8}{r.seated!s:>7}{r.contact_stages:>7}"
+              f"{r.peak_force_N:>8.2f}{r.final_depth_m * 1000:>9.2f}{r.seat_depth_m * 1000:>8.2f}"
+              f"{r.back_wall_contact!s:>6}{r.duration_s:>6.2f}{r.estimator_rms_N:>10.3f}"
+              f"{r.wall_s:>7.1f}")
+    if args.out is not None:
+        print(f"wrote {result.write_json(args.out)}")
+    if args.plot is not None:
+        print(f"wrote {plot_clip_test(result, args.plot, config.skill.F_c_N)}")
+    return 0
+
+
+def _run_trials(args: argparse.Namespace) -> int:
+    validate.at_least("--trials", args.trials, 1)
+
+    def progress(o: TrialOutcome) -> None:
+        print(f"trial {o.index:>3} {o.strategy:<14} success={o.success!s:<5} "
+              f"back_wall={o.back_wall_contact!s:<5} peak={o.peak_force_N:.2f} N "
+              f"({o.final_node})", flush=True)
+
+    result = run_trials(args.trials, args.seed, args.jobs, progress=progress)
+    for strategy, s in result.stats.items():
+        peaks = sorted(s.peak_force_N)
+        print(f"{strategy:<14} n={s.n} success={s.success_rate:.0%} back-wall hits="
+              f"{s.back_wall_hits} peak f_u median {peaks[len(peaks) // 2]:.2f} N, "
+              f"max {peaks[-1]:.2f} N")
+    if args.out is not None:
+        print(f"wrote {result.write_json(args.out)}")
+    if args.plot is not None:
+        print(f"wrote {plot_trial_peaks(result, args.plot)}")
+    return 0
