@@ -140,7 +140,10 @@ class CellPlant:
         return self._nominal[arm].copy()
 
     def measure(self) -> Measurement:
-        """The leader's TCP and estimated external force (plus noise), the follower's, the cable."""
+        """The leader's TCP and estimated external force (plus noise), the follower's, the cable.
+
+        The cable's vertices stand in for the perceived shape S_t (None in a cell without cable).
+        """
         state = self.cell.state()
         return Measurement(
             t_s=state.time_s,
@@ -148,7 +151,7 @@ class CellPlant:
             f_leader_ext_N=state.leader.wrench_estimate[:3] + self._noise_N,
             x_follower_world=state.follower.tcp_position,
             f_follower_ext_N=state.follower.wrench_estimate[:3],
-            shape_world=state.cable_vertices,
+            shape_world=state.cable_vertices if len(state.cable_vertices) else None,
         )
 
     def apply(self, commands: ArmCommands) -> None:
