@@ -51,7 +51,7 @@ def test_contact_aware_skill_seats_the_cable_in_one_contact_stage(setup):
     assert not run.back_wall_contact
     assert run.seat_depth_m == pytest.approx(0.0035)
     assert run.seat_depth_m < run.final_depth_m < setup.params.clip.depth_m - 0.002
-    assert run.estimator_rms_N < 0.6
+    assert run.estimator_rms_N < 0.5
     d = run.to_dict()
     assert set(d) == RUN_KEYS and set(d["trace"]) == {"t", "f_u", "f_true_u", "node"}
     assert len(d["trace"]["t"]) == len(d["trace"]["f_u"]) == len(d["trace"]["node"])

@@ -36,6 +36,7 @@ import numpy as np
 
 from core import validate
 from core.control.gripper import GripperCommand
+from core.control.wrench_estimator import EstimatorParams
 from core.errors import SceneError
 from core.planning.layout import CurvatureProfile, Fixture, Layout
 from core.planning.params import PlanParams
@@ -67,6 +68,13 @@ MIN_ARM_SPACING_M = 0.085
 GRASP_TOLERANCE_M = 0.002
 
 
+def _cell_config() -> CellConfig:
+    # Observer bandwidth 300/s instead of the cell's 100/s: at 100/s the estimate lags the
+    # force rise at the lips and misses the true contact force by 0.55 N RMS in the
+    # contact-aware run, at 300/s by 0.28 N (issue target: 0.5 N).
+    return CellConfig(estimator=EstimatorParams(observer_gain=300.0))
+
+
 def _short_cable() -> CableParams:
     return CableParams(length_m=0.2, n_segments=20)
 
@@ -89,7 +97,8 @@ class ClipSetupParams:
         grasp_speed_m_s: Closing speed of the fingers, in [m/s].
         grasp_timeout_s: Time the fingers get to close on the cable, in [s].
         settle_s: Time the grasped cable settles after its support is removed, in [s].
-        cell: Rates, gains and sensing options of the cell (its home TCPs are set here).
+        cell: Rates, gains and sensing options of the cell (its home TCPs are set here); the
+            wrench observer's bandwidth is raised to 300/s.
     """
 
     cable: CableParams = field(default_factory=_short_cable)
@@ -103,7 +112,7 @@ class ClipSetupParams:
     grasp_speed_m_s: float = 0.1
     grasp_timeout_s: float = 1.5
     settle_s: float = 0.2
-    cell: CellConfig = field(default_factory=CellConfig)
+    cell: CellConfig = field(default_factory=_cell_config)
 
     def __post_init__(self) -> None:
         validate.positive("standoff_m", self.standoff_m)
