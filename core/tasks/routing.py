@@ -1,0 +1,818 @@
+"""The task planner: route a cable through every planned fixture (paper, "Skill-based planning").
+
+The cell: the planned fixtures plus an *assistive fixture* ``A0`` at the shape's start, as in
+the paper's experiment. The cable comes from off the board (its tail lies on the table behind
+the start, a reserve of cable), passes through ``A0``, which holds it on M_fixture, and its head
+lies a few centimetres past it, where the leader grasps it at the start. Clips hold the cable
+across but let it slide along (a seated cable sits in a slot, as in real cable clips), so as the
+leader carries the head from fixture to fixture the cable is drawn through ``A0`` and the clips
+already fixed, and lies in taut chords between them: the planner's model of the routed shape.
+
+For each fixture psi_i in order, the status (x_h, T, C, S_t) selects the skill
+(:func:`select_skill`):
+
+1. ``shape_tracking``: the leader carries the head along V* at d(M_free, M) and comes down at
+   ``x'_1``, beyond psi_i on the line from the previous support through the point in front of
+   the clip's mouth (so the taut cable passes the mouth on its open side); the follower plans a
+   joint path (IK, RRT) to its pose at ``l_p`` from psi_i on the perceived cable V_t, tilted by
+   eq. collision_plane, first above, then down at the cable;
+2. ``grasp``: the follower closes on the cable; a miss is retried from a new observation;
+3. ``clip_fixing``: both arms turn the grasped segment parallel to the clip in front of its
+   mouth, then the contact-aware skill (stretch, establish contact, push in) runs on the cell
+   through :class:`core.skills.cell_plant.CellPlant`;
+4. ``release``: the follower opens and goes home.
+
+A missed grasp, a skill Error or a planning failure is retried up to ``max_attempts`` times per
+fixture, then reported and the next fixture is tried. At the end the leader lays the head at
+the shape's end and both arms are open.
+
+S_t comes from the overhead camera through :class:`core.perception.cable_tracker.CableTracker`
+(mapped to the plane of the clips' entries, where the cable hangs near a fixture); only if it
+raises PerceptionError are the simulator's vertices used, and the fallback is logged.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import math
+import time
+from dataclasses import dataclass, field
+from typing import Literal, Protocol
+
+import mujoco
+import numpy as np
+
+from core import validate
+from core.control.robot_model import ARM_DOF, RobotModel
+from core.errors import (
+    ParameterError,
+    PerceptionError,
+    PlanningError,
+    SimulationDiverged,
+)
+from core.motion.collision import CollisionChecker
+from core.motion.ik import IkSolver
+from core.motion.pose_planner import PosePlanner
+from core.motion.rrt import JointPlanner, RrtParams
+from core.motion.tracking_poses import (
+    LEADER_EULER_RAD,
+    SurfacePose,
+    TrackingParams,
+    tracking_poses,
+)
+from core.perception.cable_tracker import CableTracker, TrackerParams
+from core.planning.layout import Fixture, Layout
+from core.shape.curve import arc_length
+from core.sim.cable import CableParams
+from core.sim.cell import Cell, CellConfig
+from core.sim.cell_state import ArmCommand, CellState
+from core.sim.clip import ClipHandle, ClipParams
+from core.sim.scene import CAMERA, CAMERA_SIZE_PX, BoardParams, Scene, build_scene
+from core.skills.cell_plant import CellPlant, CellPlantConfig
+from core.skills.clip_fixing import ClipFixingParams, start_clip_fixing
+from core.skills.interface import ArmCommands, Measurement
+from core.skills.runner import SkillRunner
+from core.skills.task import ClipTask
+from core.tasks.events import EventKind, RouteEvent
+from core.tasks.grasp import FingerGrasp, GraspModel
+from core.tasks.recording import DEFAULT_RATE_HZ, Recorder, RouteRecording
+from core.tasks.shape_error import ShapeErrorResult, shape_error
+from core.tasks.trajectory import PoseTrajectory, SpeedLimits
+
+Skill = Literal["shape_tracking", "grasp", "clip_fixing", "release", "done"]
+ASSIST_ID = "A0"
+ARMS = ("leader", "follower")
+#: Free cable beyond the leader's grasp at the head, in [m].
+HEAD_MARGIN_M = 0.02
+
+
+@dataclass(frozen=True)
+class RouteParams:
+    """Options of a routing run, in SI units.
+
+    Attributes:
+        cable: Physical cable (its length is set by :func:`cable_for`).
+        clip: Clip of every fixture, the assistive one included.
+        skill: Clip-fixing skill parameters.
+        plant: Impedance shaping of the skill's plant.
+        leader_distance_m: Distance of the leader's ``x'_1`` beyond the point in front of psi_i.
+        grasp_distance_m: The paper's ``l_p``: the follower's grasp distance from psi_i.
+        standoff_m: Gap between the cable's surface and the clip's lips before insertion.
+        free_height_m: d(M_free, M_fixture): travel height above the clips' entries.
+        climb_slope: Rise per horizontal travel of the leader on its way up to M_free.
+        max_tilt_rad: Largest follower tilt of eq. collision_plane.
+        head_grasp_m: Distance of the leader's first grasp past the assistive fixture.
+        reserve_m: Extra cable behind the assistive fixture beyond what routing draws.
+        speed: Speed profile of the arms' moves.
+        grasp_settle_s: Time the fingers hold still after a grasp is reported, in [s].
+        settle_s: Time the cable settles after the final release, in [s].
+        max_attempts: Attempts per fixture (grasp misses, skill errors, planning failures).
+        record_rate_hz: Sampling rate of the recording (>= 30).
+        clearance_m: Collision clearance of the follower's planned moves.
+        rrt: Joint planner options.
+        cell: Control and physics rates of the cell.
+        use_perception: S_t from the camera (True) or from the simulator's vertices.
+    """
+
+    cable: CableParams = field(default_factory=CableParams)
+    clip: ClipParams = field(default_factory=ClipParams)
+    skill: ClipFixingParams = field(default_factory=ClipFixingParams)
+    plant: CellPlantConfig = field(default_factory=CellPlantConfig)
+    leader_distance_m: float = 0.09
+    grasp_distance_m: float = 0.07
+    standoff_m: float = 0.008
+    free_height_m: float = 0.05
+    climb_slope: float = 0.35
+    max_tilt_rad: float = math.radians(15.0)
+    head_grasp_m: float = 0.06
+    reserve_m: float = 0.08
+    speed: SpeedLimits = field(default_factory=lambda: SpeedLimits(speed_m_s=0.1))
+    grasp_settle_s: float = 0.1
+    settle_s: float = 1.0
+    max_attempts: int = 3
+    record_rate_hz: float = DEFAULT_RATE_HZ
+    clearance_m: float = 0.004
+    rrt: RrtParams = field(default_factory=RrtParams)
+    cell: CellConfig = field(default_factory=CellConfig)
+    use_perception: bool = True
+
+    def __post_init__(self) -> None:
+        for name in ("leader_distance_m", "grasp_distance_m", "standoff_m", "free_height_m",
+                     "head_grasp_m", "settle_s", "climb_slope"):
+            validate.positive(name, getattr(self, name))
+        validate.non_negative("reserve_m", self.reserve_m)
+        validate.non_negative("grasp_settle_s", self.grasp_settle_s)
+        validate.in_range("max_tilt_rad", self.max_tilt_rad, 0.0, math.pi / 3)
+        validate.at_least("max_attempts", self.max_attempts, 1)
+        validate.at_least("record_rate_hz", self.record_rate_hz, 30.0)
+        validate.non_negative("clearance_m", self.clearance_m)
+
+    def replace(self, **changes: object) -> RouteParams:
+        """Return a copy with ``changes`` applied (validated again)."""
+        return dataclasses.replace(self, **changes)
+
+
+@dataclass(frozen=True)
+class RouteResult:
+    """The outcome of :meth:`Router.run`.
+
+    Attributes:
+        fixtures: Number of planned fixtures.
+        clipped: Per planned fixture, whether the cable is seated in it at the end.
+        success: Every fixture clipped and the run finished.
+        shape_error: Final cable (after release) against the desired shape.
+        sim_time_s: Simulated time of the run, in [s].
+        wall_time_s: Wall time of the run, setup included, in [s].
+        events: What happened, in order.
+        recording: The sampled run, if one was kept.
+    """
+
+    fixtures: int
+    clipped: tuple[bool, ...]
+    success: bool
+    shape_error: ShapeErrorResult
+    sim_time_s: float
+    wall_time_s: float
+    events: tuple[RouteEvent, ...]
+    recording: RouteRecording | None = None
+
+    @property
+    def real_time_factor(self) -> float:
+        """Simulated over wall time."""
+        return self.sim_time_s / self.wall_time_s if self.wall_time_s > 0.0 else math.nan
+
+    def to_dict(self) -> dict:
+        """The ``clipwright route`` JSON document."""
+        return {
+            "fixtures": self.fixtures,
+            "clipped": list(self.clipped),
+            "success": self.success,
+            "shape_error": self.shape_error.to_dict(),
+            "sim_time": round(self.sim_time_s, 4),
+            "wall_time": round(self.wall_time_s, 3),
+            "events": [e.to_dict() for e in self.events],
+        }
+
+
+class Progress(Protocol):
+    """Where a run reports progress (a tqdm bar fits)."""
+
+    def update(self, n: int = 1) -> object:
+        """``n`` more fixtures done."""
+
+    def set_postfix_str(self, s: str) -> object:
+        """The current activity."""
+
+
+def select_skill(head_at_pose: bool, follower_at_pose: bool, follower_holding: bool,
+                 fixed: bool) -> Skill:
+    """The skill the status calls for at the current fixture (paper, "Skill-based planning").
+
+    Shape tracking until both robots are at their poses near psi_i, then the follower grasps,
+    then clip fixing (which itself runs on T and C), then the follower releases.
+
+    Args:
+        head_at_pose: x_h is at the leader's pose near psi_i.
+        follower_at_pose: The follower is at its grasp pose on S_t.
+        follower_holding: The follower's gripper holds the cable.
+        fixed: The clip-fixing skill ended in Success at this fixture.
+    """
+    if fixed:
+        return "release" if follower_holding else "done"
+    if follower_holding:
+        return "clip_fixing"
+    if head_at_pose and follower_at_pose:
+        return "grasp"
+    return "shape_tracking"
+
+
+def cable_for(layout: Layout, params: RouteParams) -> CableParams:
+    """The cable long enough to route ``layout``: head, shape, reserve; 25 mm elements."""
+    length = params.head_grasp_m + HEAD_MARGIN_M + layout.length + params.reserve_m
+    segment = params.cable.segment_length_m
+    n = max(4, math.ceil(length / segment))
+    return params.cable.replace(length_m=n * segment, n_segments=n)
+
+
+def assistive_fixture(layout: Layout) -> Fixture:
+    """The fixture at the shape's start that holds the cable on M_fixture (paper's experiment).
+
+    Its opening is the start's left normal; its ``reason`` is ``sag``: it supports the cable.
+    """
+    p = layout.points
+    t = (p[1] - p[0]) / np.linalg.norm(p[1] - p[0])
+    return Fixture(ASSIST_ID, p[0], 0.0, np.array([-t[1], t[0]]), "sag")
+
+
+def initial_cable_points(layout: Layout, cable: CableParams, clip: ClipHandle,
+                         params: RouteParams, board: BoardParams) -> np.ndarray:
+    """The cable's start: tail on the table behind the start, through A0, head just past it.
+
+    From the head the cable runs back through the assistive fixture, down onto the board, along
+    the start's tangent off the board's edge and down onto the table, where the rest of it lies
+    straight.
+
+    Returns:
+        A polyline (K, 3) from the tail to the head, at least the cable's length, in [m].
+    """
+    entry = clip.seat_world
+    axis = _start_axis(clip, layout)
+    back = -axis[:2]
+    head = entry + (params.head_grasp_m + HEAD_MARGIN_M) * axis
+    r = cable.radius_m
+    # Level through the clip (its slot is only a little taller than the cable), then down.
+    level = np.r_[entry[:2] + 0.02 * back, entry[2]]
+    drop = np.r_[entry[:2] + 0.08 * back, r]
+    # Distance along ``back`` from the drop point to the board's edge.
+    limits = np.array([board.length, board.width])
+    with np.errstate(divide="ignore"):
+        t = np.where(back > 0, (limits - drop[:2]) / back, -drop[:2] / back)
+    to_edge = float(np.min(t[np.isfinite(t) & (t >= 0.0)], initial=0.0))
+    edge = np.r_[drop[:2] + to_edge * back, r]
+    table = np.r_[edge[:2] + 0.03 * back, r - board.table_drop]
+    if to_edge == 0.0:  # the start is within 8 cm of the edge: straight down to the table
+        table = np.r_[drop[:2], r - board.table_drop]
+    points = [head, entry, level, drop, edge, table] if to_edge > 0.0 else [
+        head, entry, level, table]
+    used = float(arc_length(np.array(points))[-1])
+    tail = table + (max(cable.length_m - used, 0.0) + 0.01) * np.r_[back, 0.0]
+    return np.array([tail, *points[::-1]])
+
+
+def _start_axis(clip: ClipHandle, layout: Layout) -> np.ndarray:
+    """The assistive clip's axis (3,), oriented along the shape."""
+    axis = clip.axis_world
+    p = layout.points
+    return axis if axis[:2] @ (p[1] - p[0]) >= 0.0 else -axis
+
+
+def build_route_scene(layout: Layout, params: RouteParams) -> tuple[Scene, CableParams]:
+    """The work cell for ``layout``: its fixtures, the assistive fixture and a long cable.
+
+    The reach of the planned fixtures is checked; the assistive fixture needs no arm.
+    """
+    from core.sim.reach import check_layout_reachable
+
+    cable = cable_for(layout, params)
+    check_layout_reachable(build_scene().board, layout)
+    with_assist = dataclasses.replace(layout, fixtures=(assistive_fixture(layout),
+                                                        *layout.fixtures))
+    probe = build_scene(with_assist, cable=None, clip=params.clip, check_reach=False)
+    points = initial_cable_points(layout, cable, probe.clips[0], params, probe.board)
+    scene = build_scene(with_assist, cable=cable, clip=params.clip, cable_points=points,
+                        timestep_s=params.cell.physics_dt_s, check_reach=False)
+    return scene, cable
+
+
+class GraspMissed(Exception):
+    """Internal: the follower's fingers closed on nothing (handled by a retry)."""
+
+
+class _ClipFailed(Exception):
+    """Internal: the clip-fixing skill ended in Error (handled by a retry)."""
+
+
+class Router:
+    """Routes the cable through a layout's fixtures on a simulated cell (module docstring).
+
+    Args:
+        layout: The planned fixtures (routing order = layout order).
+        params: Run options.
+        grasp: How the arms hold the cable (default real finger contact).
+        progress: Where to report progress, e.g. a tqdm bar.
+        record: Keep a recording of the run.
+    """
+
+    def __init__(
+        self,
+        layout: Layout,
+        params: RouteParams | None = None,
+        grasp: GraspModel | None = None,
+        progress: Progress | None = None,
+        record: bool = True,
+    ) -> None:
+        t0 = time.perf_counter()
+        self.layout = layout
+        self.params = params or RouteParams()
+        self.grasp = grasp or FingerGrasp()
+        self.progress = progress
+        if not layout.fixtures:
+            raise ParameterError("the layout has no fixtures to route through")
+        self.scene, self.cable = build_route_scene(layout, self.params)
+        self.grasp.prepare(self.scene)
+        self.assist = self.scene.clips[0]
+        self.clips = self.scene.clips[1:]
+        self.z_entry = float(self.assist.entry_world[2])
+        self.tracking = TrackingParams(
+            leader_distance_m=self.params.leader_distance_m,
+            grasp_distance_m=self.params.grasp_distance_m,
+            fixture_height_m=self.z_entry,
+            free_height_m=self.z_entry + self.params.free_height_m,
+            max_tilt_rad=self.params.max_tilt_rad,
+        )
+        head = self._head_grasp_pose()
+        # The leader starts above the head (its home yaw is the cell's), then comes down on it.
+        homes = {"leader": (*head[:2, 3], self.tracking.free_height_m),
+                 "follower": _follower_home(self.scene)}
+        self._head_pose = head
+        self.cell = Cell(self.scene, dataclasses.replace(self.params.cell, home_tcp=homes))
+        self.models = {a: RobotModel(self.scene.arms[a].T_board_base) for a in ARMS}
+        self.ik = {a: IkSolver(self.models[a]) for a in ARMS}
+        self.home_q = {a: self.cell.state().arm(a).q.copy() for a in ARMS}
+        self.recorder = Recorder(self.params.record_rate_hz) if record else None
+        self.events: list[RouteEvent] = []
+        #: Every clip-fixing run, in order: their transitions and traces.
+        self.skill_runs: list[SkillRunner] = []
+        self.node = "setup"
+        self._fixture: str | None = None
+        self._attempt = 0
+        self._renderer: mujoco.Renderer | None = None
+        self._tracker: CableTracker | None = None
+        self._shape: np.ndarray | None = None
+        self._setup_s = time.perf_counter() - t0
+
+    # ---------------------------------------------------------------- the run
+
+    def run(self) -> RouteResult:
+        """Route through every fixture, release, and measure the result."""
+        t0 = time.perf_counter() - self._setup_s
+        finished = False
+        self._sample(self.cell.state())
+        try:
+            self._start()
+            for index, fixture in enumerate(self.layout.fixtures):
+                self._route_fixture(index, fixture)
+                if self.progress is not None:
+                    self.progress.update(1)
+            self._finish()
+            finished = True
+        except SimulationDiverged as exc:
+            self._event("simulation_diverged", str(exc))
+        finally:
+            if self._renderer is not None:
+                self._renderer.close()
+        state = self.cell.state()
+        clipped = tuple(c.state == "seated" for c in state.clips[1:])
+        error = shape_error(state.cable_vertices[:, :2], self.layout.points)
+        return RouteResult(
+            fixtures=len(self.layout.fixtures),
+            clipped=clipped,
+            success=finished and all(clipped),
+            shape_error=error,
+            sim_time_s=state.time_s,
+            wall_time_s=time.perf_counter() - t0,
+            events=tuple(self.events),
+            recording=self.recorder.recording() if self.recorder is not None else None,
+        )
+
+    def _start(self) -> None:
+        """Let the cable settle, then the leader grasps its head."""
+        self._status("setup")
+        self.node = "setup"
+        here = self.cell.state().leader.T_board_tcp
+        above = self._head_pose.copy()
+        above[2, 3] = here[2, 3]
+        self._move({"leader": PoseTrajectory(_continuous_yaw(np.array([here, above,
+                                                                       self._head_pose])),
+                                             self.params.speed)})
+        self._close_gripper("leader", support=True)
+        self._event("setup", "the leader holds the cable's head past the assistive fixture")
+
+    def _route_fixture(self, index: int, fixture: Fixture) -> None:
+        self._fixture = fixture.id
+        p = self.params
+        for attempt in range(1, p.max_attempts + 1):
+            self._attempt = attempt
+            try:
+                self._attempt_fixture(index, attempt)
+                self._event("clipped", f"{fixture.id}: the clip-fixing skill succeeded")
+                break
+            except GraspMissed as exc:
+                self._event("grasp_missed", str(exc))
+            except _ClipFailed as exc:
+                self._event("clip_error", str(exc))
+            except PlanningError as exc:
+                self._event("planning_failed", str(exc))
+            self._recover()
+        else:
+            self._event("fixture_failed", f"{fixture.id}: given up after {p.max_attempts} attempts")
+        self._fixture, self._attempt = None, 0
+
+    def _attempt_fixture(self, index: int, attempt: int) -> None:
+        """One pass of the skill selection loop at fixture ``index``."""
+        goal = self._goal(index)
+        head_at = follower_at = holding = fixed = False
+        while True:
+            skill = select_skill(head_at, follower_at, holding, fixed)
+            self._event("skill", f"{self._fixture}: {skill}")
+            if skill == "shape_tracking":
+                self._track_leader(goal)
+                head_at = True
+                self._move_follower_to_grasp(index, goal, attempt)
+                follower_at = True
+            elif skill == "grasp":
+                if not self._close_gripper("follower"):
+                    self._open("follower")
+                    self._lift("follower", 0.04)
+                    raise GraspMissed(f"{self._fixture}: the follower's fingers closed on nothing")
+                holding = True
+            elif skill == "clip_fixing":
+                self._align(goal)
+                fixed = self._fix_clip(goal)
+                if not fixed:
+                    raise _ClipFailed(f"{self._fixture}: the clip-fixing skill ended in Error")
+            elif skill == "release":
+                self._open("follower")
+                holding = False
+                self._lift("follower", 0.05)
+                self._go_home("follower")
+                self._event("released", f"{self._fixture}: the follower let go")
+            else:
+                return
+
+    def _recover(self) -> None:
+        """After a failed attempt: the follower lets go and goes home, the leader goes up."""
+        self._status("recover")
+        if self.cell.state().follower.gripper.width_m < self.grasp.params.open_width_m - 0.005:
+            self._open("follower")
+        self._lift("follower", 0.05)
+        try:
+            self._go_home("follower")
+        except PlanningError as exc:
+            self._event("planning_failed", f"follower home: {exc}")
+        self._lift("leader", 0.0, to_height=self.tracking.free_height_m)
+
+    def _finish(self) -> None:
+        """The leader lays the head at the shape's end and lets go; the cable settles."""
+        self.node = "shape_tracking"
+        self._status("laying the end")
+        end = self.layout.points[-1]
+        tangent = self.layout.points[-1] - self.layout.points[-2]
+        here = self.cell.state().leader.T_board_tcp
+        path = self._along_shape(here, end, self.z_entry, np.asarray(tangent, float))
+        self._move({"leader": PoseTrajectory(path, self.params.speed)})
+        self._open("leader")
+        self._lift("leader", 0.05)
+        self._event("released", "the leader let go of the head at the shape's end")
+        self.node = "done"
+        self._idle(self.params.settle_s)
+
+    # --------------------------------------------------------------- geometry
+
+    @dataclass(frozen=True)
+    class _Goal:
+        """Where the arms go for one fixture (board frame, [m])."""
+
+        clip: ClipHandle
+        previous_xy: np.ndarray  # (2,) the previous support
+        mouth: np.ndarray  # (3,) in front of the clip's entry along u
+        axis_xy: np.ndarray  # (2,) the clip's axis, oriented tail to head
+        line_xy: np.ndarray  # (2,) unit direction from the previous support through the mouth
+        leader: SurfacePose
+
+    def _goal(self, index: int) -> Router._Goal:
+        clip = self.clips[index]
+        previous = self.assist if index == 0 else self.clips[index - 1]
+        previous_xy = previous.seat_world[:2]
+        c = clip.params
+        u = clip.opening_world
+        mouth = clip.entry_world + (c.lip_radius_m + self.cable.radius_m + self.params.standoff_m) * u
+        line = mouth[:2] - previous_xy
+        line /= np.linalg.norm(line)
+        axis = clip.axis_world[:2]
+        if axis @ line < 0.0:
+            axis = -axis
+        x1 = mouth[:2] + self.params.leader_distance_m * line
+        leader = SurfacePose(x1, 0.0, LEADER_EULER_RAD, line, self.z_entry)
+        return Router._Goal(clip, previous_xy, mouth, axis, line, leader)
+
+    def _head_grasp_pose(self) -> np.ndarray:
+        axis = _start_axis(self.assist, self.layout)
+        head = self.assist.seat_world + self.params.head_grasp_m * axis
+        return SurfacePose(head[:2], 0.0, LEADER_EULER_RAD, axis[:2], self.z_entry).T_board_tcp
+
+    def _along_shape(self, T_from: np.ndarray, to_xy: np.ndarray, z_to: float,
+                     tangent_to: np.ndarray) -> np.ndarray:
+        """Leader poses along V* at M_free to above ``to_xy``, then down to ``z_to``.
+
+        The climb to M_free is a ramp of slope ``climb_slope`` along the shape, not a lift on
+        the spot: lifting the head steeply next to a clip would drag the cable through the
+        clip's slot around a sharp kink.
+        """
+        shape = self.layout.points
+        arc = arc_length(shape)
+        s_from = arc[int(np.argmin(np.linalg.norm(shape - T_from[:2, 3], axis=1)))]
+        s_to = arc[int(np.argmin(np.linalg.norm(shape - to_xy, axis=1)))]
+        z_free = self.tracking.free_height_m
+        z0 = float(T_from[2, 3])
+        slope = self.params.climb_slope
+        poses = [T_from]
+        travelled = 0.0
+        last = T_from[:2, 3]
+        if s_to > s_from:
+            tangents = np.gradient(shape, axis=0)
+            for s in np.arange(s_from, s_to, 0.01)[1:]:
+                k = int(np.searchsorted(arc, s))
+                travelled += float(np.linalg.norm(shape[k] - last))
+                last = shape[k]
+                z = min(z_free, z0 + slope * travelled)
+                poses.append(SurfacePose(shape[k], z - self.z_entry, LEADER_EULER_RAD,
+                                         _unit(tangents[k]), self.z_entry).T_board_tcp)
+        travelled += float(np.linalg.norm(np.asarray(to_xy) - last))
+        z_above = max(min(z_free, z0 + slope * travelled), z_to)
+        above = SurfacePose(to_xy, z_above - self.z_entry, LEADER_EULER_RAD, _unit(tangent_to),
+                            self.z_entry)
+        poses.append(above.T_board_tcp)
+        down = dataclasses.replace(above, z_d=z_to - self.z_entry)
+        poses.append(down.T_board_tcp)
+        return _continuous_yaw(np.array(poses))
+
+    # ------------------------------------------------------------------ skills
+
+    def _track_leader(self, goal: Router._Goal) -> None:
+        """Shape tracking, leader: carry the head along V* and come down beyond psi_i."""
+        self.node = "shape_tracking"
+        self._status("shape tracking: leader")
+        here = self.cell.state().leader.T_board_tcp
+        path = self._along_shape(here, goal.leader.x, self.z_entry, goal.line_xy)
+        self._check_reach("leader", path)
+        self._move({"leader": PoseTrajectory(path, self.params.speed)})
+
+    def _move_follower_to_grasp(self, index: int, goal: Router._Goal, attempt: int) -> None:
+        """Shape tracking, follower: plan to its pose on S_t at l_p from psi_i, then descend."""
+        self._status("shape tracking: follower")
+        observed = self.perceive()
+        desired = np.array([goal.previous_xy, goal.mouth[:2],
+                            goal.mouth[:2] + 2.0 * self.params.leader_distance_m * goal.line_xy])
+        # Later attempts grasp a little farther from the clip (a new pose to plan for).
+        l_p = self.params.grasp_distance_m + 0.01 * (attempt - 1)
+        tracking = dataclasses.replace(self.tracking, grasp_distance_m=l_p)
+        supports = np.array([goal.previous_xy, goal.mouth[:2]])
+        above = tracking_poses(desired, observed[:, :2], supports, 1, params=tracking,
+                               phase="moving")
+        at = tracking_poses(desired, observed[:, :2], supports, 1, params=tracking,
+                            phase="at_fixture")
+        target = self.grasp_target(index, attempt, at.follower.T_board_tcp)
+        approach = above.follower.T_board_tcp
+        approach[:2, 3] = target[:2, 3]
+        self._plan_and_move("follower", approach)
+        self._check_reach("follower", np.array([target]))
+        self._move({"follower": PoseTrajectory(
+            np.array([self.cell.state().follower.T_board_tcp, target]), self.params.speed)})
+
+    def grasp_target(self, index: int, attempt: int, T_board_tcp: np.ndarray) -> np.ndarray:
+        """The follower's grasp pose for fixture ``index`` (a hook: tests inject misses here)."""
+        del index, attempt
+        return T_board_tcp
+
+    def _align(self, goal: Router._Goal) -> None:
+        """Turn the grasped segment parallel to the clip, in front of its mouth."""
+        self.node = "align"
+        self._status("align")
+        state = self.cell.state()
+        moves = {}
+        for arm, sign in (("leader", 1.0), ("follower", -1.0)):
+            T = state.arm(arm).T_board_tcp
+            reach = float(np.linalg.norm(T[:2, 3] - goal.mouth[:2]))
+            x = goal.mouth[:2] + sign * reach * goal.axis_xy
+            w = LEADER_EULER_RAD
+            if arm == "follower":
+                # Keep the follower's tilt about its finger axis.
+                tilt = math.asin(float(np.clip(-T[:3, 2] @ np.r_[_unit(T[:2, 0]), 0.0], -1, 1)))
+                w = (math.pi, tilt, 0.0)
+            pose = SurfacePose(x, 0.0, w, goal.axis_xy, self.z_entry).T_board_tcp
+            moves[arm] = _continuous_yaw(np.array([T, pose]))
+        duration = max(PoseTrajectory(m, self.params.speed).duration_s for m in moves.values())
+        self._move({a: PoseTrajectory(m, self.params.speed, duration) for a, m in moves.items()})
+
+    def _fix_clip(self, goal: Router._Goal) -> bool:
+        """The contact-aware clip-fixing skill on the cell; True on Success."""
+        self._status("clip fixing")
+        entry = goal.clip.entry_world
+        task = ClipTask.on_board(np.eye(4), entry, goal.clip.opening_world[:2], goal.axis_xy)
+        runner = start_clip_fixing(task, self.params.skill)
+        self.skill_runs.append(runner)
+        plant = CellPlant(self.cell, task, self.params.plant)
+        self.perceive()
+        while not runner.done:
+            self.node = runner.node
+            commands = runner.step(self._measure(plant))
+            self._apply(plant, commands)
+        self.node = runner.node
+        return runner.succeeded
+
+    # ------------------------------------------------------------------- status
+
+    def perceive(self) -> np.ndarray:
+        """S_t from the overhead camera, tail to head, board frame (N, 3) [m].
+
+        Falls back to the simulator's vertices (and logs it) when perception fails.
+        """
+        state = self.cell.state()
+        if not self.params.use_perception:
+            self._shape = np.array(state.cable_vertices)
+            return self._shape
+        if self._renderer is None:
+            width, height = CAMERA_SIZE_PX
+            self._renderer = mujoco.Renderer(self.cell.model, height, width)
+            base = CableTracker.for_cable(self.cell.model, self.cell.data, CAMERA,
+                                          self.scene.cable)
+            params = dataclasses.replace(base.params, height_m=self.z_entry)
+            self._tracker = CableTracker(base.camera, TrackerParams(**{
+                f.name: getattr(params, f.name) for f in dataclasses.fields(TrackerParams)
+            }))
+        try:
+            self._renderer.update_scene(self.cell.data, camera=CAMERA)
+            observation = self._tracker.observe(
+                self._renderer.render(), head_hint_board=state.leader.tcp_position[:2]
+            )
+            self._shape = np.array(observation.points_board[::-1])
+        except PerceptionError as exc:
+            self._event("perception_fallback", f"simulator vertices used: {exc}")
+            self._shape = np.array(state.cable_vertices)
+        return self._shape
+
+    def _measure(self, plant: CellPlant) -> Measurement:
+        m = plant.measure()
+        return dataclasses.replace(m, shape_world=self._shape)
+
+    # ----------------------------------------------------------------- motions
+
+    def _plan_and_move(self, arm: str, T_target: np.ndarray) -> None:
+        """A collision-free joint path (IK + RRT around the other arm), run as TCP poses."""
+        checker = CollisionChecker(self.cell.model, self.scene.arms[arm],
+                                   clearance_m=self.params.clearance_m)
+        checker.sync(self.cell.data.qpos)
+        planner = PosePlanner(self.ik[arm], JointPlanner(checker, self.models[arm].arm_limits,
+                                                         self.params.rrt))
+        state = self.cell.state().arm(arm)
+        # The impedance-controlled arm may sit a hair outside the planner's joint box.
+        lo, hi = planner.planner.limits
+        move = planner.plan(np.clip(state.q, lo + 1e-6, hi - 1e-6), T_target)
+        joints = move.path.interpolate(0.05)
+        model = self.models[arm]
+        poses = np.array([state.T_board_tcp, *[model.tcp_pose(np.r_[q, 0.0, 0.0])
+                                               for q in joints[1:]]])
+        self._move({arm: PoseTrajectory(poses, self.params.speed)})
+
+    def _go_home(self, arm: str) -> None:
+        home = self.models[arm].tcp_pose(np.r_[self.home_q[arm], 0.0, 0.0])
+        self._plan_and_move(arm, home)
+
+    def _lift(self, arm: str, dz: float, to_height: float | None = None) -> None:
+        T = self.cell.state().arm(arm).T_board_tcp
+        up = T.copy()
+        up[2, 3] = to_height if to_height is not None else T[2, 3] + dz
+        if up[2, 3] > T[2, 3] + 1e-4:
+            self._move({arm: PoseTrajectory(np.array([T, up]), self.params.speed)})
+
+    def _check_reach(self, arm: str, poses: np.ndarray) -> None:
+        q = self.cell.state().arm(arm).q
+        for T in poses[:: max(1, len(poses) // 8)].tolist() + [poses[-1]]:
+            result = self.ik[arm].solve(np.asarray(T), q_ref=q)
+            if not result.converged:
+                xyz = np.round(np.asarray(T)[:3, 3], 3).tolist()
+                raise PlanningError(f"the {arm} cannot reach the TCP pose at {xyz} m")
+            q = result.q
+
+    def _move(self, trajectories: dict[str, PoseTrajectory]) -> None:
+        """Run the arms' TCP paths to their ends, then hold there."""
+        start = self.cell.time_s
+        duration = max(t.duration_s for t in trajectories.values())
+        ticks = math.ceil(duration / self.params.cell.control_dt_s) + 1
+        for _ in range(ticks):
+            t = self.cell.time_s - start
+            for arm, trajectory in trajectories.items():
+                T, twist = trajectory.at(t)
+                self.cell.set_command(arm, ArmCommand(T_board_tcp=T, twist=twist))
+            self._step()
+
+    def _close_gripper(self, arm: str, support: bool = False) -> bool:
+        """Close ``arm``'s fingers on the cable; True if the gripper reports a grasp.
+
+        With ``support`` the cable's weight is carried while the fingers close (an operator
+        holding it for the very first grasp).
+        """
+        self.node = "grasp"
+        self._status(f"grasp: {arm}")
+        bodies = np.array([self.cell.model.body(n).id for n in self.scene.cable.vertex_body_names])
+        data = self.cell.data
+        if support:
+            data.xfrc_applied[bodies, 2] = -self.cell.model.body_mass[bodies] * (
+                self.cell.model.opt.gravity[2])
+        self.grasp.close(self.cell, arm)
+        outcome = None
+        for _ in range(round(self.grasp.params.timeout_s / self.params.cell.control_dt_s)):
+            outcome = self.grasp.outcome(self._step(), arm)
+            if outcome is not None:
+                break
+        if support:
+            data.xfrc_applied[bodies, 2] = 0.0
+        self._idle(self.params.grasp_settle_s)
+        return bool(outcome) and self.grasp.outcome(self.cell.state(), arm) is True
+
+    def _open(self, arm: str) -> None:
+        self.node = "release"
+        self.grasp.open(self.cell, arm)
+        width = self.grasp.params.open_width_m
+        for _ in range(round(1.0 / self.params.cell.control_dt_s)):
+            if self._step().arm(arm).gripper.width_m > width - 0.005:
+                break
+
+    def _idle(self, duration_s: float) -> None:
+        for _ in range(round(duration_s / self.params.cell.control_dt_s)):
+            self._step()
+
+    def _apply(self, plant: CellPlant, commands: ArmCommands) -> None:
+        plant.apply(commands)
+        self._sample(self.cell.state())
+
+    def _step(self) -> CellState:
+        state = self.cell.step()
+        self._sample(state)
+        return state
+
+    def _sample(self, state: CellState) -> None:
+        if self.recorder is None:
+            return
+        fingers = {a: self.cell.data.qpos[self.scene.arms[a].qpos_adr[ARM_DOF:]] for a in ARMS}
+        self.recorder.sample(state, self.node, fingers)
+
+    def _event(self, kind: EventKind, detail: str) -> None:
+        self.events.append(RouteEvent(self.cell.time_s, kind, self._fixture, self._attempt, detail))
+
+    def _status(self, text: str) -> None:
+        if self.progress is not None:
+            where = f"{self._fixture} " if self._fixture else ""
+            self.progress.set_postfix_str(f"{where}{text}, t = {self.cell.time_s:.1f} s")
+
+
+def route(layout: Layout, params: RouteParams | None = None, *, progress: Progress | None = None,
+          record: bool = True, grasp: GraspModel | None = None) -> RouteResult:
+    """Build the cell for ``layout`` and route the cable through it (see :class:`Router`)."""
+    return Router(layout, params, grasp=grasp, progress=progress, record=record).run()
+
+
+def _follower_home(scene: Scene) -> tuple[float, float, float]:
+    b = scene.board
+    return (b.length / 2, b.width * 0.8, 0.25)
+
+
+def _unit(v: np.ndarray) -> np.ndarray:
+    v = np.asarray(v, dtype=float)[:2]
+    return v / np.linalg.norm(v)
+
+
+def _continuous_yaw(poses: np.ndarray) -> np.ndarray:
+    """Turn each top-down pose by pi about its tool z where that is nearer the previous one.
+
+    A parallel gripper grasps the same either way; this keeps the wrist from spinning half a
+    turn between two poses whose tangents point opposite ways.
+    """
+    out = np.array(poses, dtype=float)
+    flip = np.diag([-1.0, -1.0, 1.0, 1.0])
+    for k in range(1, len(out)):
+        if out[k - 1][:3, 0] @ out[k][:3, 0] < 0.0:
+            out[k] = out[k] @ flip
+    return out
+
