@@ -11,7 +11,7 @@ from types import ModuleType
 from core.errors import ClipwrightError
 
 # Subcommand modules under core.commands, in the order `clipwright --help` lists them.
-CORE_COMMANDS: tuple[str, ...] = ("plan", "calibrate", "clip_test")
+CORE_COMMANDS: tuple[str, ...] = ("plan", "calibrate", "clip_test", "route")
 
 
 class _Parser(argparse.ArgumentParser):

@@ -67,6 +67,7 @@ from core.sim.cable import CableParams
 from core.sim.cell import Cell, CellConfig
 from core.sim.cell_state import ArmCommand, CellState
 from core.sim.clip import ClipHandle, ClipParams
+from core.sim.reach import check_layout_reachable
 from core.sim.scene import CAMERA, CAMERA_SIZE_PX, BoardParams, Scene, build_scene
 from core.skills.cell_plant import CellPlant, CellPlantConfig
 from core.skills.clip_fixing import ClipFixingParams, start_clip_fixing
@@ -82,6 +83,10 @@ from core.tasks.trajectory import PoseTrajectory, SpeedLimits
 Skill = Literal["shape_tracking", "grasp", "clip_fixing", "release", "done"]
 ASSIST_ID = "A0"
 ARMS = ("leader", "follower")
+#: The leader's ``x'_1`` never comes closer to the mouth than this, in [m].
+MIN_LEADER_DISTANCE_M = 0.035
+#: Least distance of the follower's grasp from the previous support, in [m].
+PREVIOUS_CLEARANCE_M = 0.045
 #: Free cable beyond the leader's grasp at the head, in [m].
 HEAD_MARGIN_M = 0.02
 
@@ -118,13 +123,13 @@ class RouteParams:
     clip: ClipParams = field(default_factory=ClipParams)
     skill: ClipFixingParams = field(default_factory=ClipFixingParams)
     plant: CellPlantConfig = field(default_factory=CellPlantConfig)
-    leader_distance_m: float = 0.09
-    grasp_distance_m: float = 0.07
+    leader_distance_m: float = 0.07
+    grasp_distance_m: float = 0.11
     standoff_m: float = 0.008
-    free_height_m: float = 0.05
+    free_height_m: float = 0.035
     climb_slope: float = 0.35
     max_tilt_rad: float = math.radians(15.0)
-    head_grasp_m: float = 0.06
+    head_grasp_m: float = 0.04
     reserve_m: float = 0.08
     speed: SpeedLimits = field(default_factory=lambda: SpeedLimits(speed_m_s=0.1))
     grasp_settle_s: float = 0.1
@@ -291,8 +296,6 @@ def build_route_scene(layout: Layout, params: RouteParams) -> tuple[Scene, Cable
 
     The reach of the planned fixtures is checked; the assistive fixture needs no arm.
     """
-    from core.sim.reach import check_layout_reachable
-
     cable = cable_for(layout, params)
     check_layout_reachable(build_scene().board, layout)
     with_assist = dataclasses.replace(layout, fixtures=(assistive_fixture(layout),
@@ -508,23 +511,28 @@ class Router:
         mouth: np.ndarray  # (3,) in front of the clip's entry along u
         axis_xy: np.ndarray  # (2,) the clip's axis, oriented tail to head
         line_xy: np.ndarray  # (2,) unit direction from the previous support through the mouth
+        reach_m: float  # distance of the leader's x'_1 from the mouth
         leader: SurfacePose
 
     def _goal(self, index: int) -> Router._Goal:
         clip = self.clips[index]
         previous = self.assist if index == 0 else self.clips[index - 1]
         previous_xy = previous.seat_world[:2]
-        c = clip.params
-        u = clip.opening_world
-        mouth = clip.entry_world + (c.lip_radius_m + self.cable.radius_m + self.params.standoff_m) * u
+        gap = clip.params.lip_radius_m + self.cable.radius_m + self.params.standoff_m
+        mouth = clip.entry_world + gap * clip.opening_world
         line = mouth[:2] - previous_xy
         line /= np.linalg.norm(line)
         axis = clip.axis_world[:2]
         if axis @ line < 0.0:
             axis = -axis
-        x1 = mouth[:2] + self.params.leader_distance_m * line
+        # The leader stays short of the next fixture, whose clip its fingers would hit.
+        reach = self.params.leader_distance_m
+        if index + 1 < len(self.clips):
+            spacing = float(np.linalg.norm(self.clips[index + 1].entry_world[:2] - mouth[:2]))
+            reach = max(min(reach, 0.45 * spacing), MIN_LEADER_DISTANCE_M)
+        x1 = mouth[:2] + reach * line
         leader = SurfacePose(x1, 0.0, LEADER_EULER_RAD, line, self.z_entry)
-        return Router._Goal(clip, previous_xy, mouth, axis, line, leader)
+        return Router._Goal(clip, previous_xy, mouth, axis, line, reach, leader)
 
     def _head_grasp_pose(self) -> np.ndarray:
         axis = _start_axis(self.assist, self.layout)
@@ -583,10 +591,14 @@ class Router:
         self._status("shape tracking: follower")
         observed = self.perceive()
         desired = np.array([goal.previous_xy, goal.mouth[:2],
-                            goal.mouth[:2] + 2.0 * self.params.leader_distance_m * goal.line_xy])
+                            goal.mouth[:2] + 2.0 * goal.reach_m * goal.line_xy])
         # Later attempts grasp a little farther from the clip (a new pose to plan for).
-        l_p = self.params.grasp_distance_m + 0.01 * (attempt - 1)
-        tracking = dataclasses.replace(self.tracking, grasp_distance_m=l_p)
+        l_p = self.params.grasp_distance_m + 0.02 * (attempt - 1)
+        # ... but never onto the previous support's clip.
+        room = float(np.linalg.norm(goal.mouth[:2] - goal.previous_xy)) - PREVIOUS_CLEARANCE_M
+        l_p = max(min(l_p, room), MIN_LEADER_DISTANCE_M)
+        tracking = dataclasses.replace(self.tracking, grasp_distance_m=l_p,
+                                       leader_distance_m=goal.reach_m)
         supports = np.array([goal.previous_xy, goal.mouth[:2]])
         above = tracking_poses(desired, observed[:, :2], supports, 1, params=tracking,
                                phase="moving")
@@ -611,9 +623,15 @@ class Router:
         self._status("align")
         state = self.cell.state()
         moves = {}
+        # Keep the distance between the grasps (the cable between them), split as it is now.
+        reaches = {a: float(np.linalg.norm(state.arm(a).tcp_position[:2] - goal.mouth[:2]))
+                   for a in ARMS}
+        separation = float(np.linalg.norm(state.leader.tcp_position[:2]
+                                          - state.follower.tcp_position[:2]))
+        scale = separation / sum(reaches.values())
         for arm, sign in (("leader", 1.0), ("follower", -1.0)):
             T = state.arm(arm).T_board_tcp
-            reach = float(np.linalg.norm(T[:2, 3] - goal.mouth[:2]))
+            reach = reaches[arm] * scale
             x = goal.mouth[:2] + sign * reach * goal.axis_xy
             w = LEADER_EULER_RAD
             if arm == "follower":

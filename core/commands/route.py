@@ -1,0 +1,63 @@
+"""``clipwright route``: desired shape -> planned fixtures -> the cable routed through them."""
+
+from __future__ import annotations
+
+import argparse
+import json
+import sys
+from pathlib import Path
+
+from tqdm import tqdm
+
+from core.atomic import write_atomic
+from core.commands import plan
+from core.planning.planner import plan_fixtures
+from core.planning.plot import render_layout_png
+from core.shape.loaders import load_shape
+from core.tasks.routing import RouteParams, Router
+
+NAME = "route"
+#: Default l_g of ``route``: the follower's and leader's wrists must fit between fixtures, [m].
+ROUTE_GRIPPER_M = 0.13
+HELP = "Plan fixtures for a shape and route the cable through them on the simulated cell."
+
+
+def add_arguments(parser: argparse.ArgumentParser) -> None:
+    """The plan options plus the run's outputs."""
+    plan.add_arguments(parser)
+    # Both wrists work between two neighbouring fixtures: they need more room than one gripper.
+    parser.set_defaults(gripper=ROUTE_GRIPPER_M)
+    parser.add_argument("--record", type=Path, help="write the run (npz, >= 30 Hz) here")
+    parser.add_argument("--attempts", type=int, default=RouteParams().max_attempts,
+                        help="attempts per fixture before it is reported failed "
+                             f"[{RouteParams().max_attempts}]")
+    parser.add_argument("--no-perception", action="store_true",
+                        help="take S_t from the simulator instead of the overhead camera")
+
+
+def run(args: argparse.Namespace) -> int:
+    """Plan, route with a progress bar on stderr, then write the JSON and the recording."""
+    params = plan.params_from_args(args)
+    layout = plan_fixtures(load_shape(args.shape, scale=params.scale), params)
+    route_params = RouteParams(max_attempts=args.attempts,
+                               use_perception=not args.no_perception)
+    with tqdm(total=len(layout.fixtures), unit="fixture", file=sys.stderr,
+              desc=f"route {args.shape.name}") as bar:
+        router = Router(layout, route_params, progress=bar, record=args.record is not None)
+        result = router.run()
+    document = json.dumps(result.to_dict(), indent=1)
+    if args.out:
+        write_atomic(args.out, document)
+    else:
+        print(document)
+    if args.record and result.recording is not None:
+        result.recording.save(args.record)
+    if args.plot:
+        write_atomic(args.plot, render_layout_png(layout))
+    clipped = sum(result.clipped)
+    error = result.shape_error
+    print(f"{args.shape}: {clipped}/{result.fixtures} fixtures clipped, shape error mean "
+          f"{error.mean_m * 1000:.1f} mm max {error.max_m * 1000:.1f} mm, "
+          f"{result.sim_time_s:.1f} s simulated in {result.wall_time_s:.1f} s "
+          f"(RTF {result.real_time_factor:.2f})", file=sys.stderr)
+    return 0 if result.success else 1
