@@ -1,0 +1,132 @@
+"""Task planner pieces without a full run: skill selection, shape error, recording, paths."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from core.errors import InputError, ParameterError
+from core.planning.params import PlanParams
+from core.planning.planner import plan_fixtures
+from core.shape.loaders import load_shape
+from core.tasks.events import RouteEvent
+from core.tasks.recording import Recorder, RouteRecording
+from core.tasks.routing import RouteParams, cable_for, select_skill
+from core.tasks.shape_error import shape_error
+from core.tasks.trajectory import PoseTrajectory, SpeedLimits
+from workbench.recording import Recording
+
+DEMO = "assets/shapes/route_demo.csv"
+
+
+@pytest.mark.parametrize(
+    ("status", "skill"),
+    [
+        ((False, False, False, False), "shape_tracking"),
+        ((True, False, False, False), "shape_tracking"),
+        ((True, True, False, False), "grasp"),
+        ((True, True, True, False), "clip_fixing"),
+        ((True, True, True, True), "release"),
+        ((True, True, False, True), "done"),
+    ],
+)
+def test_select_skill_follows_the_paper(status: tuple[bool, ...], skill: str) -> None:
+    assert select_skill(*status) == skill
+
+
+def test_shape_error_of_a_parallel_offset_is_the_offset() -> None:
+    x = np.linspace(0.0, 0.5, 51)
+    desired = np.c_[x, np.zeros_like(x)]
+    # The cable extends past both ends (tail and free end): only the routed part counts.
+    cable = np.c_[np.linspace(-0.2, 0.6, 33), np.full(33, 0.004)]
+    error = shape_error(cable, desired)
+    assert error.mean_m == pytest.approx(0.004, abs=1e-9)
+    assert error.max_m == pytest.approx(0.004, abs=1e-9)
+
+
+def test_shape_error_max_sees_a_bulge_the_mean_dilutes() -> None:
+    x = np.linspace(0.0, 0.4, 81)
+    desired = np.c_[x, np.zeros_like(x)]
+    bulge = 0.03 * np.exp(-(((x - 0.2) / 0.02) ** 2))
+    error = shape_error(np.c_[x, bulge], desired)
+    assert error.max_m == pytest.approx(0.03, abs=1e-3)  # 5 mm resampling near the apex
+    assert error.mean_m < 0.005
+
+
+def test_shape_error_rejects_a_bad_curve() -> None:
+    with pytest.raises(ParameterError, match="cable_xy"):
+        shape_error(np.zeros((1, 2)), np.zeros((3, 2)))
+
+
+def _state_stream(n: int):
+    """Minimal CellState-like snapshots at 1 kHz."""
+    from core.control.gripper import GripperState
+    from core.sim.cell_state import ArmState, CellState
+
+    def arm(name: str, k: int) -> ArmState:
+        eye = np.eye(4)
+        return ArmState(name, np.full(7, 0.01 * k), np.zeros(7), np.zeros(7), eye, eye, eye,
+                        np.full(6, 0.5), np.zeros(6), np.ones(6),
+                        GripperState(0.04, 0.04, 0.0, False))
+
+    for k in range(n):
+        yield CellState(k * 1e-3, arm("leader", k), arm("follower", k),
+                        np.full((5, 3), 0.001 * k))
+
+
+def test_recorder_samples_at_its_rate_and_round_trips_through_the_workbench(tmp_path) -> None:
+    recorder = Recorder(rate_hz=50.0)
+    fingers = {"leader": np.array([0.02, 0.02]), "follower": np.array([0.03, 0.03])}
+    for k, state in enumerate(_state_stream(1000)):
+        recorder.sample(state, "stretch" if k < 500 else "push_in", fingers)
+    recording = recorder.recording()
+    assert len(recording) == 50
+    assert np.allclose(np.diff(recording.t), 0.02)
+    path = recording.save(tmp_path / "run.npz")
+    with np.load(path, allow_pickle=False) as data:
+        assert data["node"].dtype.kind == "U"
+        assert data["q_leader"].shape == (50, 9)
+        assert data["cable_board"].shape == (50, 5, 3)
+    again = RouteRecording.load(path)
+    assert np.array_equal(again.node, recording.node)
+    assert np.allclose(again.q_follower[:, 7:], 0.03)
+    replay = Recording.load(path)
+    assert list(replay.primitive_starts()) == [0, 25]
+
+
+def test_recording_rejects_a_low_rate_and_a_bad_file(tmp_path) -> None:
+    with pytest.raises(ParameterError):
+        Recorder(rate_hz=10.0)
+    bad = tmp_path / "bad.npz"
+    bad.write_bytes(b"not a zip")
+    with pytest.raises(InputError, match="not a readable"):
+        RouteRecording.load(bad)
+
+
+def test_pose_trajectory_timing_and_stretch() -> None:
+    start, end = np.eye(4), np.eye(4)
+    end[:3, 3] = [0.2, 0.0, 0.0]
+    limits = SpeedLimits(speed_m_s=0.1, accel_m_s2=0.5)
+    path = PoseTrajectory(np.stack([start, start, end]), limits)
+    # 0.2 m at 0.1 m/s plus the 0.2 s lost to accelerating and braking.
+    assert path.duration_s == pytest.approx(2.2)
+    T, twist = path.at(1.1)
+    assert T[0, 3] == pytest.approx(0.1)
+    assert twist[0] == pytest.approx(0.1, rel=1e-3)
+    assert np.allclose(path.at(5.0)[0], end)
+    slow = PoseTrajectory(np.stack([start, end]), limits, duration_s=4.0)
+    assert slow.duration_s == pytest.approx(4.0)
+
+
+def test_event_validates_its_kind() -> None:
+    assert RouteEvent(1.0, "clipped", "F1", 1, "ok").to_dict()["kind"] == "clipped"
+    with pytest.raises(ParameterError):
+        RouteEvent(1.0, "exploded", None, 0, "no")  # type: ignore[arg-type]
+
+
+def test_route_demo_plans_four_fixtures_and_the_cable_covers_it() -> None:
+    layout = plan_fixtures(load_shape(DEMO, scale=1.0), PlanParams(gripper=0.13))
+    assert len(layout.fixtures) == 4
+    cable = cable_for(layout, RouteParams())
+    assert cable.length_m > layout.length + RouteParams().head_grasp_m
+    assert cable.segment_length_m == pytest.approx(RouteParams().cable.segment_length_m)
