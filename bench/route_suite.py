@@ -1,0 +1,117 @@
+"""Route suite: ``clipwright route`` on >= 8 generated shapes; success rate, shape error, time.
+
+Shapes (board frame, in [m]; all start near the left edge heading along +x, where the
+assistive fixture and the cable's reserve are): corners, sines, S-curves, hooks and drawn
+strokes (splines through hand-placed knots, the routing demo among them). Each shape is
+planned with the route command's l_g and routed in its own process (``--jobs`` at a time).
+
+Usage: ``python bench/route_suite.py [--jobs 2] [--only NAME ...] [--no-perception] [--json]``.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import math
+import time
+from concurrent.futures import ProcessPoolExecutor
+
+import numpy as np
+from scipy.interpolate import CubicSpline
+
+from core.commands.route import ROUTE_GRIPPER_M
+from core.errors import ClipwrightError
+from core.planning.params import PlanParams
+from core.planning.planner import plan_fixtures
+from core.tasks.routing import RouteParams, route
+
+SAMPLES = 600
+
+
+def _spline(knots: list[list[float]]) -> np.ndarray:
+    k = np.asarray(knots, dtype=float)
+    t = np.linspace(0.0, 1.0, len(k))
+    slope = (k[1, 0] - k[0, 0]) * (len(k) - 1)
+    return CubicSpline(t, k, bc_type=((1, [slope, 0.0]), "not-a-knot"))(
+        np.linspace(0.0, 1.0, SAMPLES))
+
+
+def _polyline(corners: list[list[float]], radius: float = 0.03) -> np.ndarray:
+    """Straight runs with corners rounded (Chaikin), densely sampled."""
+    p = np.asarray(corners, dtype=float)
+    for _ in range(int(math.ceil(math.log2(max(radius, 1e-3) * 100)) + 2)):
+        q = 0.75 * p[:-1] + 0.25 * p[1:]
+        r = 0.25 * p[:-1] + 0.75 * p[1:]
+        p = np.vstack([p[:1], np.ravel(np.column_stack([q, r])).reshape(-1, 2), p[-1:]])
+    return p
+
+
+def _sine(amplitude: float, periods: float) -> np.ndarray:
+    x = np.linspace(0.05, 0.64, SAMPLES)
+    ramp = np.clip((x - 0.05) / 0.1, 0.0, 1.0)  # level start for the assistive fixture
+    return np.c_[x, 0.2 + ramp * amplitude * np.sin(2 * np.pi * periods * (x - 0.1) / 0.54)]
+
+
+SHAPES: dict[str, np.ndarray] = {
+    "demo_stroke": _spline([[0.05, 0.2], [0.22, 0.2], [0.34, 0.32], [0.46, 0.2], [0.58, 0.08],
+                            [0.66, 0.2]]),
+    "corner_l": _polyline([[0.05, 0.12], [0.4, 0.12], [0.45, 0.32]]),
+    "corners_z": _polyline([[0.05, 0.1], [0.3, 0.1], [0.38, 0.3], [0.64, 0.3]]),
+    "sine_low": _sine(0.06, 1.0),
+    "sine_two": _sine(0.08, 1.5),
+    "s_curve": _spline([[0.05, 0.28], [0.2, 0.28], [0.32, 0.2], [0.45, 0.12], [0.62, 0.12]]),
+    "hook": _spline([[0.05, 0.15], [0.3, 0.15], [0.5, 0.2], [0.55, 0.3], [0.45, 0.33]]),
+    "drawn_wave": _spline([[0.04, 0.25], [0.2, 0.25], [0.28, 0.34], [0.38, 0.24],
+                           [0.46, 0.1], [0.56, 0.08], [0.65, 0.2]]),
+}
+
+
+def run_shape(name: str, use_perception: bool) -> dict:
+    """Plan and route one shape; a row of the table."""
+    t0 = time.perf_counter()
+    try:
+        layout = plan_fixtures(SHAPES[name], PlanParams(gripper=ROUTE_GRIPPER_M))
+        result = route(layout, RouteParams(use_perception=use_perception), record=False)
+    except ClipwrightError as exc:
+        return {"shape": name, "success": False, "error": str(exc),
+                "wall_time": time.perf_counter() - t0}
+    return {
+        "shape": name, "fixtures": result.fixtures, "clipped": sum(result.clipped),
+        "success": result.success, "shape_error_mean": result.shape_error.mean_m,
+        "shape_error_max": result.shape_error.max_m, "sim_time": result.sim_time_s,
+        "wall_time": result.wall_time_s,
+        "failures": [e.detail for e in result.events
+                     if e.kind in ("fixture_failed", "simulation_diverged")],
+    }
+
+
+def main() -> None:
+    """Run the suite and print a table (or JSON)."""
+    parser = argparse.ArgumentParser(description=__doc__)
+    parser.add_argument("--jobs", type=int, default=2)
+    parser.add_argument("--only", nargs="*", choices=sorted(SHAPES))
+    parser.add_argument("--no-perception", action="store_true")
+    parser.add_argument("--json", action="store_true")
+    args = parser.parse_args()
+    names = args.only or list(SHAPES)
+    with ProcessPoolExecutor(max_workers=args.jobs) as pool:
+        rows = list(pool.map(run_shape, names, [not args.no_perception] * len(names)))
+    ok = sum(r["success"] for r in rows)
+    summary = {"shapes": len(rows), "success_rate": ok / len(rows)}
+    if args.json:
+        print(json.dumps({"summary": summary, "rows": rows}, indent=1))
+        return
+    print(f"{'shape':<12} {'fix':>4} {'clip':>5} {'ok':>4} {'mean mm':>8} {'max mm':>7} "
+          f"{'sim s':>6} {'wall s':>7}")
+    for r in rows:
+        if "fixtures" not in r:
+            print(f"{r['shape']:<12} error: {r['error']}")
+            continue
+        print(f"{r['shape']:<12} {r['fixtures']:>4} {r['clipped']:>5} {str(r['success']):>4} "
+              f"{r['shape_error_mean'] * 1e3:>8.1f} {r['shape_error_max'] * 1e3:>7.1f} "
+              f"{r['sim_time']:>6.1f} {r['wall_time']:>7.1f}")
+    print(f"success {ok}/{len(rows)} = {summary['success_rate']:.0%}")
+
+
+if __name__ == "__main__":
+    main()
