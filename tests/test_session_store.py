@@ -10,11 +10,11 @@ import pytest
 from core.errors import SessionError
 from core.planning.params import PlanParams
 from core.planning.planner import plan_fixtures
+from core.sim.cable import CableParams
+from core.sim.clip import ClipParams
 from workbench.recording import Recording
 from workbench.session_store import (
     SCHEMA,
-    CableSettings,
-    ClipSettings,
     Session,
     SessionStore,
     load_session_file,
@@ -50,8 +50,8 @@ def test_round_trip_keeps_everything(tmp_path, layout):
         params=PlanParams(window=11, gripper=0.06),
         half_gripper=True,
         layout=layout,
-        cable=CableSettings(length=1.2, radius=0.0025),
-        clip=ClipSettings(depth=0.025),
+        cable=CableParams(length_m=1.2, radius_m=0.0025, n_segments=30),
+        clip=ClipParams(depth_m=0.025, platform_height_m=0.015),
         recording=recording,
     )
     path = store.save("demo", session)
@@ -155,3 +155,39 @@ def test_bundled_example_session_matches_a_fresh_plan():
     assert [(f.id, f.reason) for f in stored.fixtures] == [(f.id, f.reason) for f in fresh.fixtures]
     for a, b in zip(stored.fixtures, fresh.fixtures, strict=True):
         assert abs(a.position - b.position).max() < 1e-6
+
+
+def test_a_version_1_document_loads_onto_the_core_parameters(tmp_path):
+    doc = Session(shape=SHAPE, params=PlanParams(linear_density=0.05)).to_dict()
+    doc["schema"] = "clipwright.session/1"
+    doc["cable"] = {"length": 1.2, "radius": 0.0025, "friction": 0.4}
+    doc["clip"] = {
+        "depth": 0.025, "entry_gap": 0.003, "jaw_stiffness": 2e4, "platform_height": 0.01
+    }
+    del doc["run_layout"]
+    (tmp_path / "old.json").write_text(json.dumps(doc))
+    back = load_session_file(tmp_path / "old.json")
+    assert (back.cable.length_m, back.cable.radius_m, back.cable.friction) == (1.2, 0.0025, 0.4)
+    # The /1 settings had no material: the cable takes the planner's density and EI.
+    assert back.cable.linear_density_kg_m == 0.05
+    assert back.cable.bending_stiffness_Nm2 == pytest.approx(back.params.bending_stiffness)
+    assert back.clip.platform_height_m == 0.01 and back.clip.jaw_stiffness_N_m == 2e4
+    assert back.clip.retention_N == ClipParams().retention_N
+    doc["cable"]["colour"] = "grey"
+    (tmp_path / "odd.json").write_text(json.dumps(doc))
+    with pytest.raises(SessionError, match="unknown settings"):
+        load_session_file(tmp_path / "odd.json")
+
+
+def test_a_run_on_its_own_cell_keeps_that_layout(tmp_path, layout):
+    from core.experiments.clip_setup import ClipSetupParams, experiment_layout
+
+    own = experiment_layout(ClipSetupParams(), np.array([0.35, 0.2]), np.array([1.0, 0.0]))
+    store = SessionStore(tmp_path)
+    recording = synthetic_recording(layout, rate_hz=5.0)
+    store.save("own", Session(shape=SHAPE, layout=layout, recording=recording, run_layout=own))
+    back = store.load("own")
+    assert [f.id for f in back.run_layout.fixtures] == ["F1"]
+    np.testing.assert_allclose(back.run_layout.fixture_positions, [[0.35, 0.2]])
+    assert [f.id for f in back.layout.fixtures] == [f.id for f in layout.fixtures]
+    assert store.load("own").run_layout is not None and Session(shape=SHAPE).run_layout is None

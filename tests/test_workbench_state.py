@@ -11,7 +11,7 @@ from core.errors import ShapeError
 from core.planning.params import PlanParams
 from core.planning.planner import plan_fixtures
 from workbench import shape_edit
-from workbench.run_source import LiveSource, ReplaySource
+from workbench.run_source import LiveSource, ReplaySource, frames_producer
 from workbench.state import WorkbenchState
 from workbench.status_trace import StatusTracker, seated_flags
 from workbench.synthetic_run import synthetic_frames, synthetic_recording
@@ -99,7 +99,10 @@ def test_replay_steps_primitive_by_primitive(layout):
 
 def test_live_source_pauses_at_the_next_primitive(layout):
     source = LiveSource(
-        lambda: synthetic_frames(layout), "synthetic", paced=False, start_paused=True
+        frames_producer(lambda: synthetic_frames(layout)),
+        "synthetic",
+        paced=False,
+        start_paused=True,
     )
     try:
         time.sleep(0.05)
@@ -114,10 +117,10 @@ def test_live_source_pauses_at_the_next_primitive(layout):
         time.sleep(0.1)
         assert source.count() == count  # paused right after the node changed
         assert source.frame(count - 1).node != source.frame(0).node
-        assert not source.finished
+        assert not source.finished and source.paused
     finally:
         source.close()
-    assert source.finished
+    assert source.join() and source.finished
 
 
 def test_a_failing_producer_reports_instead_of_raising(layout):
@@ -125,7 +128,7 @@ def test_a_failing_producer_reports_instead_of_raising(layout):
         yield next(synthetic_frames(layout))
         raise FloatingPointError("simulated divergence at t=0.03 s")
 
-    source = LiveSource(broken, "broken", paced=False)
+    source = LiveSource(frames_producer(broken), "broken", paced=False)
     deadline = time.monotonic() + 5
     while not source.finished:
         assert time.monotonic() < deadline

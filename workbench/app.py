@@ -24,6 +24,7 @@ from core.errors import ClipwrightError, PlanningError
 from core.planning.layout import Layout
 from workbench import shape_edit
 from workbench.board import board_centre
+from workbench.clip_run import CLIP_FIXING_RUN, ClipRunConfig, clip_fixing_producer
 from workbench.export import drawing_bytes, export_layout, fixture_table_csv
 from workbench.panels.base import View
 from workbench.panels.execution import ExecutionPanel
@@ -32,7 +33,13 @@ from workbench.panels.session import SessionPanel
 from workbench.panels.shape import EXAMPLES_DIR, ShapePanel
 from workbench.recording import Frame
 from workbench.robots import ArmsDisplay, MeshDetail
-from workbench.run_source import FrameProducer, LiveSource, ReplaySource, RunSource
+from workbench.run_source import (
+    FrameProducer,
+    LiveSource,
+    ReplaySource,
+    RunSource,
+    frames_producer,
+)
 from workbench.scene_view import SceneView
 from workbench.session_store import Session, SessionStore, load_session_file, validate_name
 from workbench.state import Notice, Request, Snapshot, WorkbenchState
@@ -53,6 +60,8 @@ class Workbench:
         session: A session file to start with.
         arm_detail: How to draw the two Pandas: ``visual`` meshes, coarse ``collision`` meshes
             (for software-rendered browsers), or None for no arms.
+        clip_run: A fixed configuration of the simulated clip-fixing run (tests, benches);
+            None builds it from the session's cable and clip settings at each start.
     """
 
     def __init__(
@@ -61,14 +70,17 @@ class Workbench:
         port: int = 8080,
         sessions_dir: str | os.PathLike = "sessions",
         session: str | os.PathLike | None = None,
+        *,
         arm_detail: MeshDetail | None = "visual",
+        clip_run: ClipRunConfig | None = None,
     ) -> None:
         self.server = viser.ViserServer(host=host, port=port, label="Clipwright", verbose=False)
         self.state = WorkbenchState()
         self.store = SessionStore(sessions_dir)
         self.scene = SceneView(self.server)
         self.arms = None if arm_detail is None else ArmsDisplay(self.server, arm_detail)
-        self.run_names = [SYNTHETIC_RUN]
+        self.clip_run = clip_run
+        self.run_names = [CLIP_FIXING_RUN, SYNTHETIC_RUN]
         self.shape_panel = ShapePanel(self.server, self.state)
         self.fixtures_panel = FixturesPanel(self.server, self.state)
         self.execution_panel = ExecutionPanel(self.server, self.state, self.run_names)
@@ -90,6 +102,7 @@ class Workbench:
         self._last_tick = time.perf_counter()
         self._tracker: StatusTracker | None = None
         self._trace: list[StatusSample] = []
+        self._shown_layout: Layout | None = None
         self._error_reported_for: RunSource | None = None
         self._stop = threading.Event()
         self._thread: threading.Thread | None = None
@@ -139,6 +152,7 @@ class Workbench:
         source = self.state.source
         if source is not None:
             source.close()
+            source.join()
         self.server.stop()
 
     # --- the loop --------------------------------------------------------------------------
@@ -166,7 +180,13 @@ class Workbench:
         if snap.source_version != self._seen["source"]:
             changed.add("source")
             self._frame_index, self._frame_count = -1, 0
-        if "source" in changed or "layout" in changed:
+        # A run on its own cell (the clip-fixing run) shows that cell's fixtures meanwhile.
+        run_layout = snap.source.layout if snap.source is not None else None
+        shown = run_layout if run_layout is not None else self.state.layout
+        if shown is not self._shown_layout or "layout" in changed:
+            self._shown_layout = shown
+            changed.add("fixtures")
+        if "source" in changed or "fixtures" in changed:
             self._reset_trace()
         frame, status = self._advance(snap, changed)
         self._seen.update(
@@ -175,6 +195,7 @@ class Workbench:
             source=snap.source_version,
             seek=snap.seek_version,
         )
+        image_version, image = snap.source.image() if snap.source is not None else (0, None)
         view = View(
             snapshot=snap,
             layout=self.state.layout,
@@ -184,6 +205,8 @@ class Workbench:
             frame_count=self._frame_count,
             status=status,
             trace=tuple(self._trace),
+            image=image,
+            image_version=image_version,
         )
         frozen = frozenset(changed)
         with self.server.atomic():
@@ -213,7 +236,7 @@ class Workbench:
         self.state.set_layout(layout)
 
     def _reset_trace(self) -> None:
-        layout = self.state.layout
+        layout = self._shown_layout
         self._tracker = StatusTracker(layout) if layout is not None and layout.fixtures else None
         self._trace = []
 
@@ -226,14 +249,19 @@ class Workbench:
         source = snap.source
         if source is None:
             return None, None
+        if source.error and source is not self._error_reported_for:
+            self._error_reported_for = source
+            self.state.notify("Run stopped", source.error)
         count = source.count()
         if count == 0:
             return None, None
         self._extend_trace(source, count)
         if snap.seek_version != self._seen["seek"]:
             index = snap.play_index
-        elif snap.playing and source.live and not source.finished:
-            index = count - 1  # follow the live run
+        elif snap.follow and source.live:
+            index = count - 1  # the newest frame of the live run
+            if snap.playing and source.finished:
+                self.state.set_playing(False)
         elif snap.playing:
             index = self._index_after(source, self._frame_index, elapsed * snap.speed)
             if index >= count - 1:
@@ -245,9 +273,6 @@ class Workbench:
             changed.add("frame")
         self._frame_index, self._frame_count = index, count
         self.state.advance(index)
-        if source.error and source is not self._error_reported_for:
-            self._error_reported_for = source
-            self.state.notify("Run stopped", source.error)
         frame = source.frame(index)
         status = self._trace[index] if index < len(self._trace) else None
         return frame, status
@@ -259,17 +284,21 @@ class Workbench:
         return recording.index_at(frame.t + dt_sim) if recording is not None else index
 
     def _extend_trace(self, source: RunSource, count: int) -> None:
-        if self._tracker is None:
-            return
+        """Each new frame's status: the run's own, else estimated from the frame."""
         for i in range(len(self._trace), count):
-            self._trace.append(self._tracker.update(source.frame(i)))
+            status = source.status(i)
+            if status is None and self._tracker is not None:
+                status = self._tracker.update(source.frame(i))
+            if status is None:
+                return
+            self._trace.append(status)
 
     def _draw(self, view: View, changed: frozenset[str]) -> None:
         snap = view.snapshot
         if "shape" in changed:
             self.scene.show_shape(snap.control_points, snap.selected)
-        if "layout" in changed:
-            self.scene.show_layout(view.layout, snap.clip)
+        if "fixtures" in changed:
+            self.scene.show_layout(self._shown_layout, snap.clip)
         if "frame" in changed and view.frame is not None:
             if self.arms is not None:
                 self.arms.show("leader", view.frame.q_leader)
@@ -277,7 +306,7 @@ class Workbench:
             self.scene.show_cable(view.frame)
             if view.status is not None:
                 self.scene.show_clip_states(view.status.seated)
-        if "source" in changed and view.frame is None:
+        if ("source" in changed or "fixtures" in changed) and view.frame is None:
             self.scene.show_cable(None)
             self.scene.show_reasons()
 
@@ -323,6 +352,7 @@ class Workbench:
             cable=snap.cable,
             clip=snap.clip,
             recording=None if snap.source is None else snap.source.recording(),
+            run_layout=None if snap.source is None else snap.source.layout,
         )
 
     def apply_session(self, session: Session, name: str = "session") -> None:
@@ -331,7 +361,9 @@ class Workbench:
         self.state.set_shape(session.shape, session.shape_source)
         self.state.set_playing(False)
         self.state.set_source(
-            None if session.recording is None else ReplaySource(session.recording, name)
+            None
+            if session.recording is None
+            else ReplaySource(session.recording, name, session.run_layout)
         )
 
     def _save(self, request: Request) -> None:
@@ -363,17 +395,25 @@ class Workbench:
         self.state.notify("Exported", ", ".join(p.name for p in paths), False, request.client_id)
 
     def _start_run(self, request: Request) -> None:
-        layout = self.state.layout
-        if layout is None or not layout.fixtures:
-            raise PlanningError("a run needs a layout with at least one fixture")
-        producer = self._producer(request.name, layout)
-        self.state.set_source(LiveSource(producer, request.name, speed=self.state.speed))
+        producer = self._producer(request.name, self.state.snapshot())
+        source = LiveSource(producer, request.name, speed=self.state.speed)
+        self.state.set_source(source)
         self.state.set_playing(True)
 
-    def _producer(self, name: str, layout: Layout) -> FrameProducer:
+    def _producer(self, name: str, snap: Snapshot) -> FrameProducer:
+        if name == CLIP_FIXING_RUN:
+            config = self.clip_run or ClipRunConfig.for_session(snap.cable, snap.clip)
+            return clip_fixing_producer(config)
         if name == SYNTHETIC_RUN:
-            return lambda: synthetic_frames(layout)
+            layout = self._layout_with_fixtures()
+            return frames_producer(lambda: synthetic_frames(layout))
         raise PlanningError(f"unknown run {name!r}; available: {self.run_names}")
+
+    def _layout_with_fixtures(self) -> Layout:
+        layout = self.state.layout
+        if layout is None or not layout.fixtures:
+            raise PlanningError("this run needs a planned layout with at least one fixture")
+        return layout
 
     def _stop_run(self, request: Request) -> None:
         source = self.state.source

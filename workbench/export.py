@@ -16,7 +16,7 @@ from matplotlib.patches import Rectangle
 
 from core.atomic import write_atomic
 from core.planning.layout import Layout
-from workbench.board import BOARD_SIZE_M
+from workbench.board import board_size_m
 
 CSV_HEADER: tuple[str, ...] = ("id", "x_m", "y_m", "opening_deg", "reason")
 REASON_COLOURS: dict[str, str] = {
@@ -53,8 +53,9 @@ def fixture_table_csv(layout: Layout) -> str:
     return out.getvalue()
 
 
-def board_drawing(layout: Layout, board_size: tuple[float, float] = BOARD_SIZE_M) -> Figure:
+def board_drawing(layout: Layout, board_size: tuple[float, float] | None = None) -> Figure:
     """A top view of the board in [mm]: outline, size, shape, fixtures, openings, ids, positions."""
+    board_size = board_size or board_size_m()
     width_mm, height_mm = board_size[0] * _MM, board_size[1] * _MM
     fig = Figure(figsize=(11.0, 7.5))
     ax = fig.subplots()

@@ -19,6 +19,7 @@ import numpy as np
 
 from core.atomic import write_atomic
 from core.errors import SessionError
+from core.sim.cell_state import ArmState, CellState
 
 ARRAYS: tuple[str, ...] = (
     "t",
@@ -60,6 +61,25 @@ class Frame:
     wrench_follower: np.ndarray
     cable_board: np.ndarray
     node: str
+
+    @classmethod
+    def from_cell_state(cls, state: CellState, node: str) -> Frame:
+        """The frame of a simulated cell's snapshot (each finger at half the gripper opening)."""
+        return cls(
+            t=state.time_s,
+            q_leader=_arm_q(state.leader),
+            q_follower=_arm_q(state.follower),
+            wrench_leader=state.leader.wrench_estimate,
+            wrench_follower=state.follower.wrench_estimate,
+            cable_board=state.cable_vertices,
+            node=node,
+        )
+
+
+def _arm_q(arm: ArmState) -> np.ndarray:
+    """The (9,) joint vector of ``arm``: 7 joints [rad], then both fingers [m]."""
+    finger = arm.gripper.width_m / 2
+    return np.r_[arm.q, finger, finger]
 
 
 @dataclass(frozen=True)

@@ -10,25 +10,18 @@ from typing import Literal
 
 import numpy as np
 import viser
+import viser.transforms as vtf
 from viser.extras import ViserUrdf
 
 from core.errors import ParameterError
 from core.sim import panda_asset
-from workbench.board import ArmMount, arm_mounts
+from workbench.board import arm_base_poses
 
 MeshDetail = Literal["visual", "collision"]
 MESH_DETAILS: tuple[str, ...] = ("visual", "collision")
 ARM_COLOUR = (235, 235, 235)
 URDF_DOF = 8  # yourdfpy drives 7 arm joints + finger 1 (finger 2 mimics it)
 BASE_LINK = "panda_link0"
-
-
-def _T_board_base(mount: ArmMount) -> np.ndarray:  # noqa: N802 (frame-named transform)
-    c, s = np.cos(mount.yaw), np.sin(mount.yaw)
-    T = np.eye(4)
-    T[:3, :3] = [[c, -s, 0.0], [s, c, 0.0], [0.0, 0.0, 1.0]]
-    T[:3, 3] = mount.position
-    return T
 
 
 class ArmsDisplay:
@@ -50,15 +43,14 @@ class ArmsDisplay:
             build_collision_scene_graph=collision,
             load_collision_meshes=collision,
         )
-        self._mounts = {m.name: m for m in arm_mounts()}
-        self._T_board_base = {name: _T_board_base(m) for name, m in self._mounts.items()}
+        self._T_board_base = arm_base_poses()
         self._displays: dict[str, ViserUrdf] = {}
-        for name, mount in self._mounts.items():
+        for name, T in self._T_board_base.items():
             server.scene.add_frame(
                 f"/arms/{name}",
                 show_axes=False,
-                position=mount.position,
-                wxyz=(np.cos(mount.yaw / 2), 0.0, 0.0, np.sin(mount.yaw / 2)),
+                position=T[:3, 3],
+                wxyz=vtf.SO3.from_matrix(T[:3, :3]).wxyz,
             )
             self._displays[name] = ViserUrdf(
                 server,

@@ -10,12 +10,12 @@ import numpy as np
 import viser
 
 from core.planning.layout import Layout
+from core.sim.clip import ClipParams
 from workbench import shape_edit
-from workbench.board import BOARD_SIZE_M, BOARD_THICKNESS_M, board_centre
+from workbench.board import BOARD, board_centre
 from workbench.clip_mesh import clip_mesh, yaw_wxyz
 from workbench.export import REASON_COLOURS
 from workbench.recording import Frame
-from workbench.session_store import ClipSettings
 
 SHAPE_Z_M = 0.001  # draw the shape just above the board so it never z-fights with it
 ARROW_M = 0.03
@@ -41,12 +41,12 @@ class SceneView:
         # No image-based lighting: prefiltering the environment map stalls software-rendered
         # WebGL (headless or GPU-less browsers) for seconds; the default lights suffice.
         scene.configure_environment_map(hdri=None)
-        length, width = BOARD_SIZE_M
+        length, width, thickness = BOARD.length, BOARD.width, BOARD.thickness
         centre = board_centre()
         scene.add_box(
             "/board",
-            dimensions=(length, width, BOARD_THICKNESS_M),
-            position=(centre[0], centre[1], -BOARD_THICKNESS_M / 2),
+            dimensions=(length, width, thickness),
+            position=(centre[0], centre[1], -thickness / 2),
             color=(225, 210, 180),
         )
         scene.add_grid(
@@ -55,7 +55,7 @@ class SceneView:
             height=width,
             cell_size=0.05,
             section_size=0.1,
-            position=(0.0, 0.0, BOARD_THICKNESS_M / 2 + 1e-4),
+            position=(0.0, 0.0, thickness / 2 + 1e-4),
         )
         scene.add_frame("/board_frame", axes_length=0.05, axes_radius=0.002)
         self._points: viser.PointCloudHandle | None = None
@@ -98,7 +98,7 @@ class SceneView:
 
     # --- fixtures --------------------------------------------------------------------------
 
-    def show_layout(self, layout: Layout | None, clip: ClipSettings) -> None:
+    def show_layout(self, layout: Layout | None, clip: ClipParams) -> None:
         """Fixtures as clip meshes turned to their openings, with arrows and reason labels."""
         scene = self._server.scene
         for handle in self._fixture_nodes:
@@ -108,7 +108,7 @@ class SceneView:
         self._layout = layout
         if layout is None or not layout.fixtures:
             return
-        mesh = clip_mesh(clip.depth, max(clip.entry_gap, 0.004), clip.platform_height)
+        mesh = clip_mesh(clip.depth_m, clip.seat_height_m, clip.platform_height_m)
         positions = np.array([[*f.position, 0.0] for f in layout.fixtures])
         wxyzs = np.array([yaw_wxyz(f.opening) for f in layout.fixtures])
         colours = np.array(
@@ -122,7 +122,7 @@ class SceneView:
             batched_positions=positions,
             batched_colors=colours,
         )
-        top = clip.platform_height + 0.01
+        top = clip.platform_height_m + 0.01
         starts = positions + [0.0, 0.0, top]
         ends = starts + ARROW_M * np.array([[*f.opening, 0.0] for f in layout.fixtures])
         arrows = scene.add_arrows(

@@ -1,4 +1,9 @@
-"""Workbench sessions as data: schema ``clipwright.session/1`` JSON plus an optional npz recording.
+"""Workbench sessions as data: schema ``clipwright.session/2`` JSON plus an optional npz recording.
+
+The cable and clip settings are the simulator's own :class:`~core.sim.cable.CableParams` and
+:class:`~core.sim.clip.ClipParams`, stored field by field (SI units, as named). Documents of
+schema ``clipwright.session/1`` (the workbench's earlier, smaller cable and clip settings) still
+load: their values are mapped onto the core parameters, the rest take the core defaults.
 
 A session named ``NAME`` lives in a sessions folder as ``NAME.json`` and, when it carries a
 recorded run, ``NAME.npz`` beside it. Both are written atomically, the recording first, so a
@@ -10,19 +15,29 @@ from __future__ import annotations
 import json
 import os
 import re
-from dataclasses import dataclass, field
+from dataclasses import asdict, dataclass, field
 from pathlib import Path
 
 import numpy as np
 
-from core import validate
 from core.atomic import write_atomic
 from core.errors import ClipwrightError, SessionError
 from core.planning.layout import Layout
 from core.planning.params import PlanParams
+from core.sim.cable import CableParams
+from core.sim.clip import ClipParams
 from workbench.recording import Recording
 
-SCHEMA = "clipwright.session/1"
+SCHEMA = "clipwright.session/2"
+SCHEMA_V1 = "clipwright.session/1"
+#: clipwright.session/1 cable and clip keys, and the core parameter each one became.
+V1_CABLE_KEYS = {"length": "length_m", "radius": "radius_m", "friction": "friction"}
+V1_CLIP_KEYS = {
+    "depth": "depth_m",
+    "entry_gap": "entry_gap_m",
+    "jaw_stiffness": "jaw_stiffness_N_m",
+    "platform_height": "platform_height_m",
+}
 NAME_PATTERN = re.compile(r"^[A-Za-z0-9_-]{1,64}$")
 
 
@@ -33,47 +48,16 @@ def validate_name(name: str) -> str:
     return name
 
 
-@dataclass(frozen=True)
-class CableSettings:
-    """The cable the cell is built with (density and EI are the planner's, in PlanParams).
+def cable_for_plan(cable: CableParams, params: PlanParams) -> CableParams:
+    """``cable`` with the planner's linear density and bending stiffness EI (one material).
 
-    Attributes:
-        length: Cable length, in [m].
-        radius: Cable radius, in [m].
-        friction: Sliding friction coefficient against clips and fingers.
+    The Fixtures panel's density and stiffness sliders set the planner's values; the simulated
+    cable must be the cable that was planned for.
     """
-
-    length: float = 1.0
-    radius: float = 0.002
-    friction: float = 0.3
-
-    def __post_init__(self) -> None:
-        validate.positive("cable length", self.length)
-        validate.positive("cable radius", self.radius)
-        validate.non_negative("cable friction", self.friction)
-
-
-@dataclass(frozen=True)
-class ClipSettings:
-    """The snap-fit clips placed at the fixtures.
-
-    Attributes:
-        depth: Distance from the entry to the back wall along -u, in [m].
-        entry_gap: Rest gap between the jaws, in [m].
-        jaw_stiffness: Stiffness of each spring-loaded jaw, in [N/m].
-        platform_height: Height z_f of the clip's platform above plane M, in [m].
-    """
-
-    depth: float = 0.02
-    entry_gap: float = 0.003
-    jaw_stiffness: float = 25e3
-    platform_height: float = 0.01
-
-    def __post_init__(self) -> None:
-        validate.positive("clip depth", self.depth)
-        validate.positive("clip entry_gap", self.entry_gap)
-        validate.positive("clip jaw_stiffness", self.jaw_stiffness)
-        validate.non_negative("clip platform_height", self.platform_height)
+    return cable.replace(
+        linear_density_kg_m=params.linear_density,
+        young_Pa=params.bending_stiffness / cable.second_moment_m4,
+    )
 
 
 @dataclass(frozen=True)
@@ -86,9 +70,12 @@ class Session:
         params: Planner parameters as the planner received them.
         half_gripper: Whether the paper's 0.5 l_g option was on (params.gripper already halved).
         layout: The planned layout, if any.
-        cable: Cable settings.
-        clip: Clip settings.
+        cable: The simulated cable (its density and EI follow ``params``, see
+            :func:`cable_for_plan`).
+        clip: The clips placed at the fixtures.
         recording: A recorded run, if any.
+        run_layout: The layout the recorded run's cell was built from when it is not
+            ``layout`` (the clip-fixing run's one-clip cell), else None.
     """
 
     shape: np.ndarray
@@ -96,9 +83,10 @@ class Session:
     params: PlanParams = field(default_factory=PlanParams)
     half_gripper: bool = False
     layout: Layout | None = None
-    cable: CableSettings = field(default_factory=CableSettings)
-    clip: ClipSettings = field(default_factory=ClipSettings)
+    cable: CableParams = field(default_factory=CableParams)
+    clip: ClipParams = field(default_factory=ClipParams)
     recording: Recording | None = None
+    run_layout: Layout | None = None
 
     def __post_init__(self) -> None:
         shape = np.array(self.shape, dtype=float).reshape(-1, 2)
@@ -115,37 +103,53 @@ class Session:
             "params": self.params.to_dict(),
             "half_gripper": bool(self.half_gripper),
             "layout": None if self.layout is None else self.layout.to_dict(),
-            "cable": _settings_dict(self.cable),
-            "clip": _settings_dict(self.clip),
+            "cable": asdict(self.cable),
+            "clip": asdict(self.clip),
             "recording": recording_file,
+            "run_layout": None if self.run_layout is None else self.run_layout.to_dict(),
         }
 
     @classmethod
     def from_dict(cls, data: dict, recording: Recording | None = None) -> Session:
-        """Rebuild a session from its JSON document; raises SessionError when malformed."""
-        if not isinstance(data, dict) or data.get("schema") != SCHEMA:
-            got = data.get("schema") if isinstance(data, dict) else type(data).__name__
-            raise SessionError(f"not a session document: schema must be {SCHEMA!r}, got {got!r}")
+        """Rebuild a session from its JSON document (/2 or /1); raises SessionError if malformed."""
+        schema = data.get("schema") if isinstance(data, dict) else type(data).__name__
+        if schema not in (SCHEMA, SCHEMA_V1):
+            raise SessionError(
+                f"not a session document: schema must be {SCHEMA!r} (or {SCHEMA_V1!r}), "
+                f"got {schema!r}"
+            )
         try:
-            layout = data.get("layout")
+            layout, run_layout = data.get("layout"), data.get("run_layout")
+            params = PlanParams.from_dict(data["params"])
+            cable, clip = data.get("cable", {}), data.get("clip", {})
+            if schema == SCHEMA_V1:
+                cable = cable_for_plan(CableParams(**_renamed(cable, V1_CABLE_KEYS)), params)
+                clip = ClipParams(**_renamed(clip, V1_CLIP_KEYS))
+            else:
+                cable, clip = CableParams(**cable), ClipParams(**clip)
             return cls(
                 shape=np.asarray(data["shape"]["points"], dtype=float),
                 shape_source=str(data["shape"].get("source", "drawn")),
-                params=PlanParams.from_dict(data["params"]),
+                params=params,
                 half_gripper=bool(data.get("half_gripper", False)),
                 layout=None if layout is None else Layout.from_dict(layout),
-                cable=CableSettings(**data.get("cable", {})),
-                clip=ClipSettings(**data.get("clip", {})),
+                cable=cable,
+                clip=clip,
                 recording=recording,
+                run_layout=None if run_layout is None else Layout.from_dict(run_layout),
             )
         except SessionError:
             raise
-        except (ClipwrightError, KeyError, TypeError, ValueError) as exc:
+        except (ClipwrightError, KeyError, TypeError, ValueError, AttributeError) as exc:
             raise SessionError(f"malformed session document: {exc}") from exc
 
 
-def _settings_dict(settings: CableSettings | ClipSettings) -> dict:
-    return {name: float(getattr(settings, name)) for name in settings.__dataclass_fields__}
+def _renamed(values: dict, keys: dict[str, str]) -> dict:
+    """A /1 settings object with its keys renamed to the core parameters' names."""
+    unknown = sorted(set(values) - set(keys))
+    if unknown:
+        raise SessionError(f"malformed session document: unknown settings {unknown}")
+    return {keys[name]: value for name, value in values.items()}
 
 
 class SessionStore:

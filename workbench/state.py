@@ -19,9 +19,11 @@ import numpy as np
 from core.errors import ClipwrightError, ShapeError
 from core.planning.layout import Layout
 from core.planning.params import PlanParams
+from core.sim.cable import CableParams
+from core.sim.clip import ClipParams
 from workbench import shape_edit
 from workbench.run_source import RunSource
-from workbench.session_store import CableSettings, ClipSettings
+from workbench.session_store import cable_for_plan
 
 EditMode = Literal["add", "move", "delete"]
 EDIT_MODES: tuple[str, ...] = ("add", "move", "delete")
@@ -71,14 +73,16 @@ class Snapshot:
     params: PlanParams
     half_gripper: bool
     params_version: int
-    cable: CableSettings
-    clip: ClipSettings
+    cable: CableParams
+    clip: ClipParams
     source: RunSource | None
     source_version: int
     playing: bool
+    follow: bool
     speed: float
     play_index: int
     seek_version: int
+    camera: bool
 
     @property
     def planner_params(self) -> PlanParams:
@@ -100,14 +104,18 @@ class WorkbenchState:
     params: PlanParams = field(default_factory=PlanParams)
     half_gripper: bool = False
     params_version: int = 0
-    cable: CableSettings = field(default_factory=CableSettings)
-    clip: ClipSettings = field(default_factory=ClipSettings)
+    cable: CableParams = field(default_factory=CableParams)
+    clip: ClipParams = field(default_factory=ClipParams)
     source: RunSource | None = None
     source_version: int = 0
     playing: bool = False
+    #: The display follows a live run's newest frame (playing it, or running a Step).
+    follow: bool = False
     speed: float = 1.0
     play_index: int = 0
     seek_version: int = 0
+    #: Whether the Execution panel shows the overhead camera image of a live run.
+    camera: bool = False
     # Written by the loop only; read by tests and the bench.
     layout: Layout | None = None
     layout_version: int = 0
@@ -181,10 +189,12 @@ class WorkbenchState:
         """Change planner parameters; an invalid value is reported and leaves them as they were."""
         with self.lock:
             try:
-                self.params = self.params.replace(**changes)
+                params = self.params.replace(**changes)
+                self.cable = cable_for_plan(self.cable, params)
             except ClipwrightError as exc:
                 self.notify("Fixtures", str(exc), client_id=client_id)
                 return
+            self.params = params
             self.params_version += 1
         self.wake.set()
 
@@ -196,7 +206,7 @@ class WorkbenchState:
         self.wake.set()
 
     def load_settings(
-        self, params: PlanParams, half_gripper: bool, cable: CableSettings, clip: ClipSettings
+        self, params: PlanParams, half_gripper: bool, cable: CableParams, clip: ClipParams
     ) -> None:
         """Replace every planner parameter and setting at once (a loaded session)."""
         with self.lock:
@@ -206,11 +216,11 @@ class WorkbenchState:
         self.wake.set()
 
     def set_settings(
-        self, cable: CableSettings | None = None, clip: ClipSettings | None = None
+        self, cable: CableParams | None = None, clip: ClipParams | None = None
     ) -> None:
-        """Replace the cable and/or clip settings."""
+        """Replace the cable (its density and EI stay the planner's) and/or clip settings."""
         with self.lock:
-            self.cable = cable or self.cable
+            self.cable = cable_for_plan(cable or self.cable, self.params)
             self.clip = clip or self.clip
             self.params_version += 1
         self.wake.set()
@@ -224,6 +234,9 @@ class WorkbenchState:
             self.source_version += 1
             self.play_index = 0
             self.seek_version += 1
+            self.follow = False
+            if source is not None:
+                source.set_camera(self.camera)
         if previous is not None and previous is not source:
             previous.close()
         self.wake.set()
@@ -232,8 +245,11 @@ class WorkbenchState:
         """Play or pause the run shown (a live run pauses its simulation too)."""
         with self.lock:
             self.playing = bool(playing)
-            if self.source is not None:
-                self.source.set_paused(not playing)
+            source = self.source
+            if source is not None:
+                source.set_paused(not playing)
+                if playing and source.live and not source.finished:
+                    self.follow = True
         self.wake.set()
 
     def set_speed(self, speed: float) -> None:
@@ -244,25 +260,43 @@ class WorkbenchState:
                 self.source.set_speed(self.speed)
         self.wake.set()
 
+    def set_camera(self, on: bool) -> None:
+        """Show the overhead camera image of a live run, or stop (rendering it costs time)."""
+        with self.lock:
+            self.camera = bool(on)
+            if self.source is not None:
+                self.source.set_camera(self.camera)
+        self.wake.set()
+
     def seek(self, index: int) -> None:
         """Show frame ``index`` of the run (the timeline slider)."""
         with self.lock:
             self.play_index = max(int(index), 0)
             self.seek_version += 1
+            self.follow = False
         self.wake.set()
 
     def step_primitive(self, forward: bool = True) -> None:
-        """Jump to the next (or previous) manipulation primitive of the run, then pause."""
+        """Go to the next (or previous) manipulation primitive of the run, then pause.
+
+        On a live run, stepping forward from its newest frame runs the simulation to the end of
+        the current primitive (the display follows it); anywhere else it jumps between the
+        primitives already recorded.
+        """
         with self.lock:
             self.playing = False
             source = self.source
             if source is None:
                 return
-            if forward and source.live and not source.finished:
+            at_newest = self.follow or self.play_index >= source.count() - 1
+            if forward and source.live and not source.finished and at_newest:
+                self.follow = True
                 source.run_to_next_primitive()
             else:
+                source.set_paused(True)
                 self.play_index = source.step_primitive(self.play_index, forward)
                 self.seek_version += 1
+                self.follow = False
         self.wake.set()
 
     def advance(self, index: int) -> None:
@@ -324,7 +358,9 @@ class WorkbenchState:
                 source=self.source,
                 source_version=self.source_version,
                 playing=self.playing,
+                follow=self.follow,
                 speed=self.speed,
                 play_index=self.play_index,
                 seek_version=self.seek_version,
+                camera=self.camera,
             )

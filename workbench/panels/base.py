@@ -5,6 +5,7 @@ from __future__ import annotations
 from abc import ABC, abstractmethod
 from dataclasses import dataclass
 
+import numpy as np
 import viser
 
 from core.planning.layout import Layout
@@ -26,6 +27,8 @@ class View:
         frame_count: Frames available in the run.
         status: The status of the frame on display.
         trace: The status of every frame so far (for the plots).
+        image: The run's latest overhead camera image, if any.  # (H, W, 3) uint8
+        image_version: Counts the run's camera images (0: none yet).
     """
 
     snapshot: Snapshot
@@ -36,6 +39,8 @@ class View:
     frame_count: int = 0
     status: StatusSample | None = None
     trace: tuple[StatusSample, ...] = ()
+    image: np.ndarray | None = None
+    image_version: int = 0
 
 
 class Panel(ABC):
@@ -61,5 +66,5 @@ class Panel(ABC):
         Args:
             view: What the loop shows this tick.
             changed: What moved since the last tick: ``shape``, ``params``, ``layout``,
-                ``source``, ``frame``.
+                ``source``, ``fixtures`` (the fixtures on display), ``frame``.
         """

@@ -1,4 +1,9 @@
-"""The Execution panel: start/stop a run, play, pause, speed, step by primitive, live plots."""
+"""The Execution panel: start/stop a run, play, pause, speed, step by primitive, live plots.
+
+The status line names the skill's current node and status; the plots show f_u, |f|, T and C
+over the last :data:`PLOT_WINDOW` frames. The overhead camera image (off by default: rendering
+it slows the simulation) shows the live run's latest image, at most one a second.
+"""
 
 from __future__ import annotations
 
@@ -6,6 +11,7 @@ import numpy as np
 import viser
 from viser import uplot
 
+from workbench.overhead_camera import SHOWN_SIZE_PX
 from workbench.panels.base import Panel, View
 from workbench.state import Request, WorkbenchState
 
@@ -21,6 +27,8 @@ class ExecutionPanel(Panel):
         self, server: viser.ViserServer, state: WorkbenchState, run_names: list[str]
     ) -> None:
         self._run_names = run_names
+        self._status_text = ""
+        self._image_version = 0
         super().__init__(server, state)
 
     def build(self) -> None:
@@ -33,6 +41,11 @@ class ExecutionPanel(Panel):
         self.speed = gui.add_slider("Speed", min=0.1, max=4.0, step=0.1, initial_value=1.0)
         self.previous = gui.add_button("◀ Previous primitive")
         self.next = gui.add_button("Next primitive ▶")
+        self.camera = gui.add_checkbox(
+            "Overhead camera",
+            initial_value=state.camera,
+            hint="Render the cell's overhead camera (about 1 image/s; slows the simulation)",
+        )
         self.status = gui.add_markdown("No run.")
         empty = np.zeros(2)
         self.plot = gui.add_uplot(
@@ -48,6 +61,19 @@ class ExecutionPanel(Panel):
             aspect=1.6,
             scales={"flag": uplot.Scale(auto=False, range=(-0.1, 3.0))},
         )
+
+        self.image = gui.add_image(
+            np.zeros((SHOWN_SIZE_PX[1], SHOWN_SIZE_PX[0], 3), dtype=np.uint8),
+            label="Overhead camera",
+            format="jpeg",
+            jpeg_quality=80,
+            visible=False,
+        )
+
+        @self.camera.on_update
+        def _(event: viser.GuiEvent) -> None:
+            if event.client is not None:
+                state.set_camera(self.camera.value)
 
         @self.start.on_click
         def _(event: viser.GuiEvent) -> None:
@@ -75,27 +101,14 @@ class ExecutionPanel(Panel):
             state.step_primitive(forward=True)
 
     def sync(self, view: View, changed: frozenset[str]) -> None:
-        """Status line every new frame; the plots when the trace grew."""
+        """Status line, camera image, and the plots when a new frame is shown."""
         snap = view.snapshot
         self.speed.value = snap.speed
+        self.camera.value = snap.camera
+        self._show_status(status_text(view))
+        self._sync_image(view)
         if "frame" not in changed and "source" not in changed:
             return
-        if view.frame is None or snap.source is None:
-            self.status.content = "No run."
-            return
-        s = view.status
-        live = "live" if snap.source.live and not snap.source.finished else "recorded"
-        state = "playing" if snap.playing else "paused"
-        clip = (
-            f" · clip **{s.active}** · T={int(s.tensity)} C={int(s.contact)} · f_u={s.f_u:.1f} N"
-            if s
-            else ""
-        )
-        self.status.content = (
-            f"{snap.source.name} ({live}, {state}) · t = {view.frame.t:.2f} s · "
-            f"frame {view.frame_index + 1}/{view.frame_count}\n\n"
-            f"node **{view.frame.node}**{clip}"
-        )
         trace = view.trace[max(0, view.frame_index + 1 - PLOT_WINDOW) : view.frame_index + 1]
         if len(trace) >= 2:
             self.plot.data = (
@@ -105,3 +118,41 @@ class ExecutionPanel(Panel):
                 np.array([float(x.tensity) for x in trace]),
                 np.array([float(x.contact) * 2.0 for x in trace]),
             )
+
+    def _show_status(self, text: str) -> None:
+        if text != self._status_text:
+            self._status_text = text
+            self.status.content = text
+
+    def _sync_image(self, view: View) -> None:
+        shown = view.snapshot.camera and view.image is not None
+        if self.image.visible != shown:
+            self.image.visible = shown
+        if shown and view.image_version != self._image_version:
+            self._image_version = view.image_version
+            self.image.image = view.image
+
+
+def status_text(view: View) -> str:
+    """Markdown: run, state, time, frame, the simulator's speed, node, clip and DLO status."""
+    source = view.snapshot.source
+    if source is None:
+        return "No run."
+    if view.frame is None:
+        return f"{source.name}: {source.phase or 'waiting for the first frame'}…"
+    live = "live" if source.live and not source.finished else "recorded"
+    state = "playing" if view.snapshot.playing else "paused"
+    rtf = source.real_time_factor
+    speed = f" · simulator at {rtf:.2f}× real time" if rtf is not None else ""
+    s = view.status
+    clip = (
+        f" · clip **{s.active or 'all seated'}** · T={int(s.tensity)} C={int(s.contact)} · "
+        f"f_u={s.f_u:.1f} N · |f|={s.f_norm:.1f} N"
+        if s
+        else ""
+    )
+    return (
+        f"{source.name} ({live}, {state}) · t = {view.frame.t:.2f} s · "
+        f"frame {view.frame_index + 1}/{view.frame_count}{speed}\n\n"
+        f"node **{view.frame.node}**{clip}"
+    )

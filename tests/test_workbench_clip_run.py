@@ -1,0 +1,114 @@
+"""The simulated clip-fixing run streamed to the workbench: stepping, the skill's status, faults."""
+
+from __future__ import annotations
+
+import dataclasses
+import time
+
+import numpy as np
+import pytest
+
+from core.experiments.clip_setup import ClipSetupParams
+from core.skills import ClipFixingParams
+from workbench.app import Workbench
+from workbench.clip_run import CLIP_FIXING_RUN, ClipRunConfig, clip_fixing_producer
+from workbench.run_source import LiveSource
+from workbench.state import Request
+
+pytestmark = pytest.mark.slow
+
+
+def _wait(predicate, timeout_s: float = 30.0, what: str = "") -> None:
+    deadline = time.monotonic() + timeout_s
+    while not predicate():
+        assert time.monotonic() < deadline, f"timed out waiting for {what}"
+        time.sleep(0.01)
+
+
+def test_the_run_pauses_after_each_primitive_and_reports_the_skills_status():
+    source = LiveSource(
+        clip_fixing_producer(ClipRunConfig.quick()), "clip", paced=False, start_paused=True
+    )
+    try:
+        _wait(lambda: source.count() == 1, what="the first frame")
+        assert source.frame(0).node == "init" and source.layout.fixtures[0].id == "F1"
+        paused_at = []
+        while not source.finished:
+            count = source.count()
+            source.run_to_next_primitive()
+            _wait(lambda c=count: source.finished or (source.paused and source.count() > c))
+            if not source.finished:
+                paused_at.append(source.frame(source.count() - 1).node)
+                time.sleep(0.05)
+                assert source.paused and source.count() == len(source.recording())
+        assert source.error is None
+    finally:
+        source.close()
+    assert source.join()
+    # One Step per primitive of the contact-aware skill, then the hold after its end.
+    assert paused_at == ["stretch", "establish_contact", "push_in", "success"]
+    rec = source.recording()
+    assert rec.q_leader.shape[1] == 9 and rec.cable_board.shape[1:] == (21, 3)
+    statuses = [source.status(i) for i in range(len(rec))]
+    nodes = list(rec.node)
+    push = nodes.index("push_in")
+    # The skill entered push_in on contact: the force it read on u passed F_c, with T and C set.
+    thresholds = ClipFixingParams().thresholds
+    assert statuses[push].contact and statuses[push].tensity
+    assert statuses[push].f_u > thresholds.F_c_N - thresholds.hysteresis_N
+    assert not any(s.contact for s, n in zip(statuses, nodes, strict=True) if n == "stretch")
+    # The cell's own clip state: empty until the push, seated at the end.
+    assert statuses[0].seated == (False,) and statuses[-1].seated == (True,)
+    assert statuses[-1].active == ""
+    assert source.real_time_factor > 0.0
+
+
+def test_a_simulator_fault_is_a_notification_and_the_server_goes_on(tmp_path):
+    hopeless = dataclasses.replace(ClipSetupParams(), grasp_timeout_s=0.002)  # fingers can't close
+    config = ClipRunConfig.quick()
+    config = dataclasses.replace(
+        config, experiment=dataclasses.replace(config.experiment, setup=hopeless)
+    )
+    wb = Workbench(port=0, sessions_dir=tmp_path, arm_detail=None, clip_run=config)
+    try:
+        wb.state.request(Request("start_run", None, CLIP_FIXING_RUN))
+        wb.tick()
+        source = wb.state.source
+        _wait(lambda: source.finished, what="the failed run")
+        wb.tick()
+        (notice,) = [n for n in wb.notice_log if n.title == "Run stopped"]
+        assert "did not close on the cable" in notice.body
+        assert "SceneError" in notice.body
+        wb.state.set_shape(np.array([[0.1, 0.2], [0.3, 0.25], [0.5, 0.2]]), "drawn")
+        wb.tick()
+        assert wb.state.layout is not None  # still serving
+    finally:
+        wb.stop()
+
+
+def test_stepping_in_the_workbench_follows_the_live_run_and_back(tmp_path):
+    wb = Workbench(port=0, sessions_dir=tmp_path, arm_detail=None, clip_run=ClipRunConfig.quick())
+    state = wb.state
+    try:
+        state.request(Request("start_run", None, CLIP_FIXING_RUN))
+        wb.tick()
+        state.step_primitive(forward=True)  # before the first frame: run to the first boundary
+        source = state.source
+        _wait(lambda: source.paused and source.count() > 0, what="the first primitive's end")
+        wb.tick()
+        assert not state.playing and state.follow
+        assert state.play_index == source.count() - 1
+        state.step_primitive(forward=True)
+        _wait(lambda: source.paused and source.frame(source.count() - 1).node != "stretch")
+        wb.tick()
+        assert source.frame(state.play_index).node == "establish_contact"
+        assert "node **establish_contact**" in wb.execution_panel.status.content
+        newest = state.play_index
+        state.step_primitive(forward=False)  # back within the frames already recorded
+        wb.tick()
+        assert source.frame(state.play_index).node == "stretch" and not state.follow
+        state.step_primitive(forward=True)  # forward again: the recorded start, no simulation
+        wb.tick()
+        assert state.play_index == newest and source.count() == newest + 1
+    finally:
+        wb.stop()
