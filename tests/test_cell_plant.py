@@ -45,6 +45,22 @@ def test_softened_target_gives_the_tangent_stiffness_along_x_prime_only():
     np.testing.assert_allclose(out.stiffness, config.stiffness)
 
 
+def test_position_control_tracks_the_nominal_target_stiffly_on_every_axis():
+    config = CellPlantConfig()
+    nominal = np.eye(4)
+    nominal[:3, 3] = [0.3, 0.2, 0.03]
+    arm = _arm_at(nominal[:3, 3] + [0.004, -0.01, 0.002])
+    command = ArmCommand(np.array([0.01, 0.0, 0.0]), np.array([0.0, -4.0, 0.0]))
+    out = skill_to_cell_command(command, arm, nominal, TANGENT, config, position_control=True)
+    np.testing.assert_allclose(out.T_board_tcp, nominal)  # not pulled toward the TCP along x'
+    np.testing.assert_allclose(out.stiffness, config.position_stiffness)
+    assert out.stiffness[1] == 10.0 * config.stiffness[1]
+    np.testing.assert_allclose(out.wrench, [0, -4.0, 0, 0, 0, 0])
+    held = skill_to_cell_command(ArmCommand.holding(), arm, nominal, TANGENT, config,
+                                 position_control=True)
+    np.testing.assert_allclose(held.stiffness, config.position_stiffness)
+
+
 def test_hold_keeps_the_nominal_target_with_no_twist_or_force():
     nominal = np.eye(4)
     nominal[:3, 3] = [0.3, 0.2, 0.03]
@@ -57,8 +73,10 @@ def test_hold_keeps_the_nominal_target_with_no_twist_or_force():
 def test_config_rejects_a_tangent_stiffness_above_the_translational_one():
     with pytest.raises(ParameterError, match="must not exceed"):
         CellPlantConfig(tangent_stiffness_N_m=1500.0)
-    with pytest.raises(ParameterError, match="6 positive"):
+    with pytest.raises(ParameterError, match="stiffness must be 6 positive"):
         CellPlantConfig(stiffness=(1.0, 2.0))
+    with pytest.raises(ParameterError, match="position_stiffness must be 6 positive"):
+        CellPlantConfig(position_stiffness=(1e4, 1e4, 1e4, 0.0, 300.0, 300.0))
 
 
 @pytest.fixture(scope="module")
@@ -105,3 +123,23 @@ def test_force_noise_has_the_configured_sigma(free_cell_task):
         plant.apply(hold)
     assert np.std(noise) == pytest.approx(0.5, rel=0.1)
     assert abs(np.mean(noise)) < 0.1
+
+
+@pytest.mark.slow
+def test_position_control_takes_over_the_pose_and_yields_ten_times_less(free_cell_task):
+    cell, task = free_cell_task
+    plant = CellPlant(cell, task, CellPlantConfig())
+    force = np.array([3.0, -2.0, 0.0])  # 3 N along u (+x), 2 N along x' (-y)
+    commands = ArmCommands(ArmCommand(np.zeros(3), force), ArmCommand.holding())
+    for _ in range(500):  # still creeping along the soft x' when the position loop takes over
+        plant.apply(commands)
+    compliant = plant.state.leader.tcp_position.copy()
+    plant.position_control = True
+    np.testing.assert_allclose(plant.nominal_target("leader")[:3, 3], compliant)
+    assert plant.position_control
+    for _ in range(700):
+        plant.apply(commands)
+    # Anchored at the compliant pose, the force now only deflects the stiff 10 kN/m spring.
+    moved = plant.state.leader.tcp_position - compliant
+    k = CellPlantConfig().position_stiffness[0]
+    np.testing.assert_allclose(moved[:2], force[:2] / k, atol=5e-5)

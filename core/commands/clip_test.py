@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import argparse
+import time
 from pathlib import Path
 
 from core import validate
@@ -37,12 +38,16 @@ def run(args: argparse.Namespace) -> int:
     config = ClipTestConfig()
     result = run_clip_test(config)
     print(f"{'strategy':<14}{'success':>8}{'seated':>7}{'stages':>7}{'peak N':>8}"
-          f"{'depth mm':>9}{'seat mm':>8}{'wall':>6}{'t s':>6}{'est RMS N':>10}{'wall s':>7}")
+          f"{'depth mm':>9}{'seat mm':>8}{'wall':>6}{'wall N':>7}{'end N':>6}{'T N':>6}"
+          f"{'strain %':>9}{'t s':>6}{'est RMS N':>10}{'wall s':>7}")
     for r in result.runs:
         print(f"{r.strategy:<14}{r.success!s:>8}{r.seated!s:>7}{r.contact_stages:>7}"
               f"{r.peak_force_N:>8.2f}{r.final_depth_m * 1000:>9.2f}{r.seat_depth_m * 1000:>8.2f}"
-              f"{r.back_wall_contact!s:>6}{r.duration_s:>6.2f}{r.estimator_rms_N:>10.3f}"
-              f"{r.wall_s:>7.1f}")
+              f"{r.back_wall_contact!s:>6}{r.peak_wall_force_N:>7.2f}{r.final_wall_force_N:>6.2f}"
+              f"{r.peak_tension_N:>6.2f}{r.peak_stretch * 100:>9.2f}{r.duration_s:>6.2f}"
+              f"{r.estimator_rms_N:>10.3f}{r.wall_s:>7.1f}")
+    print("peak N: largest f_u read; wall N / end N: back-wall force on the cable, peak / at the "
+          "end; T N: peak tension read; strain: peak cable stretch")
     if args.out is not None:
         print(f"wrote {result.write_json(args.out)}")
     if args.plot is not None:
@@ -55,15 +60,21 @@ def _run_trials(args: argparse.Namespace) -> int:
 
     def progress(o: TrialOutcome) -> None:
         print(f"trial {o.index:>3} {o.strategy:<14} success={o.success!s:<5} "
-              f"back_wall={o.back_wall_contact!s:<5} peak={o.peak_force_N:.2f} N "
-              f"({o.final_node})", flush=True)
+              f"seated={o.seated!s:<5} back_wall={o.back_wall_contact!s:<5} "
+              f"peak={o.peak_force_N:.2f} N wall={o.peak_wall_force_N:.2f} N ({o.final_node})",
+              flush=True)
 
+    start = time.perf_counter()
     result = run_trials(args.trials, args.seed, args.jobs, progress=progress)
+    wall_s = time.perf_counter() - start
+    print(f"{'strategy':<14}{'n':>4}{'success':>9}{'back wall':>10}"
+          f"{'peak f_u N: min':>16}{'q25':>6}{'median':>7}{'q75':>6}{'max':>6}")
     for strategy, s in result.stats.items():
-        peaks = sorted(s.peak_force_N)
-        print(f"{strategy:<14} n={s.n} success={s.success_rate:.0%} back-wall hits="
-              f"{s.back_wall_hits} peak f_u median {peaks[len(peaks) // 2]:.2f} N, "
-              f"max {peaks[-1]:.2f} N")
+        lo, q25, median, q75, hi = s.peak_quantiles_N()
+        print(f"{strategy:<14}{s.n:>4}{s.success_rate:>9.0%}{s.back_wall_hits:>10}"
+              f"{lo:>16.2f}{q25:>6.2f}{median:>7.2f}{q75:>6.2f}{hi:>6.2f}")
+    print(f"{args.trials} trials on {args.jobs} worker(s) in {wall_s:.0f} s wall "
+          f"({wall_s / args.trials:.1f} s per trial)")
     if args.out is not None:
         print(f"wrote {result.write_json(args.out)}")
     if args.plot is not None:

@@ -1,18 +1,20 @@
 """The paper's clip-fixing experiment: the contact-aware skill against pure motion control.
 
-Both strategies run on forks of one prepared cell (:mod:`core.experiments.clip_setup`), so they
-start from the same state. Each run records, per control tick, the force f_u the skill read on
-the leader (the estimate, plus any sensor noise), the true contact force on the leader's hand
-along u, the skill's node, the cable's depth in the real clip and whether the cable touches the
-clip's back wall; after the skill ends, the arms hold for ``settle_s`` before the cable's final
-depth and seat are judged.
+Both strategies (:mod:`core.experiments.strategies`: the contact-aware skill with its seating
+margin, the position-controlled baseline) run on forks of one prepared cell
+(:mod:`core.experiments.clip_setup`), so they start from the same state. Each run records, per
+control tick, the force f_u the skill read on the leader (the estimate, plus any sensor noise),
+the true contact force on the leader's hand along u, the skill's node, the cable's depth in the
+real clip, the force the clip's back wall presses on the cable and the cable's stretch; after
+the skill ends, the arms hold for ``settle_s`` before the cable's final depth and seat are
+judged.
 
 Definitions: ``success`` is the skill ending in its successful terminal node with the cable
 seated; ``depth`` is how far the cable's centre line, where it crosses the clip's middle plane,
 has passed the clip's entry along -u; ``contact_stages`` counts rises of f_u above F_c with
 the skill's own hysteresis and debounce; ``peak_force`` is the largest f_u the skill read;
 ``back_wall_contact`` is any tick with the back wall pushing the cable with more than
-``back_wall_force_N``.
+``back_wall_force_N``; ``stretch`` is the cable's length over its rest length, minus 1.
 
 The experiment's skill parameters differ from :class:`ClipFixingParams`' defaults in the
 stretching force only (f_s = 10 N, F_s = 5 N): the leader pushes the cable through a free span of
@@ -32,23 +34,15 @@ import numpy as np
 
 from core import validate
 from core.atomic import write_atomic
-from core.errors import ParameterError
+from core.errors import ParameterError, SkillError
 from core.experiments.clip_setup import ClipSetup, ClipSetupParams, prepare_clip_setup
+from core.experiments.strategies import STRATEGIES, Strategy, make_strategy
+from core.sim.cell import Cell
 from core.sim.clip import ClipHandle
 from core.sim.contact import contact_force_on_flex
-from core.skills import (
-    CONTACT_AWARE,
-    MOTION_ONLY,
-    ClipFixingParams,
-    SkillRunner,
-    contact_stages,
-    start_clip_fixing,
-    start_motion_only,
-)
+from core.skills import ClipFixingParams, SkillRunner, contact_stages
 from core.skills.cell_plant import CellPlant, CellPlantConfig
 from core.skills.interface import ArmCommands
-
-STRATEGIES: tuple[str, str] = (CONTACT_AWARE, MOTION_ONLY)
 
 
 def experiment_skill_params() -> ClipFixingParams:
@@ -66,6 +60,10 @@ class ClipTestConfig:
         plant: The adapter's stiffness shaping and force noise.
         settle_s: Hold after the skill ends before the cable is judged, in [s].
         back_wall_force_N: Back-wall force on the cable that counts as contact, in [N].
+        seat_margin_m: The contact-aware skill's least travel past x_c before it may succeed,
+            in [m] (see :mod:`core.experiments.strategies`); None: the nominal clip's lip
+            passage, lip radius plus cable radius (3.5 mm for the 2 cm clip); 0: the paper's
+            plain test.
     """
 
     setup: ClipSetupParams = field(default_factory=ClipSetupParams)
@@ -73,10 +71,25 @@ class ClipTestConfig:
     plant: CellPlantConfig = field(default_factory=CellPlantConfig)
     settle_s: float = 0.1
     back_wall_force_N: float = 0.1
+    seat_margin_m: float | None = None
 
     def __post_init__(self) -> None:
         validate.non_negative("settle_s", self.settle_s)
         validate.positive("back_wall_force_N", self.back_wall_force_N)
+        if self.seat_margin_m is not None:
+            validate.non_negative("seat_margin_m", self.seat_margin_m)
+
+    @property
+    def skill_seat_margin_m(self) -> float:
+        """The seating margin the contact-aware skill uses, in [m]."""
+        if self.seat_margin_m is not None:
+            return self.seat_margin_m
+        clip = self.setup.clip
+        return clip.lip_radius_m + clip.cable_radius_m
+
+    def strategy(self, name: str) -> Strategy:
+        """The strategy ``name`` with this configuration's skill parameters and margin."""
+        return make_strategy(name, self.skill, self.skill_seat_margin_m)
 
 
 @dataclass(frozen=True)
@@ -90,6 +103,8 @@ class RunTrace:
         node: The skill's node after each tick.  # (K,)
         depth_m: The cable's depth in the real clip, in [m] (NaN while it misses the clip's
             middle plane).  # (K,)
+        wall_force_N: Magnitude of the back wall's force on the cable, in [N].  # (K,)
+        tension_N: Cable tension the leader read, in [N].  # (K,)
     """
 
     t_s: tuple[float, ...]
@@ -97,6 +112,8 @@ class RunTrace:
     f_true_u_N: tuple[float, ...]
     node: tuple[str, ...]
     depth_m: tuple[float, ...]
+    wall_force_N: tuple[float, ...]
+    tension_N: tuple[float, ...]
 
     def to_dict(self) -> dict:
         """The issue's ``trace`` object: t, f_u, f_true_u, node."""
@@ -125,6 +142,9 @@ class StrategyRun:
         estimator_rms_N: RMS of the leader's force estimate minus the true contact force (3-D
             error norm, without the added sensor noise), in [N].
         peak_tension_N: Largest cable tension the leader read, in [N].
+        peak_wall_force_N: Largest force the back wall pressed on the cable, in [N].
+        final_wall_force_N: That force at the end (after the settling hold), in [N].
+        peak_stretch: Largest stretch of the cable (length over rest length, minus 1).
         final_node: The terminal node.
         wall_s: Wall time of the run, in [s].
         trace: The per-tick records.
@@ -141,6 +161,9 @@ class StrategyRun:
     duration_s: float
     estimator_rms_N: float
     peak_tension_N: float
+    peak_wall_force_N: float
+    final_wall_force_N: float
+    peak_stretch: float
     final_node: str
     wall_s: float
     trace: RunTrace
@@ -203,18 +226,19 @@ def cable_depth_m(clip: ClipHandle, vertices: np.ndarray) -> float:
 class _RecordingPlant(CellPlant):
     """The cell plant, recording per tick what the experiment judges."""
 
-    def __init__(self, setup: ClipSetup, cell, config: ClipTestConfig) -> None:
+    def __init__(self, setup: ClipSetup, cell: Cell, config: ClipTestConfig) -> None:
         super().__init__(cell, setup.task, config.plant)
         self._clip = setup.clip
         self._u = setup.task.opening_world
         model = cell.model
         self._flex = cell.scene.cable.flex_id(model)
         self._back_wall = np.array([model.geom(f"{setup.clip.name}/back_wall").id])
-        self._threshold_N = config.back_wall_force_N
+        self._rest_length_m = setup.params.cable.length_m
         self.f_true_u_N: list[float] = []
         self.f_error_N: list[float] = []
         self.depth_m: list[float] = []
-        self.back_wall = False
+        self.wall_force_N: list[float] = []
+        self.stretch: list[float] = []
 
     def apply(self, commands: ArmCommands) -> None:
         super().apply(commands)
@@ -223,30 +247,42 @@ class _RecordingPlant(CellPlant):
         self.f_true_u_N.append(float(leader.wrench_true[:3] @ self._u))
         self.f_error_N.append(float(np.linalg.norm(leader.wrench_estimate[:3]
                                                    - leader.wrench_true[:3])))
-        self.depth_m.append(cable_depth_m(self._clip, state.cable_vertices))
-        if not self.back_wall:
-            force = contact_force_on_flex(self.cell.model, self.cell.data, self._flex,
-                                          self._back_wall)
-            self.back_wall = float(np.linalg.norm(force)) > self._threshold_N
+        vertices = state.cable_vertices
+        self.depth_m.append(cable_depth_m(self._clip, vertices))
+        force = contact_force_on_flex(self.cell.model, self.cell.data, self._flex,
+                                      self._back_wall)
+        self.wall_force_N.append(float(np.linalg.norm(force)))
+        length = float(np.linalg.norm(np.diff(vertices, axis=0), axis=1).sum())
+        self.stretch.append(length / self._rest_length_m - 1.0)
 
 
-def _runner(strategy: str, setup: ClipSetup, params: ClipFixingParams) -> SkillRunner:
-    if strategy == CONTACT_AWARE:
-        return start_clip_fixing(setup.task, params)
-    if strategy == MOTION_ONLY:
-        return start_motion_only(setup.task, params)
-    raise ParameterError(f"unknown strategy {strategy!r}; valid: {STRATEGIES}")
+def drive(runner: SkillRunner, plant: CellPlant, strategy: Strategy, max_ticks: int) -> None:
+    """Tick ``runner`` on ``plant`` to its terminal node, position control as ``strategy`` says.
+
+    Raises:
+        SkillError: The skill did not end within ``max_ticks``.
+    """
+    validate.at_least("max_ticks", max_ticks, 1)
+    for _ in range(max_ticks):
+        commands = runner.step(plant.measure())
+        if runner.node == strategy.position_controlled_from:
+            plant.position_control = True  # and so it stays to the end
+        plant.apply(commands)
+        if runner.done:
+            return
+    raise SkillError(f"skill {runner.graph.name!r} did not end within {max_ticks} ticks")
 
 
 def run_strategy(setup: ClipSetup, strategy: str, config: ClipTestConfig) -> StrategyRun:
     """Run ``strategy`` on a fork of ``setup``'s cell and judge the outcome."""
     wall = time.perf_counter()
-    runner = _runner(strategy, setup, config.skill)
+    plan = config.strategy(strategy)
+    runner = plan.start(setup.task, config.skill)
     cell = setup.fork()
     plant = _RecordingPlant(setup, cell, config)
     dt = cell.config.control_dt_s
     # The graph's t_max edge ends every run; the tick budget only guards against a bad graph.
-    runner.run(plant, max_ticks=round(1.5 * config.skill.t_max_s / dt) + 10)
+    drive(runner, plant, plan, max_ticks=round(1.5 * config.skill.t_max_s / dt) + 10)
     ticks = len(plant.depth_m)
     for _ in range(round(config.settle_s / dt)):
         plant.apply(runner.commands)  # the terminal node's hold
@@ -256,6 +292,7 @@ def run_strategy(setup: ClipSetup, strategy: str, config: ClipTestConfig) -> Str
     clip = setup.clip
     seated = clip.state(cell.model, cell.data, state.cable_vertices) == "seated"
     errors = np.asarray(plant.f_error_N[:ticks])
+    wall_force = np.asarray(plant.wall_force_N)
     return StrategyRun(
         strategy=strategy,
         success=bool(runner.succeeded and seated),
@@ -264,10 +301,13 @@ def run_strategy(setup: ClipSetup, strategy: str, config: ClipTestConfig) -> Str
         peak_force_N=float(np.max(trace.f_u_N)),
         final_depth_m=cable_depth_m(clip, state.cable_vertices),
         seat_depth_m=float((clip.entry_world - clip.seat_world) @ clip.opening_world),
-        back_wall_contact=plant.back_wall,
+        back_wall_contact=bool(np.any(wall_force > config.back_wall_force_N)),
         duration_s=float(trace.t_s[-1]),
         estimator_rms_N=float(np.sqrt(np.mean(errors**2))),
         peak_tension_N=float(np.max(trace.tension_N)),
+        peak_wall_force_N=float(wall_force.max()),
+        final_wall_force_N=float(wall_force[-1]),
+        peak_stretch=float(max(plant.stretch)),
         final_node=runner.node,
         wall_s=time.perf_counter() - wall,
         trace=RunTrace(
@@ -276,6 +316,8 @@ def run_strategy(setup: ClipSetup, strategy: str, config: ClipTestConfig) -> Str
             f_true_u_N=tuple(plant.f_true_u_N[:ticks]),
             node=tuple(trace.node.tolist()),
             depth_m=tuple(plant.depth_m[:ticks]),
+            wall_force_N=tuple(plant.wall_force_N[:ticks]),
+            tension_N=tuple(trace.tension_N.tolist()),
         ),
     )
 

@@ -29,7 +29,8 @@ import numpy as np
 from core import validate
 from core.atomic import write_atomic
 from core.errors import ParameterError
-from core.experiments.clip_test import STRATEGIES, ClipTestConfig, run_clip_test
+from core.experiments.clip_test import ClipTestConfig, run_clip_test
+from core.experiments.strategies import STRATEGIES
 
 
 @dataclass(frozen=True)
@@ -127,16 +128,21 @@ class TrialOutcome:
         index: Trial number.
         strategy: The strategy.
         success: The skill succeeded with the cable seated.
+        seated: The cable is seated at the end (with ``success`` False and the node
+            ``success``: a false success).
         back_wall_contact: The cable touched the back wall.
         peak_force_N: Largest f_u the skill read, in [N].
+        peak_wall_force_N: Largest back-wall force on the cable, in [N].
         final_node: The skill's terminal node.
     """
 
     index: int
     strategy: str
     success: bool
+    seated: bool
     back_wall_contact: bool
     peak_force_N: float
+    peak_wall_force_N: float
     final_node: str
 
 
@@ -144,8 +150,8 @@ def run_trial(sample: TrialSample, base: ClipTestConfig | None = None) -> tuple[
     """Both strategies of one trial, from the same prepared start."""
     result = run_clip_test(sample.config(base or ClipTestConfig()))
     return tuple(
-        TrialOutcome(sample.index, r.strategy, r.success, r.back_wall_contact, r.peak_force_N,
-                     r.final_node)
+        TrialOutcome(sample.index, r.strategy, r.success, r.seated, r.back_wall_contact,
+                     r.peak_force_N, r.peak_wall_force_N, r.final_node)
         for r in result.runs
     )
 
@@ -174,6 +180,11 @@ class StrategyStats:
             "back_wall_hits": self.back_wall_hits,
             "peak_force": list(self.peak_force_N),
         }
+
+    def peak_quantiles_N(self, q: tuple[float, ...] = (0.0, 0.25, 0.5, 0.75, 1.0)
+                         ) -> tuple[float, ...]:
+        """Quantiles ``q`` (default min, quartiles, max) of the peak forces, in [N]."""
+        return tuple(float(v) for v in np.quantile(self.peak_force_N, q))
 
 
 @dataclass(frozen=True)
@@ -239,7 +250,6 @@ def run_trials(
             outcomes = _collect(pool.map(run_trial, samples, repeat(base)), progress)
     ordered = tuple(sorted(outcomes, key=lambda o: (o.index, STRATEGIES.index(o.strategy))))
     return TrialsResult(seed=seed, samples=samples, outcomes=ordered, stats=summarize(ordered))
-
 
 
 def _collect(

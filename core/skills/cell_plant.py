@@ -15,6 +15,12 @@ cannot express a soft axis along an arbitrary x'; instead each tick the commande
 along x' toward the TCP so that the restoring force along x' is ``tangent_stiffness_N_m`` times
 the error from the adapter's own (nominal) target, while the damping, which the cell derives
 from the full stiffness, stays as it is.
+
+Position control: the paper's baseline is a position-controlled robot. With
+:attr:`CellPlant.position_control` on, every command (holds too) tracks its target with the
+stiff ``position_stiffness`` on all axes and without the x' softening; switching it on anchors
+both nominal targets at the TCPs, so the arms take over the current pose and, with the stretching
+force still fed forward, the cable's current tension without a jump.
 """
 
 from __future__ import annotations
@@ -33,6 +39,9 @@ from core.skills.interface import ArmCommands, Measurement
 from core.skills.task import ClipTask
 
 ARMS: tuple[str, str] = ("leader", "follower")
+#: Stiffness of a position-controlled arm ([N/m] x3, [N m/rad] x3): ten times the compliant
+#: arm's, so 10 N of contact force deflects it by 1 mm (a position loop, not an impedance).
+POSITION_STIFFNESS: tuple[float, ...] = (10_000.0, 10_000.0, 10_000.0, 300.0, 300.0, 300.0)
 
 
 @dataclass(frozen=True)
@@ -41,6 +50,8 @@ class CellPlantConfig:
 
     Attributes:
         stiffness: Cartesian stiffness of both arms ([N/m] x3, [N m/rad] x3), board axes.  # (6,)
+        position_stiffness: Stiffness under position control, same units; a position-controlled
+            arm tracks its target this stiffly on every axis.  # (6,)
         tangent_stiffness_N_m: Effective stiffness along the cable tangent x', in [N/m]; must
             not exceed the translational stiffness.
         force_noise_N: Standard deviation of white noise added to the leader's force reading,
@@ -49,15 +60,19 @@ class CellPlantConfig:
     """
 
     stiffness: tuple[float, ...] = (1000.0, 1000.0, 1000.0, 60.0, 60.0, 60.0)
+    position_stiffness: tuple[float, ...] = POSITION_STIFFNESS
     tangent_stiffness_N_m: float = 150.0
     force_noise_N: float = 0.0
     seed: int = 0
 
     def __post_init__(self) -> None:
-        k = np.asarray(self.stiffness, dtype=float)
-        if k.shape != (6,) or not np.all(np.isfinite(k)) or np.any(k <= 0.0):
-            raise ParameterError(f"stiffness must be 6 positive values, got {self.stiffness}")
-        object.__setattr__(self, "stiffness", tuple(float(v) for v in k))
+        for name in ("stiffness", "position_stiffness"):
+            value = getattr(self, name)
+            k = np.asarray(value, dtype=float)
+            if k.shape != (6,) or not np.all(np.isfinite(k)) or np.any(k <= 0.0):
+                raise ParameterError(f"{name} must be 6 positive values, got {value}")
+            object.__setattr__(self, name, tuple(float(v) for v in k))
+        k = np.asarray(self.stiffness)
         validate.non_negative("tangent_stiffness_N_m", self.tangent_stiffness_N_m)
         if self.tangent_stiffness_N_m > k[:3].min():
             raise ParameterError(
@@ -73,6 +88,8 @@ def skill_to_cell_command(
     T_board_nominal: np.ndarray,
     tangent_board: np.ndarray,
     config: CellPlantConfig,
+    *,
+    position_control: bool = False,
 ) -> CellArmCommand:
     """One arm's skill command as the cell's impedance command, x' softened.
 
@@ -82,20 +99,24 @@ def skill_to_cell_command(
         T_board_nominal: The adapter's target pose x* for this tick, before softening.  # (4, 4)
         tangent_board: Unit cable tangent x' in board axes.  # (3,)
         config: Stiffness and softening.
+        position_control: Track the nominal target with ``config.position_stiffness``, not
+            softened.
 
     Returns:
         The cell command: a hold (the nominal target, no twist, no wrench, full stiffness) or the
-        nominal target pulled along x' toward the TCP, twist (velocity, 0), wrench (force, 0).
+        nominal target (pulled along x' toward the TCP unless under position control), twist
+        (velocity, 0), wrench (force, 0).
     """
-    stiffness = np.asarray(config.stiffness)
+    stiffness = np.asarray(config.position_stiffness if position_control else config.stiffness)
     if command.hold:
         return CellArmCommand(T_board_tcp=T_board_nominal, stiffness=stiffness)
-    k = stiffness[:3].min()
-    # With the target at x* + (1 - k_t / k) ((x - x*) . x') x', the spring k pulls along x' with
-    # k_t ((x - x*) . x'): the stiffness along x' is k_t, the other axes keep k.
     T = np.array(T_board_nominal, dtype=float)
-    along = float((arm.tcp_position - T[:3, 3]) @ tangent_board)
-    T[:3, 3] += (1.0 - config.tangent_stiffness_N_m / k) * along * tangent_board
+    if not position_control:
+        # With the target at x* + (1 - k_t / k) ((x - x*) . x') x', the spring k pulls along x'
+        # with k_t ((x - x*) . x'): the stiffness along x' is k_t, the other axes keep k.
+        k = stiffness[:3].min()
+        along = float((arm.tcp_position - T[:3, 3]) @ tangent_board)
+        T[:3, 3] += (1.0 - config.tangent_stiffness_N_m / k) * along * tangent_board
     return CellArmCommand(
         T_board_tcp=T,
         twist=np.r_[command.velocity_world, 0.0, 0.0, 0.0],
@@ -126,7 +147,21 @@ class CellPlant:
         state = cell.state()
         self._nominal = {name: np.array(state.arm(name).T_board_tcp) for name in ARMS}
         self._holding = dict.fromkeys(ARMS, False)
+        self._position_control = False
         self._noise_N = self._draw_noise()
+
+    @property
+    def position_control(self) -> bool:
+        """Whether the arms are position-controlled (see the module docstring)."""
+        return self._position_control
+
+    @position_control.setter
+    def position_control(self, on: bool) -> None:
+        if on and not self._position_control:
+            state = self.cell.state()
+            for name in ARMS:
+                self._nominal[name] = np.array(state.arm(name).T_board_tcp)
+        self._position_control = bool(on)
 
     @property
     def state(self) -> CellState:
@@ -165,7 +200,8 @@ class CellPlant:
                 self._nominal[name] = np.array(arm.T_board_tcp)
             self._holding[name] = command.hold
             cell_command = skill_to_cell_command(
-                command, arm, self._nominal[name], tangent, self.config
+                command, arm, self._nominal[name], tangent, self.config,
+                position_control=self._position_control,
             )
             self.cell.set_command(name, cell_command)
             # The cell integrates the twist into the target once this tick; the nominal follows.

@@ -1,4 +1,9 @@
-"""The pure-motion baseline of the paper's clip experiment: stretch, then move 4 cm along -u."""
+"""The pure-motion baseline of the paper's clip experiment: stretch, then move 4 cm along -u.
+
+The paper's baseline is "purely motion control", a position-controlled robot: from the move
+on (:data:`POSITION_CONTROLLED_FROM`) an adapter should track the commanded motion stiffly on
+every axis rather than comply, keeping only the stretching force fed forward.
+"""
 
 from __future__ import annotations
 
@@ -12,6 +17,8 @@ from core.skills.triggers import Always, TensityIs, TravelAtLeast
 
 MOTION_ONLY = "motion_only"
 MOVE_DISTANCE_M = 0.04  # paper, "Clip Fixing": the movement in u is set as 4 cm
+#: The node from which on the baseline's arms are position-controlled (to the end).
+POSITION_CONTROLLED_FROM = "move"
 
 
 def motion_only_graph(
@@ -28,14 +35,14 @@ def motion_only_graph(
     nodes = (
         Hold("init"),
         Stretch(p.f_s_N),
-        Move(p.f_s_N, p.approach_speed_m_s, distance_m),
+        Move(p.f_s_N, p.approach_speed_m_s, distance_m, name=POSITION_CONTROLLED_FROM),
         Success("done"),
         Error(),
     )
     edges = guard_edges(nodes, "error", p.safety_triggers) + (
         Edge("init", "stretch", Always()),
-        Edge("stretch", "move", TensityIs(True), p.debounce_ticks),
-        Edge("move", "done", TravelAtLeast(distance_m)),
+        Edge("stretch", POSITION_CONTROLLED_FROM, TensityIs(True), p.debounce_ticks),
+        Edge(POSITION_CONTROLLED_FROM, "done", TravelAtLeast(distance_m)),
     )
     return SkillGraph(MOTION_ONLY, nodes, edges, initial="init")
 
