@@ -33,6 +33,7 @@ from workbench.panels.session import SessionPanel
 from workbench.panels.shape import EXAMPLES_DIR, ShapePanel
 from workbench.recording import Frame
 from workbench.robots import ArmsDisplay, MeshDetail
+from workbench.route_run import ROUTING_RUN, RouteRunConfig, routing_producer
 from workbench.run_source import (
     FrameProducer,
     LiveSource,
@@ -62,6 +63,7 @@ class Workbench:
             (for software-rendered browsers), or None for no arms.
         clip_run: A fixed configuration of the simulated clip-fixing run (tests, benches);
             None builds it from the session's cable and clip settings at each start.
+        route_run: The same for the routing run.
     """
 
     def __init__(
@@ -73,6 +75,7 @@ class Workbench:
         *,
         arm_detail: MeshDetail | None = "visual",
         clip_run: ClipRunConfig | None = None,
+        route_run: RouteRunConfig | None = None,
     ) -> None:
         self.server = viser.ViserServer(host=host, port=port, label="Clipwright", verbose=False)
         self.state = WorkbenchState()
@@ -80,7 +83,8 @@ class Workbench:
         self.scene = SceneView(self.server)
         self.arms = None if arm_detail is None else ArmsDisplay(self.server, arm_detail)
         self.clip_run = clip_run
-        self.run_names = [CLIP_FIXING_RUN, SYNTHETIC_RUN]
+        self.route_run = route_run
+        self.run_names = [ROUTING_RUN, CLIP_FIXING_RUN, SYNTHETIC_RUN]
         self.shape_panel = ShapePanel(self.server, self.state)
         self.fixtures_panel = FixturesPanel(self.server, self.state)
         self.execution_panel = ExecutionPanel(self.server, self.state, self.run_names)
@@ -103,7 +107,7 @@ class Workbench:
         self._tracker: StatusTracker | None = None
         self._trace: list[StatusSample] = []
         self._shown_layout: Layout | None = None
-        self._error_reported_for: RunSource | None = None
+        self._outcome_reported_for: RunSource | None = None
         self._stop = threading.Event()
         self._thread: threading.Thread | None = None
         #: perf_counter() when a new layout, a new frame, had last reached the scene (benches).
@@ -249,9 +253,13 @@ class Workbench:
         source = snap.source
         if source is None:
             return None, None
-        if source.error and source is not self._error_reported_for:
-            self._error_reported_for = source
-            self.state.notify("Run stopped", source.error)
+        if source.finished and source is not self._outcome_reported_for:
+            if source.error:
+                self._outcome_reported_for = source
+                self.state.notify("Run stopped", source.error)
+            elif source.summary:
+                self._outcome_reported_for = source
+                self.state.notify(f"{source.name} finished", source.summary, error=False)
         count = source.count()
         if count == 0:
             return None, None
@@ -401,6 +409,9 @@ class Workbench:
         self.state.set_playing(True)
 
     def _producer(self, name: str, snap: Snapshot) -> FrameProducer:
+        if name == ROUTING_RUN:
+            config = self.route_run or RouteRunConfig.for_session(snap.cable, snap.clip)
+            return routing_producer(self._layout_with_fixtures(), config)
         if name == CLIP_FIXING_RUN:
             config = self.clip_run or ClipRunConfig.for_session(snap.cable, snap.clip)
             return clip_fixing_producer(config)

@@ -130,6 +130,12 @@ class _ClipRun:
             for _ in range(settle):
                 self.apply(self._runner.commands)
             self._emit()
+            state = self._plant.state
+            clips = ", ".join(f"{c.name} {c.state}" for c in state.clips)
+            self._control.publish_summary(
+                f"the skill ended in {self._runner.node} after "
+                f"{self._runner.transitions[-1].t_s:.2f} s; {clips}"
+            )
         finally:
             if self._camera is not None:
                 self._camera.close()

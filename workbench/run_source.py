@@ -49,6 +49,9 @@ class RunControl(Protocol):
     def publish_phase(self, text: str) -> None:
         """What the run is doing, for the status line (e.g. before its first frame)."""
 
+    def publish_summary(self, text: str) -> None:
+        """The run's outcome in one line (shown as a notification when it finishes)."""
+
     def camera_due(self) -> bool:
         """Whether the panel wants a camera image now (on, and the last one old enough)."""
 
@@ -106,6 +109,11 @@ class RunSource(ABC):
     @property
     def phase(self) -> str:
         """What the run is doing (empty when there is nothing to say)."""
+        return ""
+
+    @property
+    def summary(self) -> str:
+        """The outcome the run reported, if it did."""
         return ""
 
     @property
@@ -231,6 +239,7 @@ class LiveSource(RunSource):
         self._image_version = 0
         self._layout: Layout | None = None
         self._phase = "starting"
+        self._summary = ""
         self._error: str | None = None
         self._done = False
         # Pace anchor (wall, sim) and the producer's own speed: sim time over busy wall time.
@@ -295,6 +304,10 @@ class LiveSource(RunSource):
     def publish_phase(self, text: str) -> None:
         """What the run is doing now."""
         self._phase = str(text)
+
+    def publish_summary(self, text: str) -> None:
+        """The outcome of the run."""
+        self._summary = str(text)
 
     def camera_due(self) -> bool:
         """Camera on, and the last image at least :data:`CAMERA_PERIOD_S` old."""
@@ -366,6 +379,11 @@ class LiveSource(RunSource):
     def phase(self) -> str:
         """What the producer last said it was doing (cleared by each frame)."""
         return self._phase
+
+    @property
+    def summary(self) -> str:
+        """The outcome the producer reported (empty until it does)."""
+        return self._summary
 
     @property
     def finished(self) -> bool:

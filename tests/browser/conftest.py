@@ -14,6 +14,7 @@ from pathlib import Path
 import pytest
 
 from workbench.app import Workbench
+from workbench.clip_run import ClipRunConfig
 
 ARTIFACTS = Path(__file__).resolve().parents[1] / "artifacts"
 CHROMIUM_ARGS = [
@@ -40,9 +41,13 @@ def pytest_runtest_makereport(item: pytest.Item, call: pytest.CallInfo) -> Itera
 @pytest.fixture(scope="module")
 def workbench(tmp_path_factory: pytest.TempPathFactory) -> Iterator[Workbench]:
     """A running workbench (loop thread started) with its own sessions folder."""
-    # Coarse arm meshes: software WebGL on 2 cores cannot redraw 270k triangles interactively.
+    # Coarse arm meshes: software WebGL on 2 cores cannot redraw 270k triangles interactively;
+    # the short clip-fixing run keeps the stepping test within seconds.
     bench = Workbench(
-        port=0, sessions_dir=tmp_path_factory.mktemp("sessions"), arm_detail="collision"
+        port=0,
+        sessions_dir=tmp_path_factory.mktemp("sessions"),
+        arm_detail="collision",
+        clip_run=ClipRunConfig.quick(),
     ).start()
     yield bench
     bench.stop()

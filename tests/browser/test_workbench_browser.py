@@ -7,12 +7,15 @@ import json
 import numpy as np
 import pytest
 
+from workbench.clip_run import CLIP_FIXING_RUN
 from workbench.panels.fixtures import SLIDERS
 from workbench.run_source import ReplaySource
 from workbench.synthetic_run import synthetic_recording
 
 pytestmark = pytest.mark.browser
 
+#: The contact-aware skill's nodes in the order a successful run visits them.
+SKILL_NODES = ("init", "stretch", "establish_contact", "push_in", "success")
 SINE = np.column_stack(
     [np.linspace(0.05, 0.65, 40), 0.2 + 0.08 * np.sin(np.linspace(0.0, 3 * np.pi, 40))]
 )
@@ -96,21 +99,46 @@ def test_slider_and_half_gripper_update_the_fixtures(workbench, open_page, wait_
 
 
 def test_step_through_a_clip_fixing_run_primitive_by_primitive(workbench, open_page, wait_until):
-    _use_shape(workbench, wait_until, SINE)
+    """The real simulated run: each Step runs the skill to the end of one primitive, then waits."""
     state = workbench.state
-    recording = synthetic_recording(state.layout)
-    state.set_playing(False)
-    state.set_source(ReplaySource(recording, "synthetic test run"))
     page = open_page()
-    starts = recording.primitive_starts()
-    for k in range(1, 5):
+    workbench.execution_panel.source.value = CLIP_FIXING_RUN
+    page.get_by_role("button", name="Start run").click()
+    wait_until(
+        lambda: state.source is not None and state.source.name == CLIP_FIXING_RUN,
+        what="the clip-fixing run",
+    )
+    source = state.source
+    shown = []
+    for _ in range(4):
+        count = source.count()
         page.get_by_role("button", name="Next primitive ▶").click()
-        wait_until(lambda k=k: state.play_index == starts[k], what=f"primitive {k}")
-        node = str(recording.node[starts[k]])
+        wait_until(
+            lambda c=count: (source.paused or source.finished) and source.count() > c,
+            timeout_s=20.0,
+            what="the end of the next primitive",
+        )
+        node = source.frame(source.count() - 1).node
+        if shown and node == shown[-1]:
+            continue
+        shown.append(node)
         page.get_by_text(node, exact=True).first.wait_for(timeout=5_000)
+        assert not state.playing
+        wait_until(lambda: state.play_index == source.count() - 1, what="the newest frame shown")
+    # Each Step moved exactly one primitive on along the skill's graph.
+    order = list(SKILL_NODES)
+    first = order.index(shown[0])
+    assert shown == order[first : first + len(shown)] and len(shown) >= 3, shown
+    assert "push_in" in shown
+    # The status shows the skill's own C = 1 when it entered push_in.
+    push = list(source.recording().node).index("push_in")
+    assert source.status(push).contact
     page.get_by_role("button", name="◀ Previous primitive").click()
-    wait_until(lambda: state.play_index == starts[3], what="the previous primitive")
-    assert not state.playing
+    wait_until(lambda: not state.follow, what="stepping back")
+    assert source.frame(state.play_index).node == shown[-2]
+    page.get_by_role("button", name="Stop run").click()
+    wait_until(lambda: source.finished, what="the stopped run")
+    assert source.error is None
     assert page.console_errors == []
 
 
@@ -134,7 +162,7 @@ def test_save_a_session_and_load_it_back(workbench, open_page, wait_until):
     saved = workbench.store.json_path("browser_run")
     wait_until(saved.exists, what="the saved session file")
     document = json.loads(saved.read_text())
-    assert document["schema"] == "clipwright.session/1"
+    assert document["schema"] == "clipwright.session/2"
     assert document["recording"] == "browser_run.npz"
     frames = state.source.count()
 

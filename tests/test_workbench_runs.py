@@ -1,4 +1,4 @@
-"""The simulated clip-fixing run streamed to the workbench: stepping, the skill's status, faults."""
+"""The simulated runs streamed to the workbench: clip fixing (stepping, status, faults), routing."""
 
 from __future__ import annotations
 
@@ -112,3 +112,27 @@ def test_stepping_in_the_workbench_follows_the_live_run_and_back(tmp_path):
         assert state.play_index == newest and source.count() == newest + 1
     finally:
         wb.stop()
+
+
+def test_the_routing_run_streams_the_routers_cell_and_stops_on_request():
+    from core.planning.params import PlanParams
+    from core.planning.planner import plan_fixtures
+    from core.shape.loaders import load_shape
+    from core.tasks.routing import ASSIST_ID
+    from workbench.route_run import RouteRunConfig, routing_producer
+
+    params = PlanParams(gripper=0.13)
+    layout = plan_fixtures(load_shape("assets/shapes/route_demo.csv", scale=0.001), params)
+    config = RouteRunConfig(route=RouteRunConfig().route.replace(use_perception=False))
+    source = LiveSource(routing_producer(layout, config), "route", paced=False)
+    try:
+        _wait(lambda: source.count() >= 5, what="five routing frames")
+        shown = source.layout
+        assert [f.id for f in shown.fixtures] == [ASSIST_ID] + [f.id for f in layout.fixtures]
+        frame, status = source.frame(4), source.status(4)
+        assert frame.node == "setup" and frame.q_leader.shape == (9,)
+        assert len(status.seated) == len(shown.fixtures)
+        assert status.active == layout.fixtures[0].id and not status.contact
+    finally:
+        source.close()
+    assert source.join() and source.error is None  # a stop is not a fault
