@@ -382,7 +382,7 @@ class Router:
         finished = False
         self._sample(self.cell.state())
         try:
-            self._start()
+            self.grasp_head()
             for index, fixture in enumerate(self.layout.fixtures):
                 self._route_fixture(index, fixture)
                 if self.progress is not None:
@@ -408,8 +408,8 @@ class Router:
             recording=self.recorder.recording() if self.recorder is not None else None,
         )
 
-    def _start(self) -> None:
-        """Let the cable settle, then the leader grasps its head."""
+    def grasp_head(self) -> None:
+        """The leader comes down on the cable's head past the assistive fixture and grasps it."""
         self._status("setup")
         self.node = "setup"
         here = self.cell.state().leader.T_board_tcp
@@ -576,6 +576,10 @@ class Router:
         return _continuous_yaw(np.array(poses))
 
     # ------------------------------------------------------------------ skills
+
+    def track_leader(self, index: int) -> None:
+        """Shape tracking of the leader alone toward fixture ``index`` (for stepping and tests)."""
+        self._track_leader(self._goal(index))
 
     def _track_leader(self, goal: Router._Goal) -> None:
         """Shape tracking, leader: carry the head along V* and come down beyond psi_i."""
