@@ -8,8 +8,10 @@ import time
 import numpy as np
 import pytest
 
+from core.errors import ParameterError
 from core.experiments.clip_setup import ClipSetupParams
 from core.skills import ClipFixingParams
+from core.skills.motion_only import POSITION_CONTROLLED_FROM
 from workbench.app import Workbench
 from workbench.clip_run import CLIP_FIXING_RUN, ClipRunConfig, clip_fixing_producer
 from workbench.run_source import LiveSource
@@ -136,3 +138,19 @@ def test_the_routing_run_streams_the_routers_cell_and_stops_on_request():
     finally:
         source.close()
     assert source.join() and source.error is None  # a stop is not a fault
+
+
+def test_the_motion_only_baseline_is_offered_with_its_own_graph():
+    config = ClipRunConfig.quick(strategy="motion_only")
+    source = LiveSource(clip_fixing_producer(config), "baseline", paced=False, start_paused=True)
+    try:
+        for node in ("stretch", POSITION_CONTROLLED_FROM):
+            count = source.count()
+            source.run_to_next_primitive()
+            _wait(lambda c=count: source.paused and source.count() > c, what=node)
+            assert source.frame(source.count() - 1).node == node
+    finally:
+        source.close()
+    assert source.join() and source.error is None
+    with pytest.raises(ParameterError, match="unknown strategy"):
+        ClipRunConfig(strategy="guesswork")

@@ -9,6 +9,7 @@ notification in the page; the server keeps running.
 
 from __future__ import annotations
 
+import dataclasses
 import os
 import sys
 import threading
@@ -24,7 +25,13 @@ from core.errors import ClipwrightError, PlanningError
 from core.planning.layout import Layout
 from workbench import shape_edit
 from workbench.board import board_centre
-from workbench.clip_run import CLIP_FIXING_RUN, ClipRunConfig, clip_fixing_producer
+from workbench.clip_run import (
+    CLIP_FIXING_RUN,
+    MOTION_ONLY_RUN,
+    RUN_STRATEGIES,
+    ClipRunConfig,
+    clip_fixing_producer,
+)
 from workbench.export import drawing_bytes, export_layout, fixture_table_csv
 from workbench.panels.base import View
 from workbench.panels.execution import ExecutionPanel
@@ -61,8 +68,9 @@ class Workbench:
         session: A session file to start with.
         arm_detail: How to draw the two Pandas: ``visual`` meshes, coarse ``collision`` meshes
             (for software-rendered browsers), or None for no arms.
-        clip_run: A fixed configuration of the simulated clip-fixing run (tests, benches);
-            None builds it from the session's cable and clip settings at each start.
+        clip_run: A fixed configuration of the simulated clip-fixing runs (tests, benches; its
+            strategy is the one the run's name says); None builds it from the session's cable
+            and clip settings at each start.
         route_run: The same for the routing run.
     """
 
@@ -84,7 +92,7 @@ class Workbench:
         self.arms = None if arm_detail is None else ArmsDisplay(self.server, arm_detail)
         self.clip_run = clip_run
         self.route_run = route_run
-        self.run_names = [ROUTING_RUN, CLIP_FIXING_RUN, SYNTHETIC_RUN]
+        self.run_names = [ROUTING_RUN, CLIP_FIXING_RUN, MOTION_ONLY_RUN, SYNTHETIC_RUN]
         self.shape_panel = ShapePanel(self.server, self.state)
         self.fixtures_panel = FixturesPanel(self.server, self.state)
         self.execution_panel = ExecutionPanel(self.server, self.state, self.run_names)
@@ -412,9 +420,9 @@ class Workbench:
         if name == ROUTING_RUN:
             config = self.route_run or RouteRunConfig.for_session(snap.cable, snap.clip)
             return routing_producer(self._layout_with_fixtures(), config)
-        if name == CLIP_FIXING_RUN:
+        if name in RUN_STRATEGIES:
             config = self.clip_run or ClipRunConfig.for_session(snap.cable, snap.clip)
-            return clip_fixing_producer(config)
+            return clip_fixing_producer(dataclasses.replace(config, strategy=RUN_STRATEGIES[name]))
         if name == SYNTHETIC_RUN:
             layout = self._layout_with_fixtures()
             return frames_producer(lambda: synthetic_frames(layout))

@@ -1,11 +1,12 @@
-"""The simulated clip-fixing run, streamed: the clip experiment's cell and contact-aware skill.
+"""The simulated clip-fixing run, streamed: the clip experiment's cell and one of its strategies.
 
 The run's thread prepares the experiment's start (:func:`core.experiments.clip_setup.
 prepare_clip_setup`: both arms grasp a short cable either side of one clip at the board centre),
-then runs the contact-aware skill on the cell through :class:`core.skills.cell_plant.CellPlant`,
-one primitive per :meth:`core.skills.runner.SkillRunner.step_primitive`, telling the source
-after each (it pauses there after a Step). When the skill has ended the arms hold for the
-experiment's ``settle_s``.
+then runs the experiment's strategy (:mod:`core.experiments.strategies`: the contact-aware skill,
+or the motion-only baseline, position-controlled from its move on) on the cell through
+:class:`core.skills.cell_plant.CellPlant`, one primitive per
+:meth:`core.skills.runner.SkillRunner.step_primitive`, telling the source after each (it pauses
+there after a Step). When the skill has ended the arms hold for the experiment's ``settle_s``.
 
 Frames are taken every ``1 / frame_rate_hz`` of simulated time and at every node change. Each
 carries the skill's own status, not a re-estimate: f_u and |f| of the force the skill read that
@@ -27,7 +28,7 @@ from core.experiments.clip_test import ClipTestConfig
 from core.sim.cable import CableParams
 from core.sim.cell_state import CellState
 from core.sim.clip import ClipParams
-from core.skills import SkillRunner, opening_force_N, start_clip_fixing
+from core.skills import CONTACT_AWARE, MOTION_ONLY, SkillRunner, opening_force_N
 from core.skills.cell_plant import CellPlant
 from core.skills.interface import ArmCommands, Measurement
 from workbench.overhead_camera import OverheadCamera
@@ -36,6 +37,9 @@ from workbench.run_source import FrameProducer, RunControl
 from workbench.status_trace import StatusSample
 
 CLIP_FIXING_RUN = "clip fixing (simulated, contact-aware skill)"
+MOTION_ONLY_RUN = "clip fixing (simulated, motion-only baseline)"
+#: The run offered under each name, by the experiment's strategy name.
+RUN_STRATEGIES = {CLIP_FIXING_RUN: CONTACT_AWARE, MOTION_ONLY_RUN: MOTION_ONLY}
 
 
 @dataclass(frozen=True)
@@ -43,15 +47,18 @@ class ClipRunConfig:
     """What the streamed clip-fixing run depends on.
 
     Attributes:
-        experiment: The clip experiment's cell, skill, plant and settle time.
+        experiment: The clip experiment's cell, skill, plant, seat margin and settle time.
+        strategy: The experiment's strategy to run (``contact_aware`` or ``motion_only``).
         frame_rate_hz: Frames per simulated second (plus one at every node change).
     """
 
     experiment: ClipTestConfig = field(default_factory=ClipTestConfig)
+    strategy: str = CONTACT_AWARE
     frame_rate_hz: float = 100.0
 
     def __post_init__(self) -> None:
         validate.positive("frame_rate_hz", self.frame_rate_hz)
+        self.experiment.strategy(self.strategy)  # raises ParameterError for an unknown one
 
     @classmethod
     def quick(cls, **changes: object) -> ClipRunConfig:
@@ -108,7 +115,8 @@ class _ClipRun:
         self._cell = self._setup.cell
         self._config = config
         self._control = control
-        self._runner: SkillRunner = start_clip_fixing(self._setup.task, experiment.skill)
+        self._strategy = experiment.strategy(config.strategy)
+        self._runner: SkillRunner = self._strategy.start(self._setup.task, experiment.skill)
         self._plant = CellPlant(self._cell, self._setup.task, experiment.plant)
         dt = self._cell.config.control_dt_s
         self._every = max(1, round(1.0 / (config.frame_rate_hz * dt)))
@@ -149,6 +157,8 @@ class _ClipRun:
 
     def apply(self, commands: ArmCommands) -> None:
         """One cell tick; a frame every few ticks and whenever the node changed."""
+        if self._runner.node == self._strategy.position_controlled_from:
+            self._plant.position_control = True  # and so it stays to the end (the baseline)
         self._plant.apply(commands)
         self._ticks += 1
         if self._runner.node != self._node or self._ticks % self._every == 0:
