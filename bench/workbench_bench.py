@@ -2,11 +2,16 @@
 
 1. Latency: with the loop running, a planner parameter is changed (as a slider callback does)
    and the time until the new layout's scene edits have been sent is measured, for a 1 m shape.
-2. Streaming: headless Chromium opens the workbench, a run streams at real time, and the page
-   counts how often the Execution panel's frame readout changes (each change arrives in the same
-   atomic message batch as that frame's arm, cable and clip updates). Needs Debian ``chromium``.
+2. Streaming: headless Chromium (software WebGL) opens the workbench and the real simulated
+   clip-fixing run streams at real time. The page counts how often the Execution panel's frame
+   readout changes (each change arrives in the same atomic message batch as that frame's arm,
+   cable and clip updates) and its animation frames; the run's source measures the simulator's
+   real-time factor while streaming (simulated over wall time spent simulating, pauses
+   excluded). The same run without server or browser gives the simulator's own factor.
+   Done for the coarse (collision) and the full (visual) arm meshes. Needs Debian ``chromium``.
 
-Usage: ``python bench/workbench_bench.py [--json] [--repeats 40] [--seconds 6] [--arms collision]``
+Usage: ``python bench/workbench_bench.py [--json] [--repeats 40] [--seconds 5]
+[--arms collision visual] [--frame-rate 100] [--camera]``
 """
 
 from __future__ import annotations
@@ -21,7 +26,9 @@ import time
 import numpy as np
 
 from core.shape.curve import arc_length
-from workbench.app import SYNTHETIC_RUN, Workbench
+from workbench.app import Workbench
+from workbench.clip_run import CLIP_FIXING_RUN, ClipRunConfig, clip_fixing_producer
+from workbench.run_source import LiveSource
 from workbench.state import Request
 
 CHROMIUM_ARGS = [
@@ -34,17 +41,25 @@ CHROMIUM_ARGS = [
     "--disable-component-update",
     "--disable-sync",
 ]
-# Count distinct "frame i/N" readouts of the Execution panel for the given time.
+# Count distinct "frame i/N" readouts of the Execution panel, and animation frames, for a time.
 _COUNT_JS = """
 (ms) => new Promise((resolve) => {
   const seen = new Set();
+  let animationFrames = 0;
+  let done = false;
   const read = () => {
     const m = document.body.innerText.match(/frame (\\d+)\\//);
     if (m) seen.add(m[1]);
   };
+  const tick = () => { animationFrames += 1; if (!done) requestAnimationFrame(tick); };
+  requestAnimationFrame(tick);
   const obs = new MutationObserver(read);
   obs.observe(document.body, {subtree: true, childList: true, characterData: true});
-  setTimeout(() => { obs.disconnect(); resolve(seen.size); }, ms);
+  setTimeout(() => {
+    done = true;
+    obs.disconnect();
+    resolve({updates: seen.size, animation_frames: animationFrames});
+  }, ms);
 })
 """
 
@@ -89,17 +104,40 @@ def bench_latency(repeats: int) -> dict:
     }
 
 
-def bench_streaming(seconds: float, arms: str, speed: float) -> dict:
-    """Scene updates per second counted in the browser while a synthetic run streams."""
+def _wait_for(predicate, timeout_s: float) -> None:
+    deadline = time.monotonic() + timeout_s
+    while not predicate():
+        if time.monotonic() > deadline:
+            raise TimeoutError(f"no result within {timeout_s:g} s")
+        time.sleep(0.01)
+
+
+def bench_simulator_alone(config: ClipRunConfig) -> dict:
+    """The clip-fixing run with no server and no browser: the simulator's own speed."""
+    source = LiveSource(clip_fixing_producer(config), "alone", paced=False)
+    t0 = time.perf_counter()
+    _wait_for(lambda: source.finished, 600.0)
+    if source.error:
+        return {"error": source.error}
+    rec = source.recording()
+    return {
+        "frames": len(rec),
+        "sim_s": rec.duration,
+        "wall_s_with_setup": time.perf_counter() - t0,
+        "real_time_factor": source.real_time_factor,
+    }
+
+
+def bench_streaming(seconds: float, arms: str, config: ClipRunConfig, camera: bool) -> dict:
+    """Scene updates per second counted in the browser while the clip-fixing run streams."""
     from playwright.sync_api import sync_playwright
 
     executable = shutil.which("chromium")
     if executable is None:
         return {"error": "Debian chromium is not installed"}
     with tempfile.TemporaryDirectory() as sessions:
-        wb = Workbench(port=0, sessions_dir=sessions, arm_detail=arms).start()
+        wb = Workbench(port=0, sessions_dir=sessions, arm_detail=arms, clip_run=config).start()
         try:
-            wb.state.set_shape(one_metre_shape(), "drawn")
             with sync_playwright() as pw:
                 browser = pw.chromium.launch(executable_path=executable, args=CHROMIUM_ARGS)
                 page = browser.new_page(viewport={"width": 1280, "height": 800})
@@ -110,38 +148,54 @@ def bench_streaming(seconds: float, arms: str, speed: float) -> dict:
                 page.goto(f"http://127.0.0.1:{wb.port}/")
                 page.get_by_text("Execution", exact=True).first.wait_for(timeout=60_000)
                 page.wait_for_timeout(3000)  # first draw and shader compilation
-                wb.state.set_speed(speed)
-                wb.state.request(Request("start_run", None, SYNTHETIC_RUN))
-                page.wait_for_timeout(500)
+                wb.state.set_camera(camera)
+                wb.state.request(Request("start_run", None, CLIP_FIXING_RUN))
+                _wait_for(lambda: wb.state.source is not None, 10.0)
+                source = wb.state.source
+                _wait_for(lambda: source.count() > 0 or source.finished, 120.0)
                 shown0, msg0, t0 = wb.frames_shown, len(messages), time.perf_counter()
-                seen = page.evaluate(_COUNT_JS, int(seconds * 1000))
+                sim0 = source.frame(source.count() - 1).t
+                counts = page.evaluate(_COUNT_JS, int(seconds * 1000))
                 wall = time.perf_counter() - t0
                 shown, msgs = wb.frames_shown - shown0, len(messages) - msg0
+                sim = source.frame(source.count() - 1).t - sim0
+                finished_early = source.finished
+                rtf = source.real_time_factor
                 browser.close()
         finally:
             wb.stop()
     return {
         "arms": arms,
-        "run_speed": speed,
-        "run_frames_per_sim_s": 30,
+        "camera": camera,
+        "run_frames_per_sim_s": config.frame_rate_hz,
+        "window_s": wall,
+        "run_finished_in_window": finished_early,
+        "sim_s_in_window": sim,
+        "sim_real_time_factor": rtf,
         "server_frames_per_s": shown / wall,
-        "browser_updates_per_s": seen / wall,
+        "browser_updates_per_s": counts["updates"] / wall,
+        "browser_animation_frames_per_s": counts["animation_frames"] / wall,
         "websocket_messages_per_s": msgs / wall,
     }
 
 
 def main() -> None:
-    """Run both benchmarks and print a table (or JSON)."""
+    """Run the benchmarks and print tables (or JSON)."""
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--json", action="store_true", help="print one JSON object")
     parser.add_argument("--repeats", type=int, default=40, help="parameter changes to time")
-    parser.add_argument("--seconds", type=float, default=6.0, help="streaming window [s]")
-    parser.add_argument("--arms", default="collision", choices=("visual", "collision"))
-    parser.add_argument("--speed", type=float, default=1.0, help="run speed (x real time)")
+    parser.add_argument("--seconds", type=float, default=5.0, help="streaming window [s]")
+    parser.add_argument(
+        "--arms", nargs="+", default=["collision", "visual"], choices=("visual", "collision")
+    )
+    parser.add_argument("--frame-rate", type=float, default=100.0, help="run frames per sim s")
+    parser.add_argument("--camera", action="store_true", help="overhead camera image on")
     args = parser.parse_args()
+    config = ClipRunConfig(frame_rate_hz=args.frame_rate)
     result = {
         "latency": bench_latency(args.repeats),
-        "streaming": bench_streaming(args.seconds, args.arms, args.speed),
+        "simulator_alone": bench_simulator_alone(config),
+        "streaming": [bench_streaming(args.seconds, a, config, args.camera) for a in args.arms],
     }
     if args.json:
         print(json.dumps(result, indent=1))
@@ -151,9 +205,16 @@ def main() -> None:
         print(
             f"  {key:<26} {value * 1e3:8.1f} ms" if key.endswith("_s") else f"  {key:<26} {value}"
         )
-    print("scene updates reaching the browser while a run streams")
-    for key, value in result["streaming"].items():
-        print(f"  {key:<26} {value:8.1f}" if isinstance(value, float) else f"  {key:<26} {value}")
+    print("the clip-fixing run alone (no server, no browser)")
+    _print_rows(result["simulator_alone"])
+    for row in result["streaming"]:
+        print(f"scene updates reaching the browser while the run streams ({row.get('arms')} arms)")
+        _print_rows(row)
+
+
+def _print_rows(values: dict) -> None:
+    for key, value in values.items():
+        print(f"  {key:<32} {value:8.2f}" if isinstance(value, float) else f"  {key:<32} {value}")
 
 
 if __name__ == "__main__":

@@ -161,3 +161,14 @@ def test_seated_flags_measure_distance_to_the_cable_polyline(layout):
     assert seated_flags(layout, cable)[0]
     cable[:, :2] += 0.01 * fx.opening
     assert not seated_flags(layout, cable)[0]
+
+
+def test_a_frame_not_after_the_previous_one_ends_the_run(layout):
+    def stuttering():
+        frame = next(synthetic_frames(layout))
+        yield frame
+        yield frame  # the same time again: a producer bug
+
+    source = LiveSource(frames_producer(stuttering), "stutter", paced=False)
+    assert source.join()
+    assert "does not come after" in source.error and len(source.recording()) == 1

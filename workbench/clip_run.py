@@ -8,7 +8,8 @@ or the motion-only baseline, position-controlled from its move on) on the cell t
 :meth:`core.skills.runner.SkillRunner.step_primitive`, telling the source after each (it pauses
 there after a Step). When the skill has ended the arms hold for the experiment's ``settle_s``.
 
-Frames are taken every ``1 / frame_rate_hz`` of simulated time and at every node change. Each
+Frames are taken every ``1 / frame_rate_hz`` of simulated time, at every node change, and at
+least ``min_frames_per_s`` per wall second (the simulator is slower than real time). Each
 carries the skill's own status, not a re-estimate: f_u and |f| of the force the skill read that
 tick, its DLO status T and C, and the cell's clip states. The run's cell is built from the
 session's clip and cable material (cut to the experiment's short piece); its one-fixture layout
@@ -18,6 +19,7 @@ is published, so the scene shows the clip actually simulated.
 from __future__ import annotations
 
 import dataclasses
+import time
 from dataclasses import dataclass, field
 
 import numpy as np
@@ -50,14 +52,18 @@ class ClipRunConfig:
         experiment: The clip experiment's cell, skill, plant, seat margin and settle time.
         strategy: The experiment's strategy to run (``contact_aware`` or ``motion_only``).
         frame_rate_hz: Frames per simulated second (plus one at every node change).
+        min_frames_per_s: Frames per wall second at least, however slow the simulator is,
+            so that the browser's view stays fluid.
     """
 
     experiment: ClipTestConfig = field(default_factory=ClipTestConfig)
     strategy: str = CONTACT_AWARE
     frame_rate_hz: float = 100.0
+    min_frames_per_s: float = 25.0
 
     def __post_init__(self) -> None:
         validate.positive("frame_rate_hz", self.frame_rate_hz)
+        validate.positive("min_frames_per_s", self.min_frames_per_s)
         self.experiment.strategy(self.strategy)  # raises ParameterError for an unknown one
 
     @classmethod
@@ -124,6 +130,9 @@ class _ClipRun:
         self._ticks = 0
         self._node = self._runner.node
         self._reading: Measurement | None = None
+        self._emitted_at: float | None = None
+        self._wall_period_s = 1.0 / config.min_frames_per_s
+        self._next_wall_s = 0.0
         self._camera: OverheadCamera | None = None
         control.publish_layout(self._cell.scene.layout)
 
@@ -161,13 +170,21 @@ class _ClipRun:
             self._plant.position_control = True  # and so it stays to the end (the baseline)
         self._plant.apply(commands)
         self._ticks += 1
-        if self._runner.node != self._node or self._ticks % self._every == 0:
+        if (
+            self._runner.node != self._node
+            or self._ticks % self._every == 0
+            or time.perf_counter() >= self._next_wall_s
+        ):
             self._emit()
 
     # --- frames ----------------------------------------------------------------------------
 
     def _emit(self) -> None:
         state = self._plant.state
+        if self._emitted_at is not None and state.time_s <= self._emitted_at:
+            return  # this tick's frame is out already
+        self._emitted_at = state.time_s
+        self._next_wall_s = time.perf_counter() + self._wall_period_s
         self._node = self._runner.node
         self._control.emit(Frame.from_cell_state(state, self._node), self._status(state))
         if self._control.camera_due():

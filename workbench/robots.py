@@ -21,6 +21,9 @@ MeshDetail = Literal["visual", "collision"]
 MESH_DETAILS: tuple[str, ...] = ("visual", "collision")
 ARM_COLOUR = (235, 235, 235)
 URDF_DOF = 8  # yourdfpy drives 7 arm joints + finger 1 (finger 2 mimics it)
+#: Joint change below which a new pose is not sent, in [rad] / [m] (0.1 mm at the TCP):
+#: posing one arm costs the loop ~5 ms, and during clip fixing the arms barely move.
+SHOW_TOLERANCE = 1e-4
 BASE_LINK = "panda_link0"
 
 
@@ -45,6 +48,7 @@ class ArmsDisplay:
         )
         self._T_board_base = arm_base_poses()
         self._displays: dict[str, ViserUrdf] = {}
+        self._shown: dict[str, np.ndarray] = {}
         for name, T in self._T_board_base.items():
             server.scene.add_frame(
                 f"/arms/{name}",
@@ -62,8 +66,16 @@ class ArmsDisplay:
             )
 
     def show(self, arm: str, q: np.ndarray) -> None:
-        """Pose ``arm`` at joint positions ``q`` (7 arm joints in [rad], 2 fingers in [m])."""
-        self._displays[arm].update_cfg(np.asarray(q, dtype=float)[:URDF_DOF])
+        """Pose ``arm`` at joint positions ``q`` (7 arm joints in [rad], 2 fingers in [m]).
+
+        A pose within :data:`SHOW_TOLERANCE` of the one on display is not sent again.
+        """
+        cfg = np.asarray(q, dtype=float)[:URDF_DOF]
+        shown = self._shown.get(arm)
+        if shown is not None and np.abs(cfg - shown).max() < SHOW_TOLERANCE:
+            return
+        self._displays[arm].update_cfg(cfg)
+        self._shown[arm] = cfg
 
     def tcp_board(self, arm: str, q: np.ndarray) -> np.ndarray:
         """Tool centre point of ``arm`` at ``q`` in the board frame, in [m].  # (3,)."""

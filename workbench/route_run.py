@@ -3,9 +3,10 @@
 The run's thread builds the router's cell from the current layout (its fixtures plus the
 assistive fixture ``A0`` at the shape's start) with the session's cable and clip, publishes that
 layout, and routes. The router samples its cell through its recorder every tick; the recorder
-here is a :class:`core.tasks.recording.Recorder` that also streams: at each sample it takes
-(``frame_rate_hz`` of simulated time) and at each change of node it hands the source a frame,
-and a change of node ends a primitive (the source pauses there after a Step).
+here is a :class:`core.tasks.recording.Recorder` that also streams: it hands the source a frame
+at each sample it takes (``frame_rate_hz`` of simulated time), at each change of node, and at
+least ``min_frames_per_s`` per wall second; a change of node ends a primitive (the source
+pauses there after a Step).
 
 Each frame's status: while a clip-fixing skill runs, its own DLO status (T, C) and f_u along
 its clip's opening; in the other phases (shape tracking, grasp, align, release) there is no
@@ -16,6 +17,7 @@ reads (the routing plant adds no noise unless its ``force_noise_N`` is set).
 
 from __future__ import annotations
 
+import time
 from dataclasses import dataclass, field
 
 import numpy as np
@@ -44,13 +46,16 @@ class RouteRunConfig:
         route: The router's options (cable, clip, skill, speeds, perception).
         frame_rate_hz: Frames per simulated second (plus one at every node change); it is
             also the rate of the router's own recording.
+        min_frames_per_s: Frames per wall second at least, however slow the simulator is.
     """
 
     route: RouteParams = field(default_factory=RouteParams)
     frame_rate_hz: float = 50.0
+    min_frames_per_s: float = 25.0
 
     def __post_init__(self) -> None:
         validate.at_least("frame_rate_hz", self.frame_rate_hz, 30.0)
+        validate.positive("min_frames_per_s", self.min_frames_per_s)
         object.__setattr__(self, "route", self.route.replace(record_rate_hz=self.frame_rate_hz))
 
     @classmethod
@@ -66,7 +71,7 @@ def routing_producer(layout: Layout, config: RouteRunConfig | None = None) -> Fr
     def produce(control: RunControl) -> None:
         control.publish_phase(f"building the cell for {len(layout.fixtures)} fixtures")
         router = Router(layout, config.route, record=True)
-        recorder = StreamingRecorder(config.frame_rate_hz, router, control)
+        recorder = StreamingRecorder(config, router, control)
         router.recorder = recorder
         control.publish_layout(router.scene.layout)
         try:
@@ -92,16 +97,19 @@ class StreamingRecorder(Recorder):
     """The router's recorder, also handing frames to the run's source (module docstring).
 
     Args:
-        rate_hz: Samples per simulated second.
+        config: The sampling and streaming rates.
         router: The router whose cell is sampled (its skill runs give the status).
         control: The source the frames go to.
     """
 
-    def __init__(self, rate_hz: float, router: Router, control: RunControl) -> None:
-        super().__init__(rate_hz)
+    def __init__(self, config: RouteRunConfig, router: Router, control: RunControl) -> None:
+        super().__init__(config.frame_rate_hz)
+        self._wall_period_s = 1.0 / config.min_frames_per_s
+        self._next_wall_s = 0.0
         self._router = router
         self._control = control
         self._node: str | None = None
+        self._emitted_at: float | None = None
         self._camera: OverheadCamera | None = None
         fixtures = router.scene.layout.fixtures
         self._openings = {f.id: np.array([*f.opening, 0.0]) for f in fixtures}
@@ -110,10 +118,15 @@ class StreamingRecorder(Recorder):
         """Record ``state`` when due, and stream it then or when the node changed."""
         before = len(self)
         super().sample(state, node, q_fingers)
+        if self._emitted_at is not None and state.time_s <= self._emitted_at:
+            return  # a state already streamed, sampled again: a new node shows at the next tick
         changed = self._node is not None and node != self._node
-        if len(self) == before and not changed and self._node is not None:
+        due = len(self) > before or time.perf_counter() >= self._next_wall_s
+        if not due and not changed and self._node is not None:
             return
         self._node = node
+        self._emitted_at = state.time_s
+        self._next_wall_s = time.perf_counter() + self._wall_period_s
         frame = Frame(
             t=state.time_s,
             q_leader=np.r_[state.leader.q, q_fingers["leader"]],

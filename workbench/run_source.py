@@ -21,6 +21,7 @@ from typing import Protocol
 import numpy as np
 
 from core import validate
+from core.errors import SimulationError
 from core.planning.layout import Layout
 from workbench.recording import Frame, Recording
 from workbench.status_trace import StatusSample
@@ -268,10 +269,17 @@ class LiveSource(RunSource):
 
         Raises:
             RunStopped: The source was closed; the producer should let it propagate.
+            SimulationError: ``frame`` is not later than the previous one (a recording's
+                times must increase).
         """
         now = time.perf_counter()
         with self._lock:
             previous = self._frames[-1] if self._frames else None
+            if previous is not None and frame.t <= previous.t:
+                raise SimulationError(
+                    f"frame at t = {frame.t:.6f} s does not come after the previous one "
+                    f"at t = {previous.t:.6f} s"
+                )
             self._frames.append(frame)
             self._statuses.append(status)
         if previous is not None and self._left_emit_at is not None:
