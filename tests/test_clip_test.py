@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import dataclasses
 import json
 import math
 
@@ -9,15 +10,24 @@ import numpy as np
 import pytest
 
 from core.cli import main
-from core.errors import SceneError
+from core.errors import ParameterError, SceneError, SkillError
 from core.experiments.clip_setup import ClipSetupParams, prepare_clip_setup
 from core.experiments.clip_test import (
     ClipTestConfig,
     cable_depth_m,
     run_strategy,
 )
+from core.experiments.strategies import Strategy, make_strategy, with_seat_check
 from core.experiments.trials import TrialOutcome, TrialRanges, sample_trials, summarize
-from core.skills import CONTACT_AWARE, MOTION_ONLY
+from core.skills import (
+    CONTACT_AWARE,
+    MOTION_ONLY,
+    ClipFixingParams,
+    ClipTask,
+    Measurement,
+    clip_fixing_graph,
+)
+from core.skills.triggers import AllOf, PastMark
 
 RUN_KEYS = {"strategy", "success", "seated", "contact_stages", "peak_force", "final_depth",
             "seat_depth", "back_wall_contact", "duration", "trace"}
@@ -26,6 +36,19 @@ RUN_KEYS = {"strategy", "success", "seated", "contact_stages", "peak_force", "fi
 @pytest.fixture(scope="module")
 def setup():
     return prepare_clip_setup()
+
+
+@pytest.fixture(scope="module")
+def runs(setup):
+    """Each strategy's run on the nominal setup, made once on first use."""
+    cache = {}
+
+    def run(strategy):
+        if strategy not in cache:
+            cache[strategy] = run_strategy(setup, strategy, ClipTestConfig())
+        return cache[strategy]
+
+    return run
 
 
 @pytest.mark.slow
@@ -44,11 +67,11 @@ def test_both_grippers_hold_the_cable_at_the_clip_height(setup):
 
 
 @pytest.mark.slow
-def test_contact_aware_skill_seats_the_cable_in_one_contact_stage(setup):
-    run = run_strategy(setup, CONTACT_AWARE, ClipTestConfig())
+def test_contact_aware_skill_seats_the_cable_in_one_contact_stage(setup, runs):
+    run = runs(CONTACT_AWARE)
     assert run.success and run.seated and run.final_node == "success"
     assert run.contact_stages == 1
-    assert not run.back_wall_contact
+    assert not run.back_wall_contact and run.peak_wall_force_N == 0.0
     assert run.seat_depth_m == pytest.approx(0.0035)
     assert run.seat_depth_m < run.final_depth_m < setup.params.clip.depth_m - 0.002
     assert run.estimator_rms_N < 0.5
@@ -59,18 +82,21 @@ def test_contact_aware_skill_seats_the_cable_in_one_contact_stage(setup):
 
 
 @pytest.mark.slow
-def test_motion_only_baseline_drives_the_cable_into_the_back_wall(setup):
-    run = run_strategy(setup, MOTION_ONLY, ClipTestConfig())
+def test_position_controlled_baseline_hits_the_back_wall_with_a_higher_second_peak(setup, runs):
+    run = runs(MOTION_ONLY)
     assert run.final_node == "done"
-    assert run.back_wall_contact
-    # Pressed against the wall: the cable's axis one radius in front of it.
+    assert run.back_wall_contact and run.final_wall_force_N > 1.0
+    # Past the seat, within 2.5 mm of pressing the cable's axis onto the wall.
     wall = setup.params.clip.depth_m - setup.params.cable.radius_m
-    assert run.final_depth_m == pytest.approx(wall, abs=1e-3)
-    # The second rise of force: after the snap, f_u climbs again while the arms keep moving.
-    f_u = np.array(run.trace.f_u_N)
-    snap = int(np.argmax(f_u))
-    low = snap + int(np.argmin(f_u[snap:]))
-    assert f_u[-1] > f_u[low] + 3.0
+    assert wall - 0.0025 < run.final_depth_m < wall + 0.0005
+    # Two stages: the rise at the lips, the snap, then a second, higher rise at the back wall,
+    # higher also than the contact-aware skill's one peak.
+    f_u, depth = np.array(run.trace.f_u_N), np.array(run.trace.depth_m)
+    snap = int(np.argmax(depth > 0.0))
+    at_lips, at_wall = f_u[:snap].max(), f_u[snap:].max()
+    assert run.contact_stages == 2
+    assert at_wall > at_lips + 2.0
+    assert run.peak_force_N == at_wall > runs(CONTACT_AWARE).peak_force_N + 2.0
 
 
 @pytest.mark.slow
@@ -108,13 +134,14 @@ def test_trial_samples_depend_on_the_seed_only_and_stay_in_range():
 
 def test_trial_statistics():
     outcomes = (
-        TrialOutcome(0, CONTACT_AWARE, True, False, 7.0, "success"),
-        TrialOutcome(1, CONTACT_AWARE, False, True, 9.0, "error"),
-        TrialOutcome(0, MOTION_ONLY, True, True, 8.0, "done"),
+        TrialOutcome(1, CONTACT_AWARE, False, False, True, 9.0, 2.0, "error"),
+        TrialOutcome(0, CONTACT_AWARE, True, True, False, 7.0, 0.0, "success"),
+        TrialOutcome(0, MOTION_ONLY, True, True, True, 8.0, 4.0, "done"),
     )
     stats = summarize(outcomes)
     assert stats[CONTACT_AWARE].to_dict() == {
         "n": 2, "success_rate": 0.5, "back_wall_hits": 1, "peak_force": [7.0, 9.0]}
+    assert stats[CONTACT_AWARE].peak_quantiles_N((0.0, 0.5, 1.0)) == (7.0, 8.0, 9.0)
     assert stats[MOTION_ONLY].n == 1 and stats[MOTION_ONLY].back_wall_hits == 1
 
 
@@ -122,3 +149,112 @@ def test_trial_statistics():
 def test_cli_rejects_bad_counts_with_exit_2(argv, capsys):
     assert main(["clip-test", *argv]) == 2
     assert "must be an integer >= 1" in capsys.readouterr().err
+
+
+# ---- the strategies ------------------------------------------------------------------------
+
+TASK = ClipTask(entry_world=[0.5, 0.2, 0.03], opening_world=[0, 1, 0], tangent_world=[1, 0, 0])
+EXACT = ClipFixingParams(debounce_ticks=1, hysteresis_N=0.0)
+
+
+def _feed(runner, rows):
+    """Step ``runner`` once per (tension, f_u, leader depth past the entry) row."""
+    x, u = TASK.tangent_world, TASK.opening_world
+    for tension, f_u, depth in rows:
+        k = len(runner.trace.t_s)
+        runner.step(Measurement(k * 1e-3, TASK.entry_world - depth * u, -tension * x + f_u * u))
+    return runner.node
+
+
+def _at_push_in(margin_m, check_ticks=None):
+    """A contact-aware runner with the seat check that entered push in with x_c at 2 mm."""
+    runner = make_strategy(CONTACT_AWARE, EXACT, margin_m, check_ticks).start(TASK, EXACT)
+    assert _feed(runner, [(0.0, 0.0, -0.01), (3.0, 0.0, -0.01), (3.0, 6.0, 0.002)]) == "push_in"
+    return runner
+
+
+@pytest.mark.parametrize(("margin_m", "past_m", "node"), [
+    (0.0035, 0.0030, "push_in"),  # contact lost but not yet 3.5 mm past x_c
+    (0.0035, 0.0036, "success"),
+    (0.0, 0.0005, "success"),  # the paper's plain test: any travel past x_c
+])
+def test_seat_margin_delays_success_until_the_leader_is_that_far_past_x_c(margin_m, past_m, node):
+    runner = _at_push_in(margin_m)
+    assert _feed(runner, [(3.0, 1.0, 0.002 + past_m)]) == node
+
+
+def test_seat_check_needs_the_exit_condition_for_every_tick_of_the_check():
+    runner = _at_push_in(0.0035, check_ticks=5)
+    seated = (3.0, 1.0, 0.006)
+    # Four ticks out of contact, one back in (a cable hovering at the lips' ridge): no success.
+    assert _feed(runner, [seated] * 4 + [(3.0, 5.5, 0.006)]) == "push_in"
+    assert _feed(runner, [seated] * 4) == "push_in"
+    assert _feed(runner, [seated]) == "success"
+    assert runner.transitions[-1].t_s == pytest.approx(12e-3)
+
+
+def test_with_seat_check_changes_only_the_edges_with_a_past_mark():
+    graph = clip_fixing_graph(EXACT)
+    checked = with_seat_check(graph, 0.004, check_ticks=30)
+    changed = [(a, b) for a, b in zip(graph.edges, checked.edges, strict=True) if a != b]
+    assert len(changed) == 1
+    old, new = changed[0]
+    assert (new.source, new.target, new.hold_ticks) == (old.source, old.target, 30)
+    assert isinstance(new.trigger, AllOf)
+    marks = [p for p in new.trigger.parts if isinstance(p, PastMark)]
+    assert [m.margin_m for m in marks] == [0.004]
+    assert checked.nodes == graph.nodes and checked.name == graph.name
+    assert with_seat_check(graph, 0.004).edges[-1].hold_ticks == old.hold_ticks
+
+
+def test_strategies_and_their_position_control():
+    assert make_strategy(CONTACT_AWARE, EXACT, 0.0).position_controlled_from is None
+    baseline = make_strategy(MOTION_ONLY, EXACT, 0.0)
+    assert baseline.position_controlled_from == "move" and baseline.name == MOTION_ONLY
+    with pytest.raises(ParameterError, match="unknown strategy"):
+        make_strategy("blind", EXACT, 0.0)
+    with pytest.raises(SkillError, match="no node"):
+        Strategy(clip_fixing_graph(EXACT), "move")
+    default = ClipTestConfig()
+    assert default.skill_seat_margin_m == pytest.approx(0.0035)  # lip radius + cable radius
+    assert ClipTestConfig(seat_margin_m=0.0).skill_seat_margin_m == 0.0
+    assert default.strategy(CONTACT_AWARE).graph.outgoing("push_in")[-1].hold_ticks == 30
+
+
+# ---- false successes of the paper's exit in trials 12 and 0 (seed 0) ----------------------
+
+@pytest.fixture(scope="module")
+def trial_setups():
+    """Prepared starts of trials of seed 0, made once each on first use."""
+    cache = {}
+
+    def setup_of(index):
+        if index not in cache:
+            config = sample_trials(index + 1, 0)[index].config(ClipTestConfig())
+            cache[index] = prepare_clip_setup(config.setup), config
+        return cache[index]
+
+    return setup_of
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize(("index", "margin_m", "check_ticks"), [
+    (12, 0.0, 10),  # friction 0.22, the clip 1.9 mm closer and turned 4.6 deg: the paper's exit
+    (0, None, 10),  # clip 2.7 mm closer, soft cable: the margin alone, the plain debounce
+])
+def test_a_weaker_exit_stops_with_the_cable_stuck_in_the_mouth(trial_setups, index, margin_m,
+                                                                check_ticks):
+    setup, config = trial_setups(index)
+    weaker = dataclasses.replace(config, seat_margin_m=margin_m, seat_check_ticks=check_ticks)
+    run = run_strategy(setup, CONTACT_AWARE, weaker)
+    assert run.final_node == "success" and not run.seated and not run.success
+    assert -0.002 < run.final_depth_m < 0.0  # in front of the lips' ridge
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize("index", [12, 0])
+def test_the_seat_check_carries_the_cable_over_the_lips(trial_setups, index):
+    setup, config = trial_setups(index)
+    run = run_strategy(setup, CONTACT_AWARE, config)
+    assert run.success and run.seated and run.contact_stages == 1
+    assert not run.back_wall_contact

@@ -64,6 +64,9 @@ class ClipTestConfig:
             in [m] (see :mod:`core.experiments.strategies`); None: the nominal clip's lip
             passage, lip radius plus cable radius (3.5 mm for the 2 cm clip); 0: the paper's
             plain test.
+        seat_check_ticks: Consecutive ticks the contact-aware skill's exit condition must hold
+            while it still pushes (30: 30 ms at the 1 kHz tick, three times the skill's
+            debounce; see :mod:`core.experiments.strategies`).
     """
 
     setup: ClipSetupParams = field(default_factory=ClipSetupParams)
@@ -72,12 +75,14 @@ class ClipTestConfig:
     settle_s: float = 0.1
     back_wall_force_N: float = 0.1
     seat_margin_m: float | None = None
+    seat_check_ticks: int = 30
 
     def __post_init__(self) -> None:
         validate.non_negative("settle_s", self.settle_s)
         validate.positive("back_wall_force_N", self.back_wall_force_N)
         if self.seat_margin_m is not None:
             validate.non_negative("seat_margin_m", self.seat_margin_m)
+        validate.at_least("seat_check_ticks", self.seat_check_ticks, 1)
 
     @property
     def skill_seat_margin_m(self) -> float:
@@ -88,8 +93,8 @@ class ClipTestConfig:
         return clip.lip_radius_m + clip.cable_radius_m
 
     def strategy(self, name: str) -> Strategy:
-        """The strategy ``name`` with this configuration's skill parameters and margin."""
-        return make_strategy(name, self.skill, self.skill_seat_margin_m)
+        """The strategy ``name`` with this configuration's skill parameters and seat check."""
+        return make_strategy(name, self.skill, self.skill_seat_margin_m, self.seat_check_ticks)
 
 
 @dataclass(frozen=True)
