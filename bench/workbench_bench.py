@@ -18,6 +18,7 @@ from __future__ import annotations
 
 import argparse
 import json
+import os
 import shutil
 import statistics
 import tempfile
@@ -193,13 +194,20 @@ def main() -> None:
     args = parser.parse_args()
     config = ClipRunConfig(frame_rate_hz=args.frame_rate)
     result = {
+        # Other processes on the machine slow everything here: say how busy it was.
+        "load_average_1min_before": os.getloadavg()[0],
         "latency": bench_latency(args.repeats),
         "simulator_alone": bench_simulator_alone(config),
         "streaming": [bench_streaming(args.seconds, a, config, args.camera) for a in args.arms],
     }
+    result["load_average_1min_after"] = os.getloadavg()[0]
     if args.json:
         print(json.dumps(result, indent=1))
         return
+    print(
+        f"machine load (1 min average) {result['load_average_1min_before']:.1f} before, "
+        f"{result['load_average_1min_after']:.1f} after, on {os.cpu_count()} cores"
+    )
     print("layout update latency (1 m shape, parameter change -> scene edits sent)")
     for key, value in result["latency"].items():
         print(

@@ -93,3 +93,46 @@ def test_serve_rejects_an_invalid_port():
     from core.cli import main
 
     assert main(["serve", "--port", "70000"], extra=(serve_command,)) == 2
+
+
+def test_the_camera_image_shows_only_while_asked_for(bench):
+    from workbench.run_source import LiveSource
+    from workbench.synthetic_run import synthetic_frames
+
+    bench.state.set_shape(SINE, "drawn")
+    bench.tick()
+    picture = np.full((240, 320, 3), 90, dtype=np.uint8)
+
+    def one_frame_with_an_image(control):
+        control.emit(next(synthetic_frames(bench.state.layout)))
+        control.publish_image(picture)
+
+    source = LiveSource(one_frame_with_an_image, "camera test", paced=False)
+    assert source.join()
+    bench.state.set_source(source)
+    bench.tick()
+    assert not bench.execution_panel.image.visible  # the camera is off by default
+    bench.state.set_camera(True)
+    bench.tick()
+    assert bench.execution_panel.image.visible
+    np.testing.assert_array_equal(bench.execution_panel.image.image, picture)
+    bench.state.set_camera(False)
+    bench.tick()
+    assert not bench.execution_panel.image.visible
+
+
+def test_a_run_on_its_own_cell_shows_its_fixtures_until_the_plan_changes(bench):
+    from core.experiments.clip_setup import ClipSetupParams, experiment_layout
+    from workbench.run_source import ReplaySource
+    from workbench.synthetic_run import synthetic_recording
+
+    bench.state.set_shape(SINE, "drawn")
+    bench.tick()
+    own = experiment_layout(ClipSetupParams(), np.array([0.35, 0.2]), np.array([1.0, 0.0]))
+    recording = synthetic_recording(bench.state.layout, rate_hz=5.0)
+    bench.state.set_source(ReplaySource(recording, "own cell", layout=own))
+    bench.tick()
+    assert bench.shown_layout is own
+    bench.state.set_params(window=11)
+    bench.tick()
+    assert bench.shown_layout is bench.state.layout and bench.state.source is not None

@@ -154,3 +154,19 @@ def test_the_motion_only_baseline_is_offered_with_its_own_graph():
     assert source.join() and source.error is None
     with pytest.raises(ParameterError, match="unknown strategy"):
         ClipRunConfig(strategy="guesswork")
+
+
+def test_the_overhead_camera_streams_when_asked_for():
+    source = LiveSource(
+        clip_fixing_producer(ClipRunConfig.quick()), "camera", paced=False, camera=True
+    )
+    try:
+        _wait(lambda: source.image()[0] >= 1 or source.finished, what="a camera image")
+        version, image = source.image()
+        assert source.error is None and version >= 1
+        assert image.shape == (240, 320, 3) and image.dtype == np.uint8
+        assert image.std() > 5.0  # a picture of the cell, not a blank buffer
+        source.set_camera(False)
+    finally:
+        source.close()
+    assert source.join()

@@ -115,6 +115,7 @@ class Workbench:
         self._tracker: StatusTracker | None = None
         self._trace: list[StatusSample] = []
         self._shown_layout: Layout | None = None
+        self._plan_shown_over_run = False
         self._outcome_reported_for: RunSource | None = None
         self._stop = threading.Event()
         self._thread: threading.Thread | None = None
@@ -132,6 +133,11 @@ class Workbench:
     def port(self) -> int:
         """The port viser actually listens on."""
         return self.server.get_port()
+
+    @property
+    def shown_layout(self) -> Layout | None:
+        """The layout whose fixtures the scene shows: the plan, or the shown run's own cell."""
+        return self._shown_layout
 
     @property
     def url(self) -> str:
@@ -192,8 +198,15 @@ class Workbench:
         if snap.source_version != self._seen["source"]:
             changed.add("source")
             self._frame_index, self._frame_count = -1, 0
-        # A run on its own cell (the clip-fixing run) shows that cell's fixtures meanwhile.
+        # A run on its own cell (the clip-fixing run) shows that cell's fixtures, until the
+        # planned layout changes: then the plan is what the user is looking at.
+        if "source" in changed:
+            self._plan_shown_over_run = False
+        elif "layout" in changed:
+            self._plan_shown_over_run = True
         run_layout = snap.source.layout if snap.source is not None else None
+        if self._plan_shown_over_run:
+            run_layout = None
         shown = run_layout if run_layout is not None else self.state.layout
         if shown is not self._shown_layout or "layout" in changed:
             self._shown_layout = shown

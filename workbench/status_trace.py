@@ -1,7 +1,9 @@
 """The Execution panel's traces: f_u, |f|, T and C along a run, and each clip's state per frame.
 
-A recording stores wrenches and cable vertices, not the skill's own status, so the status is
-estimated again with the skill's estimator (:mod:`core.skills.status`). The clip being worked
+A live simulated run reports the skill's own status with each frame (:mod:`workbench.clip_run`,
+:mod:`workbench.route_run`). A recording stores wrenches and cable vertices, not the skill's
+status, so for a replay the status is estimated again with the skill's estimator
+(:mod:`core.skills.status`). The clip being worked
 on is the first one, in layout order, that is not yet seated: the routing task fixes clips in
 order along the shape. A clip counts as seated while the cable's polyline passes within
 ``SEAT_TOLERANCE_M`` of its position in the board plane.
