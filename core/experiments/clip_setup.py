@@ -5,9 +5,9 @@ the cable laid straight along y in front of its mouth at the height of the clip'
 clip platform's height z_f plus the lower lip), the leader grasping it on the low-y side, the
 follower on the high-y side, farther from the clip than the leader.
 
-The cable is a 0.3 m piece in 12 elements: the same 25 mm elements, radius, density and
-stiffness as the default 1 m, 40-element cable, with the parts beyond the grippers cut short
-(their only effect on the clip would be their weight, which the grippers carry).
+The cable is a 0.2 m piece in 20 elements of 10 mm (the default 1 m cable has 40 of 25 mm)
+with the default's radius, density and stiffness, the parts beyond the grippers cut short (their
+only effect on the clip would be their weight, which the grippers carry).
 
 The grasp is real finger contact (elliptic cone, impratio 10): the arms start with their TCPs on
 the cable's axis, the cable's weight is carried by an applied force on its vertices (an operator
@@ -84,7 +84,7 @@ class ClipSetupParams:
     """The experiment's cable, clip, grasp and (for the trials) the clip's pose error.
 
     Attributes:
-        cable: The cable (default a 0.3 m piece of the default cable, see the module docstring).
+        cable: The cable (default a 0.2 m piece of the default cable, see the module docstring).
         clip: The clip (default the paper's 2 cm clip).
         leader_offset_m: Distance of the leader's grasp from the clip along the cable, in [m].
         follower_offset_m: Distance of the follower's grasp from the clip, in [m]; farther than
