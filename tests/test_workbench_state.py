@@ -172,3 +172,16 @@ def test_a_frame_not_after_the_previous_one_ends_the_run(layout):
     source = LiveSource(frames_producer(stuttering), "stutter", paced=False)
     assert source.join()
     assert "does not come after" in source.error and len(source.recording()) == 1
+
+
+def test_a_throttled_redraw_is_delayed_never_lost():
+    from workbench.panels.base import Throttle
+
+    throttle = Throttle(0.05)
+    assert throttle.due(True)
+    assert not throttle.due(True)  # too soon: remembered
+    assert not throttle.due(False)
+    time.sleep(0.06)
+    assert throttle.due(False)  # the remembered change, once the period has passed
+    time.sleep(0.06)
+    assert not throttle.due(False)  # nothing new

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import time
 from abc import ABC, abstractmethod
 from dataclasses import dataclass
 
@@ -41,6 +42,28 @@ class View:
     trace: tuple[StatusSample, ...] = ()
     image: np.ndarray | None = None
     image_version: int = 0
+
+
+class Throttle:
+    """Lets a redraw through at most once per ``period_s`` of wall time, none lost.
+
+    A change that arrives too soon is remembered and let through by a later :meth:`due` once
+    the period has passed, so the last state is always drawn.
+    """
+
+    def __init__(self, period_s: float) -> None:
+        self._period_s = period_s
+        self._pending = False
+        self._at = -np.inf
+
+    def due(self, changed: bool) -> bool:
+        """Record whether something changed; True if the redraw should happen now."""
+        self._pending |= changed
+        now = time.perf_counter()
+        if not self._pending or now - self._at < self._period_s:
+            return False
+        self._pending, self._at = False, now
+        return True
 
 
 class Panel(ABC):

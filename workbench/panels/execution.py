@@ -1,8 +1,9 @@
 """The Execution panel: start/stop a run, play, pause, speed, step by primitive, live plots.
 
 The status line names the skill's current node and status; the plots show f_u, |f|, T and C
-over the last :data:`PLOT_WINDOW` frames. The overhead camera image (off by default: rendering
-it slows the simulation) shows the live run's latest image, at most one a second.
+over the last :data:`PLOT_WINDOW` frames, redrawn at most every :data:`PLOT_PERIOD_S`. The
+overhead camera image (off by default: rendering it slows the simulation) shows the live run's
+latest image, at most one a second.
 """
 
 from __future__ import annotations
@@ -12,10 +13,13 @@ import viser
 from viser import uplot
 
 from workbench.overhead_camera import SHOWN_SIZE_PX
-from workbench.panels.base import Panel, View
+from workbench.panels.base import Panel, Throttle, View
 from workbench.state import Request, WorkbenchState
 
-PLOT_WINDOW = 600  # samples shown in the live plots (20 s at 30 Hz)
+PLOT_WINDOW = 600  # samples shown in the live plots (6 s at 100 Hz)
+#: Least wall time between two plot redraws, in [s]: redrawing 600 samples per frame is what a
+#: software-rendered browser can least afford while a run streams.
+PLOT_PERIOD_S = 0.2
 
 
 class ExecutionPanel(Panel):
@@ -29,6 +33,7 @@ class ExecutionPanel(Panel):
         self._run_names = run_names
         self._status_text = ""
         self._image_version = 0
+        self._plot = Throttle(PLOT_PERIOD_S)
         super().__init__(server, state)
 
     def build(self) -> None:
@@ -107,7 +112,7 @@ class ExecutionPanel(Panel):
         self.camera.value = snap.camera
         self._show_status(status_text(view))
         self._sync_image(view)
-        if "frame" not in changed and "source" not in changed:
+        if not self._plot.due("frame" in changed or "source" in changed):
             return
         trace = view.trace[max(0, view.frame_index + 1 - PLOT_WINDOW) : view.frame_index + 1]
         if len(trace) >= 2:

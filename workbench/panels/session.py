@@ -4,9 +4,12 @@ from __future__ import annotations
 
 import viser
 
-from workbench.panels.base import Panel, View
+from workbench.panels.base import Panel, Throttle, View
 from workbench.session_store import SessionStore
 from workbench.state import Request, WorkbenchState
+
+#: Least wall time between two timeline updates while a run streams, in [s].
+TIMELINE_PERIOD_S = 0.2
 
 
 class SessionPanel(Panel):
@@ -18,6 +21,7 @@ class SessionPanel(Panel):
         self, server: viser.ViserServer, state: WorkbenchState, store: SessionStore
     ) -> None:
         self._store = store
+        self._timeline = Throttle(TIMELINE_PERIOD_S)
         super().__init__(server, state)
 
     def build(self) -> None:
@@ -60,8 +64,8 @@ class SessionPanel(Panel):
         self.load.disabled = not names
 
     def sync(self, view: View, changed: frozenset[str]) -> None:
-        """Timeline range and position follow the run on display."""
-        if "frame" not in changed and "source" not in changed:
+        """Timeline range and position follow the run on display (at most 5 times a second)."""
+        if not self._timeline.due("frame" in changed or "source" in changed):
             return
         count = view.frame_count
         self.timeline.disabled = count < 2
