@@ -45,16 +45,23 @@ CHROMIUM_ARGS = [
 # Count distinct "frame i/N" readouts of the Execution panel, and animation frames, for a time.
 _COUNT_JS = """
 (ms) => new Promise((resolve) => {
+  // Mutations only mark the page dirty; the readout is read once per animation frame, the
+  // most often a browser can show a change (reading innerText per mutation would load it).
   const seen = new Set();
   let animationFrames = 0;
+  let dirty = true;
   let done = false;
-  const read = () => {
-    const m = document.body.innerText.match(/frame (\\d+)\\//);
-    if (m) seen.add(m[1]);
+  const tick = () => {
+    animationFrames += 1;
+    if (dirty) {
+      dirty = false;
+      const m = document.body.innerText.match(/frame (\\d+)\\//);
+      if (m) seen.add(m[1]);
+    }
+    if (!done) requestAnimationFrame(tick);
   };
-  const tick = () => { animationFrames += 1; if (!done) requestAnimationFrame(tick); };
   requestAnimationFrame(tick);
-  const obs = new MutationObserver(read);
+  const obs = new MutationObserver(() => { dirty = true; });
   obs.observe(document.body, {subtree: true, childList: true, characterData: true});
   setTimeout(() => {
     done = true;

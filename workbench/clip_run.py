@@ -33,7 +33,7 @@ from core.sim.clip import ClipParams
 from core.skills import CONTACT_AWARE, MOTION_ONLY, SkillRunner, opening_force_N
 from core.skills.cell_plant import CellPlant
 from core.skills.interface import ArmCommands, Measurement
-from workbench.overhead_camera import OverheadCamera
+from workbench.overhead_camera import CameraFeed
 from workbench.recording import Frame
 from workbench.run_source import FrameProducer, RunControl
 from workbench.status_trace import StatusSample
@@ -133,7 +133,7 @@ class _ClipRun:
         self._emitted_at: float | None = None
         self._wall_period_s = 1.0 / config.min_frames_per_s
         self._next_wall_s = 0.0
-        self._camera: OverheadCamera | None = None
+        self._camera = CameraFeed(self._cell.model)
         control.publish_layout(self._cell.scene.layout)
 
     def run(self) -> None:
@@ -154,8 +154,7 @@ class _ClipRun:
                 f"{self._runner.transitions[-1].t_s:.2f} s; {clips}"
             )
         finally:
-            if self._camera is not None:
-                self._camera.close()
+            self._camera.close()
 
     # --- the runner's Plant ----------------------------------------------------------------
 
@@ -187,10 +186,7 @@ class _ClipRun:
         self._next_wall_s = time.perf_counter() + self._wall_period_s
         self._node = self._runner.node
         self._control.emit(Frame.from_cell_state(state, self._node), self._status(state))
-        if self._control.camera_due():
-            if self._camera is None:
-                self._camera = OverheadCamera(self._cell.model)
-            self._control.publish_image(self._camera.capture(self._cell.data))
+        self._camera.serve(self._control, self._cell.data)
 
     def _status(self, state: CellState) -> StatusSample:
         force = np.zeros(3) if self._reading is None else self._reading.f_leader_ext_N

@@ -63,12 +63,23 @@ class Frame:
     node: str
 
     @classmethod
-    def from_cell_state(cls, state: CellState, node: str) -> Frame:
-        """The frame of a simulated cell's snapshot (each finger at half the gripper opening)."""
+    def from_cell_state(
+        cls, state: CellState, node: str, q_fingers: dict[str, np.ndarray] | None = None
+    ) -> Frame:
+        """The frame of a simulated cell's snapshot.
+
+        Args:
+            state: The snapshot.
+            node: The skill node active.
+            q_fingers: Each arm's two finger slides (2,) in [m]; default half the gripper
+                opening each.
+        """
         return cls(
             t=state.time_s,
-            q_leader=_arm_q(state.leader),
-            q_follower=_arm_q(state.follower),
+            q_leader=_arm_q(state.leader, None if q_fingers is None else q_fingers["leader"]),
+            q_follower=_arm_q(
+                state.follower, None if q_fingers is None else q_fingers["follower"]
+            ),
             wrench_leader=state.leader.wrench_estimate,
             wrench_follower=state.follower.wrench_estimate,
             cable_board=state.cable_vertices,
@@ -76,10 +87,11 @@ class Frame:
         )
 
 
-def _arm_q(arm: ArmState) -> np.ndarray:
+def _arm_q(arm: ArmState, fingers: np.ndarray | None) -> np.ndarray:
     """The (9,) joint vector of ``arm``: 7 joints [rad], then both fingers [m]."""
-    finger = arm.gripper.width_m / 2
-    return np.r_[arm.q, finger, finger]
+    if fingers is None:
+        fingers = np.full(2, arm.gripper.width_m / 2)
+    return np.r_[arm.q, fingers]
 
 
 @dataclass(frozen=True)

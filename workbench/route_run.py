@@ -30,7 +30,7 @@ from core.sim.clip import ClipParams
 from core.skills import opening_force_N
 from core.tasks.recording import Recorder
 from core.tasks.routing import ASSIST_ID, RouteParams, Router, RouteResult
-from workbench.overhead_camera import OverheadCamera
+from workbench.overhead_camera import CameraFeed
 from workbench.recording import Frame
 from workbench.run_source import FrameProducer, RunControl
 from workbench.status_trace import StatusSample
@@ -110,7 +110,7 @@ class StreamingRecorder(Recorder):
         self._control = control
         self._node: str | None = None
         self._emitted_at: float | None = None
-        self._camera: OverheadCamera | None = None
+        self._camera = CameraFeed(router.cell.model)
         fixtures = router.scene.layout.fixtures
         self._openings = {f.id: np.array([*f.opening, 0.0]) for f in fixtures}
 
@@ -127,28 +127,15 @@ class StreamingRecorder(Recorder):
         self._node = node
         self._emitted_at = state.time_s
         self._next_wall_s = time.perf_counter() + self._wall_period_s
-        frame = Frame(
-            t=state.time_s,
-            q_leader=np.r_[state.leader.q, q_fingers["leader"]],
-            q_follower=np.r_[state.follower.q, q_fingers["follower"]],
-            wrench_leader=state.leader.wrench_estimate,
-            wrench_follower=state.follower.wrench_estimate,
-            cable_board=state.cable_vertices,
-            node=node,
-        )
+        frame = Frame.from_cell_state(state, node, q_fingers)
         self._control.emit(frame, self._status(state))
-        if self._control.camera_due():
-            if self._camera is None:
-                self._camera = OverheadCamera(self._router.cell.model)
-            self._control.publish_image(self._camera.capture(self._router.cell.data))
+        self._camera.serve(self._control, self._router.cell.data)
         if changed:
             self._control.primitive_done()
 
     def close(self) -> None:
         """Free the camera (in the run's thread, which made it)."""
-        if self._camera is not None:
-            self._camera.close()
-            self._camera = None
+        self._camera.close()
 
     def _status(self, state: CellState) -> StatusSample:
         force = np.asarray(state.leader.wrench_estimate[:3])

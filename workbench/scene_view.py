@@ -41,6 +41,8 @@ class SceneView:
         # No image-based lighting: prefiltering the environment map stalls software-rendered
         # WebGL (headless or GPU-less browsers) for seconds; the default lights suffice.
         scene.configure_environment_map(hdri=None)
+        # Shadow maps cost software WebGL a second pass over every mesh, each frame.
+        scene.configure_default_lights(enabled=True, cast_shadow=False)
         length, width, thickness = BOARD.length, BOARD.width, BOARD.thickness
         centre = board_centre()
         scene.add_box(
