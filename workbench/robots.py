@@ -1,7 +1,7 @@
 """The two Pandas in the browser: viser's URDF display over example-robot-data's ``panda.urdf``.
 
-One yourdfpy model (with visual meshes) is shared by both displays and the forward kinematics;
-only the main loop touches it, so its configuration is never updated from two threads.
+One yourdfpy model (with the meshes drawn) is shared by both displays; only the main loop
+touches it, so its configuration is never updated from two threads.
 """
 
 from __future__ import annotations
@@ -24,7 +24,6 @@ URDF_DOF = 8  # yourdfpy drives 7 arm joints + finger 1 (finger 2 mimics it)
 #: Joint change below which a new pose is not sent, in [rad] / [m] (0.1 mm at the TCP):
 #: posing one arm costs the loop ~5 ms, and during clip fixing the arms barely move.
 SHOW_TOLERANCE = 1e-4
-BASE_LINK = "panda_link0"
 
 
 class ArmsDisplay:
@@ -40,8 +39,9 @@ class ArmsDisplay:
         if detail not in MESH_DETAILS:
             raise ParameterError(f"mesh detail must be one of {MESH_DETAILS}, got {detail!r}")
         collision = detail == "collision"
+        # Only the graph that is drawn: yourdfpy re-poses every scene graph it has per update.
         self._urdf = panda_asset.load_yourdfpy(
-            build_scene_graph=True,
+            build_scene_graph=not collision,
             load_meshes=not collision,
             build_collision_scene_graph=collision,
             load_collision_meshes=collision,
@@ -76,9 +76,3 @@ class ArmsDisplay:
             return
         self._displays[arm].update_cfg(cfg)
         self._shown[arm] = cfg
-
-    def tcp_board(self, arm: str, q: np.ndarray) -> np.ndarray:
-        """Tool centre point of ``arm`` at ``q`` in the board frame, in [m].  # (3,)."""
-        self._urdf.update_cfg(np.asarray(q, dtype=float)[:URDF_DOF])
-        T_base_tcp = self._urdf.get_transform(panda_asset.TCP_LINK, BASE_LINK)
-        return (self._T_board_base[arm] @ T_base_tcp)[:3, 3]
