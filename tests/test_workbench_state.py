@@ -185,3 +185,14 @@ def test_a_throttled_redraw_is_delayed_never_lost():
     assert throttle.due(False)  # the remembered change, once the period has passed
     time.sleep(0.06)
     assert not throttle.due(False)  # nothing new
+
+
+def test_a_live_run_keeps_its_primitive_starts_as_the_frames_come(layout):
+    source = LiveSource(frames_producer(lambda: synthetic_frames(layout)), "starts", paced=False)
+    assert source.join() and source.error is None
+    rec = source.recording()
+    np.testing.assert_array_equal(source.primitive_starts(), rec.primitive_starts())
+    starts = rec.primitive_starts()
+    assert source.step_primitive(starts[2], forward=True) == starts[3]
+    assert source.step_primitive(starts[2], forward=False) == starts[1]
+    assert source.step_primitive(len(rec) - 1, forward=True) == len(rec) - 1

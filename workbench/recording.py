@@ -87,6 +87,18 @@ class Frame:
         )
 
 
+def next_primitive(starts: np.ndarray, index: int, count: int) -> int:
+    """The first of the primitive ``starts`` after ``index``, else the last of ``count`` frames."""
+    later = starts[starts > index]
+    return int(later[0]) if later.size else count - 1
+
+
+def previous_primitive(starts: np.ndarray, index: int) -> int:
+    """The last of the primitive ``starts`` before ``index``, else 0."""
+    earlier = starts[starts < index]
+    return int(earlier[-1]) if earlier.size else 0
+
+
 def _arm_q(arm: ArmState, fingers: np.ndarray | None) -> np.ndarray:
     """The (9,) joint vector of ``arm``: 7 joints [rad], then both fingers [m]."""
     if fingers is None:
@@ -167,15 +179,11 @@ class Recording:
 
     def next_primitive(self, index: int) -> int:
         """Start index of the primitive after the one at ``index`` (the last sample if none)."""
-        starts = self.primitive_starts()
-        later = starts[starts > index]
-        return int(later[0]) if later.size else len(self) - 1
+        return next_primitive(self.primitive_starts(), index, len(self))
 
     def previous_primitive(self, index: int) -> int:
         """Start index of the primitive at ``index``, or of the one before if already there."""
-        starts = self.primitive_starts()
-        earlier = starts[starts < index]
-        return int(earlier[-1]) if earlier.size else 0
+        return previous_primitive(self.primitive_starts(), index)
 
     @classmethod
     def from_frames(cls, frames: Iterable[Frame]) -> Recording:

@@ -23,7 +23,7 @@ import numpy as np
 from core import validate
 from core.errors import SimulationError
 from core.planning.layout import Layout
-from workbench.recording import Frame, Recording
+from workbench.recording import Frame, Recording, next_primitive, previous_primitive
 from workbench.status_trace import StatusSample
 
 #: Least wall time between two camera images of a live run, in [s] (a software-rendered
@@ -136,12 +136,19 @@ class RunSource(ABC):
         """(version, latest camera image (H, W, 3) uint8); version 0 and None if there is none."""
         return 0, None
 
+    def primitive_starts(self) -> np.ndarray:
+        """Indices of the frames where a new skill node begins (the first included).  # (P,)."""
+        rec = self.recording()
+        return np.zeros(0, dtype=int) if rec is None else rec.primitive_starts()
+
     def step_primitive(self, index: int, forward: bool) -> int:
         """Index of the next (or previous) primitive's first frame from ``index``."""
-        rec = self.recording()
-        if rec is None:
+        starts = self.primitive_starts()
+        if not starts.size:
             return 0
-        return rec.next_primitive(index) if forward else rec.previous_primitive(index)
+        if forward:
+            return next_primitive(starts, index, self.count())
+        return previous_primitive(starts, index)
 
     def set_paused(self, paused: bool) -> None:  # noqa: B027 (optional hook)
         """Pause or resume frame production (recordings have none)."""
@@ -225,6 +232,7 @@ class LiveSource(RunSource):
         self._producer = producer
         self._frames: list[Frame] = []
         self._statuses: list[StatusSample | None] = []
+        self._starts: list[int] = []  # indices where a new node begins
         self._recording: Recording | None = None  # the stacked frames, once finished
         self._lock = threading.Lock()
         self._stop = threading.Event()
@@ -280,6 +288,8 @@ class LiveSource(RunSource):
                     f"frame at t = {frame.t:.6f} s does not come after the previous one "
                     f"at t = {previous.t:.6f} s"
                 )
+            if previous is None or frame.node != previous.node:
+                self._starts.append(len(self._frames))
             self._frames.append(frame)
             self._statuses.append(status)
         if previous is not None and self._left_emit_at is not None:
@@ -352,6 +362,11 @@ class LiveSource(RunSource):
             if not self._frames:
                 raise IndexError("the run has produced no frame yet")
             return self._frames[int(np.clip(index, 0, len(self._frames) - 1))]
+
+    def primitive_starts(self) -> np.ndarray:
+        """Where a new node began, kept as the frames came (no stacking).  # (P,)."""
+        with self._lock:
+            return np.array(self._starts, dtype=int)
 
     def status(self, index: int) -> StatusSample | None:
         """The status the producer reported with frame ``index`` (clamped), if any."""
