@@ -33,7 +33,7 @@ from workbench.clip_run import (
     clip_fixing_producer,
 )
 from workbench.export import drawing_bytes, export_layout, fixture_table_csv
-from workbench.panels.base import View
+from workbench.panels.base import PLOT_WINDOW, View
 from workbench.panels.execution import ExecutionPanel
 from workbench.panels.fixtures import FixturesPanel
 from workbench.panels.session import SessionPanel
@@ -221,6 +221,7 @@ class Workbench:
             seek=snap.seek_version,
         )
         image_version, image = snap.source.image() if snap.source is not None else (0, None)
+        end = max(self._frame_index, 0) + 1
         view = View(
             snapshot=snap,
             layout=self.state.layout,
@@ -229,7 +230,7 @@ class Workbench:
             frame_index=max(self._frame_index, 0),
             frame_count=self._frame_count,
             status=status,
-            trace=tuple(self._trace),
+            trace=tuple(self._trace[max(0, end - PLOT_WINDOW) : end]),
             image=image,
             image_version=image_version,
         )

@@ -14,6 +14,9 @@ from workbench.recording import Frame
 from workbench.state import Snapshot, WorkbenchState
 from workbench.status_trace import StatusSample
 
+#: Frames of status history the live plots show (6 s at 100 Hz).
+PLOT_WINDOW = 600
+
 
 @dataclass(frozen=True)
 class View:
@@ -27,7 +30,7 @@ class View:
         frame_index: Its index in the run.
         frame_count: Frames available in the run.
         status: The status of the frame on display.
-        trace: The status of every frame so far (for the plots).
+        trace: The status of the last :data:`PLOT_WINDOW` frames up to the one on display.
         image: The run's latest overhead camera image, if any.  # (H, W, 3) uint8
         image_version: Counts the run's camera images (0: none yet).
     """

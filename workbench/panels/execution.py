@@ -1,9 +1,9 @@
 """The Execution panel: start/stop a run, play, pause, speed, step by primitive, live plots.
 
 The status line names the skill's current node and status; the plots show f_u, |f|, T and C
-over the last :data:`PLOT_WINDOW` frames, redrawn at most every :data:`PLOT_PERIOD_S`. The
-overhead camera image (off by default: rendering it slows the simulation) shows the live run's
-latest image, at most one a second.
+over the last :data:`~workbench.panels.base.PLOT_WINDOW` frames, redrawn at most every
+:data:`PLOT_PERIOD_S`. The overhead camera image (off by default: rendering it slows the
+simulation) shows the live run's latest image, at most one a second.
 """
 
 from __future__ import annotations
@@ -16,7 +16,6 @@ from workbench.overhead_camera import SHOWN_SIZE_PX
 from workbench.panels.base import Panel, Throttle, View
 from workbench.state import Request, WorkbenchState
 
-PLOT_WINDOW = 600  # samples shown in the live plots (6 s at 100 Hz)
 #: Least wall time between two plot redraws, in [s]: redrawing 600 samples per frame is what a
 #: software-rendered browser can least afford while a run streams.
 PLOT_PERIOD_S = 0.2
@@ -114,7 +113,7 @@ class ExecutionPanel(Panel):
         self._sync_image(view)
         if not self._plot.due("frame" in changed or "source" in changed):
             return
-        trace = view.trace[max(0, view.frame_index + 1 - PLOT_WINDOW) : view.frame_index + 1]
+        trace = view.trace
         if len(trace) >= 2:
             self.plot.data = (
                 np.array([x.t for x in trace]),
