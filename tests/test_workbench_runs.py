@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import dataclasses
+import os
 import time
 
 import numpy as np
@@ -14,6 +15,7 @@ from core.skills import ClipFixingParams
 from core.skills.motion_only import POSITION_CONTROLLED_FROM
 from workbench.app import Workbench
 from workbench.clip_run import CLIP_FIXING_RUN, ClipRunConfig, clip_fixing_producer
+from workbench.process_run import ProcessProducer
 from workbench.run_source import LiveSource
 from workbench.state import Request
 
@@ -28,9 +30,8 @@ def _wait(predicate, timeout_s: float = 30.0, what: str = "") -> None:
 
 
 def test_the_run_pauses_after_each_primitive_and_reports_the_skills_status():
-    source = LiveSource(
-        clip_fixing_producer(ClipRunConfig.quick()), "clip", paced=False, start_paused=True
-    )
+    producer = ProcessProducer(clip_fixing_producer, (ClipRunConfig.quick(),))
+    source = LiveSource(producer, "clip", paced=False, start_paused=True)
     try:
         _wait(lambda: source.count() == 1, what="the first frame")
         assert source.frame(0).node == "init" and source.layout.fixtures[0].id == "F1"
@@ -126,7 +127,7 @@ def test_the_routing_run_streams_the_routers_cell_and_stops_on_request():
     params = PlanParams(gripper=0.13)
     layout = plan_fixtures(load_shape("assets/shapes/route_demo.csv", scale=0.001), params)
     config = RouteRunConfig(route=RouteRunConfig().route.replace(use_perception=False))
-    source = LiveSource(routing_producer(layout, config), "route", paced=False)
+    source = LiveSource(ProcessProducer(routing_producer, (layout, config)), "route", paced=False)
     try:
         _wait(lambda: source.count() >= 5, what="five routing frames")
         shown = source.layout
@@ -157,9 +158,8 @@ def test_the_motion_only_baseline_is_offered_with_its_own_graph():
 
 
 def test_the_overhead_camera_streams_when_asked_for():
-    source = LiveSource(
-        clip_fixing_producer(ClipRunConfig.quick()), "camera", paced=False, camera=True
-    )
+    producer = ProcessProducer(clip_fixing_producer, (ClipRunConfig.quick(),))
+    source = LiveSource(producer, "camera", paced=False, camera=True)
     try:
         _wait(lambda: source.image()[0] >= 1 or source.finished, what="a camera image")
         version, image = source.image()
@@ -170,3 +170,13 @@ def test_the_overhead_camera_streams_when_asked_for():
     finally:
         source.close()
     assert source.join()
+
+
+def _exit_abruptly() -> None:
+    os._exit(3)  # a crash of the child: no report, no goodbye
+
+
+def test_a_child_that_dies_ends_the_run_with_its_exit_code():
+    source = LiveSource(ProcessProducer(_exit_abruptly), "crash", paced=False)
+    assert source.join(30.0)
+    assert "ended unexpectedly (exit code 3)" in source.error

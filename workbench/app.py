@@ -38,6 +38,7 @@ from workbench.panels.execution import ExecutionPanel
 from workbench.panels.fixtures import FixturesPanel
 from workbench.panels.session import SessionPanel
 from workbench.panels.shape import EXAMPLES_DIR, ShapePanel
+from workbench.process_run import ProcessProducer
 from workbench.recording import Frame
 from workbench.robots import ArmsDisplay, MeshDetail
 from workbench.route_run import ROUTING_RUN, RouteRunConfig, routing_producer
@@ -433,10 +434,11 @@ class Workbench:
     def _producer(self, name: str, snap: Snapshot) -> FrameProducer:
         if name == ROUTING_RUN:
             config = self.route_run or RouteRunConfig.for_session(snap.cable, snap.clip)
-            return routing_producer(self._layout_with_fixtures(), config)
+            return ProcessProducer(routing_producer, (self._layout_with_fixtures(), config))
         if name in RUN_STRATEGIES:
             config = self.clip_run or ClipRunConfig.for_session(snap.cable, snap.clip)
-            return clip_fixing_producer(dataclasses.replace(config, strategy=RUN_STRATEGIES[name]))
+            config = dataclasses.replace(config, strategy=RUN_STRATEGIES[name])
+            return ProcessProducer(clip_fixing_producer, (config,))
         if name == SYNTHETIC_RUN:
             layout = self._layout_with_fixtures()
             return frames_producer(lambda: synthetic_frames(layout))

@@ -35,6 +35,10 @@ class RunStopped(Exception):
     """Raised inside :meth:`LiveSource.emit` once the run was closed; ends the producer."""
 
 
+class ProducerFailed(SimulationError):
+    """A producer's fault as the producer described it (``Type: message``, shown as it is)."""
+
+
 class RunControl(Protocol):
     """What a producer may call on the source running it (all from the producer's thread)."""
 
@@ -264,6 +268,8 @@ class LiveSource(RunSource):
             self._producer(self)
         except RunStopped:
             pass
+        except ProducerFailed as exc:
+            self._error = str(exc)
         except Exception as exc:  # noqa: BLE001 (any fault ends the run, never the server)
             self._error = f"{type(exc).__name__}: {exc}"
         finally:
