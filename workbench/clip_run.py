@@ -113,7 +113,7 @@ def clip_fixing_producer(config: ClipRunConfig | None = None) -> FrameProducer:
 
 
 class _ClipRun:
-    """One run in its thread: the cell, the skill, and the plant that streams its frames."""
+    """One run where it is produced: the cell, the skill, and the plant that streams frames."""
 
     def __init__(self, config: ClipRunConfig, control: RunControl) -> None:
         experiment = config.experiment
