@@ -192,6 +192,7 @@ class CableTracker:
         *,
         head_hint_board: np.ndarray | None = None,
         previous: CableObservation | None = None,
+        region_board: np.ndarray | None = None,
     ) -> CableObservation:
         """Observe the cable's shape in one image.
 
@@ -202,6 +203,9 @@ class CableTracker:
                 oriented to start at the end nearer to it.
             previous: The last observation; without a head hint the path is oriented so its
                 ends match the previous head and tail best.
+            region_board: A convex polygon (K, 2) in the board plane, in [m]: cable-coloured
+                pixels outside its image (at ``height_m``) are ignored, e.g. cable lying on
+                the table beyond the board, which no plane mapping would place correctly.
 
         Returns:
             The observation.
@@ -213,6 +217,8 @@ class CableTracker:
         """
         hint = _orientation_hint(head_hint_board, previous)
         mask = self.segment(rgb)
+        if region_board is not None:
+            mask &= self.region_mask(region_board)
         trace = trace_stroke(mask, self.trace_params)
         if len(trace.points) < 2:
             pixels = int(np.count_nonzero(mask))
@@ -247,6 +253,23 @@ class CableTracker:
             dropped_pieces=trace.components - trace.pieces,
             oriented=oriented,
         )
+
+    def region_mask(self, region_board: np.ndarray) -> np.ndarray:
+        """The image (H, W) uint8 of a board-plane polygon (K, 2) [m], 255 inside.
+
+        Raises:
+            ParameterError: The polygon is not a finite (K >= 3, 2) array.
+        """
+        polygon = np.asarray(region_board, dtype=float)
+        if polygon.ndim != 2 or polygon.shape[1] != 2 or len(polygon) < 3 or not np.all(
+                np.isfinite(polygon)):
+            raise ParameterError(f"region_board must be a finite (K >= 3, 2) polygon, got "
+                                 f"{polygon.shape}")
+        corners = np.column_stack([polygon, np.full(len(polygon), self.params.height_m)])
+        uv = np.rint(self.camera.project(corners)).astype(np.int32)
+        region = np.zeros((self.camera.height_px, self.camera.width_px), np.uint8)
+        cv2.fillConvexPoly(region, uv, 255)
+        return region
 
     def _fit(self, traced_board: np.ndarray) -> np.ndarray:
         """Smoothing cubic spline through the traced board points, resampled at ``step_m``."""

@@ -150,6 +150,7 @@ def build_scene(
     cable_points: np.ndarray | None = None,
     timestep_s: float = 1e-3,
     check_reach: bool = True,
+    grasp_equalities: bool = False,
 ) -> Scene:
     """Build and compile the work cell for ``layout``.
 
@@ -162,6 +163,9 @@ def build_scene(
             3 cm inside the leader's board edge, centred, its ends drooping onto the table.
         timestep_s: Physics timestep, in [s].
         check_reach: Check every fixture against both arms' top-down reach.
+        grasp_equalities: Declare one inactive ``connect`` equality per arm, named
+            ``<arm>/grasp`` (see :func:`grasp_equality_id`), between the arm's hand and a cable
+            vertex; a grasp model retargets and activates it at run time (needs a cable).
 
     Returns:
         The compiled scene.
@@ -189,6 +193,11 @@ def build_scene(
     if cable is not None:
         points = default_cable_points(board, cable) if cable_points is None else cable_points
         cable_handle = add_cable(spec, cable, np.asarray(points, dtype=float))
+    if grasp_equalities:
+        if cable_handle is None:
+            raise SceneError("grasp equalities need a cable to attach to")
+        for name in ARM_NAMES:
+            add_grasp_equality(spec, name, cable_handle.vertex_body_names[0])
     try:
         model = spec.compile()
     except ValueError as exc:
@@ -196,6 +205,34 @@ def build_scene(
     arms = {name: arm_handle(model, name, board.base_pose(name)) for name in ARM_NAMES}
     return Scene(model=model, board=board, arms=arms, cable=cable_handle, clips=clips,
                  layout=layout)
+
+
+def add_grasp_equality(spec: mujoco.MjSpec, arm: str, vertex_body: str) -> None:
+    """An inactive ``connect`` equality ``<arm>/grasp`` from ``arm``'s hand to a cable vertex.
+
+    Body 1 is the hand, body 2 the vertex body; the anchors are placeholders a grasp model
+    overwrites (``eq_obj2id``, ``eq_data``) before it sets ``data.eq_active``. Near-hard rows
+    (time constant two 1 ms steps) so a held vertex follows the fingers within a fraction of
+    a millimetre.
+    """
+    spec.add_equality(
+        name=f"{arm}/grasp", type=mujoco.mjtEq.mjEQ_CONNECT, objtype=mujoco.mjtObj.mjOBJ_BODY,
+        name1=f"{arm}/{panda_asset.HAND_LINK}", name2=vertex_body, active=False,
+        solref=[0.002, 1.0], solimp=[0.95, 0.99, 0.001, 0.5, 2.0],
+    )
+
+
+def grasp_equality_id(model: mujoco.MjModel, arm: str) -> int:
+    """Id of ``arm``'s grasp equality (see :func:`add_grasp_equality`).
+
+    Raises:
+        SceneError: The scene was built without grasp equalities.
+    """
+    index = mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_EQUALITY, f"{arm}/grasp")
+    if index < 0:
+        raise SceneError(f"the scene has no grasp equality for the {arm}; build it with "
+                         "grasp_equalities=True")
+    return index
 
 
 def default_cable_points(board: BoardParams, cable: CableParams) -> np.ndarray:

@@ -64,7 +64,7 @@ from core.perception.cable_tracker import CableTracker, TrackerParams
 from core.planning.layout import Fixture, Layout
 from core.shape.curve import arc_length
 from core.sim.cable import CableParams
-from core.sim.cell import Cell, CellConfig
+from core.sim.cell import CellConfig
 from core.sim.cell_state import ArmCommand, CellState
 from core.sim.clip import ClipHandle, ClipParams
 from core.sim.reach import check_layout_reachable
@@ -75,8 +75,9 @@ from core.skills.interface import ArmCommands, Measurement
 from core.skills.runner import SkillRunner
 from core.skills.task import ClipTask
 from core.tasks.events import EventKind, RouteEvent
-from core.tasks.grasp import FingerGrasp, GraspModel
+from core.tasks.grasp import EqualityGrasp, GraspModel
 from core.tasks.recording import DEFAULT_RATE_HZ, Recorder, RouteRecording
+from core.tasks.routing_cell import RoutingCell
 from core.tasks.shape_error import ShapeErrorResult, shape_error
 from core.tasks.trajectory import PoseTrajectory, SpeedLimits
 
@@ -89,6 +90,8 @@ MIN_LEADER_DISTANCE_M = 0.035
 PREVIOUS_CLEARANCE_M = 0.045
 #: Free cable beyond the leader's grasp at the head, in [m].
 HEAD_MARGIN_M = 0.02
+#: Margin inside the board's edges within which the camera's S_t is taken, in [m].
+BOARD_INSET_M = 0.012
 
 
 @dataclass(frozen=True)
@@ -303,7 +306,8 @@ def build_route_scene(layout: Layout, params: RouteParams) -> tuple[Scene, Cable
     probe = build_scene(with_assist, cable=None, clip=params.clip, check_reach=False)
     points = initial_cable_points(layout, cable, probe.clips[0], params, probe.board)
     scene = build_scene(with_assist, cable=cable, clip=params.clip, cable_points=points,
-                        timestep_s=params.cell.physics_dt_s, check_reach=False)
+                        timestep_s=params.cell.physics_dt_s, check_reach=False,
+                        grasp_equalities=True)
     return scene, cable
 
 
@@ -321,7 +325,8 @@ class Router:
     Args:
         layout: The planned fixtures (routing order = layout order).
         params: Run options.
-        grasp: How the arms hold the cable (default real finger contact).
+        grasp: How the arms hold the cable (default :class:`EqualityGrasp`, a simplification;
+            :class:`FingerGrasp` is real finger contact).
         progress: Where to report progress, e.g. a tqdm bar.
         record: Keep a recording of the run.
     """
@@ -337,7 +342,7 @@ class Router:
         t0 = time.perf_counter()
         self.layout = layout
         self.params = params or RouteParams()
-        self.grasp = grasp or FingerGrasp()
+        self.grasp = grasp or EqualityGrasp()
         self.progress = progress
         if not layout.fixtures:
             raise ParameterError("the layout has no fixtures to route through")
@@ -358,7 +363,8 @@ class Router:
         homes = {"leader": (*head[:2, 3], self.tracking.free_height_m),
                  "follower": _follower_home(self.scene)}
         self._head_pose = head
-        self.cell = Cell(self.scene, dataclasses.replace(self.params.cell, home_tcp=homes))
+        self.cell = RoutingCell(self.scene, dataclasses.replace(self.params.cell, home_tcp=homes),
+                                self.grasp)
         self.models = {a: RobotModel(self.scene.arms[a].T_board_base) for a in ARMS}
         self.ik = {a: IkSolver(self.models[a]) for a in ARMS}
         self.home_q = {a: self.cell.state().arm(a).q.copy() for a in ARMS}
@@ -656,10 +662,14 @@ class Router:
         self.skill_runs.append(runner)
         plant = CellPlant(self.cell, task, self.params.plant)
         self.perceive()
-        while not runner.done:
-            self.node = runner.node
-            commands = runner.step(self._measure(plant))
-            self._apply(plant, commands)
+        self.cell.fine_near(1 + self.clips.index(goal.clip))
+        try:
+            while not runner.done:
+                self.node = runner.node
+                commands = runner.step(self._measure(plant))
+                self._apply(plant, commands)
+        finally:
+            self.cell.fine_near(None)
         self.node = runner.node
         return runner.succeeded
 
@@ -668,7 +678,10 @@ class Router:
     def perceive(self) -> np.ndarray:
         """S_t from the overhead camera, tail to head, board frame (N, 3) [m].
 
-        Falls back to the simulator's vertices (and logs it) when perception fails.
+        Falls back to the simulator's vertices (and logs it) when perception fails. The leader's
+        arm hides much of the cable it carries from the overhead camera; with the single-cable
+        assumption the visible path is carried on to the head in the leader's fingers (its
+        position known from the arm's kinematics) along the chord the taut cable spans.
         """
         state = self.cell.state()
         if not self.params.use_perception:
@@ -686,13 +699,27 @@ class Router:
         try:
             self._renderer.update_scene(self.cell.data, camera=CAMERA)
             observation = self._tracker.observe(
-                self._renderer.render(), head_hint_board=state.leader.tcp_position[:2]
+                self._renderer.render(), head_hint_board=state.leader.tcp_position[:2],
+                region_board=self._board_region(),
             )
-            self._shape = np.array(observation.points_board[::-1])
+            self._shape = _bridge_to(observation.points_board[::-1], state.leader.tcp_position,
+                                     self._tracker.params.step_m)
         except PerceptionError as exc:
             self._event("perception_fallback", f"simulator vertices used: {exc}")
             self._shape = np.array(state.cable_vertices)
         return self._shape
+
+    def _board_region(self) -> np.ndarray:
+        """The board's top, inset by ``BOARD_INSET_M``: where S_t is looked for (4, 2) [m].
+
+        The cable's reserve lies on the table beyond the board's edge; mapped to the clips'
+        entry plane it would land far from where it is, and chained to the piece on the board
+        it would pull the path's ordering off. The inset keeps the table just outside the
+        board, which appears inside the board's outline at the entry plane's height, out.
+        """
+        b, m = self.scene.board, BOARD_INSET_M
+        return np.array([[m, m], [b.length - m, m], [b.length - m, b.width - m],
+                         [m, b.width - m]])
 
     def _measure(self, plant: CellPlant) -> Measurement:
         m = plant.measure()
@@ -765,13 +792,14 @@ class Router:
         self.grasp.close(self.cell, arm)
         outcome = None
         for _ in range(round(self.grasp.params.timeout_s / self.params.cell.control_dt_s)):
-            outcome = self.grasp.outcome(self._step(), arm)
+            self._step()
+            outcome = self.grasp.outcome(self.cell, arm)
             if outcome is not None:
                 break
         if support:
             data.xfrc_applied[bodies, 2] = 0.0
         self._idle(self.params.grasp_settle_s)
-        return bool(outcome) and self.grasp.outcome(self.cell.state(), arm) is True
+        return bool(outcome) and self.grasp.holding(self.cell, arm)
 
     def _open(self, arm: str) -> None:
         self.node = "release"
@@ -818,6 +846,21 @@ def route(layout: Layout, params: RouteParams | None = None, *, progress: Progre
 def _follower_home(scene: Scene) -> tuple[float, float, float]:
     b = scene.board
     return (b.length / 2, b.width * 0.8, 0.25)
+
+
+def _bridge_to(path: np.ndarray, head: np.ndarray, step_m: float) -> np.ndarray:
+    """``path`` (N, 3), tail to head, carried on in a straight line to ``head`` (3,), [m].
+
+    The bridge's points lie ``step_m`` apart at the path's height; a path already ending
+    within one step of the head is returned unchanged.
+    """
+    path = np.asarray(path, dtype=float)
+    end = np.r_[head[:2], path[-1, 2]]
+    gap = float(np.linalg.norm(end - path[-1]))
+    if gap <= step_m:
+        return path.copy()
+    t = np.linspace(0.0, 1.0, math.ceil(gap / step_m) + 1)[1:]
+    return np.vstack([path, path[-1] + t[:, None] * (end - path[-1])])
 
 
 def _unit(v: np.ndarray) -> np.ndarray:

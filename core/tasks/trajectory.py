@@ -13,7 +13,7 @@ import math
 from dataclasses import dataclass
 
 import numpy as np
-from scipy.spatial.transform import Rotation, Slerp
+from scipy.spatial.transform import Rotation
 
 from core import validate
 from core.errors import ParameterError
@@ -58,18 +58,18 @@ class PoseTrajectory:
         self.limits = limits or SpeedLimits()
         if len(T) == 1:
             T = np.concatenate([T, T])
+        # Drop poses that repeat the previous one (zero-length segments), keep at least two.
+        moved = np.r_[True, np.any(np.abs(np.diff(T, axis=0)) > 1e-12, axis=(1, 2))]
+        moved[-1] = True
+        T = T[moved]
         rotations = Rotation.from_matrix(T[:, :3, :3])
-        angles = (rotations[:-1].inv() * rotations[1:]).magnitude()
-        steps = np.linalg.norm(np.diff(T[:, :3, 3], axis=0), axis=1) + self.limits.radius_m * angles
-        # Slerp needs strictly increasing knots: drop poses that repeat the previous one.
-        keep = np.r_[True, steps > 1e-9]
-        if keep.sum() == 1:
-            keep[-1] = True
-        T, rotations, steps = T[keep], rotations[keep], steps[keep[1:]]
+        # Each segment's turn as a board-frame rotation vector: R_{k+1} = exp(turn_k) R_k.
+        self._turns = (rotations[1:] * rotations[:-1].inv()).as_rotvec()  # (K-1, 3) [rad]
+        steps = np.linalg.norm(np.diff(T[:, :3, 3], axis=0), axis=1) + self.limits.radius_m * (
+            np.linalg.norm(self._turns, axis=1))
         self._p = T[:, :3, 3]
+        self._R = rotations.as_matrix()
         self._s = np.concatenate([[0.0], np.cumsum(steps)])
-        self._slerp = Slerp(self._s, rotations) if self._s[-1] > 0.0 else None
-        self._rotations = rotations
         self.length_m = float(self._s[-1])
         v, a = self.limits.speed_m_s, self.limits.accel_m_s2
         # Short paths never reach cruise speed: a triangular profile.
@@ -90,22 +90,20 @@ class PoseTrajectory:
         return self._pose(self.length_m)
 
     def at(self, t_s: float) -> tuple[np.ndarray, np.ndarray]:
-        """Pose (4, 4) and board-frame twist (6,) ([m/s], [rad/s]) at time ``t_s`` [s]."""
+        """Pose (4, 4) and board-frame twist (6,) ([m/s], [rad/s]) at time ``t_s`` [s].
+
+        Within a segment the position moves linearly and the orientation turns at a constant
+        rate about the segment's fixed axis (a slerp), so the twist is the segment's
+        translation and rotation per unit arc length times the arc-length rate.
+        """
         s, ds = self._progress(t_s)
         T = self._pose(s)
         if ds == 0.0:
             return T, np.zeros(6)
-        eps = min(1e-4, self.length_m * 1e-3)
-        s0, s1 = max(s - eps, 0.0), min(s + eps, self.length_m)
-        dp = np.array([
-            np.interp(s1, self._s, self._p[:, k]) - np.interp(s0, self._s, self._p[:, k])
-            for k in range(3)
-        ]) / (s1 - s0)
-        w = np.zeros(3)
-        if self._slerp is not None:
-            R0, R1 = self._slerp([s0, s1])
-            w = (R1 * R0.inv()).as_rotvec() / (s1 - s0)
-        return T, np.r_[dp, w] * ds
+        k, _ = self._segment(s)
+        length = self._s[k + 1] - self._s[k]
+        dp = (self._p[k + 1] - self._p[k]) / length
+        return T, np.r_[dp, self._turns[k] / length] * ds
 
     def _progress(self, t_s: float) -> tuple[float, float]:
         """Arc length and its rate at time ``t_s`` of the trapezoidal profile."""
@@ -120,9 +118,25 @@ class PoseTrajectory:
             return self.length_m - 0.5 * a * r * r, a * r
         return 0.5 * a * ta * ta + v * (t - ta), v
 
+    def _segment(self, s: float) -> tuple[int, float]:
+        """Index of the segment holding arc length ``s`` and the fraction of it covered."""
+        k = int(np.clip(np.searchsorted(self._s, s, side="right") - 1, 0, len(self._s) - 2))
+        length = self._s[k + 1] - self._s[k]
+        return k, float(np.clip((s - self._s[k]) / length, 0.0, 1.0)) if length > 0.0 else 0.0
+
     def _pose(self, s: float) -> np.ndarray:
         T = np.eye(4)
-        T[:3, 3] = [np.interp(s, self._s, self._p[:, k]) for k in range(3)]
-        R = self._rotations[-1] if self._slerp is None else self._slerp([s])[0]
-        T[:3, :3] = R.as_matrix()
+        k, f = self._segment(s)
+        T[:3, 3] = self._p[k] + f * (self._p[k + 1] - self._p[k])
+        T[:3, :3] = _rodrigues(f * self._turns[k]) @ self._R[k]
         return T
+
+
+def _rodrigues(rotvec: np.ndarray) -> np.ndarray:
+    """Rotation matrix (3, 3) of a rotation vector [rad] (scipy's Rotation costs ~0.5 ms)."""
+    angle = math.sqrt(float(rotvec @ rotvec))
+    if angle < 1e-12:
+        return np.eye(3)
+    x, y, z = rotvec / angle
+    K = np.array([[0.0, -z, y], [z, 0.0, -x], [-y, x, 0.0]])
+    return np.eye(3) + math.sin(angle) * K + (1.0 - math.cos(angle)) * (K @ K)

@@ -1,0 +1,59 @@
+"""The work cell as the task planner runs it: the hold force in the true wrench, fine step on demand.
+
+Two differences from :class:`core.sim.cell.Cell`:
+
+- the "true" wrench of each arm adds what the grasp model's hold puts on the hand
+  (:meth:`core.tasks.grasp.GraspModel.hold_wrench`): with an equality grasp the cable's pull
+  reaches the hand through the equality, not through contacts, and the comparison of the
+  estimated with the true wrench would otherwise be dishonest;
+- the fine physics step is used only near the clip being fixed (:meth:`RoutingCell.fine_near`),
+  not near every clip. In a routing cell the cable always lies in the assistive fixture and,
+  later, in every clip already fixed, so the base cell's policy would run the whole route at
+  the fine step. A seated cable holds at the coarse step with the coarse contact time constant
+  (tests/test_routing_sim.py checks it); only pushing it past the lips needs the fine one.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from core.sim.cell import Cell, CellConfig
+from core.sim.contact import ContactPhase
+from core.sim.scene import ArmHandle, Scene
+from core.tasks.grasp import GraspModel
+
+
+class RoutingCell(Cell):
+    """A :class:`Cell` with the grasp model's hold wrench and a per-clip fine-step policy.
+
+    Args:
+        scene: The compiled routing scene.
+        config: Rates, gains and sensing options.
+        grasp: The grasp model whose hold force enters the true wrench.
+    """
+
+    def __init__(self, scene: Scene, config: CellConfig, grasp: GraspModel) -> None:
+        self.grasp = grasp  # before the base class senses for the first time
+        super().__init__(scene, config)
+        self.fine_near(None)
+
+    def fine_near(self, clip_index: int | None) -> None:
+        """Use the fine step only while the cable is near clip ``clip_index`` (None: never).
+
+        ``clip_index`` indexes the scene's clips. Without a clip the model runs at the coarse
+        step, with the clips' contact time constant set to two coarse steps.
+        """
+        cable = self.scene.cable
+        if cable is None or not self.scene.clips:
+            return
+        c = self.config
+        self.model.opt.timestep = c.physics_dt_s
+        for clip in self.scene.clips:
+            self.model.geom_solref[clip.geom_ids(self.model), 0] = 2.0 * c.physics_dt_s
+        self._phase = None if clip_index is None else ContactPhase(
+            cable, (self.scene.clips[clip_index],), fine_step_s=c.fine_dt_s,
+            coarse_step_s=c.physics_dt_s, enter_m=c.clip_zone_m, exit_m=c.clip_zone_m + 0.01)
+
+    def _true_wrench(self, h: ArmHandle) -> np.ndarray:
+        """Contacts and applied forces (the base cell) plus the grasp's hold force."""
+        return super()._true_wrench(h) + self.grasp.hold_wrench(self.model, self.data, h.name)
