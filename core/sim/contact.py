@@ -41,6 +41,10 @@ class ContactPhase:
         enter_m: Distance from the cable's surface to a clip's bounding box below which the fine
             phase starts, in [m].
         exit_m: Distance above which it ends again, in [m] (>= ``enter_m``).
+        max_cable_speed_m_s: Bound on how fast any point of the cable moves, in [m/s]. The
+            clearance is measured again only once the cable could have crossed the distance
+            to the phase's switching margin at this speed, so a cable far from (or deep
+            inside) the clips costs no check per step.
     """
 
     def __init__(
@@ -52,6 +56,7 @@ class ContactPhase:
         coarse_step_s: float = 1e-3,
         enter_m: float = 0.01,
         exit_m: float = 0.02,
+        max_cable_speed_m_s: float = 1.0,
     ) -> None:
         self.cable = cable
         self.clips = tuple(clips)
@@ -67,8 +72,11 @@ class ContactPhase:
         self.exit_m = validate.non_negative("exit_m", exit_m)
         if exit_m < enter_m:
             raise ParameterError(f"exit_m ({exit_m:g} m) must be >= enter_m ({enter_m:g} m)")
+        self.max_cable_speed_m_s = validate.positive("max_cable_speed_m_s", max_cable_speed_m_s)
         self.fine = False
         self._geom_ids: np.ndarray | None = None
+        self._next_check_s = -np.inf
+        self._last_check_s = np.inf
 
     @property
     def steps_per_coarse(self) -> int:
@@ -95,11 +103,16 @@ class ContactPhase:
         On a change, sets ``model.opt.timestep`` and the clip geoms' solref time constant to
         two steps of the new phase.
         """
+        fine = self.fine
         if not self.clips:
             fine = False
-        else:
+        elif not self._last_check_s <= data.time < self._next_check_s:  # due, or time went back
             clearance = self.clearance_m(model, data)
-            fine = clearance < (self.exit_m if self.fine else self.enter_m)
+            margin = self.exit_m if self.fine else self.enter_m
+            fine = clearance < margin
+            # The phase cannot change before the cable has moved |clearance - margin|.
+            self._last_check_s = data.time
+            self._next_check_s = data.time + abs(clearance - margin) / self.max_cable_speed_m_s
         if fine != self.fine or model.opt.timestep != self.timestep_s(fine):
             self.fine = fine
             self._apply(model)
