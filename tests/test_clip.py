@@ -166,6 +166,25 @@ def test_contact_phase_switches_to_the_fine_step_only_near_the_clip():
     assert rig.state() == "seated"
 
 
+@pytest.mark.slow
+def test_contact_phase_measures_again_only_when_the_cable_could_have_arrived(monkeypatch):
+    rig = build_clip_rig(SHORT_CABLE, ClipParams(), timestep_s=1e-3, standoff_m=0.03)
+    phase = ContactPhase(rig.cable, [rig.clip], max_cable_speed_m_s=1.0)
+    calls = []
+    measure = phase.clearance_m
+    monkeypatch.setattr(phase, "clearance_m", lambda m, d: calls.append(d.time) or measure(m, d))
+    for _ in range(100):  # 0.1 s at rest, 2 cm outside the entry margin
+        phase.update(rig.model, rig.data)
+        mujoco.mj_step(rig.model, rig.data)
+    # Every check may wait (clearance - enter_m) / speed ~ 20 ms: about 5 checks, not 100.
+    assert 3 <= len(calls) <= 8
+    assert np.all(np.diff(calls) >= 0.019)
+    mujoco.mj_resetData(rig.model, rig.data)
+    rig.cable.place(rig.model, rig.data)
+    phase.update(rig.model, rig.data)
+    assert calls[-1] == 0.0, "a reset (time going back) forces a new measurement"
+
+
 def test_contact_phase_rejects_steps_that_do_not_nest():
     spec = mujoco.MjSpec()
     configure_cable_options(spec, 1e-3)
