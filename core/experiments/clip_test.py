@@ -1,7 +1,7 @@
 """The paper's clip-fixing experiment: the contact-aware skill against pure motion control.
 
-Both strategies (:mod:`core.experiments.strategies`: the contact-aware skill with its seating
-margin, the position-controlled baseline) run on forks of one prepared cell
+Both strategies (:mod:`core.experiments.strategies`: the contact-aware skill with its seat
+check, the position-controlled baseline) run on forks of one prepared cell
 (:mod:`core.experiments.clip_setup`), so they start from the same state. Each run records, per
 control tick, the force f_u the skill read on the leader (the estimate, plus any sensor noise),
 the true contact force on the leader's hand along u, the skill's node, the cable's depth in the
