@@ -50,6 +50,7 @@ bench: setup
 	$(PY) bench/sim_bench.py
 	$(PY) bench/workbench_bench.py
 	$(PY) bench/clip_probe.py
+	$(PY) bench/clip_trials_bench.py
 	$(PY) bench/motion_bench.py
 
 clean:

@@ -17,7 +17,7 @@ from core.experiments.clip_test import (
     cable_depth_m,
     run_strategy,
 )
-from core.experiments.strategies import Strategy, make_strategy, with_seat_check
+from core.experiments.strategies import Strategy, make_strategy
 from core.experiments.trials import TrialOutcome, TrialRanges, sample_trials, summarize
 from core.skills import (
     CONTACT_AWARE,
@@ -168,7 +168,8 @@ def _feed(runner, rows):
 
 def _at_push_in(margin_m, check_ticks=None):
     """A contact-aware runner with the seat check that entered push in with x_c at 2 mm."""
-    runner = make_strategy(CONTACT_AWARE, EXACT, margin_m, check_ticks).start(TASK, EXACT)
+    params = EXACT.replace(seat_margin_m=margin_m, seat_check_ticks=check_ticks)
+    runner = make_strategy(CONTACT_AWARE, params).start(TASK, params)
     assert _feed(runner, [(0.0, 0.0, -0.01), (3.0, 0.0, -0.01), (3.0, 6.0, 0.002)]) == "push_in"
     return runner
 
@@ -193,26 +194,27 @@ def test_seat_check_needs_the_exit_condition_for_every_tick_of_the_check():
     assert runner.transitions[-1].t_s == pytest.approx(12e-3)
 
 
-def test_with_seat_check_changes_only_the_edges_with_a_past_mark():
+def test_seat_check_changes_only_the_push_in_exit():
     graph = clip_fixing_graph(EXACT)
-    checked = with_seat_check(graph, 0.004, check_ticks=30)
+    checked = clip_fixing_graph(EXACT.replace(seat_margin_m=0.004, seat_check_ticks=30))
     changed = [(a, b) for a, b in zip(graph.edges, checked.edges, strict=True) if a != b]
     assert len(changed) == 1
     old, new = changed[0]
-    assert (new.source, new.target, new.hold_ticks) == (old.source, old.target, 30)
+    assert (new.source, new.target, new.hold_ticks) == ("push_in", "success", 30)
     assert isinstance(new.trigger, AllOf)
     marks = [p for p in new.trigger.parts if isinstance(p, PastMark)]
     assert [m.margin_m for m in marks] == [0.004]
     assert checked.nodes == graph.nodes and checked.name == graph.name
-    assert with_seat_check(graph, 0.004).edges[-1].hold_ticks == old.hold_ticks
+    margin_only = clip_fixing_graph(EXACT.replace(seat_margin_m=0.004))
+    assert margin_only.edges[-1].hold_ticks == old.hold_ticks
 
 
 def test_strategies_and_their_position_control():
-    assert make_strategy(CONTACT_AWARE, EXACT, 0.0).position_controlled_from is None
-    baseline = make_strategy(MOTION_ONLY, EXACT, 0.0)
+    assert make_strategy(CONTACT_AWARE, EXACT).position_controlled_from is None
+    baseline = make_strategy(MOTION_ONLY, EXACT)
     assert baseline.position_controlled_from == "move" and baseline.name == MOTION_ONLY
     with pytest.raises(ParameterError, match="unknown strategy"):
-        make_strategy("blind", EXACT, 0.0)
+        make_strategy("blind", EXACT)
     with pytest.raises(SkillError, match="no node"):
         Strategy(clip_fixing_graph(EXACT), "move")
     default = ClipTestConfig()

@@ -94,7 +94,10 @@ class ClipTestConfig:
 
     def strategy(self, name: str) -> Strategy:
         """The strategy ``name`` with this configuration's skill parameters and seat check."""
-        return make_strategy(name, self.skill, self.skill_seat_margin_m, self.seat_check_ticks)
+        skill = self.skill.replace(
+            seat_margin_m=self.skill_seat_margin_m, seat_check_ticks=self.seat_check_ticks
+        )
+        return make_strategy(name, skill)
 
 
 @dataclass(frozen=True)

@@ -49,6 +49,15 @@ class ClipFixingParams:
             (chosen: 10, i.e. 10 ms at a 1 kHz tick, which with the 1 N band keeps sigma = 0.5 N
             noise from faking contact or its loss near F_c; 1 fires on the first tick, as in the
             paper). Safety edges never wait.
+        seat_margin_m: Least travel of the leader past the contact point x_c along -u before
+            push in may succeed, in [m] (0: the paper's plain test, any travel). The paper's exit
+            can hold with the cable still between the lips: their resistance falls below F_c
+            before the lips' ridge on a low-friction clip. A margin of the lips' passage (lip
+            radius plus cable radius) rules that out; the clip experiment uses it.
+        seat_check_ticks: Consecutive ticks push in's exit condition must hold, while the push
+            goes on, before Success (None: ``debounce_ticks``). A cable hovering at the ridge
+            reads f_u about at the release level and either reads above it again within the
+            check or is pushed over the ridge, where the lips pull it in.
     """
 
     F_s_N: float = 2.0
@@ -60,6 +69,8 @@ class ClipFixingParams:
     approach_speed_m_s: float = 0.01
     hysteresis_N: float = 1.0
     debounce_ticks: int = 10
+    seat_margin_m: float = 0.0
+    seat_check_ticks: int | None = None
 
     def __post_init__(self) -> None:
         for name in (
@@ -73,6 +84,9 @@ class ClipFixingParams:
         ):
             validate.positive(name, getattr(self, name))
         validate.at_least("debounce_ticks", self.debounce_ticks, 1)
+        validate.non_negative("seat_margin_m", self.seat_margin_m)
+        if self.seat_check_ticks is not None:
+            validate.at_least("seat_check_ticks", self.seat_check_ticks, 1)
         if self.F_s_N >= self.f_s_N:
             raise ParameterError(
                 f"F_s_N ({self.F_s_N:g} N) must be below the stretching force f_s_N "
@@ -117,8 +131,10 @@ def clip_fixing_graph(params: ClipFixingParams | None = None) -> SkillGraph:
     point ``x_c``; push in leaves when the leader is past ``x_c`` along -u and contact is lost
     (eq. lose_contact) while the cable is still taut, since C is only trusted while T = 1. Lost
     contact is C = 0, i.e. f_u <= F_c, the complement of the contact test f_u > F_c (the paper
-    writes f_u < F_c; they differ only at equality), or f_u < F_c - hysteresis with a band. Any
-    non-terminal node goes to Error on |f_ext| > F_max or t > t_max.
+    writes f_u < F_c; they differ only at equality), or f_u < F_c - hysteresis with a band; with
+    ``seat_margin_m`` and ``seat_check_ticks`` (see :class:`ClipFixingParams`) that exit needs
+    more travel past ``x_c`` and must hold longer. Any non-terminal node goes to Error on
+    |f_ext| > F_max or t > t_max.
     """
     p = params or ClipFixingParams()
     n = p.debounce_ticks
@@ -130,12 +146,13 @@ def clip_fixing_graph(params: ClipFixingParams | None = None) -> SkillGraph:
         Success(),
         Error(),
     )
-    seated = AllOf((PastMark("x_c"), ContactIs(False), TensityIs(True)))
+    seated = AllOf((PastMark("x_c", p.seat_margin_m), ContactIs(False), TensityIs(True)))
+    seat_ticks = n if p.seat_check_ticks is None else p.seat_check_ticks
     edges = guard_edges(nodes, "error", p.safety_triggers) + (
         Edge("init", "stretch", Always()),
         Edge("stretch", "establish_contact", TensityIs(True), n),
         Edge("establish_contact", "push_in", ContactIs(True), n, mark="x_c"),
-        Edge("push_in", "success", seated, n),
+        Edge("push_in", "success", seated, seat_ticks),
     )
     return SkillGraph(CONTACT_AWARE, nodes, edges, initial="init")
 
