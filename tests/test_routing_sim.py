@@ -1,4 +1,4 @@
-"""The routing cell in simulation: the assistive fixture, the leader's head grasp, pull-through."""
+"""The routing cell in simulation: the assistive fixture, grasps and pull-through, retries."""
 
 from __future__ import annotations
 
@@ -11,7 +11,7 @@ from core.planning.params import PlanParams
 from core.planning.planner import plan_fixtures
 from core.shape.curve import arc_length
 from core.shape.loaders import load_shape
-from core.tasks.routing import RouteParams, Router
+from core.tasks.routing import GraspMissed, RouteParams, Router
 from core.tasks.trajectory import SpeedLimits
 
 
@@ -24,25 +24,66 @@ def _one_fixture_layout():
                                fixtures=layout.fixtures[:1])
 
 
-@pytest.mark.slow
-def test_leader_draws_the_cable_through_the_assistive_fixture() -> None:
-    params = RouteParams(use_perception=False, speed=SpeedLimits(0.2, 0.6))
+@pytest.fixture(scope="module")
+def carried() -> Router:
+    """A router whose leader grasped the head and carried it to its pose at the fixture."""
+    params = RouteParams(use_perception=False, speed=SpeedLimits(0.25, 0.8))
     router = Router(_one_fixture_layout(), params, record=False)
-    assist = router.assist
     axis = router._head_pose[:2, 0]  # the head grasp's tool x lies along the cable
-    behind_before = float(np.max(-(router.cell.state().cable_vertices[:, :2]
-                                   - assist.seat_world[:2]) @ axis))
+    seat = router.assist.seat_world[:2]
+    router.behind_before = float(np.max(-(router.cell.state().cable_vertices[:, :2] - seat) @ axis))
     router.grasp_head()
-    assert router.cell.state().leader.gripper.grasped
+    router.held_after_grasp = router.grasp.holding(router.cell, "leader")
     router.track_leader(0)
+    return router
+
+
+@pytest.mark.slow
+def test_leader_draws_the_cable_through_the_assistive_fixture(carried: Router) -> None:
+    router = carried
+    assert router.held_after_grasp
     state = router.cell.state()
-    assert state.leader.gripper.grasped
+    assert router.grasp.holding(router.cell, "leader")
     vertices = state.cable_vertices
     # The head is still in the fingers, at the leader's x'_1 beyond the first fixture ...
     gap = np.linalg.norm(vertices - state.leader.tcp_position, axis=1).min()
     assert gap < 0.015
     assert np.linalg.norm(state.leader.tcp_position[:2] - router._goal(0).leader.x) < 0.005
-    # ... and the cable came through A0: its tail moved toward the fixture, A0 still holds it.
-    behind_after = float(np.max(-(vertices[:, :2] - assist.seat_world[:2]) @ axis))
-    assert behind_before - behind_after > 0.05
+    # ... and the cable came through A0 at the coarse step: its tail moved toward the fixture,
+    # and A0 still holds it (a seated cable holds without the fine step).
+    axis = router._head_pose[:2, 0]
+    behind_after = float(np.max(-(vertices[:, :2] - router.assist.seat_world[:2]) @ axis))
+    assert router.behind_before - behind_after > 0.05
     assert state.clips[0].state == "seated"
+    assert router.cell.timings.fine_simulated_s == 0.0
+
+
+@pytest.mark.slow
+def test_hold_force_enters_the_true_wrench(carried: Router) -> None:
+    state = carried.cell.state()
+    hold = carried.grasp.hold_wrench(carried.cell.model, carried.cell.data, "leader")
+    # The held cable pulls the hand down and back toward the assistive fixture ...
+    assert hold[2] < -1e-3
+    # ... and that pull is part of the cell's true wrench (the fingers touch nothing).
+    np.testing.assert_allclose(state.leader.wrench_true[:3], hold[:3], atol=1e-6)
+
+
+@pytest.mark.slow
+def test_a_missed_grasp_is_detected_and_retried(carried: Router) -> None:
+    router = carried
+    # A real miss: the follower closes its fingers at home, far above the cable.
+    assert not router._close_gripper("follower")
+    assert not router.grasp.holding(router.cell, "follower")
+    attempts = []
+
+    def attempt(index: int, n: int) -> None:
+        attempts.append(n)
+        if n == 1:
+            raise GraspMissed("F1: injected miss")
+
+    router._attempt_fixture = attempt
+    router._recover = lambda: None
+    router._route_fixture(0, router.layout.fixtures[0])
+    assert attempts == [1, 2]
+    kinds = [e.kind for e in router.events if e.fixture == "F1"]
+    assert kinds == ["grasp_missed", "clipped"]

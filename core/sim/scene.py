@@ -218,7 +218,7 @@ def add_grasp_equality(spec: mujoco.MjSpec, arm: str, vertex_body: str) -> None:
     spec.add_equality(
         name=f"{arm}/grasp", type=mujoco.mjtEq.mjEQ_CONNECT, objtype=mujoco.mjtObj.mjOBJ_BODY,
         name1=f"{arm}/{panda_asset.HAND_LINK}", name2=vertex_body, active=False,
-        solref=[0.002, 1.0], solimp=[0.95, 0.99, 0.001, 0.5, 2.0],
+        solref=[0.01, 1.0], solimp=[0.95, 0.99, 0.001, 0.5, 2.0],
     )
 
 

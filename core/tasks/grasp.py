@@ -150,7 +150,7 @@ class EqualityGrasp(GraspModel):
         tolerance_m: Largest distance of the cable's centre line from the TCP for a grasp.
     """
 
-    def __init__(self, params: GraspParams | None = None, tolerance_m: float = 0.006) -> None:
+    def __init__(self, params: GraspParams | None = None, tolerance_m: float = 0.01) -> None:
         super().__init__(params)
         self.tolerance_m = validate.positive("tolerance_m", tolerance_m)
         self._eq: dict[str, int] = {}

@@ -90,6 +90,8 @@ MIN_LEADER_DISTANCE_M = 0.035
 PREVIOUS_CLEARANCE_M = 0.045
 #: Free cable beyond the leader's grasp at the head, in [m].
 HEAD_MARGIN_M = 0.02
+#: Damping of the cable's twist joints in the routing cell, in [N m s/rad] (see _damp_twist).
+TWIST_DAMPING = 1e-5
 #: Margin inside the board's edges within which the camera's S_t is taken, in [m].
 BOARD_INSET_M = 0.012
 
@@ -131,7 +133,9 @@ class RouteParams:
     standoff_m: float = 0.008
     free_height_m: float = 0.035
     climb_slope: float = 0.35
-    max_tilt_rad: float = math.radians(15.0)
+    # 0: with eq. collision_plane's tilt (15 deg) the follower's far reach at the demo's first
+    # fixture needed joint 6 past its limit, and the impedance-driven arm stopped 2 cm short.
+    max_tilt_rad: float = 0.0
     head_grasp_m: float = 0.04
     reserve_m: float = 0.08
     speed: SpeedLimits = field(default_factory=lambda: SpeedLimits(speed_m_s=0.1))
@@ -308,7 +312,23 @@ def build_route_scene(layout: Layout, params: RouteParams) -> tuple[Scene, Cable
     scene = build_scene(with_assist, cable=cable, clip=params.clip, cable_points=points,
                         timestep_s=params.cell.physics_dt_s, check_reach=False,
                         grasp_equalities=True)
+    _damp_twist(scene)
     return scene, cable
+
+
+def _damp_twist(scene: Scene) -> None:
+    """Give the cable's twist joints ``TWIST_DAMPING`` (they have none and ~1e-9 kg m^2).
+
+    The discrete rod's twist couples to its bending; pinching fingers would hold the twist at
+    the grasps, the equality grasp (a point) does not, and during a push the undamped twist
+    of the elements at the clip spun past the cell's divergence speed. The damping keeps the
+    twist quasi-static; it is far below what would resist the cable's bending.
+    """
+    model = scene.model
+    prefix = scene.cable.flex_name + "_twist"
+    for j in range(model.njnt):
+        if model.joint(j).name.startswith(prefix):
+            model.dof_damping[model.jnt_dofadr[j]] = TWIST_DAMPING
 
 
 class GraspMissed(Exception):
@@ -662,7 +682,9 @@ class Router:
         self.skill_runs.append(runner)
         plant = CellPlant(self.cell, task, self.params.plant)
         self.perceive()
-        self.cell.fine_near(1 + self.clips.index(goal.clip))
+        # The push needs the fine step at this clip; the stretch and push also pull on the
+        # cable where it is seated in the assistive fixture and the clips already fixed.
+        self.cell.fine_near(tuple(range(2 + self.clips.index(goal.clip))))
         try:
             while not runner.done:
                 self.node = runner.node

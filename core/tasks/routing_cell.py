@@ -1,4 +1,4 @@
-"""The work cell as the task planner runs it: the hold force in the true wrench, fine step on demand.
+"""The work cell as the task planner runs it: hold force in the true wrench, fine step on demand.
 
 Two differences from :class:`core.sim.cell.Cell`:
 
@@ -37,10 +37,10 @@ class RoutingCell(Cell):
         super().__init__(scene, config)
         self.fine_near(None)
 
-    def fine_near(self, clip_index: int | None) -> None:
-        """Use the fine step only while the cable is near clip ``clip_index`` (None: never).
+    def fine_near(self, clip_indices: tuple[int, ...] | None) -> None:
+        """Use the fine step only while the cable is near one of these clips (None: never).
 
-        ``clip_index`` indexes the scene's clips. Without a clip the model runs at the coarse
+        ``clip_indices`` index the scene's clips. Without clips the model runs at the coarse
         step, with the clips' contact time constant set to two coarse steps.
         """
         cable = self.scene.cable
@@ -50,8 +50,8 @@ class RoutingCell(Cell):
         self.model.opt.timestep = c.physics_dt_s
         for clip in self.scene.clips:
             self.model.geom_solref[clip.geom_ids(self.model), 0] = 2.0 * c.physics_dt_s
-        self._phase = None if clip_index is None else ContactPhase(
-            cable, (self.scene.clips[clip_index],), fine_step_s=c.fine_dt_s,
+        self._phase = None if not clip_indices else ContactPhase(
+            cable, tuple(self.scene.clips[i] for i in clip_indices), fine_step_s=c.fine_dt_s,
             coarse_step_s=c.physics_dt_s, enter_m=c.clip_zone_m, exit_m=c.clip_zone_m + 0.01)
 
     def _true_wrench(self, h: ArmHandle) -> np.ndarray:
