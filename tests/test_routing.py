@@ -130,3 +130,29 @@ def test_route_demo_plans_four_fixtures_and_the_cable_covers_it() -> None:
     cable = cable_for(layout, RouteParams())
     assert cable.length_m > layout.length + RouteParams().head_grasp_m
     assert cable.segment_length_m == pytest.approx(RouteParams().cable.segment_length_m)
+
+
+def test_tracker_region_drops_cable_beyond_the_board() -> None:
+    import cv2
+
+    from core.perception.cable_tracker import CableTracker
+    from core.perception.camera import PinholeCamera
+
+    T = np.eye(4)
+    T[:3, 3] = [0.35, 0.2, 0.45]
+    camera = PinholeCamera.from_fovy(65.0, (640, 480), T)
+    # One straight cable from the table beyond the board (x < 0) to x = 0.3 on it.
+    line = np.c_[np.linspace(-0.15, 0.3, 200), np.full(200, 0.2), np.full(200, 0.002)]
+    image = np.empty((480, 640, 3), np.uint8)
+    image[:] = (140, 115, 90)
+    uv = np.rint(camera.project(line)).astype(np.int32)
+    cv2.polylines(image, [uv], False, (204, 26, 26), 4)
+    tracker = CableTracker(camera)
+    whole = tracker.observe(image, head_hint_board=[0.3, 0.2])
+    board = np.array([[0.0, 0.0], [0.7, 0.0], [0.7, 0.4], [0.0, 0.4]])
+    cut = tracker.observe(image, head_hint_board=[0.3, 0.2], region_board=board)
+    assert whole.points_board[-1, 0] < -0.02  # out to the image edge
+    assert cut.points_board[-1, 0] == pytest.approx(0.0, abs=0.005)
+    assert cut.points_board[0, 0] == pytest.approx(0.3, abs=0.005)
+    with pytest.raises(ParameterError, match="region_board"):
+        tracker.observe(image, region_board=board[:2])
