@@ -50,6 +50,7 @@ from core.errors import (
     PlanningError,
     SimulationDiverged,
 )
+from core.experiments.clip_test import experiment_skill_params
 from core.motion.collision import CollisionChecker
 from core.motion.ik import IkSolver
 from core.motion.pose_planner import PosePlanner
@@ -126,7 +127,7 @@ class RouteParams:
 
     cable: CableParams = field(default_factory=CableParams)
     clip: ClipParams = field(default_factory=ClipParams)
-    skill: ClipFixingParams = field(default_factory=ClipFixingParams)
+    skill: ClipFixingParams = field(default_factory=experiment_skill_params)
     plant: CellPlantConfig = field(default_factory=CellPlantConfig)
     leader_distance_m: float = 0.07
     grasp_distance_m: float = 0.11
@@ -494,8 +495,13 @@ class Router:
                 self._open("follower")
                 holding = False
                 self._lift("follower", 0.05)
-                self._go_home("follower")
                 self._event("released", f"{self._fixture}: the follower let go")
+                try:
+                    self._go_home("follower")
+                except PlanningError as exc:
+                    # The cable is clipped: a follower that cannot get home past the leader's
+                    # arm waits above the clip and plans from there for the next fixture.
+                    self._event("planning_failed", f"follower home (stays above): {exc}")
             else:
                 return
 
