@@ -50,7 +50,6 @@ from core.errors import (
     PlanningError,
     SimulationDiverged,
 )
-from core.experiments.clip_test import experiment_skill_params
 from core.motion.collision import CollisionChecker
 from core.motion.ik import IkSolver
 from core.motion.pose_planner import PosePlanner
@@ -127,7 +126,9 @@ class RouteParams:
 
     cable: CableParams = field(default_factory=CableParams)
     clip: ClipParams = field(default_factory=ClipParams)
-    skill: ClipFixingParams = field(default_factory=experiment_skill_params)
+    # The skill's defaults (f_s 4 N, F_s 2 N): with the clip experiment's 10 N / 5 N stretch
+    # the cable's twist at the clip still diverged under the equality grasp (measured).
+    skill: ClipFixingParams = field(default_factory=ClipFixingParams)
     plant: CellPlantConfig = field(default_factory=CellPlantConfig)
     leader_distance_m: float = 0.07
     grasp_distance_m: float = 0.11
