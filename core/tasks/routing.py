@@ -94,6 +94,10 @@ HEAD_MARGIN_M = 0.02
 TWIST_DAMPING = 1e-5
 #: Margin inside the board's edges within which the camera's S_t is taken, in [m].
 BOARD_INSET_M = 0.012
+#: Turns of the follower's approach about its tool z tried in order, in [rad] (each also with
+#: the half turn): a parallel gripper takes the cable a little askew as well as square.
+APPROACH_YAWS_RAD = (0.0, math.radians(20.0), math.radians(-20.0), math.radians(40.0),
+                     math.radians(-40.0))
 
 
 @dataclass(frozen=True)
@@ -114,6 +118,7 @@ class RouteParams:
         head_grasp_m: Distance of the leader's first grasp past the assistive fixture.
         reserve_m: Extra cable behind the assistive fixture beyond what routing draws.
         speed: Speed profile of the arms' moves.
+        free_speed: Speed profile of the follower's planned moves while it holds nothing.
         grasp_settle_s: Time the fingers hold still after a grasp is reported, in [s].
         settle_s: Time the cable settles after the final release, in [s].
         max_attempts: Attempts per fixture (grasp misses, skill errors, planning failures).
@@ -126,9 +131,12 @@ class RouteParams:
 
     cable: CableParams = field(default_factory=CableParams)
     clip: ClipParams = field(default_factory=ClipParams)
-    # The skill's defaults (f_s 4 N, F_s 2 N): with the clip experiment's 10 N / 5 N stretch
-    # the cable's twist at the clip still diverged under the equality grasp (measured).
-    skill: ClipFixingParams = field(default_factory=ClipFixingParams)
+    # The skill's forces (f_s 4 N, F_s 2 N): with the clip experiment's 10 N / 5 N stretch
+    # the cable's twist at the clip still diverged under the equality grasp (measured). The
+    # experiment's seat check: push in succeeds only past the lips' passage, held 30 ticks.
+    skill: ClipFixingParams = field(default_factory=lambda: ClipFixingParams(
+        seat_margin_m=ClipParams().lip_radius_m + ClipParams().cable_radius_m,
+        seat_check_ticks=30))
     plant: CellPlantConfig = field(default_factory=CellPlantConfig)
     leader_distance_m: float = 0.07
     grasp_distance_m: float = 0.11
@@ -141,12 +149,15 @@ class RouteParams:
     head_grasp_m: float = 0.04
     reserve_m: float = 0.08
     speed: SpeedLimits = field(default_factory=lambda: SpeedLimits(speed_m_s=0.1))
+    free_speed: SpeedLimits = field(default_factory=lambda: SpeedLimits(speed_m_s=0.25))
     grasp_settle_s: float = 0.1
     settle_s: float = 1.0
     max_attempts: int = 3
     record_rate_hz: float = DEFAULT_RATE_HZ
     clearance_m: float = 0.004
-    rrt: RrtParams = field(default_factory=RrtParams)
+    # A longer simplification than the planner's default: the follower's raw paths wound
+    # (about 1 m of TCP travel to its grasp, measured).
+    rrt: RrtParams = field(default_factory=lambda: RrtParams(simplify_time_s=0.15))
     cell: CellConfig = field(default_factory=CellConfig)
     use_perception: bool = True
 
@@ -644,10 +655,13 @@ class Router:
         target = self.grasp_target(index, attempt, at.follower.T_board_tcp)
         approach = above.follower.T_board_tcp
         approach[:2, 3] = target[:2, 3]
-        self._plan_and_move("follower", approach)
-        self._check_reach("follower", np.array([target]))
+        reached = self._plan_and_move("follower", approach, APPROACH_YAWS_RAD, descend_to=target)
+        # Down at the cable with the approach's turn (the planner may have chosen another).
+        down = reached.copy()
+        down[:3, 3] = target[:3, 3]
+        self._check_reach("follower", np.array([down]))
         self._move({"follower": PoseTrajectory(
-            np.array([self.cell.state().follower.T_board_tcp, target]), self.params.speed)})
+            np.array([self.cell.state().follower.T_board_tcp, down]), self.params.speed)})
 
     def grasp_target(self, index: int, attempt: int, T_board_tcp: np.ndarray) -> np.ndarray:
         """The follower's grasp pose for fixture ``index`` (a hook: tests inject misses here)."""
@@ -756,8 +770,22 @@ class Router:
 
     # ----------------------------------------------------------------- motions
 
-    def _plan_and_move(self, arm: str, T_target: np.ndarray) -> None:
-        """A collision-free joint path (IK + RRT around the other arm), run as TCP poses."""
+    def _plan_and_move(self, arm: str, T_target: np.ndarray,
+                       yaws_rad: tuple[float, ...] = (0.0,),
+                       descend_to: np.ndarray | None = None) -> np.ndarray:
+        """A collision-free joint path (IK + RRT around the other arm), run as TCP poses.
+
+        The checker holds the other arm's present body. The target turned about its tool z by
+        each of ``yaws_rad`` (and each of those by the half turn) is tried in turn; with
+        ``descend_to`` a turn counts only if the arm can also reach that position below the
+        target with the same orientation. An empty-handed follower moves at ``free_speed``.
+
+        Returns:
+            The TCP pose (4, 4) the move ends at (the turn that was planned).
+
+        Raises:
+            PlanningError: No turn gave a collision-free IK goal with a path to it.
+        """
         checker = CollisionChecker(self.cell.model, self.scene.arms[arm],
                                    clearance_m=self.params.clearance_m)
         checker.sync(self.cell.data.qpos)
@@ -766,16 +794,36 @@ class Router:
         state = self.cell.state().arm(arm)
         # The impedance-controlled arm may sit a hair outside the planner's joint box.
         lo, hi = planner.planner.limits
-        move = planner.plan(np.clip(state.q, lo + 1e-6, hi - 1e-6), T_target)
-        joints = move.path.interpolate(0.05)
+        q0 = np.clip(state.q, lo + 1e-6, hi - 1e-6)
         model = self.models[arm]
+        errors = []
+        for yaw in yaws_rad:
+            try:
+                move = planner.plan(q0, T_target @ _turn_z(yaw))
+            except PlanningError as exc:
+                errors.append(f"turn {math.degrees(yaw):+.0f} deg: {exc}")
+                continue
+            reached = model.tcp_pose(np.r_[move.ik.q, 0.0, 0.0])
+            if descend_to is not None:
+                down = reached.copy()
+                down[:3, 3] = descend_to[:3, 3]
+                if not self.ik[arm].solve(down, q_ref=move.ik.q).converged:
+                    errors.append(f"turn {math.degrees(yaw):+.0f} deg: no IK below the goal")
+                    continue
+            break
+        else:
+            raise PlanningError(f"the {arm} found no move: " + "; ".join(errors))
+        joints = move.path.interpolate(0.05)
         poses = np.array([state.T_board_tcp, *[model.tcp_pose(np.r_[q, 0.0, 0.0])
                                                for q in joints[1:]]])
-        self._move({arm: PoseTrajectory(poses, self.params.speed)})
+        empty = arm == "follower" and not self.grasp.holding(self.cell, arm)
+        speed = self.params.free_speed if empty else self.params.speed
+        self._move({arm: PoseTrajectory(poses, speed)}, postures={arm: joints})
+        return reached
 
     def _go_home(self, arm: str) -> None:
         home = self.models[arm].tcp_pose(np.r_[self.home_q[arm], 0.0, 0.0])
-        self._plan_and_move(arm, home)
+        self._plan_and_move(arm, home, APPROACH_YAWS_RAD)
 
     def _lift(self, arm: str, dz: float, to_height: float | None = None) -> None:
         T = self.cell.state().arm(arm).T_board_tcp
@@ -793,8 +841,14 @@ class Router:
                 raise PlanningError(f"the {arm} cannot reach the TCP pose at {xyz} m")
             q = result.q
 
-    def _move(self, trajectories: dict[str, PoseTrajectory]) -> None:
-        """Run the arms' TCP paths to their ends, then hold there."""
+    def _move(self, trajectories: dict[str, PoseTrajectory],
+              postures: dict[str, np.ndarray] | None = None) -> None:
+        """Run the arms' TCP paths to their ends, then hold there.
+
+        ``postures`` gives an arm's joint states (K, 7) [rad], one per pose of its path: its
+        elbow is pulled along them in step with the path (a planned joint path).
+        """
+        postures = postures or {}
         start = self.cell.time_s
         duration = max(t.duration_s for t in trajectories.values())
         ticks = math.ceil(duration / self.params.cell.control_dt_s) + 1
@@ -803,6 +857,9 @@ class Router:
             for arm, trajectory in trajectories.items():
                 T, twist = trajectory.at(t)
                 self.cell.set_command(arm, ArmCommand(T_board_tcp=T, twist=twist))
+                if arm in postures:
+                    self.cell.set_posture(arm, _sample_rows(postures[arm],
+                                                            trajectory.index_at(t)))
             self._step()
 
     def _close_gripper(self, arm: str, support: bool = False) -> bool:
@@ -895,6 +952,21 @@ def _bridge_to(path: np.ndarray, head: np.ndarray, step_m: float) -> np.ndarray:
 def _unit(v: np.ndarray) -> np.ndarray:
     v = np.asarray(v, dtype=float)[:2]
     return v / np.linalg.norm(v)
+
+
+def _sample_rows(rows: np.ndarray, index: float) -> np.ndarray:
+    """``rows`` (K, n) linearly interpolated at the fractional row ``index``."""
+    k = min(int(index), len(rows) - 2)
+    f = index - k
+    return (1.0 - f) * rows[k] + f * rows[k + 1]
+
+
+def _turn_z(angle_rad: float) -> np.ndarray:
+    """The homogeneous rotation (4, 4) by ``angle_rad`` about z (a turn about the tool axis)."""
+    c, s = math.cos(angle_rad), math.sin(angle_rad)
+    T = np.eye(4)
+    T[:2, :2] = [[c, -s], [s, c]]
+    return T
 
 
 def _continuous_yaw(poses: np.ndarray) -> np.ndarray:

@@ -1,6 +1,6 @@
 """The work cell as the task planner runs it: hold force in the true wrench, fine step on demand.
 
-Two differences from :class:`core.sim.cell.Cell`:
+Three differences from :class:`core.sim.cell.Cell`:
 
 - the "true" wrench of each arm adds what the grasp model's hold puts on the hand
   (:meth:`core.tasks.grasp.GraspModel.hold_wrench`): with an equality grasp the cable's pull
@@ -10,13 +10,17 @@ Two differences from :class:`core.sim.cell.Cell`:
   not near every clip. In a routing cell the cable always lies in the assistive fixture and,
   later, in every clip already fixed, so the base cell's policy would run the whole route at
   the fine step. A seated cable holds at the coarse step with the coarse contact time constant
-  (tests/test_routing_sim.py checks it); only pushing it past the lips needs the fine one.
+  (tests/test_routing_sim.py checks it); only pushing it past the lips needs the fine one;
+- the elbow's posture can be set (:meth:`RoutingCell.set_posture`), so that an arm follows a
+  planned joint path, not only its TCP poses.
 """
 
 from __future__ import annotations
 
 import numpy as np
 
+from core.control.robot_model import ARM_DOF
+from core.errors import ParameterError
 from core.sim.cell import Cell, CellConfig
 from core.sim.contact import ContactPhase
 from core.sim.scene import ArmHandle, Scene
@@ -53,6 +57,18 @@ class RoutingCell(Cell):
         self._phase = None if not clip_indices else ContactPhase(
             cable, tuple(self.scene.clips[i] for i in clip_indices), fine_step_s=c.fine_dt_s,
             coarse_step_s=c.physics_dt_s, enter_m=c.clip_zone_m, exit_m=c.clip_zone_m + 0.01)
+
+    def set_posture(self, arm: str, q: np.ndarray) -> None:
+        """Pull ``arm``'s nullspace (its elbow) toward the joints ``q`` (7,) [rad].
+
+        The Cartesian impedance leaves the redundant elbow to its posture term, which pulls
+        toward the home posture: on a planned joint path the TCP followed, but the elbow swung
+        off the path into the other arm (measured). The router sets the posture along the path.
+        """
+        q = np.asarray(q, dtype=float)
+        if q.shape != (ARM_DOF,) or not np.all(np.isfinite(q)):
+            raise ParameterError(f"a posture must be 7 finite joint angles, got {q!r}")
+        self._arms[arm].impedance.q_posture = q.copy()
 
     def _true_wrench(self, h: ArmHandle) -> np.ndarray:
         """Contacts and applied forces (the base cell) plus the grasp's hold force."""

@@ -62,6 +62,7 @@ class PoseTrajectory:
         moved = np.r_[True, np.any(np.abs(np.diff(T, axis=0)) > 1e-12, axis=(1, 2))]
         moved[-1] = True
         T = T[moved]
+        self._source = np.flatnonzero(moved).astype(float)  # (K',) indices into ``poses``
         rotations = Rotation.from_matrix(T[:, :3, :3])
         # Each segment's turn as a board-frame rotation vector: R_{k+1} = exp(turn_k) R_k.
         self._turns = (rotations[1:] * rotations[:-1].inv()).as_rotvec()  # (K-1, 3) [rad]
@@ -104,6 +105,15 @@ class PoseTrajectory:
         length = self._s[k + 1] - self._s[k]
         dp = (self._p[k + 1] - self._p[k]) / length
         return T, np.r_[dp, self._turns[k] / length] * ds
+
+    def index_at(self, t_s: float) -> float:
+        """Where along the given ``poses`` the path is at time ``t_s`` [s], as a fractional index.
+
+        Lets a caller move something that was sampled with the poses (e.g. the joint states
+        they came from) in step with the path.
+        """
+        k, f = self._segment(self._progress(t_s)[0])
+        return float(self._source[k] + f * (self._source[k + 1] - self._source[k]))
 
     def _progress(self, t_s: float) -> tuple[float, float]:
         """Arc length and its rate at time ``t_s`` of the trapezoidal profile."""
