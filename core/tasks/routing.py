@@ -795,11 +795,15 @@ class Router:
         # The impedance-controlled arm may sit a hair outside the planner's joint box.
         lo, hi = planner.planner.limits
         q0 = np.clip(state.q, lo + 1e-6, hi - 1e-6)
+        # After clip fixing the arms may stand within the clearance of each other (the
+        # follower's forearm at the leader's wrist, measured): step out to the nearest free
+        # configuration first, then plan from there.
+        q_from = q0 if checker.is_free(q0) else _nearest_free(checker, q0, lo, hi)
         model = self.models[arm]
         errors = []
         for yaw in yaws_rad:
             try:
-                move = planner.plan(q0, T_target @ _turn_z(yaw))
+                move = planner.plan(q_from, T_target @ _turn_z(yaw))
             except PlanningError as exc:
                 errors.append(f"turn {math.degrees(yaw):+.0f} deg: {exc}")
                 continue
@@ -814,6 +818,8 @@ class Router:
         else:
             raise PlanningError(f"the {arm} found no move: " + "; ".join(errors))
         joints = move.path.interpolate(0.05)
+        if q_from is not q0:
+            joints = np.vstack([q0, joints])
         poses = np.array([state.T_board_tcp, *[model.tcp_pose(np.r_[q, 0.0, 0.0])
                                                for q in joints[1:]]])
         empty = arm == "follower" and not self.grasp.holding(self.cell, arm)
@@ -952,6 +958,23 @@ def _bridge_to(path: np.ndarray, head: np.ndarray, step_m: float) -> np.ndarray:
 def _unit(v: np.ndarray) -> np.ndarray:
     v = np.asarray(v, dtype=float)[:2]
     return v / np.linalg.norm(v)
+
+
+def _nearest_free(checker: CollisionChecker, q: np.ndarray, lo: np.ndarray,
+                  hi: np.ndarray) -> np.ndarray:
+    """The free configuration (7,) nearest ``q`` among random ones in growing balls, [rad].
+
+    Raises:
+        PlanningError: None is free within 0.4 rad.
+    """
+    rng = np.random.default_rng(0)
+    for radius in (0.05, 0.1, 0.2, 0.4):
+        candidates = np.clip(q + rng.uniform(-radius, radius, size=(64, len(q))), lo, hi)
+        free = [c for c in candidates if checker.is_free(c)]
+        if free:
+            return min(free, key=lambda c: float(np.linalg.norm(c - q)))
+    hits = ", ".join(sorted({f"{c.arm_geom} / {c.other_geom}" for c in checker.contacts(q)}))
+    raise PlanningError(f"the arm is in collision ({hits}) and no free configuration is near")
 
 
 def _sample_rows(rows: np.ndarray, index: float) -> np.ndarray:
