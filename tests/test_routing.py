@@ -5,13 +5,13 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from core.errors import InputError, ParameterError
+from core.errors import InputError, ParameterError, PlanningError
 from core.planning.params import PlanParams
 from core.planning.planner import plan_fixtures
 from core.shape.loaders import load_shape
 from core.tasks.events import RouteEvent
 from core.tasks.recording import Recorder, RouteRecording
-from core.tasks.routing import RouteParams, cable_for, select_skill
+from core.tasks.routing import RouteParams, _nearest_free, cable_for, select_skill
 from core.tasks.shape_error import shape_error
 from core.tasks.trajectory import PoseTrajectory, SpeedLimits
 from workbench.recording import Recording
@@ -116,6 +116,36 @@ def test_pose_trajectory_timing_and_stretch() -> None:
     assert np.allclose(path.at(5.0)[0], end)
     slow = PoseTrajectory(np.stack([start, end]), limits, duration_s=4.0)
     assert slow.duration_s == pytest.approx(4.0)
+
+
+def test_pose_trajectory_index_follows_the_given_poses() -> None:
+    poses = np.stack([np.eye(4)] * 4)
+    for k, x in enumerate([0.0, 0.0, 0.1, 0.2]):  # pose 1 repeats pose 0 and is dropped
+        poses[k, 0, 3] = x
+    path = PoseTrajectory(poses, SpeedLimits(speed_m_s=0.1, accel_m_s2=0.5))
+    assert path.index_at(0.0) == pytest.approx(0.0)
+    # Halfway in time is halfway along (a symmetric profile): the pose at x = 0.1 m.
+    assert path.index_at(path.duration_s / 2) == pytest.approx(2.0)
+    assert path.index_at(path.duration_s + 1.0) == pytest.approx(3.0)
+
+
+class _BallChecker:
+    """Collision-free outside a ball of radius 0.08 rad around the origin."""
+
+    def is_free(self, q: np.ndarray) -> bool:
+        return float(np.linalg.norm(q)) > 0.08
+
+    def contacts(self, q: np.ndarray) -> tuple:
+        return ()
+
+
+def test_nearest_free_steps_out_of_a_collision_and_stays_near() -> None:
+    lo, hi = -np.ones(7), np.ones(7)
+    q = _nearest_free(_BallChecker(), np.zeros(7), lo, hi)
+    assert 0.08 < np.linalg.norm(q) < 0.4
+    assert np.all(np.abs(q) <= 0.2)  # found in the 0.2 rad ball, not farther out
+    with pytest.raises(PlanningError, match="no free configuration"):
+        _nearest_free(_BallChecker(), np.zeros(7), -0.01 * np.ones(7), 0.01 * np.ones(7))
 
 
 def test_event_validates_its_kind() -> None:

@@ -87,3 +87,16 @@ def test_a_missed_grasp_is_detected_and_retried(carried: Router) -> None:
     assert attempts == [1, 2]
     kinds = [e.kind for e in router.events if e.fixture == "F1"]
     assert kinds == ["grasp_missed", "clipped"]
+
+
+@pytest.mark.slow
+def test_the_follower_reaches_its_grasp_past_the_leaders_arm(carried: Router) -> None:
+    router = carried
+    router._open("follower")  # the missed-grasp test left its fingers shut
+    goal = router._goal(0)
+    router._move_follower_to_grasp(0, goal, 1)
+    state = router.cell.state()
+    # The elbow followed the planned joint path: no contact with the leader held the TCP off.
+    follower = state.follower
+    assert np.linalg.norm(follower.tcp_position - follower.T_board_target[:3, 3]) < 0.003
+    assert router._close_gripper("follower")
