@@ -94,6 +94,9 @@ HEAD_MARGIN_M = 0.02
 TWIST_DAMPING = 1e-5
 #: Margin inside the board's edges within which the camera's S_t is taken, in [m].
 BOARD_INSET_M = 0.012
+#: Rounds and duration of each of :meth:`Router._relax` before clip fixing, in [-] and [s].
+RELAX_ROUNDS = 3
+RELAX_S = 0.15
 #: Turns of the follower's approach about its tool z tried in order, in [rad] (each also with
 #: the half turn): a parallel gripper takes the cable a little askew as well as square.
 APPROACH_YAWS_RAD = (0.0, math.radians(20.0), math.radians(-20.0), math.radians(40.0),
@@ -500,6 +503,7 @@ class Router:
                 holding = True
             elif skill == "clip_fixing":
                 self._align(goal)
+                self._relax()
                 fixed = self._fix_clip(goal)
                 if not fixed:
                     raise _ClipFailed(f"{self._fixture}: the clip-fixing skill ended in Error")
@@ -693,6 +697,24 @@ class Router:
             moves[arm] = _continuous_yaw(np.array([T, pose]))
         duration = max(PoseTrajectory(m, self.params.speed).duration_s for m in moves.values())
         self._move({a: PoseTrajectory(m, self.params.speed, duration) for a, m in moves.items()})
+
+    def _relax(self) -> None:
+        """Let the grasped segment's pull take the arms along the board, back at z_entry.
+
+        The align move keeps the grasps' distance, and the cable between them can pull the
+        leader with ~16 N, which the impedance spring yields to by 4 mm in z as well (measured).
+        The skill's plant anchors its targets at the TCPs, so that sag would stay: the cable
+        then met the clip 4-6 mm below its mouth and slid under it. The targets follow the
+        TCPs in x, y (easing the pull) and stay at the entry height.
+        """
+        for _ in range(RELAX_ROUNDS):
+            state = self.cell.state()
+            for arm in ARMS:
+                T = state.arm(arm).T_board_target.copy()
+                T[:2, 3] = state.arm(arm).tcp_position[:2]
+                T[2, 3] = self.z_entry
+                self.cell.set_command(arm, ArmCommand(T_board_tcp=T))
+            self._idle(RELAX_S)
 
     def _fix_clip(self, goal: Router._Goal) -> bool:
         """The contact-aware clip-fixing skill on the cell; True on Success."""
