@@ -100,3 +100,15 @@ def test_the_follower_reaches_its_grasp_past_the_leaders_arm(carried: Router) ->
     follower = state.follower
     assert np.linalg.norm(follower.tcp_position - follower.T_board_target[:3, 3]) < 0.003
     assert router._close_gripper("follower")
+
+
+@pytest.mark.slow
+def test_the_arms_stand_at_the_entry_height_before_clip_fixing(carried: Router) -> None:
+    router = carried
+    assert router.grasp.holding(router.cell, "follower")  # grasped in the test above
+    router._align(router._goal(0))
+    router._relax()
+    state = router.cell.state()
+    # The skill's plant anchors at the TCPs: they must stand at the clip's mouth height.
+    for arm in ("leader", "follower"):
+        assert abs(state.arm(arm).tcp_position[2] - router.z_entry) < 0.002
