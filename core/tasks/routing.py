@@ -635,43 +635,8 @@ class Router:
         self._status("shape tracking: leader")
         here = self.cell.state().leader.T_board_tcp
         path = self._along_shape(here, goal.leader.x, self.z_entry, goal.line_xy)
-        if self._leader_turn_frees_follower(path[-1], goal):
-            # The leader's wrist turned half a turn about its tool axis holds the cable the
-            # same; the turn is made along the carry, not at the fixture.
-            path = np.array([path[0], *(path[1:] @ _turn_z(math.pi))])
-            self._event("skill", f"{self._fixture}: the leader turns half a turn for the follower")
         self._check_reach("leader", path)
         self._move({"leader": PoseTrajectory(path, self.params.speed)})
-
-    def _leader_turn_frees_follower(self, T_leader: np.ndarray, goal: Router._Goal) -> bool:
-        """Whether only the half-turned leader at ``T_leader`` leaves the follower IK goals.
-
-        The follower's approach above its expected grasp (``l_p`` behind the mouth on the line
-        from the previous support) is checked against the leader's body at its pose at the
-        fixture, as is and half turned about its tool axis (measured in the demo: at F4 no
-        approach is free of the leader's forearm as is, 35 of 55 are half turned).
-        """
-        xy = goal.mouth[:2] - self.params.grasp_distance_m * goal.line_xy
-        approach = SurfacePose(xy, self.tracking.free_height_m - self.z_entry,
-                               LEADER_EULER_RAD, goal.line_xy, self.z_entry).T_board_tcp
-        checker = CollisionChecker(self.cell.model, self.scene.arms["follower"],
-                                   clearance_m=self.params.clearance_m)
-        checker.sync(self.cell.data.qpos)
-        q_ref = self.cell.state().leader.q
-        free = []
-        for T in (T_leader, T_leader @ _turn_z(math.pi)):
-            leader = self.ik["leader"].solve(T, q_ref=q_ref)
-            if not leader.converged:
-                free.append(0)
-                continue
-            checker.set_joints(self.scene.arms["leader"], leader.q)
-            free.append(sum(
-                checker.is_free(r.q)
-                for yaw in APPROACH_YAWS_RAD for turn in (0.0, math.pi)
-                for r in self.ik["follower"].solutions(approach @ _turn_z(yaw + turn),
-                                                       q_ref=self.home_q["follower"],
-                                                       max_solutions=2)))
-        return free[0] == 0 and free[1] > 0
 
     def _move_follower_to_grasp(self, index: int, goal: Router._Goal, attempt: int) -> None:
         """Shape tracking, follower: plan to its pose on S_t at l_p from psi_i, then descend."""
