@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import socket
+import time
 
 import numpy as np
 import pytest
@@ -66,6 +67,10 @@ def test_run_export_and_save_through_requests(bench, tmp_path):
     bench.state.request(Request("start_run", None, SYNTHETIC_RUN))
     bench.tick()
     assert bench.state.source is not None and bench.state.playing
+    # The run's producer thread may lag on a loaded machine: stop only once it has frames.
+    deadline = time.monotonic() + 10.0
+    while bench.state.source.count() == 0 and time.monotonic() < deadline:
+        time.sleep(0.01)
     bench.state.request(Request("stop_run"))
     bench.state.request(Request("save", None, "after_run"))
     bench.state.request(Request("export", None, "after_run"))
