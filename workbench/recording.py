@@ -10,7 +10,6 @@ from __future__ import annotations
 
 import io
 import os
-import zipfile
 from collections.abc import Iterable
 from dataclasses import dataclass
 from pathlib import Path
@@ -18,18 +17,10 @@ from pathlib import Path
 import numpy as np
 
 from core.atomic import write_atomic
-from core.errors import SessionError
+from core.errors import InputError, SessionError
 from core.sim.cell_state import ArmState, CellState
+from core.tasks.recording import ARRAYS, RouteRecording
 
-ARRAYS: tuple[str, ...] = (
-    "t",
-    "q_leader",
-    "q_follower",
-    "wrench_leader",
-    "wrench_follower",
-    "cable_board",
-    "node",
-)
 ARM_DOF = 9  # 7 arm joints + 2 fingers, the order of panda.urdf.
 WRENCH_DIM = 6
 
@@ -202,7 +193,7 @@ class Recording:
         )
 
     def to_npz_bytes(self) -> bytes:
-        """The compressed npz document."""
+        """The compressed npz document, in the format of :mod:`core.tasks.recording`."""
         buffer = io.BytesIO()
         np.savez_compressed(buffer, **{name: getattr(self, name) for name in ARRAYS})
         return buffer.getvalue()
@@ -213,15 +204,13 @@ class Recording:
 
     @classmethod
     def load(cls, path: str | os.PathLike) -> Recording:
-        """Read a recording npz (``allow_pickle=False``); raises SessionError when malformed."""
-        p = Path(path)
+        """Read a recording npz through :meth:`RouteRecording.load` (``allow_pickle=False``).
+
+        Raises:
+            SessionError: The file is missing, not an npz, or lacks or misshapes an array.
+        """
         try:
-            with np.load(p, allow_pickle=False) as data:
-                missing = [name for name in ARRAYS if name not in data.files]
-                if missing:
-                    raise SessionError(f"{p}: recording lacks arrays {missing}")
-                return cls(**{name: data[name] for name in ARRAYS})
-        except FileNotFoundError:
-            raise SessionError(f"{p}: no such recording file") from None
-        except (OSError, ValueError, zipfile.BadZipFile) as exc:
-            raise SessionError(f"{p}: not a readable npz recording ({exc})") from None
+            stored = RouteRecording.load(path)
+        except InputError as exc:
+            raise SessionError(str(exc)) from None
+        return cls(**{name: getattr(stored, name) for name in ARRAYS})
