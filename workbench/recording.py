@@ -8,27 +8,15 @@ the board frame; cable vertices are in the board frame in [m] (z is the height a
 
 from __future__ import annotations
 
-import io
 import os
 from collections.abc import Iterable
 from dataclasses import dataclass
-from pathlib import Path
 
 import numpy as np
 
-from core.atomic import write_atomic
 from core.errors import InputError, SessionError
 from core.sim.cell_state import ArmState, CellState
 from core.tasks.recording import ARRAYS, RouteRecording
-
-ARM_DOF = 9  # 7 arm joints + 2 fingers, the order of panda.urdf.
-WRENCH_DIM = 6
-
-
-def _frozen(array: np.ndarray, dtype: type | str = float) -> np.ndarray:
-    out = np.array(array, dtype=dtype)
-    out.setflags(write=False)
-    return out
 
 
 @dataclass(frozen=True)
@@ -98,39 +86,27 @@ def _arm_q(arm: ArmState, fingers: np.ndarray | None) -> np.ndarray:
 
 
 @dataclass(frozen=True)
-class Recording:
-    """A whole run as stacked arrays (see the module docstring for shapes and frames)."""
+class Recording(RouteRecording):
+    """A whole run as stacked arrays, with replay helpers (see the module docstring).
 
-    t: np.ndarray
-    q_leader: np.ndarray
-    q_follower: np.ndarray
-    wrench_leader: np.ndarray
-    wrench_follower: np.ndarray
-    cable_board: np.ndarray
-    node: np.ndarray
+    The value and its npz format are :class:`core.tasks.recording.RouteRecording`'s; a session
+    additionally needs at least one sample, a cable of two or more vertices, finite values and
+    strictly increasing time. Every problem is a :class:`SessionError`.
+    """
 
     def __post_init__(self) -> None:
-        for name in ARRAYS[:-1]:
-            object.__setattr__(self, name, _frozen(getattr(self, name)))
-        object.__setattr__(self, "node", _frozen(self.node, dtype=str))
-        n = self.t.shape[0] if self.t.ndim == 1 else -1
-        if n < 1:
+        try:
+            super().__post_init__()
+        except SessionError:
+            raise
+        except InputError as exc:
+            raise SessionError(str(exc)) from None
+        n = len(self)
+        if n < 1 or self.t.ndim != 1:
             raise SessionError(f"recording: t must be a non-empty (T,) array, got {self.t.shape}")
-        expected = {
-            "q_leader": (n, ARM_DOF),
-            "q_follower": (n, ARM_DOF),
-            "wrench_leader": (n, WRENCH_DIM),
-            "wrench_follower": (n, WRENCH_DIM),
-            "node": (n,),
-        }
-        for name, shape in expected.items():
-            if getattr(self, name).shape != shape:
-                got = getattr(self, name).shape
-                raise SessionError(f"recording: {name} must have shape {shape}, got {got}")
-        cable = self.cable_board
-        if cable.ndim != 3 or cable.shape[0] != n or cable.shape[2] != 3 or cable.shape[1] < 2:
+        if self.cable_board.shape[1] < 2:
             raise SessionError(
-                f"recording: cable_board must have shape ({n}, N>=2, 3), got {cable.shape}"
+                f"recording: cable_board needs at least 2 vertices, got {self.cable_board.shape}"
             )
         for name in ARRAYS[:-1]:
             if not np.all(np.isfinite(getattr(self, name))):
@@ -138,8 +114,6 @@ class Recording:
         if n > 1 and np.any(np.diff(self.t) <= 0.0):
             raise SessionError("recording: t must be strictly increasing")
 
-    def __len__(self) -> int:
-        return int(self.t.shape[0])
 
     @property
     def duration(self) -> float:
@@ -192,25 +166,16 @@ class Recording:
             node=np.array([f.node for f in items], dtype=str),
         )
 
-    def to_npz_bytes(self) -> bytes:
-        """The compressed npz document, in the format of :mod:`core.tasks.recording`."""
-        buffer = io.BytesIO()
-        np.savez_compressed(buffer, **{name: getattr(self, name) for name in ARRAYS})
-        return buffer.getvalue()
-
-    def save(self, path: str | os.PathLike) -> Path:
-        """Write the npz atomically to ``path``."""
-        return write_atomic(path, self.to_npz_bytes())
-
     @classmethod
     def load(cls, path: str | os.PathLike) -> Recording:
-        """Read a recording npz through :meth:`RouteRecording.load` (``allow_pickle=False``).
+        """Read a recording npz as :meth:`RouteRecording.load` does (``allow_pickle=False``).
 
         Raises:
             SessionError: The file is missing, not an npz, or lacks or misshapes an array.
         """
         try:
-            stored = RouteRecording.load(path)
+            return super().load(path)
+        except SessionError:
+            raise
         except InputError as exc:
             raise SessionError(str(exc)) from None
-        return cls(**{name: getattr(stored, name) for name in ARRAYS})

@@ -3,7 +3,7 @@
 from __future__ import annotations
 
 from dataclasses import dataclass
-from typing import Literal
+from typing import Literal, get_args
 
 from core import validate
 from core.errors import ParameterError
@@ -20,18 +20,7 @@ EventKind = Literal[
     "fixture_failed",
     "released",
 ]
-EVENT_KINDS: tuple[str, ...] = (
-    "setup",
-    "skill",
-    "perception_fallback",
-    "grasp_missed",
-    "clip_error",
-    "planning_failed",
-    "simulation_diverged",
-    "clipped",
-    "fixture_failed",
-    "released",
-)
+EVENT_KINDS: tuple[str, ...] = get_args(EventKind)
 
 
 @dataclass(frozen=True)
