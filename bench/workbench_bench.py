@@ -19,7 +19,6 @@ from __future__ import annotations
 import argparse
 import json
 import os
-import shutil
 import statistics
 import tempfile
 import time
@@ -29,19 +28,10 @@ import numpy as np
 from core.shape.curve import arc_length
 from workbench.app import Workbench
 from workbench.clip_run import CLIP_FIXING_RUN, ClipRunConfig, clip_fixing_producer
+from workbench.headless_chromium import CHROMIUM_ARGS, chromium_executable
 from workbench.run_source import LiveSource
 from workbench.state import Request
 
-CHROMIUM_ARGS = [
-    "--headless",
-    "--no-sandbox",
-    "--disable-gpu",
-    "--disable-quic",
-    "--no-first-run",
-    "--disable-background-networking",
-    "--disable-component-update",
-    "--disable-sync",
-]
 # Count distinct "frame i/N" readouts of the Execution panel, and animation frames, for a time.
 _COUNT_JS = """
 (ms) => new Promise((resolve) => {
@@ -140,14 +130,14 @@ def bench_streaming(seconds: float, arms: str, config: ClipRunConfig, camera: bo
     """Scene updates per second counted in the browser while the clip-fixing run streams."""
     from playwright.sync_api import sync_playwright
 
-    executable = shutil.which("chromium")
+    executable = chromium_executable()
     if executable is None:
         return {"error": "Debian chromium is not installed"}
     with tempfile.TemporaryDirectory() as sessions:
         wb = Workbench(port=0, sessions_dir=sessions, arm_detail=arms, clip_run=config).start()
         try:
             with sync_playwright() as pw:
-                browser = pw.chromium.launch(executable_path=executable, args=CHROMIUM_ARGS)
+                browser = pw.chromium.launch(executable_path=executable, args=list(CHROMIUM_ARGS))
                 page = browser.new_page(viewport={"width": 1280, "height": 800})
                 messages = []
                 page.on(

@@ -6,7 +6,6 @@ and skip when it is missing. A failing test leaves a screenshot in ``tests/artif
 
 from __future__ import annotations
 
-import shutil
 import time
 from collections.abc import Callable, Iterator
 from pathlib import Path
@@ -15,18 +14,9 @@ import pytest
 
 from workbench.app import Workbench
 from workbench.clip_run import ClipRunConfig
+from workbench.headless_chromium import CHROMIUM_ARGS, chromium_executable
 
 ARTIFACTS = Path(__file__).resolve().parents[1] / "artifacts"
-CHROMIUM_ARGS = [
-    "--headless",
-    "--no-sandbox",
-    "--disable-gpu",
-    "--disable-quic",
-    "--no-first-run",
-    "--disable-background-networking",
-    "--disable-component-update",
-    "--disable-sync",
-]
 VIEWPORT = {"width": 1280, "height": 800}
 
 
@@ -56,12 +46,12 @@ def workbench(tmp_path_factory: pytest.TempPathFactory) -> Iterator[Workbench]:
 @pytest.fixture(scope="module")
 def browser() -> Iterator[object]:
     """Headless Chromium through playwright."""
-    executable = shutil.which("chromium")
+    executable = chromium_executable()
     if executable is None:
         pytest.skip("Debian chromium is not installed (make setup installs it)")
     sync_api = pytest.importorskip("playwright.sync_api")
     with sync_api.sync_playwright() as playwright:
-        chromium = playwright.chromium.launch(executable_path=executable, args=CHROMIUM_ARGS)
+        chromium = playwright.chromium.launch(executable_path=executable, args=list(CHROMIUM_ARGS))
         yield chromium
         chromium.close()
 
