@@ -1,4 +1,4 @@
-"""Cable shape S_t from one overhead RGB image: mask -> ordered path V_t -> board-plane spline.
+"""Cable shape S_t from one overhead RGB(-D) image: mask -> ordered path V_t -> board spline.
 
 The paper tracks the cable with FASTDLO plus a single-cable assumption that carries the path
 through the arms' occlusions. FASTDLO's learned weights cannot be fetched here, and
@@ -12,7 +12,14 @@ non-learning pipelines do this task well (mBEST, Choi et al. 2023; DLOFTBs, Kick
 3. :meth:`core.perception.camera.PinholeCamera.pixels_to_plane`: each path pixel's ray meets
    the plane of the cable's centre line, its radius above the board (the silhouette's
    mid-line is the image of the axis, whatever the viewing angle);
-4. a smoothing spline through the board points, resampled at a fixed arc-length step;
+   with a depth image (an RGB-D camera, ``observe(..., depth_m=...)``) the ray meets the
+   cable's axis at its measured height instead (:mod:`core.perception.depth`: window median
+   of the mask's depths, back-projection onto the surface, the step to the axis along the
+   ray), so a cable hanging off the board is placed correctly in x, y and z; bridged pixels
+   take the height interpolated linearly between the seen ends;
+4. a smoothing spline through the board points, resampled at a fixed arc-length step (with
+   depth, a second smoothing spline fits z along the arc length and the resampling is along
+   the 3-D curve);
 5. the direction, which one image cannot tell, from a hint: the known head position (forward
    kinematics of the arm holding it) or the previous observation.
 
@@ -32,6 +39,12 @@ from scipy import interpolate
 
 from core.errors import ParameterError, PerceptionError
 from core.perception.camera import PinholeCamera
+from core.perception.depth import (
+    centre_line_heights,
+    check_depth_image,
+    fill_gaps,
+    window_median_depth,
+)
 from core.perception.segment import SegmentParams, segment_cable
 from core.shape.curve import arc_length, resample
 from core.shape.skeleton import TraceParams, trace_stroke
@@ -48,8 +61,14 @@ class TrackerParams:
 
     Attributes:
         segment: Colour window and morphology of the segmentation.
-        height_m: Height above the board of the plane the path is mapped to: the cable's
-            centre line, i.e. its radius when it lies on the board.
+        height_m: Height above the board of the plane the path is mapped to without a depth
+            image: the cable's centre line, i.e. its radius when it lies on the board.
+        radius_m: The cable's radius: with a depth image, which sees the cable's surface, the
+            centre line lies this far behind it (see :mod:`core.perception.depth`).
+        depth_window_px: Half width of the window whose cable-mask depths are median-filtered
+            for each path pixel, in [px].
+        height_smoothing_m: RMS distance the height spline z(s) may keep from the measured
+            heights (depth noise and pixel steps).
         step_m: Arc-length spacing of the returned points.
         smoothing_m: RMS distance the spline may keep from the traced points (pixel noise).
         max_gap_m: Longest occlusion gap bridged between two visible pieces.
@@ -64,6 +83,9 @@ class TrackerParams:
 
     segment: SegmentParams = field(default_factory=SegmentParams)
     height_m: float = 0.002
+    radius_m: float = 0.002
+    depth_window_px: int = 1
+    height_smoothing_m: float = 0.0005
     step_m: float = 0.005
     smoothing_m: float = 0.0003
     max_gap_m: float = 0.35
@@ -74,6 +96,9 @@ class TrackerParams:
 
     def __post_init__(self) -> None:
         non_negative("height_m", self.height_m)
+        positive("radius_m", self.radius_m)
+        at_least("depth_window_px", self.depth_window_px, 0)
+        non_negative("height_smoothing_m", self.height_smoothing_m)
         positive("step_m", self.step_m)
         non_negative("smoothing_m", self.smoothing_m)
         positive("max_gap_m", self.max_gap_m)
@@ -89,7 +114,8 @@ class CableObservation:
 
     Attributes:
         points_board: Points along the cable's centre line at equal arc-length steps, board
-            frame, z = the tracker's plane height, in [m].  # (N, 3)
+            frame, in [m]; z is the measured centre-line height with a depth image, else the
+            tracker's plane height.  # (N, 3)
         observed: True where the camera saw the cable, False on bridges across occlusions.
             # (N,)
         confidence: 1 where seen, decaying along bridges with the distance to the nearest seen
@@ -104,6 +130,8 @@ class CableObservation:
             matched the colour or a gap was too long to bridge.
         oriented: True if a hint decided the direction; False: the path runs from the image's
             left end (smaller column) to the other, an arbitrary choice.
+        depth_measured: True if z came from a depth image (measured where seen, interpolated
+            along bridges); False: z is the plane height.
     """
 
     points_board: np.ndarray
@@ -115,6 +143,7 @@ class CableObservation:
     pieces: int
     dropped_pieces: int
     oriented: bool
+    depth_measured: bool = False
 
     def __post_init__(self) -> None:
         for name in ("points_board", "observed", "confidence", "path_px"):
@@ -161,8 +190,9 @@ class CableTracker:
     ) -> CableTracker:
         """A tracker for a simulated cable seen by a named camera of the scene.
 
-        The hue window is centred on the cable flex's colour and the mapping plane set at its
-        radius above the board; the other options come from ``params``.
+        The hue window is centred on the cable flex's colour, the mapping plane set at its
+        radius above the board and ``radius_m`` to its radius; the other options come from
+        ``params``.
 
         Args:
             model: Compiled model (world frame = board frame).
@@ -175,7 +205,8 @@ class CableTracker:
         rgba = tuple(float(c) for c in model.flex_rgba[cable.flex_id(model)])
         hue = SegmentParams.for_color(rgba).hue_deg
         segment = dataclasses.replace(params.segment, hue_deg=hue)
-        params = dataclasses.replace(params, segment=segment, height_m=cable.params.radius_m)
+        radius = cable.params.radius_m
+        params = dataclasses.replace(params, segment=segment, height_m=radius, radius_m=radius)
         return cls(PinholeCamera.from_mujoco(model, data, camera), params)
 
     def segment(self, rgb: np.ndarray) -> np.ndarray:
@@ -193,8 +224,9 @@ class CableTracker:
         head_hint_board: np.ndarray | None = None,
         previous: CableObservation | None = None,
         region_board: np.ndarray | None = None,
+        depth_m: np.ndarray | None = None,
     ) -> CableObservation:
-        """Observe the cable's shape in one image.
+        """Observe the cable's shape in one image, optionally with its registered depth image.
 
         Args:
             rgb: The camera's RGB image.  # (H, W, 3) uint8
@@ -206,6 +238,10 @@ class CableTracker:
             region_board: A convex polygon (K, 2) in the board plane, in [m]: cable-coloured
                 pixels outside its image (at ``height_m``) are ignored, e.g. cable lying on
                 the table beyond the board, which no plane mapping would place correctly.
+            depth_m: The camera's depth image, pixel for pixel with ``rgb``: z-depth along
+                the optical axis in [m], finite and > 0. With it, ``points_board`` carries the
+                measured centre-line height and x, y where the rays meet it; without it, the
+                path is mapped to the plane z = ``height_m``.  # (H, W)
 
         Returns:
             The observation.
@@ -213,9 +249,12 @@ class CableTracker:
         Raises:
             PerceptionError: No cable-coloured component in view, or the traced path is
                 shorter than ``min_length_m``.
-            ParameterError: The image does not match the camera, or the hint is malformed.
+            ParameterError: The image or depth image does not match the camera, a depth is
+                not finite and > 0, or the hint is malformed.
         """
         hint = _orientation_hint(head_hint_board, previous)
+        if depth_m is not None:
+            depth_m = check_depth_image(depth_m, (self.camera.height_px, self.camera.width_px))
         mask = self.segment(rgb)
         if region_board is not None:
             mask &= self.region_mask(region_board)
@@ -229,13 +268,15 @@ class CableTracker:
             )
         path_px = trace.points
         traced_board = self.camera.pixels_to_plane(path_px, self.params.height_m)
+        if depth_m is not None:
+            traced_board = self._at_measured_height(path_px, traced_board, depth_m, mask)
         traced_length = float(arc_length(traced_board)[-1])
         if traced_length < self.params.min_length_m:
             raise PerceptionError(
                 f"no cable in view: the longest cable-coloured path is {traced_length:.4f} m, "
                 f"shorter than min_length_m = {self.params.min_length_m:g} m"
             )
-        points = self._fit(traced_board)
+        points = self._fit(traced_board, fit_height=depth_m is not None)
         oriented = hint is not None
         if oriented and _should_reverse(points, hint):
             points, path_px = points[::-1].copy(), path_px[::-1].copy()
@@ -252,6 +293,7 @@ class CableTracker:
             pieces=trace.pieces,
             dropped_pieces=trace.components - trace.pieces,
             oriented=oriented,
+            depth_measured=depth_m is not None,
         )
 
     def region_mask(self, region_board: np.ndarray) -> np.ndarray:
@@ -271,8 +313,31 @@ class CableTracker:
         cv2.fillConvexPoly(region, uv, 255)
         return region
 
-    def _fit(self, traced_board: np.ndarray) -> np.ndarray:
-        """Smoothing cubic spline through the traced board points, resampled at ``step_m``."""
+    def _at_measured_height(
+        self, path_px: np.ndarray, plane_board: np.ndarray, depth_m: np.ndarray, mask: np.ndarray
+    ) -> np.ndarray:
+        """The path's rays met at the cable axis' measured height (K, 3) [m].
+
+        Heights come from the depth image where the path pixel's window holds cable pixels and
+        are interpolated in arc length across the rest (the bridges), see
+        :mod:`core.perception.depth`.
+        """
+        surface = window_median_depth(depth_m, mask, path_px, self.params.depth_window_px)
+        if not np.isfinite(surface).any():
+            raise PerceptionError("no depth under the traced cable path: no path pixel's "
+                                  "window holds a cable-mask pixel")
+        heights = centre_line_heights(self.camera, path_px, surface, plane_board,
+                                      self.params.radius_m)
+        heights = fill_gaps(arc_length(plane_board), heights)
+        return self.camera.pixels_to_plane(path_px, heights)
+
+    def _fit(self, traced_board: np.ndarray, *, fit_height: bool = False) -> np.ndarray:
+        """Smoothing cubic spline through the traced board points, resampled at ``step_m``.
+
+        Without ``fit_height`` the spline is planar, at the first point's height. With it a
+        second smoothing spline fits z against the same (x, y) arc length and the points are
+        resampled along the 3-D curve.
+        """
         height = traced_board[0, 2]
         xy = traced_board[:, :2]
         s = arc_length(xy)
@@ -282,9 +347,16 @@ class CableTracker:
         degree = min(3, len(xy) - 1)  # a cubic needs 4 points; a far-off short path has fewer
         tck, _ = interpolate.splprep(xy.T, u=s / s[-1], k=degree, s=smoothing)
         dense_count = max(8, math.ceil(_DENSE_FACTOR * s[-1] / self.params.step_m) + 1)
-        dense = np.column_stack(interpolate.splev(np.linspace(0.0, 1.0, dense_count), tck))
-        out = resample(dense, self.params.step_m)
-        return np.column_stack([out, np.full(len(out), height)])
+        u_dense = np.linspace(0.0, 1.0, dense_count)
+        dense = np.column_stack(interpolate.splev(u_dense, tck))
+        if not fit_height:
+            out = resample(dense, self.params.step_m)
+            return np.column_stack([out, np.full(len(out), height)])
+        z = traced_board[keep, 2]
+        z_spline = interpolate.UnivariateSpline(
+            s, z, k=degree, s=len(z) * self.params.height_smoothing_m**2
+        )
+        return resample(np.column_stack([dense, z_spline(u_dense * s[-1])]), self.params.step_m)
 
     def _seen(self, points_board: np.ndarray, mask: np.ndarray) -> np.ndarray:
         """Whether each point's pixel (or a neighbour) is in the cable mask, (N,) bool."""

@@ -8,6 +8,11 @@ MuJoCo renders with square pixels and takes ``fovy`` as the vertical field of vi
 
 Camera frame: MuJoCo's, x to the right of the image, y up, looking along -z. The board frame is
 the work cell's world frame (see :mod:`core.sim.scene`) unless a ``T_world_board`` is given.
+
+Depth is z-depth, as ``mujoco.Renderer`` renders it with depth rendering enabled (and as a
+Kinect-like RGB-D camera reports it): the distance along the optical axis, not along the ray,
+so a point seen at pixel ``uv`` with depth ``z`` lies ``z / cos(angle between ray and axis)``
+from the optical centre (:meth:`PinholeCamera.pixels_at_depth`).
 """
 
 from __future__ import annotations
@@ -124,6 +129,11 @@ class PinholeCamera:
         """Optical centre, (3,) in the board frame, in [m]."""
         return self.T_board_camera[:3, 3].copy()
 
+    @property
+    def optical_axis_board(self) -> np.ndarray:
+        """Unit viewing direction (the camera's -z axis), (3,) in the board frame."""
+        return -self.T_board_camera[:3, 2].copy()
+
     def rays_board(self, uv_px: np.ndarray) -> np.ndarray:
         """Unit directions, in the board frame, of the rays through pixels.
 
@@ -142,33 +152,66 @@ class PinholeCamera:
         d = d_cam @ self.T_board_camera[:3, :3].T
         return d / np.linalg.norm(d, axis=1, keepdims=True)
 
-    def pixels_to_plane(self, uv_px: np.ndarray, height_m: float = 0.0) -> np.ndarray:
-        """Intersect the rays through pixels with the plane z = ``height_m`` of the board frame.
+    def pixels_to_plane(
+        self, uv_px: np.ndarray, height_m: float | np.ndarray = 0.0
+    ) -> np.ndarray:
+        """Intersect the rays through pixels with planes z = ``height_m`` of the board frame.
 
         Args:
             uv_px: Pixel positions (col, row).  # (N, 2)
             height_m: Height of the plane above the board surface in [m] (e.g. the cable's
-                radius, the height of its centre line when it lies on the board).
+                radius, the height of its centre line when it lies on the board): one for
+                all pixels, or one per pixel.  # scalar or (N,)
 
         Returns:
-            Board-frame points on the plane, z = ``height_m``, in [m].  # (N, 3)
+            Board-frame points on the planes, z = ``height_m``, in [m].  # (N, 3)
 
         Raises:
-            ParameterError: A ray is parallel to the plane or meets it behind the camera.
+            ParameterError: A ray is parallel to the plane or meets it behind the camera, or
+                the heights do not match the pixels.
         """
         d = self.rays_board(uv_px)
+        height = np.asarray(height_m, dtype=float)
+        if height.shape not in ((), (len(d),)) or not np.isfinite(height).all():
+            raise ParameterError(
+                f"height_m must be a finite scalar or ({len(d)},) array, got {height.shape}"
+            )
         origin = self.T_board_camera[:3, 3]
         dz = d[:, 2]
         if np.any(np.abs(dz) < _MIN_RAY_NORMAL_COS):
             raise ParameterError("a pixel ray is parallel to the board plane")
-        t = (float(height_m) - origin[2]) / dz
+        t = (height - origin[2]) / dz
         if np.any(t <= 0.0):
             raise ParameterError(
-                f"the plane z = {height_m:g} m lies behind the camera for some pixels"
+                f"the plane z = {np.max(height):g} m lies behind the camera for some pixels"
             )
         points = origin + t[:, None] * d
-        points[:, 2] = float(height_m)  # exact, not rounded by the intersection
+        points[:, 2] = height  # exact, not rounded by the intersection
         return points
+
+    def pixels_at_depth(self, uv_px: np.ndarray, depth_m: np.ndarray) -> np.ndarray:
+        """Back-project pixels with known z-depths to board-frame points.
+
+        Args:
+            uv_px: Pixel positions (col, row).  # (N, 2)
+            depth_m: Z-depth of each pixel (distance along the optical axis, as a depth image
+                holds it) in [m], > 0.  # (N,)
+
+        Returns:
+            The points on the pixels' rays at those depths, board frame, in [m].  # (N, 3)
+
+        Raises:
+            ParameterError: The depths do not match the pixels or are not finite and > 0.
+        """
+        d = self.rays_board(uv_px)
+        depth = np.asarray(depth_m, dtype=float)
+        if depth.shape != (len(d),) or not np.isfinite(depth).all() or np.any(depth <= 0.0):
+            raise ParameterError(
+                f"depth_m must be ({len(d)},) finite depths > 0, got shape {depth.shape}"
+            )
+        # Unit rays: the distance along the ray is the z-depth over the ray's axis cosine.
+        along_ray = depth / (d @ self.optical_axis_board)
+        return self.T_board_camera[:3, 3] + along_ray[:, None] * d
 
     def project(self, points_board: np.ndarray) -> np.ndarray:
         """Project board-frame points to pixel positions (col, row).

@@ -3,8 +3,8 @@
 The rig is either the work cell's board and overhead camera alone (built by
 :mod:`core.sim.scene`, so placement and field of view are the cell's) with a cable and optional
 gripper-like boxes hovering over it, or the full cell with its arms posed; tests and
-``bench/perception_bench.py`` render it and compare the tracker's observation with the cable's
-vertices.
+``bench/perception_bench.py`` render it (colour, and depth as the RGB-D camera gives it) and
+compare the tracker's observation with the cable's vertices.
 """
 
 from __future__ import annotations
@@ -44,6 +44,24 @@ class Occluder:
             raise ParameterError("an occluder needs a 3-D centre and 3 half sizes")
         if min(self.half_size_m) <= 0.0:
             raise ParameterError(f"occluder half sizes must be > 0, got {self.half_size_m}")
+
+
+@dataclass(frozen=True)
+class HeightError:
+    """Errors of an observed centre line's height z against the true one, in [m].
+
+    Each observed point is compared with the true centre line's z at the point of the true
+    polyline nearest to it in (x, y).
+
+    Attributes:
+        mean_m: Mean absolute height error.
+        max_m: Largest absolute height error.
+        bias_m: Mean signed error (observed minus true; negative: observed too low).
+    """
+
+    mean_m: float
+    max_m: float
+    bias_m: float
 
 
 @dataclass(frozen=True)
@@ -172,6 +190,23 @@ class CableRig:
         self._renderer.update_scene(self.data, camera=scene.CAMERA)
         return self._renderer.render()
 
+    def render_depth(self) -> np.ndarray:
+        """The overhead camera's depth image, registered with :meth:`render`'s pixels.
+
+        MuJoCo renders metric z-depth, the distance along the optical axis (checked against
+        the board plane in ``tests/test_perception_depth.py``), as a Kinect-like camera reports
+        it.
+
+        Returns:
+            Z-depth per pixel in [m].  # (H, W) float32
+        """
+        self._renderer.enable_depth_rendering()
+        try:
+            self._renderer.update_scene(self.data, camera=scene.CAMERA)
+            return self._renderer.render().copy()
+        finally:
+            self._renderer.disable_depth_rendering()
+
     def vertices_board(self) -> np.ndarray:
         """The cable's vertex positions in the board frame (= world), (V, 3) in [m]."""
         return self.cable.vertex_positions(self.model, self.data)
@@ -243,6 +278,22 @@ def tracking_error(observed_board: np.ndarray, true_board: np.ndarray) -> Tracki
     )
 
 
+def height_error(observed_board: np.ndarray, true_board: np.ndarray) -> HeightError:
+    """Compare an observed centre line's height with the true one's.
+
+    Args:
+        observed_board: Observed points in [m].  # (N, 3)
+        true_board: True vertices (the simulator's) in [m].  # (V, 3)
+    """
+    obs = np.asarray(observed_board, dtype=float)
+    true = np.asarray(true_board, dtype=float)
+    segment, t = _nearest_segment(obs[:, :2], true[:, :2])
+    z_true = true[segment, 2] + t * (true[segment + 1, 2] - true[segment, 2])
+    dz = obs[:, 2] - z_true
+    return HeightError(mean_m=float(np.abs(dz).mean()), max_m=float(np.abs(dz).max()),
+                       bias_m=float(dz.mean()))
+
+
 def point_to_polyline(points: np.ndarray, polyline: np.ndarray) -> np.ndarray:
     """Distance of each point to the nearest point of a polyline.
 
@@ -254,9 +305,18 @@ def point_to_polyline(points: np.ndarray, polyline: np.ndarray) -> np.ndarray:
         Distances in the points' units.  # (N,)
     """
     p = np.asarray(points, dtype=float)
+    polyline = np.asarray(polyline, dtype=float)
+    segment, t = _nearest_segment(p, polyline)
+    nearest = polyline[segment] + t[:, None] * (polyline[segment + 1] - polyline[segment])
+    return np.linalg.norm(p - nearest, axis=1)
+
+
+def _nearest_segment(points: np.ndarray, polyline: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """Index (N,) of each point's nearest polyline segment and the fraction (N,) along it."""
     a, b = polyline[:-1], polyline[1:]
     ab = b - a
     denom = np.maximum(np.einsum("sd,sd->s", ab, ab), 1e-300)
-    t = np.clip(np.einsum("nsd,sd->ns", p[:, None] - a[None], ab) / denom, 0.0, 1.0)
+    t = np.clip(np.einsum("nsd,sd->ns", points[:, None] - a[None], ab) / denom, 0.0, 1.0)
     nearest = a[None] + t[..., None] * ab[None]
-    return np.linalg.norm(p[:, None] - nearest, axis=2).min(axis=1)
+    segment = np.linalg.norm(points[:, None] - nearest, axis=2).argmin(axis=1)
+    return segment, t[np.arange(len(points)), segment]
