@@ -12,6 +12,7 @@ from core.sim.cell_state import ArmState
 from core.sim.scene import build_scene
 from core.skills.cell_plant import CellPlant, CellPlantConfig, skill_to_cell_command
 from core.skills.interface import ArmCommand, ArmCommands
+from core.skills.roles import ArmRoles
 from core.skills.task import ClipTask
 
 TANGENT = np.array([0.0, -1.0, 0.0])  # x' along -y, as in the clip experiment
@@ -143,3 +144,22 @@ def test_position_control_takes_over_the_pose_and_yields_ten_times_less(free_cel
     moved = plant.state.leader.tcp_position - compliant
     k = CellPlantConfig().position_stiffness[0]
     np.testing.assert_allclose(moved[:2], force[:2] / k, atol=5e-5)
+
+
+@pytest.mark.slow
+def test_swapped_roles_measure_and_command_the_other_arms(free_cell_task):
+    cell, task = free_cell_task
+    plant = CellPlant(cell, task, CellPlantConfig(), roles=ArmRoles().swapped)
+    start = {a: plant.state.arm(a).tcp_position.copy() for a in ("leader", "follower")}
+    # The skill's leader command (a 2 mm/s push along u) must move the arm named "follower".
+    commands = ArmCommands(ArmCommand(np.array([0.002, 0.0, 0.0]), np.zeros(3)),
+                           ArmCommand.holding())
+    for _ in range(500):
+        plant.apply(commands)
+    moved = {a: plant.state.arm(a).tcp_position - start[a] for a in start}
+    assert moved["follower"][0] > 5e-4
+    assert np.linalg.norm(moved["leader"]) < 5e-4
+    m = plant.measure()
+    np.testing.assert_allclose(m.x_leader_world, plant.state.follower.tcp_position)
+    np.testing.assert_allclose(m.x_follower_world, plant.state.leader.tcp_position)
+    np.testing.assert_allclose(m.f_follower_ext_N, plant.state.leader.wrench_estimate[:3])

@@ -19,11 +19,17 @@ HELP = "Plan clip fixtures for a desired cable shape (CSV, JSON, SVG or image)."
 _DEFAULTS = PlanParams()
 
 
-def add_arguments(parser: argparse.ArgumentParser) -> None:
-    """Register the plan options (SI units; defaults for a 1 m USB cable)."""
+def add_arguments(parser: argparse.ArgumentParser,
+                  out_help: str = "write the layout JSON here") -> None:
+    """Register the plan options (SI units; defaults for a 1 m USB cable).
+
+    Args:
+        parser: The subcommand's parser.
+        out_help: What ``--out`` writes (commands built on ``plan`` write other documents).
+    """
     d = _DEFAULTS
     parser.add_argument("shape", type=Path, help="desired shape: .csv .json .svg .png .jpg")
-    parser.add_argument("--out", type=Path, help="write the layout JSON here")
+    parser.add_argument("--out", type=Path, help=out_help)
     parser.add_argument("--plot", type=Path, help="write the layout and ROC figure (PNG) here")
     parser.add_argument("--scale", type=float, default=d.scale,
                         help=f"metres per pixel (images) or per user unit (SVG) [{d.scale}]")

@@ -24,7 +24,7 @@ HELP = "Plan fixtures for a shape and route the cable through them on the simula
 
 def add_arguments(parser: argparse.ArgumentParser) -> None:
     """The plan options plus the run's outputs."""
-    plan.add_arguments(parser)
+    plan.add_arguments(parser, out_help="write the run's JSON report here (default: stdout)")
     # Both wrists work between two neighbouring fixtures: they need more room than one gripper.
     parser.set_defaults(gripper=ROUTE_GRIPPER_M)
     parser.add_argument("--record", type=Path, help="write the run (npz, >= 30 Hz) here")

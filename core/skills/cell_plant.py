@@ -36,9 +36,9 @@ from core.sim.cell_state import ArmCommand as CellArmCommand
 from core.sim.cell_state import ArmState, CellState
 from core.skills.interface import ArmCommand as SkillArmCommand
 from core.skills.interface import ArmCommands, Measurement
+from core.skills.roles import ARM_NAMES, ArmRoles
 from core.skills.task import ClipTask
 
-ARMS: tuple[str, str] = ("leader", "follower")
 #: Stiffness of a position-controlled arm ([N/m] x3, [N m/rad] x3): ten times the compliant
 #: arm's, so 10 N of contact force deflects it by 1 mm (a position loop, not an impedance).
 POSITION_STIFFNESS: tuple[float, ...] = (10_000.0, 10_000.0, 10_000.0, 300.0, 300.0, 300.0)
@@ -137,16 +137,19 @@ class CellPlant:
         cell: The work cell, both arms holding the cable.
         task: The clip task; its tangent x' is the axis softened.
         config: Stiffness shaping and force noise.
+        roles: The arm in each of the skill's roles (default: as the arms are named).
     """
 
-    def __init__(self, cell: Cell, task: ClipTask, config: CellPlantConfig | None = None) -> None:
+    def __init__(self, cell: Cell, task: ClipTask, config: CellPlantConfig | None = None,
+                 roles: ArmRoles | None = None) -> None:
         self.cell = cell
         self.task = task
         self.config = config or CellPlantConfig()
+        self.roles = roles or ArmRoles()
         self._rng = np.random.default_rng(self.config.seed)
         state = cell.state()
-        self._nominal = {name: np.array(state.arm(name).T_board_tcp) for name in ARMS}
-        self._holding = dict.fromkeys(ARMS, False)
+        self._nominal = {name: np.array(state.arm(name).T_board_tcp) for name in ARM_NAMES}
+        self._holding = dict.fromkeys(ARM_NAMES, False)
         self._position_control = False
         self._noise_N = self._draw_noise()
 
@@ -159,7 +162,7 @@ class CellPlant:
     def position_control(self, on: bool) -> None:
         if on and not self._position_control:
             state = self.cell.state()
-            for name in ARMS:
+            for name in ARM_NAMES:
                 self._nominal[name] = np.array(state.arm(name).T_board_tcp)
         self._position_control = bool(on)
 
@@ -171,21 +174,24 @@ class CellPlant:
     def nominal_target(self, arm: str) -> np.ndarray:
         """The adapter's current target pose x* of ``arm`` before softening.  # (4, 4)."""
         if arm not in self._nominal:
-            raise ParameterError(f"unknown arm {arm!r}; valid: {ARMS}")
+            raise ParameterError(f"unknown arm {arm!r}; valid: {ARM_NAMES}")
         return self._nominal[arm].copy()
 
     def measure(self) -> Measurement:
         """The leader's TCP and estimated external force (plus noise), the follower's, the cable.
 
+        Leader and follower are the roles (:attr:`roles`), not the arms' names.
+
         The cable's vertices stand in for the perceived shape S_t (None in a cell without cable).
         """
         state = self.cell.state()
+        leader, follower = state.arm(self.roles.leader), state.arm(self.roles.follower)
         return Measurement(
             t_s=state.time_s,
-            x_leader_world=state.leader.tcp_position,
-            f_leader_ext_N=state.leader.wrench_estimate[:3] + self._noise_N,
-            x_follower_world=state.follower.tcp_position,
-            f_follower_ext_N=state.follower.wrench_estimate[:3],
+            x_leader_world=leader.tcp_position,
+            f_leader_ext_N=leader.wrench_estimate[:3] + self._noise_N,
+            x_follower_world=follower.tcp_position,
+            f_follower_ext_N=follower.wrench_estimate[:3],
             shape_world=state.cable_vertices if len(state.cable_vertices) else None,
         )
 
@@ -194,7 +200,8 @@ class CellPlant:
         state = self.cell.state()
         dt = self.cell.config.control_dt_s
         tangent = self.task.tangent_world
-        for name, command in (("leader", commands.leader), ("follower", commands.follower)):
+        for name, command in ((self.roles.leader, commands.leader),
+                              (self.roles.follower, commands.follower)):
             arm = state.arm(name)
             if command.hold and not self._holding[name]:
                 self._nominal[name] = np.array(arm.T_board_tcp)

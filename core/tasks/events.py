@@ -19,6 +19,7 @@ EventKind = Literal[
     "clipped",
     "fixture_failed",
     "released",
+    "handover",
 ]
 EVENT_KINDS: tuple[str, ...] = get_args(EventKind)
 

@@ -72,18 +72,20 @@ from core.sim.scene import CAMERA, CAMERA_SIZE_PX, BoardParams, Scene, build_sce
 from core.skills.cell_plant import CellPlant, CellPlantConfig
 from core.skills.clip_fixing import ClipFixingParams, start_clip_fixing
 from core.skills.interface import ArmCommands, Measurement
+from core.skills.roles import ARM_NAMES, ArmRoles, Role
 from core.skills.runner import SkillRunner
 from core.skills.task import ClipTask
 from core.tasks.events import EventKind, RouteEvent
 from core.tasks.grasp import EqualityGrasp, GraspModel
 from core.tasks.recording import DEFAULT_RATE_HZ, Recorder, RouteRecording
+from core.tasks.role_assignment import RoleChoice, choose_roles
 from core.tasks.routing_cell import RoutingCell
 from core.tasks.shape_error import ShapeErrorResult, shape_error
 from core.tasks.trajectory import PoseTrajectory, SpeedLimits
 
 Skill = Literal["shape_tracking", "grasp", "clip_fixing", "release", "done"]
 ASSIST_ID = "A0"
-ARMS = ("leader", "follower")
+ARMS = ARM_NAMES
 #: The leader's ``x'_1`` never comes closer to the mouth than this, in [m].
 MIN_LEADER_DISTANCE_M = 0.035
 #: Least distance of the follower's grasp from the previous support, in [m].
@@ -119,6 +121,11 @@ class RouteParams:
         climb_slope: Rise per horizontal travel of the leader on its way up to M_free.
         max_tilt_rad: Largest follower tilt of eq. collision_plane.
         head_grasp_m: Distance of the leader's first grasp past the assistive fixture.
+        handover_reach_m: Where the giving arm holds the cable in a handover: its distance
+            past the previous support toward the next fixture.
+        handover_gap_m: Distance along the cable between the giving and the taking hand.
+        handover_gain_m: Least saving in total reach worth a handover (see
+            :func:`core.tasks.role_assignment.choose_roles`).
         reserve_m: Extra cable behind the assistive fixture beyond what routing draws.
         speed: Speed profile of the arms' moves.
         free_speed: Speed profile of the follower's planned moves while it holds nothing.
@@ -150,6 +157,9 @@ class RouteParams:
     # fixture needed joint 6 past its limit, and the impedance-driven arm stopped 2 cm short.
     max_tilt_rad: float = 0.0
     head_grasp_m: float = 0.04
+    handover_reach_m: float = 0.14
+    handover_gap_m: float = 0.09
+    handover_gain_m: float = 0.05
     reserve_m: float = 0.08
     speed: SpeedLimits = field(default_factory=lambda: SpeedLimits(speed_m_s=0.1))
     free_speed: SpeedLimits = field(default_factory=lambda: SpeedLimits(speed_m_s=0.25))
@@ -166,9 +176,11 @@ class RouteParams:
 
     def __post_init__(self) -> None:
         for name in ("leader_distance_m", "grasp_distance_m", "standoff_m", "free_height_m",
-                     "head_grasp_m", "settle_s", "climb_slope"):
+                     "head_grasp_m", "settle_s", "climb_slope", "handover_reach_m",
+                     "handover_gap_m"):
             validate.positive(name, getattr(self, name))
         validate.non_negative("reserve_m", self.reserve_m)
+        validate.non_negative("handover_gain_m", self.handover_gain_m)
         validate.non_negative("grasp_settle_s", self.grasp_settle_s)
         validate.in_range("max_tilt_rad", self.max_tilt_rad, 0.0, math.pi / 3)
         validate.at_least("max_attempts", self.max_attempts, 1)
@@ -255,8 +267,13 @@ def select_skill(head_at_pose: bool, follower_at_pose: bool, follower_holding: b
 
 
 def cable_for(layout: Layout, params: RouteParams) -> CableParams:
-    """The cable long enough to route ``layout``: head, shape, reserve; 25 mm elements."""
-    length = params.head_grasp_m + HEAD_MARGIN_M + layout.length + params.reserve_m
+    """The cable long enough to route ``layout``: head, shape, reserve; 25 mm elements.
+
+    Each handover takes the cable ``handover_gap_m`` farther from its head; the reserve has
+    room for one before every fixture.
+    """
+    handovers_m = len(layout.fixtures) * params.handover_gap_m
+    length = params.head_grasp_m + HEAD_MARGIN_M + layout.length + params.reserve_m + handovers_m
     segment = params.cable.segment_length_m
     n = max(4, math.ceil(length / segment))
     return params.cable.replace(length_m=n * segment, n_segments=n)
@@ -394,16 +411,22 @@ class Router:
             free_height_m=self.z_entry + self.params.free_height_m,
             max_tilt_rad=self.params.max_tilt_rad,
         )
+        self.bases_xy = {a: self.scene.arms[a].T_board_base[:2, 3].copy() for a in ARMS}
+        #: The arm in each role now; a handover swaps them (see _hand_over).
+        self.roles = ArmRoles()
+        # The arm with the shorter reach to the first fixture's head side leads from the start.
+        self.roles = self._choose_roles(self._goal(0), 1, gain_m=0.0).roles
         head = self._head_grasp_pose()
-        # The leader starts above the head (its home yaw is the cell's), then comes down on it.
-        homes = {"leader": (*head[:2, 3], self.tracking.free_height_m),
-                 "follower": _follower_home(self.scene)}
+        # The leader starts above the head (its home yaw is the cell's), then comes down on it;
+        # the other arm waits at its park pose.
+        homes = {a: _park_position(self.scene, a) for a in ARMS}
+        homes[self.roles.leader] = (*head[:2, 3], self.tracking.free_height_m)
         self._head_pose = head
         self.cell = RoutingCell(self.scene, dataclasses.replace(self.params.cell, home_tcp=homes),
                                 self.grasp)
         self.models = {a: RobotModel(self.scene.arms[a].T_board_base) for a in ARMS}
         self.ik = {a: IkSolver(self.models[a]) for a in ARMS}
-        self.home_q = {a: self.cell.state().arm(a).q.copy() for a in ARMS}
+        self.park_q = {a: self._park_joints(a) for a in ARMS}
         self.recorder = Recorder(self.params.record_rate_hz) if record else None
         self.events: list[RouteEvent] = []
         #: Every clip-fixing run, in order: their transitions and traces.
@@ -454,22 +477,26 @@ class Router:
         """The leader comes down on the cable's head past the assistive fixture and grasps it."""
         self._status("setup")
         self.node = "setup"
-        here = self.cell.state().leader.T_board_tcp
+        leader = self.roles.leader
+        here = self.cell.state().arm(leader).T_board_tcp
         above = self._head_pose.copy()
         above[2, 3] = here[2, 3]
-        self._move({"leader": PoseTrajectory(_continuous_yaw(np.array([here, above,
-                                                                       self._head_pose])),
-                                             self.params.speed)})
-        self._close_gripper("leader", support=True)
-        self._event("setup", "the leader holds the cable's head past the assistive fixture")
+        self._move({leader: PoseTrajectory(_continuous_yaw(np.array([here, above,
+                                                                     self._head_pose])),
+                                           self.params.speed)})
+        self._close_gripper(leader, support=True)
+        self._event("setup", f"the {leader} arm leads: it holds the cable's head past the "
+                             "assistive fixture")
 
     def _route_fixture(self, index: int, fixture: Fixture) -> None:
         self._fixture = fixture.id
         p = self.params
+        # Roles whose follower found no path here: the next attempt tries the other ones.
+        unplannable: ArmRoles | None = None
         for attempt in range(1, p.max_attempts + 1):
             self._attempt = attempt
             try:
-                self._attempt_fixture(index, attempt)
+                self._attempt_fixture(index, attempt, unplannable)
                 self._event("clipped", f"{fixture.id}: the clip-fixing skill succeeded")
                 break
             except GraspMissed as exc:
@@ -478,14 +505,25 @@ class Router:
                 self._event("clip_error", str(exc))
             except PlanningError as exc:
                 self._event("planning_failed", str(exc))
+                unplannable = self.roles
             self._recover()
         else:
             self._event("fixture_failed", f"{fixture.id}: given up after {p.max_attempts} attempts")
         self._fixture, self._attempt = None, 0
 
-    def _attempt_fixture(self, index: int, attempt: int) -> None:
-        """One pass of the skill selection loop at fixture ``index``."""
+    def _attempt_fixture(self, index: int, attempt: int,
+                         unplannable: ArmRoles | None = None) -> None:
+        """One pass of the skill selection loop at fixture ``index``.
+
+        First the roles: if the other arm is the better leader here (or the present roles
+        found no path on the last attempt), the cable is handed over.
+        """
         goal = self._goal(index)
+        choice = self._choose_roles(goal, attempt, gain_m=self.params.handover_gain_m,
+                                    avoid=unplannable)
+        if choice.handover:
+            self._hand_over(goal, choice)
+        follower = self.roles.follower
         head_at = follower_at = holding = fixed = False
         while True:
             skill = select_skill(head_at, follower_at, holding, fixed)
@@ -496,9 +534,9 @@ class Router:
                 self._move_follower_to_grasp(index, goal, attempt)
                 follower_at = True
             elif skill == "grasp":
-                if not self._close_gripper("follower"):
-                    self._open("follower")
-                    self._lift("follower", 0.04)
+                if not self._close_gripper(follower):
+                    self._open(follower)
+                    self._lift(follower, 0.04)
                     raise GraspMissed(f"{self._fixture}: the follower's fingers closed on nothing")
                 holding = True
             elif skill == "clip_fixing":
@@ -508,12 +546,12 @@ class Router:
                 if not fixed:
                     raise _ClipFailed(f"{self._fixture}: the clip-fixing skill ended in Error")
             elif skill == "release":
-                self._open("follower")
+                self._open(follower)
                 holding = False
-                self._lift("follower", 0.05)
+                self._lift(follower, 0.05)
                 self._event("released", f"{self._fixture}: the follower let go")
                 try:
-                    self._go_home("follower")
+                    self._go_home(follower)
                 except PlanningError as exc:
                     # The cable is clipped: a follower that cannot get home past the leader's
                     # arm waits above the clip and plans from there for the next fixture.
@@ -524,14 +562,16 @@ class Router:
     def _recover(self) -> None:
         """After a failed attempt: the follower lets go and goes home, the leader goes up."""
         self._status("recover")
-        if self.cell.state().follower.gripper.width_m < self.grasp.params.open_width_m - 0.005:
-            self._open("follower")
-        self._lift("follower", 0.05)
+        follower = self.roles.follower
+        if self.cell.state().arm(follower).gripper.width_m < (
+                self.grasp.params.open_width_m - 0.005):
+            self._open(follower)
+        self._lift(follower, 0.05)
         try:
-            self._go_home("follower")
+            self._go_home(follower)
         except PlanningError as exc:
             self._event("planning_failed", f"follower home: {exc}")
-        self._lift("leader", 0.0, to_height=self.tracking.free_height_m)
+        self._lift(self.roles.leader, 0.0, to_height=self.tracking.free_height_m)
 
     def _finish(self) -> None:
         """The leader lays the head at the shape's end and lets go; the cable settles."""
@@ -539,11 +579,12 @@ class Router:
         self._status("laying the end")
         end = self.layout.points[-1]
         tangent = self.layout.points[-1] - self.layout.points[-2]
-        here = self.cell.state().leader.T_board_tcp
+        leader = self.roles.leader
+        here = self.cell.state().arm(leader).T_board_tcp
         path = self._along_shape(here, end, self.z_entry, np.asarray(tangent, float))
-        self._move({"leader": PoseTrajectory(path, self.params.speed)})
-        self._open("leader")
-        self._lift("leader", 0.05)
+        self._move({leader: PoseTrajectory(path, self.params.speed)})
+        self._open(leader)
+        self._lift(leader, 0.05)
         self._event("released", "the leader let go of the head at the shape's end")
         self.node = "done"
         self._idle(self.params.settle_s)
@@ -581,6 +622,30 @@ class Router:
         x1 = mouth[:2] + reach * line
         leader = SurfacePose(x1, 0.0, LEADER_EULER_RAD, line, self.z_entry)
         return Router._Goal(clip, previous_xy, mouth, axis, line, reach, leader)
+
+    def _grasp_distance(self, goal: Router._Goal, attempt: int) -> float:
+        """The follower's l_p from psi_i at ``attempt``, in [m].
+
+        Later attempts grasp a little farther from the clip (a new pose to plan for), but never
+        onto the previous support's clip.
+        """
+        l_p = self.params.grasp_distance_m + 0.02 * (attempt - 1)
+        room = float(np.linalg.norm(goal.mouth[:2] - goal.previous_xy)) - PREVIOUS_CLEARANCE_M
+        return max(min(l_p, room), MIN_LEADER_DISTANCE_M)
+
+    def _choose_roles(self, goal: Router._Goal, attempt: int, gain_m: float,
+                      avoid: ArmRoles | None = None) -> RoleChoice:
+        """The roles at ``goal``: the shorter total reach to x'_1 and x'_2 (role_assignment).
+
+        With ``avoid`` (roles whose follower found no path on the last attempt) the other
+        assignment is taken whatever it costs.
+        """
+        tail_side = goal.mouth[:2] - self._grasp_distance(goal, attempt) * goal.line_xy
+        choice = choose_roles(self.bases_xy, goal.leader.x, tail_side, self.roles, gain_m)
+        if avoid is not None and choice.roles == avoid:
+            other = avoid.swapped
+            choice = RoleChoice(other, choice.other_reach_m, choice.reach_m, other != self.roles)
+        return choice
 
     def _head_grasp_pose(self) -> np.ndarray:
         axis = _start_axis(self.assist, self.layout)
@@ -633,10 +698,11 @@ class Router:
         """Shape tracking, leader: carry the head along V* and come down beyond psi_i."""
         self.node = "shape_tracking"
         self._status("shape tracking: leader")
-        here = self.cell.state().leader.T_board_tcp
+        leader = self.roles.leader
+        here = self.cell.state().arm(leader).T_board_tcp
         path = self._along_shape(here, goal.leader.x, self.z_entry, goal.line_xy)
-        self._check_reach("leader", path)
-        self._move({"leader": PoseTrajectory(path, self.params.speed)})
+        self._check_reach(leader, path)
+        self._move({leader: PoseTrajectory(path, self.params.speed)})
 
     def _move_follower_to_grasp(self, index: int, goal: Router._Goal, attempt: int) -> None:
         """Shape tracking, follower: plan to its pose on S_t at l_p from psi_i, then descend."""
@@ -644,11 +710,7 @@ class Router:
         observed = self.perceive()
         desired = np.array([goal.previous_xy, goal.mouth[:2],
                             goal.mouth[:2] + 2.0 * goal.reach_m * goal.line_xy])
-        # Later attempts grasp a little farther from the clip (a new pose to plan for).
-        l_p = self.params.grasp_distance_m + 0.02 * (attempt - 1)
-        # ... but never onto the previous support's clip.
-        room = float(np.linalg.norm(goal.mouth[:2] - goal.previous_xy)) - PREVIOUS_CLEARANCE_M
-        l_p = max(min(l_p, room), MIN_LEADER_DISTANCE_M)
+        l_p = self._grasp_distance(goal, attempt)
         tracking = dataclasses.replace(self.tracking, grasp_distance_m=l_p,
                                        leader_distance_m=goal.reach_m)
         supports = np.array([goal.previous_xy, goal.mouth[:2]])
@@ -659,18 +721,72 @@ class Router:
         target = self.grasp_target(index, attempt, at.follower.T_board_tcp)
         approach = above.follower.T_board_tcp
         approach[:2, 3] = target[:2, 3]
-        reached = self._plan_and_move("follower", approach, APPROACH_YAWS_RAD, descend_to=target)
+        self._come_down("follower", approach, target)
+
+    def _come_down(self, role: Role, approach: np.ndarray, target: np.ndarray) -> None:
+        """Plan the arm in ``role`` to ``approach`` (turned as it must be), then descend."""
+        arm = self.roles.arm(role)
+        reached = self._plan_and_move(arm, approach, APPROACH_YAWS_RAD, descend_to=target)
         # Down at the cable with the approach's turn (the planner may have chosen another).
         down = reached.copy()
         down[:3, 3] = target[:3, 3]
-        self._check_reach("follower", np.array([down]))
-        self._move({"follower": PoseTrajectory(
-            np.array([self.cell.state().follower.T_board_tcp, down]), self.params.speed)})
+        self._check_reach(arm, np.array([down]))
+        self._move({arm: PoseTrajectory(
+            np.array([self.cell.state().arm(arm).T_board_tcp, down]), self.params.speed)})
 
     def grasp_target(self, index: int, attempt: int, T_board_tcp: np.ndarray) -> np.ndarray:
         """The follower's grasp pose for fixture ``index`` (a hook: tests inject misses here)."""
         del index, attempt
         return T_board_tcp
+
+    def _hand_over(self, goal: Router._Goal, choice: RoleChoice) -> None:
+        """The free arm takes the cable from the leader on the chord past the previous support.
+
+        The leader carries the head ``handover_reach_m`` past the previous support toward
+        psi_i, at the entry height, so that the cable spans a short taut chord; the free arm
+        plans to a point of S_t ``handover_gap_m`` nearer the support and grasps it there; then
+        the leader lets go and parks, and the arms swap roles. The cable now runs on past the
+        new leader's hand to the head, which hangs free.
+
+        Raises:
+            PlanningError: The taking arm found no path to the chord.
+            GraspMissed: Its fingers closed on nothing (the leader still holds the head).
+        """
+        self.node = "handover"
+        self._status("handover")
+        giver, taker = self.roles.leader, self.roles.follower
+        span = goal.mouth[:2] - goal.previous_xy
+        length = float(np.linalg.norm(span))
+        along = span / length
+        hold_m = min(self.params.handover_reach_m, length - MIN_LEADER_DISTANCE_M)
+        take_m = max(hold_m - self.params.handover_gap_m, PREVIOUS_CLEARANCE_M)
+        here = self.cell.state().arm(giver).T_board_tcp
+        path = self._along_shape(here, goal.previous_xy + hold_m * along, self.z_entry, along)
+        self._check_reach(giver, path)
+        self._move({giver: PoseTrajectory(path, self.params.speed)})
+        observed = self.perceive()[:, :2]
+        k = int(np.argmin(np.linalg.norm(observed - (goal.previous_xy + take_m * along), axis=1)))
+        tangent = observed[min(k + 1, len(observed) - 1)] - observed[max(k - 1, 0)]
+        target = SurfacePose(observed[k], 0.0, LEADER_EULER_RAD, _unit(tangent),
+                             self.z_entry).T_board_tcp
+        approach = target.copy()
+        approach[2, 3] = self.tracking.free_height_m
+        self._come_down("follower", approach, target)
+        if not self._close_gripper(taker):
+            self._open(taker)
+            self._lift(taker, 0.04)
+            raise GraspMissed(f"{self._fixture}: the {taker} arm's fingers closed on nothing "
+                              "in the handover")
+        self._open(giver)
+        self._lift(giver, 0.05)
+        self.roles = choice.roles
+        self._event("handover", f"{self._fixture}: the {taker} arm leads (total reach "
+                                f"{choice.reach_m:.2f} m against {choice.other_reach_m:.2f} m)")
+        try:
+            self._go_home(giver)
+        except PlanningError as exc:
+            self._event("planning_failed", f"{giver} home after the handover (stays above): "
+                                           f"{exc}")
 
     def _align(self, goal: Router._Goal) -> None:
         """Turn the grasped segment parallel to the clip, in front of its mouth."""
@@ -681,15 +797,16 @@ class Router:
         # Keep the distance between the grasps (the cable between them), split as it is now.
         reaches = {a: float(np.linalg.norm(state.arm(a).tcp_position[:2] - goal.mouth[:2]))
                    for a in ARMS}
-        separation = float(np.linalg.norm(state.leader.tcp_position[:2]
-                                          - state.follower.tcp_position[:2]))
+        leader, follower = self.roles.leader, self.roles.follower
+        separation = float(np.linalg.norm(state.arm(leader).tcp_position[:2]
+                                          - state.arm(follower).tcp_position[:2]))
         scale = separation / sum(reaches.values())
-        for arm, sign in (("leader", 1.0), ("follower", -1.0)):
+        for arm, sign in ((leader, 1.0), (follower, -1.0)):
             T = state.arm(arm).T_board_tcp
             reach = reaches[arm] * scale
             x = goal.mouth[:2] + sign * reach * goal.axis_xy
             w = LEADER_EULER_RAD
-            if arm == "follower":
+            if arm == follower:
                 # Keep the follower's tilt about its finger axis.
                 tilt = math.asin(float(np.clip(-T[:3, 2] @ np.r_[_unit(T[:2, 0]), 0.0], -1, 1)))
                 w = (math.pi, tilt, 0.0)
@@ -723,7 +840,7 @@ class Router:
         task = ClipTask.on_board(np.eye(4), entry, goal.clip.opening_world[:2], goal.axis_xy)
         runner = start_clip_fixing(task, self.params.skill)
         self.skill_runs.append(runner)
-        plant = CellPlant(self.cell, task, self.params.plant)
+        plant = CellPlant(self.cell, task, self.params.plant, roles=self.roles)
         self.perceive()
         # The push needs the fine step at this clip; the stretch and push also pull on the
         # cable where it is seated in the assistive fixture and the clips already fixed.
@@ -752,6 +869,7 @@ class Router:
         if not self.params.use_perception:
             self._shape = np.array(state.cable_vertices)
             return self._shape
+        head = state.arm(self.roles.leader).tcp_position
         if self._renderer is None:
             width, height = CAMERA_SIZE_PX
             self._renderer = mujoco.Renderer(self.cell.model, height, width)
@@ -764,10 +882,10 @@ class Router:
         try:
             self._renderer.update_scene(self.cell.data, camera=CAMERA)
             observation = self._tracker.observe(
-                self._renderer.render(), head_hint_board=state.leader.tcp_position[:2],
+                self._renderer.render(), head_hint_board=head[:2],
                 region_board=self._board_region(),
             )
-            self._shape = _bridge_to(observation.points_board[::-1], state.leader.tcp_position,
+            self._shape = _bridge_to(observation.points_board[::-1], head,
                                      self._tracker.params.step_m)
         except PerceptionError as exc:
             self._event("perception_fallback", f"simulator vertices used: {exc}")
@@ -844,13 +962,30 @@ class Router:
             joints = np.vstack([q0, joints])
         poses = np.array([state.T_board_tcp, *[model.tcp_pose(np.r_[q, 0.0, 0.0])
                                                for q in joints[1:]]])
-        empty = arm == "follower" and not self.grasp.holding(self.cell, arm)
+        empty = not self.grasp.holding(self.cell, arm)
         speed = self.params.free_speed if empty else self.params.speed
         self._move({arm: PoseTrajectory(poses, speed)}, postures={arm: joints})
         return reached
 
+    def _park_joints(self, arm: str) -> np.ndarray:
+        """The joints (7,) [rad] of ``arm``'s park pose (:func:`_park_position`).
+
+        The arm that does not lead starts there; the leader's is solved from its start.
+        """
+        state = self.cell.state().arm(arm)
+        if arm != self.roles.leader:
+            return state.q.copy()
+        T = state.T_board_tcp.copy()
+        T[:3, 3] = _park_position(self.scene, arm)
+        result = self.ik[arm].solve(T, q_ref=state.q)
+        if not result.converged:
+            raise PlanningError(f"the {arm} arm cannot reach its park pose at "
+                                f"{np.round(T[:3, 3], 3).tolist()} m")
+        return result.q.copy()
+
     def _go_home(self, arm: str) -> None:
-        home = self.models[arm].tcp_pose(np.r_[self.home_q[arm], 0.0, 0.0])
+        """Plan ``arm`` to its park pose, high over its own side of the board."""
+        home = self.models[arm].tcp_pose(np.r_[self.park_q[arm], 0.0, 0.0])
         self._plan_and_move(arm, home, APPROACH_YAWS_RAD)
 
     def _lift(self, arm: str, dz: float, to_height: float | None = None) -> None:
@@ -957,18 +1092,26 @@ def route(layout: Layout, params: RouteParams | None = None, *, progress: Progre
     return Router(layout, params, grasp=grasp, progress=progress, record=record).run()
 
 
-def _follower_home(scene: Scene) -> tuple[float, float, float]:
+def _park_position(scene: Scene, arm: str) -> tuple[float, float, float]:
+    """Where ``arm`` waits, TCP in [m]: 0.25 m up, over the board's centre line, on its side."""
     b = scene.board
-    return (b.length / 2, b.width * 0.8, 0.25)
+    side = math.copysign(1.0, float(scene.arms[arm].T_board_base[1, 3]) - b.width / 2)
+    return (b.length / 2, b.width * (0.5 + 0.3 * side), 0.25)
 
 
 def _bridge_to(path: np.ndarray, head: np.ndarray, step_m: float) -> np.ndarray:
     """``path`` (N, 3), tail to head, carried on in a straight line to ``head`` (3,), [m].
 
     The bridge's points lie ``step_m`` apart at the path's height; a path already ending
-    within one step of the head is returned unchanged.
+    within one step of the head is returned unchanged. A path that passes within two steps of
+    the head before its end (the free end past a handover grasp, hanging from the hand) is cut
+    at its point nearest the head first.
     """
     path = np.asarray(path, dtype=float)
+    gaps = np.linalg.norm(path[:, :2] - np.asarray(head)[:2], axis=1)
+    nearest = int(np.argmin(gaps))
+    if gaps[nearest] <= 2.0 * step_m:
+        path = path[: nearest + 1]
     end = np.r_[head[:2], path[-1, 2]]
     gap = float(np.linalg.norm(end - path[-1]))
     if gap <= step_m:
