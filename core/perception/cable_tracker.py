@@ -43,6 +43,7 @@ from core.perception.depth import (
     centre_line_heights,
     check_depth_image,
     fill_gaps,
+    reject_outliers,
     window_median_depth,
 )
 from core.perception.segment import SegmentParams, segment_cable
@@ -67,6 +68,8 @@ class TrackerParams:
             centre line lies this far behind it (see :mod:`core.perception.depth`).
         depth_window_px: Half width of the window whose cable-mask depths are median-filtered
             for each path pixel, in [px].
+        height_outlier_m: A measured height further than this from the running median along
+            the path is dropped and interpolated (occluder edges in the mask).
         height_smoothing_m: RMS distance the height spline z(s) may keep from the measured
             heights (depth noise and pixel steps).
         step_m: Arc-length spacing of the returned points.
@@ -85,6 +88,7 @@ class TrackerParams:
     height_m: float = 0.002
     radius_m: float = 0.002
     depth_window_px: int = 1
+    height_outlier_m: float = 0.003
     height_smoothing_m: float = 0.0005
     step_m: float = 0.005
     smoothing_m: float = 0.0003
@@ -98,6 +102,7 @@ class TrackerParams:
         non_negative("height_m", self.height_m)
         positive("radius_m", self.radius_m)
         at_least("depth_window_px", self.depth_window_px, 0)
+        positive("height_outlier_m", self.height_outlier_m)
         non_negative("height_smoothing_m", self.height_smoothing_m)
         positive("step_m", self.step_m)
         non_negative("smoothing_m", self.smoothing_m)
@@ -318,9 +323,9 @@ class CableTracker:
     ) -> np.ndarray:
         """The path's rays met at the cable axis' measured height (K, 3) [m].
 
-        Heights come from the depth image where the path pixel's window holds cable pixels and
-        are interpolated in arc length across the rest (the bridges), see
-        :mod:`core.perception.depth`.
+        Heights come from the depth image where the path pixel's window holds cable pixels,
+        outliers dropped, and are interpolated in arc length across the rest (the bridges),
+        see :mod:`core.perception.depth`.
         """
         surface = window_median_depth(depth_m, mask, path_px, self.params.depth_window_px)
         if not np.isfinite(surface).any():
@@ -328,6 +333,7 @@ class CableTracker:
                                   "window holds a cable-mask pixel")
         heights = centre_line_heights(self.camera, path_px, surface, plane_board,
                                       self.params.radius_m)
+        heights = reject_outliers(heights, self.params.height_outlier_m)
         heights = fill_gaps(arc_length(plane_board), heights)
         return self.camera.pixels_to_plane(path_px, heights)
 

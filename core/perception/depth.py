@@ -20,9 +20,13 @@ one plane. For each path pixel:
    between the ray and the cable. Seen straight down on a level cable this is the radius below
    the top surface; off the image centre the step is along the slanted ray, which also moves
    the point sideways onto the axis.
-4. :func:`fill_gaps`: path pixels without a depth (bridges across occlusions, where the camera
-   sees no cable) get their height linearly interpolated in arc length between the measured
-   points on either side, constant beyond the first and last.
+4. :func:`reject_outliers`: where a visible piece ends against an occluder (a gripper's
+   edge), the mask's last pixels mix the cable's colour with the occluder's and carry its
+   depth, centimetres above the cable. Heights further than a tolerance from the running
+   median along the path are dropped.
+5. :func:`fill_gaps`: path pixels without a depth (bridges across occlusions, where the camera
+   sees no cable, and dropped outliers) get their height linearly interpolated in arc length
+   between the measured points on either side, constant beyond the first and last.
 """
 
 from __future__ import annotations
@@ -35,6 +39,9 @@ from core.validate import at_least, positive
 
 # Half span, in path samples (about 1 px apart), of the chord taken as the cable's direction.
 _TANGENT_SPAN = 3
+# Half span, in path samples, of the running median the outliers are judged against: about
+# 1 cm at the work cell's 1.2 mm/px, over twice as long as an occluder's contaminated rim.
+_MEDIAN_SPAN = 8
 
 
 def check_depth_image(depth_m: np.ndarray, shape: tuple[int, int]) -> np.ndarray:
@@ -137,6 +144,27 @@ def centre_line_heights(
     axis = surface + (radius / sin_theta)[:, None] * rays
     heights[known] = axis[:, 2]
     return heights
+
+
+def reject_outliers(heights_m: np.ndarray, tolerance_m: float) -> np.ndarray:
+    """Drop heights that stray from the running median along the path.
+
+    Args:
+        heights_m: Heights along the path in path order, NaN where unknown, in [m].  # (K,)
+        tolerance_m: Largest accepted distance from the median of the known heights within
+            a few path samples either side, in [m].
+
+    Returns:
+        The heights with the outliers set to NaN.  # (K,)
+    """
+    tolerance = positive("tolerance_m", tolerance_m)
+    heights = np.asarray(heights_m, dtype=float)
+    padded = np.pad(heights, _MEDIAN_SPAN, constant_values=np.nan)
+    windows = np.lib.stride_tricks.sliding_window_view(padded, 2 * _MEDIAN_SPAN + 1)
+    known = np.isfinite(heights)  # each known height's window holds at least itself
+    median = np.full(len(heights), np.nan)
+    median[known] = np.nanmedian(windows[known], axis=1)
+    return np.where(np.abs(heights - median) <= tolerance, heights, np.nan)
 
 
 def fill_gaps(s: np.ndarray, values: np.ndarray) -> np.ndarray:
