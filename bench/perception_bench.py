@@ -2,7 +2,8 @@
 
 Each scenario renders the work cell's board and overhead camera with the simulated cable (and
 gripper-like boxes hiding part of it, or in ``cell-wrist`` the full cell with the leader's hand
-over the cable) once; the tracker then runs on that image repeatedly.
+over the cable; in ``raised-2cm`` and ``sagging`` the cable hangs off the board) once, colour
+and depth; the tracker then runs on that image repeatedly, without and with the depth image.
 Timings exclude the render. Targets (issue 5): >= 60 frames/s for segmentation + ordering,
 mean error <= 2 mm and max <= 6 mm unoccluded, ends within 1 cm with 30% hidden.
 
@@ -12,7 +13,11 @@ board-plane mapping, spline and resampling); fps from the median wall time, and 
 from the median CPU time of this process, which other load on a shared machine does not
 inflate (the load average is printed with the table). Errors in [mm]: ``mean``
 and ``max`` over both directions between the observed and true centre lines, ``seen max`` only
-the observed (not bridged) points against the truth, ``head``/``tail`` the end distances.
+the observed (not bridged) points against the truth, ``head``/``tail`` the end distances;
+all of these are the plane mapping's, without depth. With the depth image (``observe(...,
+depth_m=...)``): ``depth fps`` from the median wall time, ``d mean``/``d max`` the same (x, y)
+errors as ``mean``/``max``, and ``z mean``/``z max`` the centre-line height's absolute error
+(:func:`core.perception.rig.height_error`), all points including bridges.
 
 Usage: python bench/perception_bench.py [--frames N] [--json]
 """
@@ -31,7 +36,14 @@ import core  # noqa: F401  (sets MUJOCO_GL=egl before mujoco is imported)
 # isort: split
 import numpy as np
 
-from core.perception.rig import CableRig, Occluder, point_to_polyline, sine_layout, tracking_error
+from core.perception.rig import (
+    CableRig,
+    Occluder,
+    height_error,
+    point_to_polyline,
+    sine_layout,
+    tracking_error,
+)
 from core.shape.skeleton import trace_stroke
 from core.sim.cable import CableParams
 from core.sim.scene import BoardParams
@@ -41,6 +53,8 @@ _SINE = sine_layout(BOARD, 0.13, 1.5)
 _DIAGONAL = np.column_stack(
     [np.linspace(0.02, 0.68, 200), np.linspace(0.02, 0.38, 200), np.full(200, 0.002)]
 )
+_SAGGING = sine_layout(BOARD, 0.13, 1.5)
+_SAGGING[:, 2] = 0.005 + 0.03 * np.linspace(-1.0, 1.0, len(_SAGGING)) ** 2  # 3.5 cm to 5 mm
 _WRIST_OVER_CABLE = {"leader": np.array([0.0, 0.6, 0.0, -2.4, 0.0, 3.0, 0.8])}
 SCENARIOS: dict[str, Callable[[], CableRig]] = {
     "sine": lambda: CableRig.board_only(_SINE, board=BOARD),
@@ -60,6 +74,10 @@ SCENARIOS: dict[str, Callable[[], CableRig]] = {
         board=BOARD,
     ),
     "cell-wrist": lambda: CableRig.work_cell(_SINE, _WRIST_OVER_CABLE, board=BOARD),
+    "raised-2cm": lambda: CableRig.board_only(
+        sine_layout(BOARD, 0.13, 1.5, height_m=0.022), board=BOARD
+    ),
+    "sagging": lambda: CableRig.board_only(_SAGGING, board=BOARD),
 }
 
 
@@ -78,7 +96,7 @@ def median_s(fn: Callable[[], object], frames: int) -> tuple[float, float]:
 def run_scenario(name: str, frames: int) -> dict:
     """Render one scenario, time the tracker on it and compare with the cable's vertices."""
     with SCENARIOS[name]() as rig:
-        rgb = rig.render()
+        rgb, depth = rig.render(), rig.render_depth()
         truth = rig.vertices_board()
         hidden = rig.hidden_fraction()
         tracker = rig.tracker()
@@ -90,6 +108,12 @@ def run_scenario(name: str, frames: int) -> dict:
         lambda: trace_stroke(tracker.segment(rgb), tracker.trace_params), frames
     )
     t_full, c_full = median_s(lambda: tracker.observe(rgb, head_hint_board=truth[0]), frames)
+    with_depth = tracker.observe(rgb, head_hint_board=truth[0], depth_m=depth)
+    depth_err = tracking_error(with_depth.points_board, truth)
+    z_err = height_error(with_depth.points_board, truth)
+    t_depth, _ = median_s(
+        lambda: tracker.observe(rgb, head_hint_board=truth[0], depth_m=depth), frames
+    )
     return {
         "scenario": name,
         "hidden": hidden,
@@ -105,6 +129,12 @@ def run_scenario(name: str, frames: int) -> dict:
         "seen_max_mm": 1e3 * float(seen.max()),
         "head_mm": 1e3 * err.head_m,
         "tail_mm": 1e3 * err.tail_m,
+        "depth_fps": 1.0 / t_depth,
+        "depth_ms": 1e3 * t_depth,
+        "depth_mean_mm": 1e3 * depth_err.mean_m,
+        "depth_max_mm": 1e3 * depth_err.max_m,
+        "z_mean_mm": 1e3 * z_err.mean_m,
+        "z_max_mm": 1e3 * z_err.max_m,
     }
 
 
@@ -123,7 +153,8 @@ def main() -> None:
     print(
         f"{'scenario':<13} {'hidden':>6} {'cover':>6} {'pcs':>3} {'seg fps':>8} "
         f"{'order fps':>9} {'full fps':>8} {'full cpu':>8} {'mean':>6} {'max':>6} "
-        f"{'seen max':>8} {'head':>5} {'tail':>5}"
+        f"{'seen max':>8} {'head':>5} {'tail':>5} {'depth fps':>9} {'d mean':>6} {'d max':>6} "
+        f"{'z mean':>6} {'z max':>6}"
     )
     for r in rows:
         print(
@@ -131,7 +162,9 @@ def main() -> None:
             f"{r['seg_fps']:>8.0f} {r['order_fps']:>9.0f} {r['full_fps']:>8.0f} "
             f"{r['full_cpu_fps']:>8.0f} "
             f"{r['mean_mm']:>6.2f} {r['max_mm']:>6.1f} {r['seen_max_mm']:>8.2f} "
-            f"{r['head_mm']:>5.1f} {r['tail_mm']:>5.1f}"
+            f"{r['head_mm']:>5.1f} {r['tail_mm']:>5.1f} {r['depth_fps']:>9.0f} "
+            f"{r['depth_mean_mm']:>6.2f} {r['depth_max_mm']:>6.1f} {r['z_mean_mm']:>6.2f} "
+            f"{r['z_max_mm']:>6.2f}"
         )
 
 

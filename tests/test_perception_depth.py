@@ -3,6 +3,7 @@
 import core  # noqa: F401  (sets MUJOCO_GL=egl before mujoco is imported)
 
 # isort: split
+import dataclasses
 import math
 
 import numpy as np
@@ -241,6 +242,21 @@ def test_cable_off_the_board_is_placed_in_3d(layout):
     flat = tracker.observe(rgb, head_hint_board=truth[0])
     assert not flat.depth_measured
     assert tracking_error(flat.points_board, truth).mean_m > 0.004
+
+
+@pytest.mark.slow
+def test_noisy_depth_with_matching_smoothing_keeps_the_height():
+    """Gaussian depth noise of 1 mm per pixel, as a real RGB-D sensor adds."""
+    with CableRig.board_only(_sagging(0.005, 0.035), board=_BOARD) as rig:
+        rgb, depth = rig.render(), rig.render_depth()
+        truth = rig.vertices_board()
+        base = rig.tracker()
+    noisy = depth + np.random.default_rng(7).normal(0.0, 0.001, depth.shape)
+    params = dataclasses.replace(base.params, height_smoothing_m=0.0005)
+    obs = CableTracker(base.camera, params).observe(rgb, head_hint_board=truth[0], depth_m=noisy)
+    dz = height_error(obs.points_board, truth)
+    assert dz.mean_m <= 0.001 and dz.max_m <= 0.003, dz
+    assert obs.length_m == pytest.approx(CableParams().length_m, rel=0.03)
 
 
 @pytest.mark.slow

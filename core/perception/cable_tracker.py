@@ -71,7 +71,9 @@ class TrackerParams:
         height_outlier_m: A measured height further than this from the running median along
             the path is dropped and interpolated (occluder edges in the mask).
         height_smoothing_m: RMS distance the height spline z(s) may keep from the measured
-            heights (depth noise and pixel steps).
+            heights. The default suits noise-free renders (pixel steps, about 0.2 mm); for a
+            real sensor raise it towards the depth noise left after the window median (with
+            1 mm of Gaussian noise per pixel, 0.5 mm keeps z within 1 mm, see the tests).
         step_m: Arc-length spacing of the returned points.
         smoothing_m: RMS distance the spline may keep from the traced points (pixel noise).
         max_gap_m: Longest occlusion gap bridged between two visible pieces.
@@ -89,7 +91,7 @@ class TrackerParams:
     radius_m: float = 0.002
     depth_window_px: int = 1
     height_outlier_m: float = 0.003
-    height_smoothing_m: float = 0.0005
+    height_smoothing_m: float = 0.0002
     step_m: float = 0.005
     smoothing_m: float = 0.0003
     max_gap_m: float = 0.35
