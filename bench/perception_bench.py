@@ -96,7 +96,7 @@ def median_s(fn: Callable[[], object], frames: int) -> tuple[float, float]:
 def run_scenario(name: str, frames: int) -> dict:
     """Render one scenario, time the tracker on it and compare with the cable's vertices."""
     with SCENARIOS[name]() as rig:
-        rgb, depth = rig.render(), rig.render_depth()
+        rgb, depth = rig.render_rgbd()
         truth = rig.vertices_board()
         hidden = rig.hidden_fraction()
         tracker = rig.tracker()

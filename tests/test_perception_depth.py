@@ -180,7 +180,7 @@ def _sagging(low_m, high_m, samples=400):
 
 def _observe_rgbd(rig):
     with rig:
-        rgb, depth = rig.render(), rig.render_depth()
+        rgb, depth = rig.render_rgbd()
         truth = rig.vertices_board()
         tracker = rig.tracker()
     head = truth[0]
@@ -191,7 +191,8 @@ def _observe_rgbd(rig):
 def test_rendered_depth_is_metric_z_depth():
     """The board top (z = 0) reads the camera's height everywhere, not the ray length."""
     with CableRig.board_only(sine_layout(_BOARD, 0.13, 1.5), board=_BOARD) as rig:
-        depth = rig.render_depth()
+        rgb, depth = rig.render_rgbd()
+        np.testing.assert_array_equal(rgb, rig.render())  # depth rendering is off again
         cam = rig.camera()
     assert depth.shape == (480, 640) and depth.dtype == np.float32
     height = cam.position_board[2]
@@ -248,7 +249,7 @@ def test_cable_off_the_board_is_placed_in_3d(layout):
 def test_noisy_depth_with_matching_smoothing_keeps_the_height():
     """Gaussian depth noise of 1 mm per pixel, as a real RGB-D sensor adds."""
     with CableRig.board_only(_sagging(0.005, 0.035), board=_BOARD) as rig:
-        rgb, depth = rig.render(), rig.render_depth()
+        rgb, depth = rig.render_rgbd()
         truth = rig.vertices_board()
         base = rig.tracker()
     noisy = depth + np.random.default_rng(7).normal(0.0, 0.001, depth.shape)

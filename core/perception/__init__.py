@@ -5,9 +5,9 @@ non-learning pipelines (mBEST, DLOFTBs) do this task well, so the pipeline is cl
 
 Modules: :mod:`core.perception.segment` (HSV threshold and morphology),
 :mod:`core.perception.camera` (pinhole model of a MuJoCo camera, pixel rays onto the board,
-z-depth back-projection),
-:mod:`core.perception.depth` (the cable's centre-line height from the RGB-D camera's depth
+z-depth back-projection), :mod:`core.perception.rgbd` (a simulated RGB-D camera's colour and
+depth frame), :mod:`core.perception.depth` (the cable's centre-line height from the depth
 image), :mod:`core.perception.cable_tracker` (mask -> ordered path V_t -> board spline, with
 measured heights when a depth image is given) and :mod:`core.perception.rig` (a rendered
-board-and-cable rig, colour and depth, and the error against its truth).
+board-and-cable rig and the error against its truth).
 """

@@ -18,6 +18,7 @@ import numpy as np
 from core.errors import ParameterError
 from core.perception.cable_tracker import CableTracker, TrackerParams
 from core.perception.camera import PinholeCamera
+from core.perception.rgbd import RgbdImage, render_rgbd
 from core.sim import scene
 from core.sim.cable import CableHandle, CableParams, add_cable, configure_cable_options
 
@@ -190,22 +191,9 @@ class CableRig:
         self._renderer.update_scene(self.data, camera=scene.CAMERA)
         return self._renderer.render()
 
-    def render_depth(self) -> np.ndarray:
-        """The overhead camera's depth image, registered with :meth:`render`'s pixels.
-
-        MuJoCo renders metric z-depth, the distance along the optical axis (checked against
-        the board plane in ``tests/test_perception_depth.py``), as a Kinect-like camera reports
-        it.
-
-        Returns:
-            Z-depth per pixel in [m].  # (H, W) float32
-        """
-        self._renderer.enable_depth_rendering()
-        try:
-            self._renderer.update_scene(self.data, camera=scene.CAMERA)
-            return self._renderer.render().copy()
-        finally:
-            self._renderer.disable_depth_rendering()
+    def render_rgbd(self) -> RgbdImage:
+        """The overhead camera's colour and depth (z-depth in [m]) images, registered."""
+        return render_rgbd(self._renderer, self.data, scene.CAMERA)
 
     def vertices_board(self) -> np.ndarray:
         """The cable's vertex positions in the board frame (= world), (V, 3) in [m]."""
