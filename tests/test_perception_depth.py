@@ -159,8 +159,8 @@ def test_bad_depth_images_are_rejected():
     holes[10, 20] = 0.0
     with pytest.raises(ParameterError, match="finite depths > 0"):
         check_depth_image(holes, (480, 640))
-    with pytest.raises(ParameterError, match="numeric depths"):
-        check_depth_image(np.full((480, 640), "x"), (480, 640))
+    with pytest.raises(ParameterError, match="float depths in .m., got dtype uint16"):
+        check_depth_image(np.full((480, 640), 450, np.uint16), (480, 640))
     with pytest.raises(ParameterError, match="radius_m must be > 0"):
         TrackerParams(radius_m=0.0)
     with pytest.raises(ParameterError, match="depth_window_px must be an integer >= 0"):

@@ -55,7 +55,7 @@ def check_depth_image(depth_m: np.ndarray, shape: tuple[int, int]) -> np.ndarray
         The depths as float64.  # (H, W)
 
     Raises:
-        ParameterError: Wrong shape, or a depth that is not finite and > 0.
+        ParameterError: Wrong shape, not floating point, or a depth that is not finite and > 0.
     """
     depth = np.asarray(depth_m)
     if depth.shape != tuple(shape):
@@ -63,8 +63,12 @@ def check_depth_image(depth_m: np.ndarray, shape: tuple[int, int]) -> np.ndarray
             f"depth image shape {depth.shape} does not match the camera's (height, width) "
             f"{tuple(shape)}"
         )
-    if not np.issubdtype(depth.dtype, np.floating) and not np.issubdtype(depth.dtype, np.integer):
-        raise ParameterError(f"depth image must be numeric depths in [m], got dtype {depth.dtype}")
+    if not np.issubdtype(depth.dtype, np.floating):
+        # Sensors often deliver uint16 millimetres; taking those as metres would be silent.
+        raise ParameterError(
+            f"depth image must hold float depths in [m], got dtype {depth.dtype} (convert "
+            "integer sensor units, e.g. uint16 millimetres, first)"
+        )
     depth = depth.astype(float)
     bad = ~np.isfinite(depth) | (depth <= 0.0)
     if bad.any():
