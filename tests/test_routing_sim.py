@@ -11,6 +11,7 @@ from core.planning.params import PlanParams
 from core.planning.planner import plan_fixtures
 from core.shape.curve import arc_length
 from core.shape.loaders import load_shape
+from core.skills.roles import ArmRoles
 from core.tasks.routing import GraspMissed, RouteParams, Router
 from core.tasks.trajectory import SpeedLimits
 
@@ -76,7 +77,7 @@ def test_a_missed_grasp_is_detected_and_retried(carried: Router) -> None:
     assert not router.grasp.holding(router.cell, "follower")
     attempts = []
 
-    def attempt(index: int, n: int) -> None:
+    def attempt(index: int, n: int, unplannable: ArmRoles | None = None) -> None:
         attempts.append(n)
         if n == 1:
             raise GraspMissed("F1: injected miss")

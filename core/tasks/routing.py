@@ -61,6 +61,7 @@ from core.motion.tracking_poses import (
     tracking_poses,
 )
 from core.perception.cable_tracker import CableTracker, TrackerParams
+from core.perception.rgbd import render_rgbd
 from core.planning.layout import Fixture, Layout
 from core.shape.curve import arc_length
 from core.sim.cable import CableParams
@@ -94,6 +95,8 @@ PREVIOUS_CLEARANCE_M = 0.045
 HEAD_MARGIN_M = 0.02
 #: Damping of the cable's twist joints in the routing cell, in [N m s/rad] (see _damp_twist).
 TWIST_DAMPING = 1e-5
+#: Height of the fingertips above a cable laid on the board, in [m].
+ON_BOARD_CLEARANCE_M = 0.001
 #: Margin inside the board's edges within which the camera's S_t is taken, in [m].
 BOARD_INSET_M = 0.012
 #: Rounds and duration of each of :meth:`Router._relax` before clip fixing, in [-] and [s].
@@ -121,9 +124,8 @@ class RouteParams:
         climb_slope: Rise per horizontal travel of the leader on its way up to M_free.
         max_tilt_rad: Largest follower tilt of eq. collision_plane.
         head_grasp_m: Distance of the leader's first grasp past the assistive fixture.
-        handover_reach_m: Where the giving arm holds the cable in a handover: its distance
+        handover_reach_m: Where the giving arm lays the head down in a handover: its distance
             past the previous support toward the next fixture.
-        handover_gap_m: Distance along the cable between the giving and the taking hand.
         handover_gain_m: Least saving in total reach worth a handover (see
             :func:`core.tasks.role_assignment.choose_roles`).
         reserve_m: Extra cable behind the assistive fixture beyond what routing draws.
@@ -158,7 +160,6 @@ class RouteParams:
     max_tilt_rad: float = 0.0
     head_grasp_m: float = 0.04
     handover_reach_m: float = 0.14
-    handover_gap_m: float = 0.09
     handover_gain_m: float = 0.05
     reserve_m: float = 0.08
     speed: SpeedLimits = field(default_factory=lambda: SpeedLimits(speed_m_s=0.1))
@@ -176,8 +177,7 @@ class RouteParams:
 
     def __post_init__(self) -> None:
         for name in ("leader_distance_m", "grasp_distance_m", "standoff_m", "free_height_m",
-                     "head_grasp_m", "settle_s", "climb_slope", "handover_reach_m",
-                     "handover_gap_m"):
+                     "head_grasp_m", "settle_s", "climb_slope", "handover_reach_m"):
             validate.positive(name, getattr(self, name))
         validate.non_negative("reserve_m", self.reserve_m)
         validate.non_negative("handover_gain_m", self.handover_gain_m)
@@ -267,13 +267,8 @@ def select_skill(head_at_pose: bool, follower_at_pose: bool, follower_holding: b
 
 
 def cable_for(layout: Layout, params: RouteParams) -> CableParams:
-    """The cable long enough to route ``layout``: head, shape, reserve; 25 mm elements.
-
-    Each handover takes the cable ``handover_gap_m`` farther from its head; the reserve has
-    room for one before every fixture.
-    """
-    handovers_m = len(layout.fixtures) * params.handover_gap_m
-    length = params.head_grasp_m + HEAD_MARGIN_M + layout.length + params.reserve_m + handovers_m
+    """The cable long enough to route ``layout``: head, shape, reserve; 25 mm elements."""
+    length = params.head_grasp_m + HEAD_MARGIN_M + layout.length + params.reserve_m
     segment = params.cable.segment_length_m
     n = max(4, math.ceil(length / segment))
     return params.cable.replace(length_m=n * segment, n_segments=n)
@@ -437,6 +432,8 @@ class Router:
         self._renderer: mujoco.Renderer | None = None
         self._tracker: CableTracker | None = None
         self._shape: np.ndarray | None = None
+        #: Where the head was last laid on the board (3,) [m] (None while it is held).
+        self._laid_head: np.ndarray | None = None
         self._setup_s = time.perf_counter() - t0
 
     # ---------------------------------------------------------------- the run
@@ -523,6 +520,8 @@ class Router:
                                     avoid=unplannable)
         if choice.handover:
             self._hand_over(goal, choice)
+        if not self.grasp.holding(self.cell, self.roles.leader):
+            self._pick_up_head()
         follower = self.roles.follower
         head_at = follower_at = holding = fixed = False
         while True:
@@ -718,7 +717,10 @@ class Router:
                                phase="moving")
         at = tracking_poses(desired, observed[:, :2], supports, 1, params=tracking,
                             phase="at_fixture")
-        target = self.grasp_target(index, attempt, at.follower.T_board_tcp)
+        grasp = at.follower.T_board_tcp
+        nearest = int(np.argmin(np.linalg.norm(observed[:, :2] - grasp[:2, 3], axis=1)))
+        grasp[2, 3] = self._grasp_z(observed[nearest, 2])
+        target = self.grasp_target(index, attempt, grasp)
         approach = above.follower.T_board_tcp
         approach[:2, 3] = target[:2, 3]
         self._come_down("follower", approach, target)
@@ -740,53 +742,82 @@ class Router:
         return T_board_tcp
 
     def _hand_over(self, goal: Router._Goal, choice: RoleChoice) -> None:
-        """The free arm takes the cable from the leader on the chord past the previous support.
+        """The leader lays the head down on the board past the previous support and parks.
 
-        The leader carries the head ``handover_reach_m`` past the previous support toward
-        psi_i, at the entry height, so that the cable spans a short taut chord; the free arm
-        plans to a point of S_t ``handover_gap_m`` nearer the support and grasps it there; then
-        the leader lets go and parks, and the arms swap roles. The cable now runs on past the
-        new leader's hand to the head, which hangs free.
-
-        Raises:
-            PlanningError: The taking arm found no path to the chord.
-            GraspMissed: Its fingers closed on nothing (the leader still holds the head).
+        Then the arms swap roles, and the new leader picks the head up
+        (:meth:`_pick_up_head`). One arm at a time works at the cable: a handover from hand
+        to hand would bring both hands within a few centimetres on the short chord past the
+        support, and the arm that takes there reaches across the other (measured at the
+        demo's F2: every IK goal of the taking arm collided with the giving one).
         """
         self.node = "handover"
-        self._status("handover")
-        giver, taker = self.roles.leader, self.roles.follower
+        self._status("handover: lay down")
+        giver = self.roles.leader
         span = goal.mouth[:2] - goal.previous_xy
         length = float(np.linalg.norm(span))
         along = span / length
-        hold_m = min(self.params.handover_reach_m, length - MIN_LEADER_DISTANCE_M)
-        take_m = max(hold_m - self.params.handover_gap_m, PREVIOUS_CLEARANCE_M)
+        down_at = goal.previous_xy + min(self.params.handover_reach_m,
+                                         length - MIN_LEADER_DISTANCE_M) * along
         here = self.cell.state().arm(giver).T_board_tcp
-        path = self._along_shape(here, goal.previous_xy + hold_m * along, self.z_entry, along)
+        path = self._along_shape(here, down_at, self._on_board_z(), along)
         self._check_reach(giver, path)
         self._move({giver: PoseTrajectory(path, self.params.speed)})
-        observed = self.perceive()[:, :2]
-        k = int(np.argmin(np.linalg.norm(observed - (goal.previous_xy + take_m * along), axis=1)))
-        tangent = observed[min(k + 1, len(observed) - 1)] - observed[max(k - 1, 0)]
-        target = SurfacePose(observed[k], 0.0, LEADER_EULER_RAD, _unit(tangent),
-                             self.z_entry).T_board_tcp
-        approach = target.copy()
-        approach[2, 3] = self.tracking.free_height_m
-        self._come_down("follower", approach, target)
-        if not self._close_gripper(taker):
-            self._open(taker)
-            self._lift(taker, 0.04)
-            raise GraspMissed(f"{self._fixture}: the {taker} arm's fingers closed on nothing "
-                              "in the handover")
         self._open(giver)
-        self._lift(giver, 0.05)
+        self._laid_head = self.cell.state().arm(giver).tcp_position.copy()
+        self._lift(giver, 0.0, to_height=self.tracking.free_height_m)
         self.roles = choice.roles
-        self._event("handover", f"{self._fixture}: the {taker} arm leads (total reach "
+        self._event("handover", f"{self._fixture}: the {giver} arm laid the head down; the "
+                                f"{self.roles.leader} arm leads (total reach "
                                 f"{choice.reach_m:.2f} m against {choice.other_reach_m:.2f} m)")
         try:
             self._go_home(giver)
         except PlanningError as exc:
             self._event("planning_failed", f"{giver} home after the handover (stays above): "
                                            f"{exc}")
+
+    def _pick_up_head(self) -> None:
+        """The leader, empty-handed, picks the head up where S_t ends, as it was held.
+
+        The grasp point is the perceived cable's point nearest its head end at the leader's
+        grasp distance (``head_grasp_m`` less the free end's ``HEAD_MARGIN_M``), its height
+        the perceived one.
+
+        Raises:
+            PlanningError: No path to above the head.
+            GraspMissed: The fingers closed on nothing.
+        """
+        self.node = "grasp"
+        self._status("pick up the head")
+        leader = self.roles.leader
+        observed = self.perceive()
+        arc = arc_length(observed)
+        k = int(np.searchsorted(arc, arc[-1] - HEAD_MARGIN_M))
+        k = min(max(k, 1), len(observed) - 2)
+        tangent = observed[k + 1, :2] - observed[k - 1, :2]
+        z = self._grasp_z(observed[k, 2])
+        target = SurfacePose(observed[k, :2], z - self.z_entry, LEADER_EULER_RAD,
+                             _unit(tangent), self.z_entry).T_board_tcp
+        approach = target.copy()
+        approach[2, 3] = self.tracking.free_height_m
+        self._come_down("leader", approach, target)
+        if not self._close_gripper(leader):
+            self._open(leader)
+            self._lift(leader, 0.04)
+            raise GraspMissed(f"{self._fixture}: the {leader} arm's fingers closed on nothing "
+                              "at the head")
+        self._event("setup", f"{self._fixture}: the {leader} arm holds the head again")
+
+    def _on_board_z(self) -> float:
+        """TCP height at which a held cable lies on the board, in [m]."""
+        return self.cable.radius_m + ON_BOARD_CLEARANCE_M
+
+    def _grasp_z(self, z_cable: float) -> float:
+        """The TCP height to grasp a cable whose centre line is at ``z_cable``, in [m].
+
+        The fingertips go to the cable's perceived height (with depth; the entry plane
+        without), never lower than just above the board.
+        """
+        return float(np.clip(z_cable, self._on_board_z(), self.tracking.free_height_m))
 
     def _align(self, goal: Router._Goal) -> None:
         """Turn the grasped segment parallel to the clip, in front of its mouth."""
@@ -860,16 +891,21 @@ class Router:
     def perceive(self) -> np.ndarray:
         """S_t from the overhead camera, tail to head, board frame (N, 3) [m].
 
-        Falls back to the simulator's vertices (and logs it) when perception fails. The leader's
-        arm hides much of the cable it carries from the overhead camera; with the single-cable
-        assumption the visible path is carried on to the head in the leader's fingers (its
-        position known from the arm's kinematics) along the chord the taut cable spans.
+        The camera is RGB-D: the heights are measured (the cable hangs between the supports
+        and the hands). Falls back to the simulator's vertices (and logs it) when perception
+        fails. The leader's arm hides much of the cable it carries from the overhead camera;
+        with the single-cable assumption the visible path is carried on to the head in the
+        leader's fingers (its position known from the arm's kinematics) along the chord the
+        taut cable spans. A head laid down on the board is in view; the point where it was
+        laid orients the path.
         """
         state = self.cell.state()
         if not self.params.use_perception:
             self._shape = np.array(state.cable_vertices)
             return self._shape
-        head = state.arm(self.roles.leader).tcp_position
+        leader = self.roles.leader
+        holding = self.grasp.holding(self.cell, leader)
+        head = state.arm(leader).tcp_position if holding else self._laid_head
         if self._renderer is None:
             width, height = CAMERA_SIZE_PX
             self._renderer = mujoco.Renderer(self.cell.model, height, width)
@@ -880,13 +916,14 @@ class Router:
                 f.name: getattr(params, f.name) for f in dataclasses.fields(TrackerParams)
             }))
         try:
-            self._renderer.update_scene(self.cell.data, camera=CAMERA)
+            frame = render_rgbd(self._renderer, self.cell.data, CAMERA)
             observation = self._tracker.observe(
-                self._renderer.render(), head_hint_board=head[:2],
-                region_board=self._board_region(),
+                frame.rgb, head_hint_board=None if head is None else head[:2],
+                region_board=self._board_region(), depth_m=frame.depth_m,
             )
-            self._shape = _bridge_to(observation.points_board[::-1], head,
-                                     self._tracker.params.step_m)
+            self._shape = observation.points_board[::-1]
+            if holding:
+                self._shape = _bridge_to(self._shape, head, self._tracker.params.step_m)
         except PerceptionError as exc:
             self._event("perception_fallback", f"simulator vertices used: {exc}")
             self._shape = np.array(state.cable_vertices)
