@@ -1,0 +1,71 @@
+"""The handover on the simulated cell: the leader lays the head down, the other arm picks it up."""
+
+from __future__ import annotations
+
+import dataclasses
+
+import numpy as np
+import pytest
+
+from core.planning.params import PlanParams
+from core.planning.planner import plan_fixtures
+from core.shape.curve import arc_length
+from core.shape.loaders import load_shape
+from core.skills.roles import ArmRoles
+from core.tasks.role_assignment import RoleChoice
+from core.tasks.routing import RouteParams, Router
+from core.tasks.trajectory import SpeedLimits
+
+
+def _held_vertex(router: Router, arm: str) -> int:
+    """Index of the cable vertex nearest ``arm``'s TCP."""
+    state = router.cell.state()
+    return int(np.argmin(np.linalg.norm(state.cable_vertices - state.arm(arm).tcp_position,
+                                        axis=1)))
+
+
+@pytest.fixture(scope="module")
+def handed_over() -> Router:
+    """A router whose leader grasped the head, then handed it over before the first fixture."""
+    layout = plan_fixtures(load_shape("assets/shapes/route_demo.csv", scale=1.0),
+                           PlanParams(gripper=0.13))
+    arc = arc_length(layout.points)
+    keep = arc <= layout.fixtures[0].arc_length + 0.1
+    layout = dataclasses.replace(layout, points=layout.points[keep],
+                                 length=float(arc[keep][-1]), fixtures=layout.fixtures[:1])
+    params = RouteParams(speed=SpeedLimits(0.25, 0.8))
+    router = Router(layout, params, record=False)
+    assert router.roles == ArmRoles()  # the demo's first fixture keeps the named roles
+    router.grasp_head()
+    router.held_before = _held_vertex(router, "leader")
+    goal = router._goal(0)
+    router._hand_over(goal, RoleChoice(ArmRoles().swapped, 1.0, 1.1, handover=True))
+    router.laid = router.cell.state().cable_vertices.copy()
+    router._pick_up_head()
+    return router
+
+
+@pytest.mark.slow
+def test_the_other_arm_holds_the_head_after_a_handover(handed_over: Router) -> None:
+    router = handed_over
+    assert router.roles == ArmRoles().swapped
+    assert router.grasp.holding(router.cell, "follower")
+    assert not router.grasp.holding(router.cell, "leader")
+    # The new leader took the cable where the old one held it (within one 25 mm element) ...
+    assert abs(_held_vertex(router, "follower") - router.held_before) <= 1
+    kinds = [e.kind for e in router.events]
+    assert "handover" in kinds
+    assert "perception_fallback" not in kinds  # the laid head was found by the camera
+
+
+@pytest.mark.slow
+def test_the_head_was_laid_on_the_board_and_the_giver_parked(handed_over: Router) -> None:
+    router = handed_over
+    # The held point lay on the board (its centre one radius up, within a millimetre) ...
+    laid_z = router.laid[router.held_before, 2]
+    assert laid_z == pytest.approx(router.cable.radius_m, abs=0.0015)
+    # ... and the giving arm is back at its park pose, high over its own side of the board.
+    state = router.cell.state()
+    park = router.models["leader"].tcp_pose(np.r_[router.park_q["leader"], 0.0, 0.0])
+    assert np.linalg.norm(state.leader.tcp_position - park[:3, 3]) < 0.01
+    assert state.leader.tcp_position[2] > 0.2
