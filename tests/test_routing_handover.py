@@ -12,6 +12,7 @@ from core.planning.planner import plan_fixtures
 from core.shape.curve import arc_length
 from core.shape.loaders import load_shape
 from core.skills.roles import ArmRoles
+from core.tasks.grasp import fingertip_depth_m
 from core.tasks.role_assignment import RoleChoice
 from core.tasks.routing import RouteParams, Router
 from core.tasks.trajectory import SpeedLimits
@@ -69,3 +70,11 @@ def test_the_head_was_laid_on_the_board_and_the_giver_parked(handed_over: Router
     park = router.models["leader"].tcp_pose(np.r_[router.park_q["leader"], 0.0, 0.0])
     assert np.linalg.norm(state.leader.tcp_position - park[:3, 3]) < 0.01
     assert state.leader.tcp_position[2] > 0.2
+
+
+def test_fingertips_reach_below_the_tcp(handed_over: Router) -> None:
+    # example-robot-data's panda_hand_tcp lies between the pads; the finger boxes end 9.5 mm
+    # lower, which is why a TCP can come no lower than that above the board.
+    depths = [fingertip_depth_m(handed_over.scene, arm) for arm in ("leader", "follower")]
+    assert depths == pytest.approx([0.0095, 0.0095], abs=5e-4)
+    assert handed_over._on_board_z() == pytest.approx(0.0095 + 0.001, abs=5e-4)

@@ -87,7 +87,11 @@ class PosePlanner:
         goals = [r for r in found if checker.is_free(r.q)]
         ik_time = time.perf_counter() - t0
         if not goals:
-            why = "no IK solution" if not found else f"all {len(found)} IK solutions collide"
+            why = "no IK solution"
+            if found:
+                pairs = sorted({f"{c.arm_geom} / {c.other_geom}"
+                                for r in found for c in checker.contacts(r.q)})
+                why = f"all {len(found)} IK solutions collide ({', '.join(pairs[:4])})"
             raise PlanningError(
                 f"cannot reach the TCP pose at {np.round(targets[0][:3, 3], 3).tolist()} m: {why}"
             )

@@ -62,6 +62,31 @@ class GraspParams:
         validate.positive("timeout_s", self.timeout_s)
 
 
+def fingertip_depth_m(scene: Scene, arm: str) -> float:
+    """How far the fingers' collision geometry reaches below the TCP along the tool z, in [m].
+
+    The URDF's ``panda_hand_tcp`` sits between the fingertips' pads, not at their ends: the
+    finger boxes reach about 9.5 mm further (measured on example-robot-data's hand). That is
+    how low a TCP may go above a surface, and how far below it the fingers still enclose a
+    cable. Read from the model at its reference pose (the depth does not depend on the
+    opening).
+    """
+    model = scene.model
+    data = mujoco.MjData(model)
+    mujoco.mj_forward(model, data)
+    site = model.site(f"{arm}/tcp").id
+    R_tcp, p_tcp = data.site_xmat[site].reshape(3, 3), data.site_xpos[site]
+    corners = np.array([[x, y, z] for x in (-1, 1) for y in (-1, 1) for z in (-1, 1)], float)
+    depth = 0.0
+    for body in scene.arms[arm].hand_bodies[1:]:
+        for g in np.flatnonzero((model.geom_bodyid == body) & (model.geom_contype > 0)):
+            centre, half = model.geom_aabb[g, :3], model.geom_aabb[g, 3:]
+            world = data.geom_xpos[g] + (centre + corners * half) @ data.geom_xmat[g].reshape(
+                3, 3).T
+            depth = max(depth, float(((world - p_tcp) @ R_tcp[:, 2]).max()))
+    return depth
+
+
 class GraspModel(ABC):
     """Closes and opens one arm's hold on the cable; the cell is stepped by the caller."""
 
@@ -137,8 +162,8 @@ class EqualityGrasp(GraspModel):
     it. So the fingers do not touch the cable at all (their contact bits are cleared against
     the cable's; they still touch everything else), close to the cable's diameter, and then the
     grasp is decided geometrically: if the cable's centre line passes within ``tolerance_m`` of
-    the pads' mid-line (from the TCP, the fingertips' midpoint, ``PAD_LENGTH_M`` up the
-    fingers), the cable vertex nearest to it is tied to the hand at its
+    the pads' mid-line (from the fingers' ends, :func:`fingertip_depth_m` below the TCP, to
+    ``PAD_LENGTH_M`` above it), the cable vertex nearest to it is tied to the hand at its
     current offset (no jump) by the arm's pre-declared equality (see
     :func:`core.sim.scene.add_grasp_equality`); otherwise the grasp is missed. What this does
     not model: slip, and the fingers' constraint of the cable's direction (the held vertex can
@@ -167,6 +192,7 @@ class EqualityGrasp(GraspModel):
         self._hand = {arm: h.hand_bodies[0] for arm, h in scene.arms.items()}
         self._flange = {arm: h.flange_body for arm, h in scene.arms.items()}
         self._width_m = 2.0 * scene.cable.params.radius_m
+        self._tip_m = {arm: fingertip_depth_m(scene, arm) for arm in scene.arms}
         # Contact bits: the fingers collide only through FINGER_CONTACT_BIT, which every geom
         # but the cable accepts (MuJoCo fixes a flex's own bits at compile time).
         fingers = {b for arm in scene.arms.values() for b in arm.hand_bodies[1:]}
@@ -195,8 +221,9 @@ class EqualityGrasp(GraspModel):
             return None
         model, data = cell.model, cell.data
         T = cell.state().arm(arm).T_board_tcp
-        # The pads' mid-line, from the TCP up the fingers (tool z points down, into the grasp).
-        pads = T[:3, 3] - np.linspace(0.0, PAD_LENGTH_M, 7)[:, None] * T[:3, 2]
+        # The pads' mid-line, from the fingers' ends up (tool z points down, into the grasp).
+        heights = np.linspace(-self._tip_m[arm], PAD_LENGTH_M, 10)
+        pads = T[:3, 3] - heights[:, None] * T[:3, 2]
         vertices = self._cable.vertex_positions(model, data)
         if point_to_polyline(pads, vertices).min() > self.tolerance_m:
             return False

@@ -8,6 +8,13 @@ across but let it slide along (a seated cable sits in a slot, as in real cable c
 leader carries the head from fixture to fixture the cable is drawn through ``A0`` and the clips
 already fixed, and lies in taut chords between them: the planner's model of the routed shape.
 
+Roles: at each fixture the arms take the leader's and the follower's role by the least total
+reach to the two grasps (:func:`core.tasks.role_assignment.choose_roles`, which never lets the
+arms' paths over the board cross). When the roles change, the cable changes hands: the leader
+lays the head down on the board past the previous support and parks, and the new leader picks
+it up where it was held (:meth:`Router._hand_over`, :meth:`Router._pick_up_head`). A follower
+that finds no path retries with the other roles.
+
 For each fixture psi_i in order, the status (x_h, T, C, S_t) selects the skill
 (:func:`select_skill`):
 
@@ -26,9 +33,10 @@ A missed grasp, a skill Error or a planning failure is retried up to ``max_attem
 fixture, then reported and the next fixture is tried. At the end the leader lays the head at
 the shape's end and both arms are open.
 
-S_t comes from the overhead camera through :class:`core.perception.cable_tracker.CableTracker`
-(mapped to the plane of the clips' entries, where the cable hangs near a fixture); only if it
-raises PerceptionError are the simulator's vertices used, and the fallback is logged.
+S_t comes from the overhead RGB-D camera through
+:class:`core.perception.cable_tracker.CableTracker`, heights measured from the depth image (the
+grasps go to the perceived height); only if it raises PerceptionError are the simulator's
+vertices used, and the fallback is logged.
 """
 
 from __future__ import annotations
@@ -77,7 +85,7 @@ from core.skills.roles import ARM_NAMES, ArmRoles, Role
 from core.skills.runner import SkillRunner
 from core.skills.task import ClipTask
 from core.tasks.events import EventKind, RouteEvent
-from core.tasks.grasp import EqualityGrasp, GraspModel
+from core.tasks.grasp import EqualityGrasp, GraspModel, fingertip_depth_m
 from core.tasks.recording import DEFAULT_RATE_HZ, Recorder, RouteRecording
 from core.tasks.role_assignment import RoleChoice, choose_roles
 from core.tasks.routing_cell import RoutingCell
@@ -95,8 +103,14 @@ PREVIOUS_CLEARANCE_M = 0.045
 HEAD_MARGIN_M = 0.02
 #: Damping of the cable's twist joints in the routing cell, in [N m s/rad] (see _damp_twist).
 TWIST_DAMPING = 1e-5
-#: Height of the fingertips above a cable laid on the board, in [m].
+#: Least height of the fingertips above the board, in [m].
 ON_BOARD_CLEARANCE_M = 0.001
+#: Farthest S_t may pass from where the head was laid down and still be believed, in [m]: a
+#: released cable springs back by a few centimetres (41 mm measured at the demo's F2).
+LAID_HEAD_TOLERANCE_M = 0.06
+#: Where an arm parks: TCP distance in front of its base toward the board and height, in [m].
+PARK_REACH_M = 0.3
+PARK_HEIGHT_M = 0.3
 #: Margin inside the board's edges within which the camera's S_t is taken, in [m].
 BOARD_INSET_M = 0.012
 #: Rounds and duration of each of :meth:`Router._relax` before clip fixing, in [-] and [s].
@@ -396,6 +410,8 @@ class Router:
             raise ParameterError("the layout has no fixtures to route through")
         self.scene, self.cable = build_route_scene(layout, self.params)
         self.grasp.prepare(self.scene)
+        #: How far the fingers reach below the TCP, in [m].
+        self.fingertip_m = max(fingertip_depth_m(self.scene, a) for a in ARMS)
         self.assist = self.scene.clips[0]
         self.clips = self.scene.clips[1:]
         self.z_entry = float(self.assist.entry_world[2])
@@ -534,9 +550,7 @@ class Router:
                 follower_at = True
             elif skill == "grasp":
                 if not self._close_gripper(follower):
-                    self._open(follower)
-                    self._lift(follower, 0.04)
-                    raise GraspMissed(f"{self._fixture}: the follower's fingers closed on nothing")
+                    self._let_go_missed(follower, "the follower")
                 holding = True
             elif skill == "clip_fixing":
                 self._align(goal)
@@ -753,6 +767,12 @@ class Router:
         self.node = "handover"
         self._status("handover: lay down")
         giver = self.roles.leader
+        if not self.grasp.holding(self.cell, giver):
+            # The head already lies on the board (a pick up missed): only the roles change.
+            self.roles = choice.roles
+            self._event("handover", f"{self._fixture}: the {self.roles.leader} arm leads (the "
+                                    "head lies on the board)")
+            return
         span = goal.mouth[:2] - goal.previous_xy
         length = float(np.linalg.norm(span))
         along = span / length
@@ -766,8 +786,9 @@ class Router:
         self._laid_head = self.cell.state().arm(giver).tcp_position.copy()
         self._lift(giver, 0.0, to_height=self.tracking.free_height_m)
         self.roles = choice.roles
-        self._event("handover", f"{self._fixture}: the {giver} arm laid the head down; the "
-                                f"{self.roles.leader} arm leads (total reach "
+        laid_mm = np.round(self._laid_head[:2] * 1e3).astype(int).tolist()
+        self._event("handover", f"{self._fixture}: the {giver} arm laid the head down at "
+                                f"{laid_mm} mm; the {self.roles.leader} arm leads (total reach "
                                 f"{choice.reach_m:.2f} m against {choice.other_reach_m:.2f} m)")
         try:
             self._go_home(giver)
@@ -778,9 +799,10 @@ class Router:
     def _pick_up_head(self) -> None:
         """The leader, empty-handed, picks the head up where S_t ends, as it was held.
 
-        The grasp point is the perceived cable's point nearest its head end at the leader's
-        grasp distance (``head_grasp_m`` less the free end's ``HEAD_MARGIN_M``), its height
-        the perceived one.
+        The grasp point is the point of S_t nearest where the head was laid down: the cable
+        vertex the last leader held. A perceived cable that passes no nearer than
+        ``LAID_HEAD_TOLERANCE_M`` is not believed (an arm hides the head): the simulator's
+        vertices are used and the fallback is logged. The grasp height is the perceived one.
 
         Raises:
             PlanningError: No path to above the head.
@@ -790,9 +812,16 @@ class Router:
         self._status("pick up the head")
         leader = self.roles.leader
         observed = self.perceive()
-        arc = arc_length(observed)
-        k = int(np.searchsorted(arc, arc[-1] - HEAD_MARGIN_M))
-        k = min(max(k, 1), len(observed) - 2)
+        laid = self._laid_head
+        if laid is None:  # never laid down by the router: the head is the end of S_t
+            laid = observed[-1]
+        gaps = np.linalg.norm(observed[:, :2] - laid[:2], axis=1)
+        if gaps.min() > LAID_HEAD_TOLERANCE_M:
+            self._event("perception_fallback", f"simulator vertices used: S_t passes "
+                                               f"{gaps.min() * 1e3:.0f} mm from the laid head")
+            observed = np.array(self.cell.state().cable_vertices)
+            gaps = np.linalg.norm(observed[:, :2] - laid[:2], axis=1)
+        k = min(max(int(np.argmin(gaps)), 1), len(observed) - 2)
         tangent = observed[k + 1, :2] - observed[k - 1, :2]
         z = self._grasp_z(observed[k, 2])
         target = SurfacePose(observed[k, :2], z - self.z_entry, LEADER_EULER_RAD,
@@ -801,21 +830,19 @@ class Router:
         approach[2, 3] = self.tracking.free_height_m
         self._come_down("leader", approach, target)
         if not self._close_gripper(leader):
-            self._open(leader)
-            self._lift(leader, 0.04)
-            raise GraspMissed(f"{self._fixture}: the {leader} arm's fingers closed on nothing "
-                              "at the head")
+            self._let_go_missed(leader, "the head")
         self._event("setup", f"{self._fixture}: the {leader} arm holds the head again")
 
     def _on_board_z(self) -> float:
-        """TCP height at which a held cable lies on the board, in [m]."""
-        return self.cable.radius_m + ON_BOARD_CLEARANCE_M
+        """The lowest TCP height: the fingertips ``ON_BOARD_CLEARANCE_M`` above the board, [m]."""
+        return self.fingertip_m + ON_BOARD_CLEARANCE_M
 
     def _grasp_z(self, z_cable: float) -> float:
         """The TCP height to grasp a cable whose centre line is at ``z_cable``, in [m].
 
-        The fingertips go to the cable's perceived height (with depth; the entry plane
-        without), never lower than just above the board.
+        The TCP goes to the cable's perceived height (with depth; the entry plane without),
+        never so low that the fingertips, which reach below it, touch the board (a cable
+        lying on the board is then still between the fingers).
         """
         return float(np.clip(z_cable, self._on_board_z(), self.tracking.free_height_m))
 
@@ -1087,6 +1114,17 @@ class Router:
         self._idle(self.params.grasp_settle_s)
         return bool(outcome) and self.grasp.holding(self.cell, arm)
 
+    def _let_go_missed(self, arm: str, what: str) -> None:
+        """After a missed grasp: say where the cable was, open, lift, raise GraspMissed."""
+        state = self.cell.state()
+        offset = state.cable_vertices - state.arm(arm).tcp_position
+        nearest = offset[int(np.argmin(np.linalg.norm(offset, axis=1)))]
+        self._open(arm)
+        self._lift(arm, 0.04)
+        raise GraspMissed(
+            f"{self._fixture}: the {arm} arm's fingers closed on nothing at {what}: the nearest "
+            f"cable vertex lay {np.round(nearest * 1e3).astype(int).tolist()} mm from the TCP")
+
     def _open(self, arm: str) -> None:
         self.node = "release"
         self.grasp.open(self.cell, arm)
@@ -1130,10 +1168,17 @@ def route(layout: Layout, params: RouteParams | None = None, *, progress: Progre
 
 
 def _park_position(scene: Scene, arm: str) -> tuple[float, float, float]:
-    """Where ``arm`` waits, TCP in [m]: 0.25 m up, over the board's centre line, on its side."""
+    """Where ``arm`` waits, TCP in [m]: high, just in front of its base, out of the other's way.
+
+    ``PARK_REACH_M`` from the base toward the board's middle and ``PARK_HEIGHT_M`` up: over
+    the board's edge on the arm's own side, where the other arm's far reaches (to the far
+    edge, measured: the demo's pick up at y = 0.38 m) do not come.
+    """
     b = scene.board
-    side = math.copysign(1.0, float(scene.arms[arm].T_board_base[1, 3]) - b.width / 2)
-    return (b.length / 2, b.width * (0.5 + 0.3 * side), 0.25)
+    base = scene.arms[arm].T_board_base[:2, 3]
+    toward = np.array([b.length / 2, b.width / 2]) - base
+    x, y = base + PARK_REACH_M * toward / np.linalg.norm(toward)
+    return (float(x), float(y), PARK_HEIGHT_M)
 
 
 def _bridge_to(path: np.ndarray, head: np.ndarray, step_m: float) -> np.ndarray:
