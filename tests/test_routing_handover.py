@@ -72,6 +72,7 @@ def test_the_head_was_laid_on_the_board_and_the_giver_parked(handed_over: Router
     assert state.leader.tcp_position[2] > 0.2
 
 
+@pytest.mark.slow
 def test_fingertips_reach_below_the_tcp(handed_over: Router) -> None:
     # example-robot-data's panda_hand_tcp lies between the pads; the finger boxes end 9.5 mm
     # lower, which is why a TCP can come no lower than that above the board.
