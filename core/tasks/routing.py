@@ -102,7 +102,7 @@ PREVIOUS_CLEARANCE_M = 0.045
 #: Free cable beyond the leader's grasp at the head, in [m].
 HEAD_MARGIN_M = 0.02
 #: Damping of the cable's twist joints in the routing cell, in [N m s/rad] (see _damp_twist).
-TWIST_DAMPING = 1e-5
+TWIST_DAMPING = 1e-4
 #: Least height of the fingertips above the board, in [m].
 ON_BOARD_CLEARANCE_M = 0.001
 #: Farthest S_t may pass from where the head was laid down and still be believed, in [m]: a
@@ -364,7 +364,9 @@ def _damp_twist(scene: Scene) -> None:
     The discrete rod's twist couples to its bending; pinching fingers would hold the twist at
     the grasps, the equality grasp (a point) does not, and during a push the undamped twist
     of the elements at the clip spun past the cell's divergence speed. The damping keeps the
-    twist quasi-static; it is far below what would resist the cable's bending.
+    twist quasi-static; it is far below what would resist the cable's bending. With 1e-5 the
+    twist next to the held head still spun at 55-76 rad/s in two demo runs (measured), i.e.
+    moments near 7e-4 N m; ten times the damping slows that spin tenfold.
     """
     model = scene.model
     prefix = scene.cable.flex_name + "_twist"
@@ -450,6 +452,9 @@ class Router:
         self._shape: np.ndarray | None = None
         #: Where the head was last laid on the board (3,) [m] (None while it is held).
         self._laid_head: np.ndarray | None = None
+        #: Height of the held cable above each arm's TCP, as perceived at the grasp, in [m].
+        self._held_dz = dict.fromkeys(ARMS, 0.0)
+        self._grasp_cable_z = self.z_entry
         self._setup_s = time.perf_counter() - t0
 
     # ---------------------------------------------------------------- the run
@@ -497,7 +502,7 @@ class Router:
         self._move({leader: PoseTrajectory(_continuous_yaw(np.array([here, above,
                                                                      self._head_pose])),
                                            self.params.speed)})
-        self._close_gripper(leader, support=True)
+        self._close_gripper(leader, support=True, cable_z_m=self.z_entry)
         self._event("setup", f"the {leader} arm leads: it holds the cable's head past the "
                              "assistive fixture")
 
@@ -549,7 +554,7 @@ class Router:
                 self._move_follower_to_grasp(index, goal, attempt)
                 follower_at = True
             elif skill == "grasp":
-                if not self._close_gripper(follower):
+                if not self._close_gripper(follower, cable_z_m=self._grasp_cable_z):
                     self._let_go_missed(follower, "the follower")
                 holding = True
             elif skill == "clip_fixing":
@@ -557,7 +562,8 @@ class Router:
                 self._relax()
                 fixed = self._fix_clip(goal)
                 if not fixed:
-                    raise _ClipFailed(f"{self._fixture}: the clip-fixing skill ended in Error")
+                    raise _ClipFailed(f"{self._fixture}: the clip-fixing skill ended in Error"
+                                      f"{_why(self.skill_runs[-1])}")
             elif skill == "release":
                 self._open(follower)
                 holding = False
@@ -594,7 +600,7 @@ class Router:
         tangent = self.layout.points[-1] - self.layout.points[-2]
         leader = self.roles.leader
         here = self.cell.state().arm(leader).T_board_tcp
-        path = self._along_shape(here, end, self.z_entry, np.asarray(tangent, float))
+        path = self._along_shape(here, end, self._entry_tcp_z(leader), np.asarray(tangent, float))
         self._move({leader: PoseTrajectory(path, self.params.speed)})
         self._open(leader)
         self._lift(leader, 0.05)
@@ -713,7 +719,7 @@ class Router:
         self._status("shape tracking: leader")
         leader = self.roles.leader
         here = self.cell.state().arm(leader).T_board_tcp
-        path = self._along_shape(here, goal.leader.x, self.z_entry, goal.line_xy)
+        path = self._along_shape(here, goal.leader.x, self._entry_tcp_z(leader), goal.line_xy)
         self._check_reach(leader, path)
         self._move({leader: PoseTrajectory(path, self.params.speed)})
 
@@ -733,7 +739,8 @@ class Router:
                             phase="at_fixture")
         grasp = at.follower.T_board_tcp
         nearest = int(np.argmin(np.linalg.norm(observed[:, :2] - grasp[:2, 3], axis=1)))
-        grasp[2, 3] = self._grasp_z(observed[nearest, 2])
+        self._grasp_cable_z = float(observed[nearest, 2])
+        grasp[2, 3] = self._grasp_z(self._grasp_cable_z)
         target = self.grasp_target(index, attempt, grasp)
         approach = above.follower.T_board_tcp
         approach[:2, 3] = target[:2, 3]
@@ -829,7 +836,7 @@ class Router:
         approach = target.copy()
         approach[2, 3] = self.tracking.free_height_m
         self._come_down("leader", approach, target)
-        if not self._close_gripper(leader):
+        if not self._close_gripper(leader, cable_z_m=float(observed[k, 2])):
             self._let_go_missed(leader, "the head")
         self._event("setup", f"{self._fixture}: the {leader} arm holds the head again")
 
@@ -868,7 +875,8 @@ class Router:
                 # Keep the follower's tilt about its finger axis.
                 tilt = math.asin(float(np.clip(-T[:3, 2] @ np.r_[_unit(T[:2, 0]), 0.0], -1, 1)))
                 w = (math.pi, tilt, 0.0)
-            pose = SurfacePose(x, 0.0, w, goal.axis_xy, self.z_entry).T_board_tcp
+            pose = SurfacePose(x, self._entry_tcp_z(arm) - self.z_entry, w, goal.axis_xy,
+                               self.z_entry).T_board_tcp
             moves[arm] = _continuous_yaw(np.array([T, pose]))
         duration = max(PoseTrajectory(m, self.params.speed).duration_s for m in moves.values())
         self._move({a: PoseTrajectory(m, self.params.speed, duration) for a, m in moves.items()})
@@ -880,14 +888,15 @@ class Router:
         leader with ~16 N, which the impedance spring yields to by 4 mm in z as well (measured).
         The skill's plant anchors its targets at the TCPs, so that sag would stay: the cable
         then met the clip 4-6 mm below its mouth and slid under it. The targets follow the
-        TCPs in x, y (easing the pull) and stay at the entry height.
+        TCPs in x, y (easing the pull) and hold the held cable at the entry height
+        (:meth:`_entry_tcp_z`).
         """
         for _ in range(RELAX_ROUNDS):
             state = self.cell.state()
             for arm in ARMS:
                 T = state.arm(arm).T_board_target.copy()
                 T[:2, 3] = state.arm(arm).tcp_position[:2]
-                T[2, 3] = self.z_entry
+                T[2, 3] = self._entry_tcp_z(arm)
                 self.cell.set_command(arm, ArmCommand(T_board_tcp=T))
             self._idle(RELAX_S)
 
@@ -1089,11 +1098,14 @@ class Router:
                                                             trajectory.index_at(t)))
             self._step()
 
-    def _close_gripper(self, arm: str, support: bool = False) -> bool:
+    def _close_gripper(self, arm: str, support: bool = False,
+                       cable_z_m: float | None = None) -> bool:
         """Close ``arm``'s fingers on the cable; True if the gripper reports a grasp.
 
         With ``support`` the cable's weight is carried while the fingers close (an operator
-        holding it for the very first grasp).
+        holding it for the very first grasp). ``cable_z_m`` is the height the router believed
+        the cable at (perceived): its offset from the TCP is where in the fingers the cable is
+        held (:meth:`_entry_tcp_z`).
         """
         self.node = "grasp"
         self._status(f"grasp: {arm}")
@@ -1112,7 +1124,19 @@ class Router:
         if support:
             data.xfrc_applied[bodies, 2] = 0.0
         self._idle(self.params.grasp_settle_s)
-        return bool(outcome) and self.grasp.holding(self.cell, arm)
+        held = bool(outcome) and self.grasp.holding(self.cell, arm)
+        if held:
+            z_tcp = float(self.cell.state().arm(arm).tcp_position[2])
+            self._held_dz[arm] = 0.0 if cable_z_m is None else cable_z_m - z_tcp
+        return held
+
+    def _entry_tcp_z(self, arm: str) -> float:
+        """The TCP height that puts the cable ``arm`` holds at the clips' entry height, [m].
+
+        A cable taken from the board lies below the TCP, between the fingertips (which reach
+        below it): held there, it would meet a clip under its mouth.
+        """
+        return max(self.z_entry - self._held_dz[arm], self._on_board_z())
 
     def _let_go_missed(self, arm: str, what: str) -> None:
         """After a missed grasp: say where the cable was, open, lift, raise GraspMissed."""
@@ -1200,6 +1224,17 @@ def _bridge_to(path: np.ndarray, head: np.ndarray, step_m: float) -> np.ndarray:
         return path.copy()
     t = np.linspace(0.0, 1.0, math.ceil(gap / step_m) + 1)[1:]
     return np.vstack([path, path[-1] + t[:, None] * (end - path[-1])])
+
+
+def _why(runner: SkillRunner) -> str:
+    """The skill's path and the edge into its last node, for an event line."""
+    transitions = runner.transitions
+    if not transitions:
+        return ""
+    path = " -> ".join([transitions[0].source, *(t.target for t in transitions)])
+    last = transitions[-1]
+    values = ", ".join(f"{k} {v:.3g}" for k, v in last.values.items())
+    return f": {path}; last edge at {last.t_s:.2f} s on {last.trigger} ({values})"
 
 
 def _unit(v: np.ndarray) -> np.ndarray:
