@@ -108,6 +108,8 @@ ON_BOARD_CLEARANCE_M = 0.001
 #: Farthest S_t may pass from where the head was laid down and still be believed, in [m]: a
 #: released cable springs back by a few centimetres (41 mm measured at the demo's F2).
 LAID_HEAD_TOLERANCE_M = 0.06
+#: IK solutions of the leader's pose at a fixture scored for the follower's room.
+LEADER_POSTURES = 8
 #: Where an arm parks: TCP distance in front of its base toward the board and height, in [m].
 PARK_REACH_M = 0.3
 PARK_HEIGHT_M = 0.3
@@ -139,7 +141,7 @@ class RouteParams:
         max_tilt_rad: Largest follower tilt of eq. collision_plane.
         head_grasp_m: Distance of the leader's first grasp past the assistive fixture.
         handover_reach_m: Where the giving arm lays the head down in a handover: its distance
-            past the previous support toward the next fixture.
+            past the previous support toward the next fixture (at most half way).
         handover_gain_m: Least saving in total reach worth a handover (see
             :func:`core.tasks.role_assignment.choose_roles`).
         reserve_m: Extra cable behind the assistive fixture beyond what routing draws.
@@ -579,7 +581,10 @@ class Router:
                 return
 
     def _recover(self) -> None:
-        """After a failed attempt: the follower lets go and goes home, the leader goes up."""
+        """After a failed attempt: the follower lets go and goes home, the leader goes up.
+
+        A leader that holds nothing (a missed pick up) goes home too.
+        """
         self._status("recover")
         follower = self.roles.follower
         if self.cell.state().arm(follower).gripper.width_m < (
@@ -590,7 +595,17 @@ class Router:
             self._go_home(follower)
         except PlanningError as exc:
             self._event("planning_failed", f"follower home: {exc}")
-        self._lift(self.roles.leader, 0.0, to_height=self.tracking.free_height_m)
+        leader = self.roles.leader
+        if self.grasp.holding(self.cell, leader):
+            self._lift(leader, 0.0, to_height=self.tracking.free_height_m)
+            return
+        # An empty-handed leader (its pick up missed) parks: low over the head it hides the
+        # head from the camera (measured: no cable pixel in view).
+        self._lift(leader, 0.04)
+        try:
+            self._go_home(leader)
+        except PlanningError as exc:
+            self._event("planning_failed", f"leader home: {exc}")
 
     def _finish(self) -> None:
         """The leader lays the head at the shape's end and lets go; the cable settles."""
@@ -718,10 +733,55 @@ class Router:
         self.node = "shape_tracking"
         self._status("shape tracking: leader")
         leader = self.roles.leader
-        here = self.cell.state().arm(leader).T_board_tcp
-        path = self._along_shape(here, goal.leader.x, self._entry_tcp_z(leader), goal.line_xy)
+        state = self.cell.state().arm(leader)
+        path = self._along_shape(state.T_board_tcp, goal.leader.x, self._entry_tcp_z(leader),
+                                 goal.line_xy)
         self._check_reach(leader, path)
-        self._move({leader: PoseTrajectory(path, self.params.speed)})
+        q_end = self._leader_posture(goal, path[-1])
+        postures = None
+        if q_end is not None:
+            # The elbow swings to the chosen posture in step with the path.
+            blend = np.linspace(0.0, 1.0, len(path))[:, None]
+            postures = {leader: (1.0 - blend) * state.q + blend * q_end}
+        self._move({leader: PoseTrajectory(path, self.params.speed)}, postures=postures)
+
+    def _leader_posture(self, goal: Router._Goal, T_end: np.ndarray) -> np.ndarray | None:
+        """The leader's joints (7,) [rad] at ``T_end`` that leave the follower the most room.
+
+        The Cartesian impedance leaves the leader's elbow to its posture term. At the demo's
+        F4 the posture nearest home put the leader's forearm where the follower's wrist must
+        come down (0 of 35 follower IK goals free), while other postures of the same TCP pose
+        left all 35 free (measured). Each of the leader's IK solutions at ``T_end`` is scored
+        by the follower's collision-free IK goals above its expected grasp (``l_p`` before the
+        mouth); the best, nearest the present joints among equals, is taken. None if the
+        leader has no IK solution there (its move then keeps the home posture).
+        """
+        leader, follower = self.roles.leader, self.roles.follower
+        q_now = self.cell.state().arm(leader).q
+        candidates = self.ik[leader].solutions(T_end, q_ref=q_now,
+                                               max_solutions=LEADER_POSTURES)
+        if not candidates:
+            return None
+        x2 = goal.mouth[:2] - self._grasp_distance(goal, 1) * goal.line_xy
+        above = SurfacePose(x2, self.params.free_height_m, LEADER_EULER_RAD, goal.line_xy,
+                            self.z_entry).T_board_tcp
+        goals = [r.q for yaw in APPROACH_YAWS_RAD[:3] for turn in (0.0, math.pi)
+                 for r in self.ik[follower].solutions(above @ _turn_z(yaw + turn),
+                                                      q_ref=self.park_q[follower],
+                                                      max_solutions=2)]
+        checker = CollisionChecker(self.cell.model, self.scene.arms[follower],
+                                   clearance_m=self.params.clearance_m)
+        qpos = self.cell.data.qpos.copy()
+        adr = self.scene.arms[leader].qpos_adr[:ARM_DOF]
+        best, best_key = None, None
+        for candidate in candidates:
+            qpos[adr] = candidate.q
+            checker.sync(qpos)
+            free = sum(checker.is_free(q) for q in goals)
+            key = (-free, float(np.linalg.norm(candidate.q - q_now)))
+            if best_key is None or key < best_key:
+                best, best_key = candidate.q, key
+        return np.array(best)
 
     def _move_follower_to_grasp(self, index: int, goal: Router._Goal, attempt: int) -> None:
         """Shape tracking, follower: plan to its pose on S_t at l_p from psi_i, then descend."""
@@ -783,8 +843,9 @@ class Router:
         span = goal.mouth[:2] - goal.previous_xy
         length = float(np.linalg.norm(span))
         along = span / length
-        down_at = goal.previous_xy + min(self.params.handover_reach_m,
-                                         length - MIN_LEADER_DISTANCE_M) * along
+        # Midway at most: the next clip's platform must not be under the fingers or the head
+        # (at 5 cm from the demo's F3 the head lay on it, 1 cm up, and the pick up missed).
+        down_at = goal.previous_xy + min(self.params.handover_reach_m, 0.5 * length) * along
         here = self.cell.state().arm(giver).T_board_tcp
         path = self._along_shape(here, down_at, self._on_board_z(), along)
         self._check_reach(giver, path)
