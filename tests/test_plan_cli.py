@@ -1,10 +1,16 @@
 """`clipwright plan` end to end: outputs, one-line errors with exit 2, nothing written on error."""
 
+import io
 import json
 
+import matplotlib.image as mpimg
 import numpy as np
 import pytest
 
+from core.planning.params import PlanParams
+from core.planning.planner import plan_fixtures
+from core.planning.plot import render_layout_png
+from core.shape.loaders import load_shape
 from workbench.cli import main
 
 SHAPES = "assets/shapes"
@@ -90,3 +96,15 @@ def test_non_numeric_option_is_a_usage_error(capsys):
         main(["plan", f"{SHAPES}/polyline.csv", "--window", "three"])
     assert exc.value.code == 2
     assert "invalid int value" in capsys.readouterr().err
+
+
+def test_layout_plot_draws_a_routed_cable_in_red():
+    layout = plan_fixtures(load_shape(f"{SHAPES}/polyline.csv"), PlanParams())
+    cable = layout.points + [0.0, 0.01]  # a cable 1 cm off the shape
+
+    def red_pixels(png: bytes) -> int:
+        rgb = mpimg.imread(io.BytesIO(png))[..., :3]
+        return int(np.sum((rgb[..., 0] > 0.7) & (rgb[..., 1] < 0.35) & (rgb[..., 2] < 0.35)))
+
+    assert red_pixels(render_layout_png(layout, routed_xy=cable)) > red_pixels(
+        render_layout_png(layout)) + 100

@@ -53,7 +53,7 @@ def run(args: argparse.Namespace) -> int:
     if args.record and result.recording is not None:
         result.recording.save(args.record)
     if args.plot:
-        write_atomic(args.plot, render_layout_png(layout))
+        write_atomic(args.plot, render_layout_png(layout, routed_xy=result.cable_xy))
     clipped = sum(result.clipped)
     error = result.shape_error
     print(f"{args.shape}: {clipped}/{result.fixtures} fixtures clipped, shape error mean "

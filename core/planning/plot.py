@@ -16,11 +16,24 @@ from core.planning.layout import Layout  # noqa: E402
 REASON_COLOURS = {"curvature": "#1f77b4", "shape_error": "#2ca02c", "sag": "#ff7f0e"}
 
 
-def render_layout_png(layout: Layout, dpi: int = 120) -> bytes:
-    """Render the layout (left) and the raw and smoothed ROC with the extrema (right) as PNG."""
+def render_layout_png(layout: Layout, dpi: int = 120,
+                      routed_xy: np.ndarray | None = None) -> bytes:
+    """Render the layout (left) and the raw and smoothed ROC with the extrema (right) as PNG.
+
+    Args:
+        layout: The planned layout.
+        dpi: Resolution of the figure.
+        routed_xy: A routed cable's centre line in the board plane, in [m], drawn over the
+            layout (e.g. after ``clipwright route``).  # (V, 2)
+    """
     fig, (ax_shape, ax_roc) = plt.subplots(1, 2, figsize=(12, 4.8), dpi=dpi)
     try:
         _draw_shape(ax_shape, layout)
+        if routed_xy is not None:
+            cable = np.asarray(routed_xy, dtype=float)[:, :2]
+            ax_shape.plot(cable[:, 0], cable[:, 1], color="tab:red", lw=1.2, alpha=0.8,
+                          label="routed cable")
+            ax_shape.legend(fontsize=8, loc="best")
         _draw_roc(ax_roc, layout)
         fig.tight_layout()
         buf = io.BytesIO()

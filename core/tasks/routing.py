@@ -221,6 +221,7 @@ class RouteResult:
         wall_time_s: Wall time of the run, setup included, in [s].
         events: What happened, in order.
         recording: The sampled run, if one was kept.
+        cable_xy: The cable's vertices at the end, board plane, in [m].  # (V, 2)
     """
 
     fixtures: int
@@ -231,6 +232,7 @@ class RouteResult:
     wall_time_s: float
     events: tuple[RouteEvent, ...]
     recording: RouteRecording | None = None
+    cable_xy: np.ndarray | None = None
 
     @property
     def real_time_factor(self) -> float:
@@ -491,6 +493,7 @@ class Router:
             wall_time_s=time.perf_counter() - t0,
             events=tuple(self.events),
             recording=self.recorder.recording() if self.recorder is not None else None,
+            cable_xy=np.array(state.cable_vertices[:, :2]),
         )
 
     def grasp_head(self) -> None:
