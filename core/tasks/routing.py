@@ -105,9 +105,12 @@ HEAD_MARGIN_M = 0.02
 TWIST_DAMPING = 1e-4
 #: Least height of the fingertips above the board, in [m].
 ON_BOARD_CLEARANCE_M = 0.001
-#: Farthest S_t may pass from where the head was laid down and still be believed, in [m]: a
-#: released cable springs back by a few centimetres (41 mm measured at the demo's F2).
+#: Farthest S_t's head end may lie from where the head was laid down and still be believed,
+#: in [m]: a released cable springs back a little (41 mm measured at the demo's F2).
 LAID_HEAD_TOLERANCE_M = 0.06
+#: Least distance of a laid-down head from the board's edges and from other clips, in [m].
+LAY_DOWN_EDGE_M = 0.03
+LAY_DOWN_CLEARANCE_M = 0.07
 #: IK solutions of the leader's pose at a fixture scored for the follower's room.
 LEADER_POSTURES = 8
 #: Where an arm parks: TCP distance in front of its base toward the board and height, in [m].
@@ -141,7 +144,7 @@ class RouteParams:
         max_tilt_rad: Largest follower tilt of eq. collision_plane.
         head_grasp_m: Distance of the leader's first grasp past the assistive fixture.
         handover_reach_m: Where the giving arm lays the head down in a handover: its distance
-            past the previous support toward the next fixture (at most half way).
+            past the previous support, straight out along the support's axis.
         handover_gain_m: Least saving in total reach worth a handover (see
             :func:`core.tasks.role_assignment.choose_roles`).
         reserve_m: Extra cable behind the assistive fixture beyond what routing draws.
@@ -454,7 +457,7 @@ class Router:
         self._renderer: mujoco.Renderer | None = None
         self._tracker: CableTracker | None = None
         self._shape: np.ndarray | None = None
-        #: Where the head was last laid on the board (3,) [m] (None while it is held).
+        #: Where the head was last laid down (3,) [m]; None before the first handover.
         self._laid_head: np.ndarray | None = None
         #: Height of the held cable above each arm's TCP, as perceived at the grasp, in [m].
         self._held_dz = dict.fromkeys(ARMS, 0.0)
@@ -843,12 +846,7 @@ class Router:
             self._event("handover", f"{self._fixture}: the {self.roles.leader} arm leads (the "
                                     "head lies on the board)")
             return
-        span = goal.mouth[:2] - goal.previous_xy
-        length = float(np.linalg.norm(span))
-        along = span / length
-        # Midway at most: the next clip's platform must not be under the fingers or the head
-        # (at 5 cm from the demo's F3 the head lay on it, 1 cm up, and the pick up missed).
-        down_at = goal.previous_xy + min(self.params.handover_reach_m, 0.5 * length) * along
+        down_at, along = self._lay_down_point(goal)
         here = self.cell.state().arm(giver).T_board_tcp
         path = self._along_shape(here, down_at, self._on_board_z(), along)
         self._check_reach(giver, path)
@@ -867,13 +865,40 @@ class Router:
             self._event("planning_failed", f"{giver} home after the handover (stays above): "
                                            f"{exc}")
 
+    def _lay_down_point(self, goal: Router._Goal) -> tuple[np.ndarray, np.ndarray]:
+        """Where the head is laid down (2,) [m] and the cable's direction there (2,).
+
+        Straight out of the previous support along its axis: laid at an angle to it, the stiff
+        cable stored the bend around the clip and sprang back by 8-20 cm when let go
+        (measured at the demo's F3: the pick up then missed). The distance is the longest of
+        ``handover_reach_m`` and shorter ones that keeps the head on the board and clear of
+        the other clips' platforms; if none does, it is laid midway toward psi_i.
+        """
+        index = self.clips.index(goal.clip)
+        previous = self.assist if index == 0 else self.clips[index - 1]
+        axis = previous.axis_world[:2] / np.linalg.norm(previous.axis_world[:2])
+        if axis @ (goal.mouth[:2] - goal.previous_xy) < 0.0:
+            axis = -axis
+        others = np.array([c.entry_world[:2] for c in self.scene.clips if c is not previous])
+        b, margin = self.scene.board, LAY_DOWN_EDGE_M
+        for reach in np.linspace(self.params.handover_reach_m, 0.5 * self.params.handover_reach_m,
+                                 4):
+            x = goal.previous_xy + reach * axis
+            on_board = margin <= x[0] <= b.length - margin and margin <= x[1] <= b.width - margin
+            clear = np.linalg.norm(others - x, axis=1).min() >= LAY_DOWN_CLEARANCE_M
+            if on_board and clear:
+                return x, axis
+        span = goal.mouth[:2] - goal.previous_xy
+        length = float(np.linalg.norm(span))
+        return goal.previous_xy + 0.5 * span, span / length
+
     def _pick_up_head(self) -> None:
         """The leader, empty-handed, picks the head up where S_t ends, as it was held.
 
-        The grasp point is the point of S_t nearest where the head was laid down: the cable
-        vertex the last leader held. A perceived cable that passes no nearer than
-        ``LAID_HEAD_TOLERANCE_M`` is not believed (an arm hides the head): the simulator's
-        vertices are used and the fallback is logged. The grasp height is the perceived one.
+        The grasp point is S_t's point ``HEAD_MARGIN_M`` from its head end, where every leader
+        holds the cable. A head end farther than ``LAID_HEAD_TOLERANCE_M`` from where the head
+        was laid down is not believed (an arm hides the head): the simulator's vertices are
+        used and the fallback is logged. The grasp height is the perceived one.
 
         Raises:
             PlanningError: No path to above the head.
@@ -886,13 +911,14 @@ class Router:
         laid = self._laid_head
         if laid is None:  # never laid down by the router: the head is the end of S_t
             laid = observed[-1]
-        gaps = np.linalg.norm(observed[:, :2] - laid[:2], axis=1)
-        if gaps.min() > LAID_HEAD_TOLERANCE_M:
-            self._event("perception_fallback", f"simulator vertices used: S_t passes "
-                                               f"{gaps.min() * 1e3:.0f} mm from the laid head")
+        gap = float(np.linalg.norm(observed[-1, :2] - laid[:2]))
+        if gap > LAID_HEAD_TOLERANCE_M:
+            self._event("perception_fallback", f"simulator vertices used: S_t's head end lies "
+                                               f"{gap * 1e3:.0f} mm from the laid head")
             observed = np.array(self.cell.state().cable_vertices)
-            gaps = np.linalg.norm(observed[:, :2] - laid[:2], axis=1)
-        k = min(max(int(np.argmin(gaps)), 1), len(observed) - 2)
+        arc = arc_length(observed)
+        k = int(np.searchsorted(arc, arc[-1] - HEAD_MARGIN_M))
+        k = min(max(k, 1), len(observed) - 2)
         tangent = observed[k + 1, :2] - observed[k - 1, :2]
         z = self._grasp_z(observed[k, 2])
         target = SurfacePose(observed[k, :2], z - self.z_entry, LEADER_EULER_RAD,
