@@ -14,6 +14,7 @@ import argparse
 import json
 import math
 import time
+from collections import Counter
 from concurrent.futures import ProcessPoolExecutor
 
 import numpy as np
@@ -82,6 +83,7 @@ def run_shape(name: str, use_perception: bool) -> dict:
         "wall_time": result.wall_time_s,
         "failures": [e.detail for e in result.events
                      if e.kind in ("fixture_failed", "simulation_diverged")],
+        "events": dict(Counter(e.kind for e in result.events if e.kind != "skill")),
     }
 
 
