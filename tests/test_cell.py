@@ -82,3 +82,15 @@ def test_arm_command_validates_shapes():
         ArmCommand(twist=[0.0, 1.0])
     with pytest.raises(ParameterError, match="rotation"):
         ArmCommand(T_board_tcp=np.diag([1.0, 1.0, -1.0, 1.0]))
+
+
+def test_twist_speed_has_its_own_divergence_bound():
+    scene = build_scene(cable=CableParams(length_m=0.3, n_segments=12))
+    twist = scene.cable.twist_dofs(scene.model)
+    assert len(twist) == 12
+    assert all("_twist" in scene.model.joint(scene.model.dof_jntid[d]).name for d in twist)
+    relaxed = Cell(scene, CellConfig(twist_max_speed=500.0)).speed_bound
+    np.testing.assert_array_equal(relaxed[twist], 500.0)
+    others = np.setdiff1d(np.arange(scene.model.nv), twist)
+    np.testing.assert_array_equal(relaxed[others], 50.0)
+    np.testing.assert_array_equal(Cell(scene, CellConfig()).speed_bound, 50.0)

@@ -152,6 +152,12 @@ class CableHandle:
         start = model.flex_vertadr[fid]
         return data.flexvert_xpos[start : start + model.flex_vertnum[fid]].copy()
 
+    def twist_dofs(self, model: mujoco.MjModel) -> np.ndarray:
+        """Dof addresses of the rod's twist joints (the elements' spin about their axis), (K,)."""
+        prefix = self.flex_name + "_twist"
+        return np.array([model.jnt_dofadr[j] for j in range(model.njnt)
+                         if model.joint(j).name.startswith(prefix)], dtype=int)
+
     def vertex_qpos_addresses(self, model: mujoco.MjModel) -> np.ndarray:
         """Qpos address of the first slide joint of each movable vertex body, (M,)."""
         ids = [model.body(n).id for n in self.vertex_body_names]

@@ -57,6 +57,9 @@ class CellConfig:
         estimator: Wrench observer, noise and filter options.
         home_tcp: Home TCP positions (3,) per arm, board frame, in [m].
         max_speed: Joint or vertex speed regarded as divergence, in [rad/s] or [m/s].
+        twist_max_speed: The same for the cable's twist joints, in [rad/s] (None: ``max_speed``).
+            An element's spin about its own axis has ~1e-9 kg m^2 of inertia: fast spin there
+            holds microjoules and says little about the state; a routing cell relaxes it.
     """
 
     control_dt_s: float = 1e-3
@@ -69,6 +72,7 @@ class CellConfig:
     estimator: EstimatorParams = field(default_factory=EstimatorParams)
     home_tcp: dict[str, tuple[float, float, float]] | None = None
     max_speed: float = 50.0
+    twist_max_speed: float | None = None
 
     def __post_init__(self) -> None:
         validate.positive("control_dt_s", self.control_dt_s)
@@ -81,6 +85,8 @@ class CellConfig:
                 )
         validate.non_negative("clip_zone_m", self.clip_zone_m)
         validate.positive("max_speed", self.max_speed)
+        if self.twist_max_speed is not None:
+            validate.positive("twist_max_speed", self.twist_max_speed)
 
 
 @dataclass
@@ -140,6 +146,10 @@ class Cell:
             for name, h in scene.arms.items()
         }
         self._bad_qacc = 0
+        #: Divergence bound per dof, in [rad/s] or [m/s].
+        self._speed_bound = np.full(self.model.nv, self.config.max_speed)
+        if scene.cable is not None and self.config.twist_max_speed is not None:
+            self._speed_bound[scene.cable.twist_dofs(self.model)] = self.config.twist_max_speed
         homes = self.config.home_tcp or _home_positions(scene)
         self._arms: dict[str, _Arm] = {}
         for name in ARM_NAMES:
@@ -285,6 +295,11 @@ class Cell:
                 total[3:] += tq + _cross(d.xipos[body] - origin, f)
         return total
 
+    @property
+    def speed_bound(self) -> np.ndarray:
+        """The divergence bound of each dof (nv,), in [rad/s] or [m/s] (a copy)."""
+        return self._speed_bound.copy()
+
     def _check_divergence(self) -> None:
         d = self.data
         # MuJoCo resets the state by itself on a bad qpos/qvel/qacc: its warning counters tell.
@@ -294,10 +309,10 @@ class Cell:
             reason = "NaN in the state"
         elif bad > self._bad_qacc:
             reason = "MuJoCo found NaN or a bad acceleration and reset the state"
-        elif np.abs(d.qvel).max(initial=0.0) > self.config.max_speed:
-            dof = int(np.argmax(np.abs(d.qvel)))
+        elif np.any(np.abs(d.qvel) > self._speed_bound):
+            dof = int(np.argmax(np.abs(d.qvel) / self._speed_bound))
             reason = (
-                f"speed {abs(d.qvel[dof]):.3g} of dof {dof} exceeds {self.config.max_speed:g}"
+                f"speed {abs(d.qvel[dof]):.3g} of dof {dof} exceeds {self._speed_bound[dof]:g}"
             )
         self._bad_qacc = bad
         if reason is not None:

@@ -103,6 +103,8 @@ PREVIOUS_CLEARANCE_M = 0.045
 HEAD_MARGIN_M = 0.02
 #: Damping of the cable's twist joints in the routing cell, in [N m s/rad] (see _damp_twist).
 TWIST_DAMPING = 1e-4
+#: Divergence bound of the cable's twist joints in the routing cell, in [rad/s].
+TWIST_MAX_SPEED_RAD_S = 500.0
 #: Least height of the fingertips above the board, in [m].
 ON_BOARD_CLEARANCE_M = 0.001
 #: Farthest S_t's head end may lie from where the head was laid down and still be believed,
@@ -191,7 +193,10 @@ class RouteParams:
     # A longer simplification than the planner's default: the follower's raw paths wound
     # (about 1 m of TCP travel to its grasp, measured).
     rrt: RrtParams = field(default_factory=lambda: RrtParams(simplify_time_s=0.15))
-    cell: CellConfig = field(default_factory=CellConfig)
+    # The twist next to a held head spun at 52-76 rad/s in three runs (damped 1e-5 and 1e-4),
+    # past the cell's 50 rad/s bound, with every vertex slow: 0.5 I w^2 ~ 1e-6 J, no blow-up.
+    cell: CellConfig = field(default_factory=lambda: CellConfig(
+        twist_max_speed=TWIST_MAX_SPEED_RAD_S))
     use_perception: bool = True
 
     def __post_init__(self) -> None:
@@ -375,11 +380,7 @@ def _damp_twist(scene: Scene) -> None:
     twist next to the held head still spun at 55-76 rad/s in two demo runs (measured), i.e.
     moments near 7e-4 N m; ten times the damping slows that spin tenfold.
     """
-    model = scene.model
-    prefix = scene.cable.flex_name + "_twist"
-    for j in range(model.njnt):
-        if model.joint(j).name.startswith(prefix):
-            model.dof_damping[model.jnt_dofadr[j]] = TWIST_DAMPING
+    scene.model.dof_damping[scene.cable.twist_dofs(scene.model)] = TWIST_DAMPING
 
 
 class GraspMissed(Exception):
