@@ -268,7 +268,21 @@ class Cell:
             arm.dyn = arm.model.compute(q_full, dq_full)
             arm.tau = d.actuator_force[h.arm_actuators].copy()
             arm.estimator.update(arm.dyn, dq_full, arm.tau)
-            arm.wrench_true = self._true_wrench(h)
+            arm.wrench_true = self._true_wrench(h) + self.hold_wrench(h)
+
+    def hold_wrench(self, h: ArmHandle) -> np.ndarray:
+        """A wrench (6,) on ``h``'s hand that no contact carries, at the flange, board axes.
+
+        Zero here. A cell whose hands hold the cable through constraints rather than finger
+        contacts (:class:`core.tasks.routing_cell.RoutingCell`) reports their force, so the
+        true wrench stays honest.
+        """
+        del h
+        return np.zeros(6)
+
+    def set_contact_phase(self, phase: ContactPhase | None) -> None:
+        """Which clips switch the physics to the fine step (None: the coarse step always)."""
+        self._phase = phase
 
     def _true_wrench(self, h: ArmHandle) -> np.ndarray:
         """Contact plus applied wrench on the hand and fingers, at the flange, board axes."""

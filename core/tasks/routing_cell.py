@@ -54,9 +54,9 @@ class RoutingCell(Cell):
         self.model.opt.timestep = c.physics_dt_s
         for clip in self.scene.clips:
             self.model.geom_solref[clip.geom_ids(self.model), 0] = 2.0 * c.physics_dt_s
-        self._phase = None if not clip_indices else ContactPhase(
+        self.set_contact_phase(None if not clip_indices else ContactPhase(
             cable, tuple(self.scene.clips[i] for i in clip_indices), fine_step_s=c.fine_dt_s,
-            coarse_step_s=c.physics_dt_s, enter_m=c.clip_zone_m, exit_m=c.clip_zone_m + 0.01)
+            coarse_step_s=c.physics_dt_s, enter_m=c.clip_zone_m, exit_m=c.clip_zone_m + 0.01))
 
     def set_posture(self, arm: str, q: np.ndarray) -> None:
         """Pull ``arm``'s nullspace (its elbow) toward the joints ``q`` (7,) [rad].
@@ -70,6 +70,6 @@ class RoutingCell(Cell):
             raise ParameterError(f"a posture must be 7 finite joint angles, got {q!r}")
         self._arms[arm].impedance.q_posture = q.copy()
 
-    def _true_wrench(self, h: ArmHandle) -> np.ndarray:
-        """Contacts and applied forces (the base cell) plus the grasp's hold force."""
-        return super()._true_wrench(h) + self.grasp.hold_wrench(self.model, self.data, h.name)
+    def hold_wrench(self, h: ArmHandle) -> np.ndarray:
+        """The grasp model's hold force on the hand (the base cell adds it to the contacts)."""
+        return self.grasp.hold_wrench(self.model, self.data, h.name)
