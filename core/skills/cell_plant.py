@@ -34,9 +34,10 @@ from core.errors import ParameterError
 from core.sim.cell import Cell
 from core.sim.cell_state import ArmCommand as CellArmCommand
 from core.sim.cell_state import ArmState, CellState
+from core.sim.scene import ARM_NAMES
 from core.skills.interface import ArmCommand as SkillArmCommand
 from core.skills.interface import ArmCommands, Measurement
-from core.skills.roles import ARM_NAMES, ArmRoles
+from core.skills.roles import ArmRoles
 from core.skills.task import ClipTask
 
 #: Stiffness of a position-controlled arm ([N/m] x3, [N m/rad] x3): ten times the compliant

@@ -14,10 +14,9 @@ from dataclasses import dataclass
 from typing import Literal
 
 from core.errors import ParameterError
+from core.sim.scene import ARM_NAMES
 
 Role = Literal["leader", "follower"]
-#: The cell's arms by name, in the order the recordings and plants list them.
-ARM_NAMES: tuple[str, str] = ("leader", "follower")
 
 
 @dataclass(frozen=True)

@@ -23,7 +23,8 @@ import numpy as np
 
 from core import validate
 from core.errors import ParameterError
-from core.skills.roles import ARM_NAMES, ArmRoles
+from core.sim.scene import ARM_NAMES
+from core.skills.roles import ArmRoles
 
 
 class RoleChoice(NamedTuple):

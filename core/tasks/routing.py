@@ -77,11 +77,11 @@ from core.sim.cell import CellConfig
 from core.sim.cell_state import ArmCommand, CellState
 from core.sim.clip import ClipHandle, ClipParams
 from core.sim.reach import check_layout_reachable
-from core.sim.scene import CAMERA, CAMERA_SIZE_PX, BoardParams, Scene, build_scene
+from core.sim.scene import ARM_NAMES, CAMERA, CAMERA_SIZE_PX, BoardParams, Scene, build_scene
 from core.skills.cell_plant import CellPlant, CellPlantConfig
 from core.skills.clip_fixing import ClipFixingParams, start_clip_fixing
 from core.skills.interface import ArmCommands, Measurement
-from core.skills.roles import ARM_NAMES, ArmRoles, Role
+from core.skills.roles import ArmRoles, Role
 from core.skills.runner import SkillRunner
 from core.skills.task import ClipTask
 from core.tasks.events import EventKind, RouteEvent
@@ -94,7 +94,6 @@ from core.tasks.trajectory import PoseTrajectory, SpeedLimits
 
 Skill = Literal["shape_tracking", "grasp", "clip_fixing", "release", "done"]
 ASSIST_ID = "A0"
-ARMS = ARM_NAMES
 #: The leader's ``x'_1`` never comes closer to the mouth than this, in [m].
 MIN_LEADER_DISTANCE_M = 0.035
 #: Least distance of the follower's grasp from the previous support, in [m].
@@ -421,7 +420,7 @@ class Router:
         self.scene, self.cable = build_route_scene(layout, self.params)
         self.grasp.prepare(self.scene)
         #: How far the fingers reach below the TCP, in [m].
-        self.fingertip_m = max(fingertip_depth_m(self.scene, a) for a in ARMS)
+        self.fingertip_m = max(fingertip_depth_m(self.scene, a) for a in ARM_NAMES)
         self.assist = self.scene.clips[0]
         self.clips = self.scene.clips[1:]
         self.z_entry = float(self.assist.entry_world[2])
@@ -432,7 +431,7 @@ class Router:
             free_height_m=self.z_entry + self.params.free_height_m,
             max_tilt_rad=self.params.max_tilt_rad,
         )
-        self.bases_xy = {a: self.scene.arms[a].T_board_base[:2, 3].copy() for a in ARMS}
+        self.bases_xy = {a: self.scene.arms[a].T_board_base[:2, 3].copy() for a in ARM_NAMES}
         #: The arm in each role now; a handover swaps them (see _hand_over).
         self.roles = ArmRoles()
         # The arm with the shorter reach to the first fixture's head side leads from the start.
@@ -440,14 +439,14 @@ class Router:
         head = self._head_grasp_pose()
         # The leader starts above the head (its home yaw is the cell's), then comes down on it;
         # the other arm waits at its park pose.
-        homes = {a: _park_position(self.scene, a) for a in ARMS}
+        homes = {a: _park_position(self.scene, a) for a in ARM_NAMES}
         homes[self.roles.leader] = (*head[:2, 3], self.tracking.free_height_m)
         self._head_pose = head
         self.cell = RoutingCell(self.scene, dataclasses.replace(self.params.cell, home_tcp=homes),
                                 self.grasp)
-        self.models = {a: RobotModel(self.scene.arms[a].T_board_base) for a in ARMS}
-        self.ik = {a: IkSolver(self.models[a]) for a in ARMS}
-        self.park_q = {a: self._park_joints(a) for a in ARMS}
+        self.models = {a: RobotModel(self.scene.arms[a].T_board_base) for a in ARM_NAMES}
+        self.ik = {a: IkSolver(self.models[a]) for a in ARM_NAMES}
+        self.park_q = {a: self._park_joints(a) for a in ARM_NAMES}
         self.recorder = Recorder(self.params.record_rate_hz) if record else None
         self.events: list[RouteEvent] = []
         #: Every clip-fixing run, in order: their transitions and traces.
@@ -461,7 +460,7 @@ class Router:
         #: Where the head was last laid down (3,) [m]; None before the first handover.
         self._laid_head: np.ndarray | None = None
         #: Height of the held cable above each arm's TCP, as perceived at the grasp, in [m].
-        self._held_dz = dict.fromkeys(ARMS, 0.0)
+        self._held_dz = dict.fromkeys(ARM_NAMES, 0.0)
         self._grasp_cable_z = self.z_entry
         self._setup_s = time.perf_counter() - t0
 
@@ -952,7 +951,7 @@ class Router:
         moves = {}
         # Keep the distance between the grasps (the cable between them), split as it is now.
         reaches = {a: float(np.linalg.norm(state.arm(a).tcp_position[:2] - goal.mouth[:2]))
-                   for a in ARMS}
+                   for a in ARM_NAMES}
         leader, follower = self.roles.leader, self.roles.follower
         separation = float(np.linalg.norm(state.arm(leader).tcp_position[:2]
                                           - state.arm(follower).tcp_position[:2]))
@@ -984,7 +983,7 @@ class Router:
         """
         for _ in range(RELAX_ROUNDS):
             state = self.cell.state()
-            for arm in ARMS:
+            for arm in ARM_NAMES:
                 T = state.arm(arm).T_board_target.copy()
                 T[:2, 3] = state.arm(arm).tcp_position[:2]
                 T[2, 3] = self._entry_tcp_z(arm)
@@ -1264,7 +1263,7 @@ class Router:
     def _sample(self, state: CellState) -> None:
         if self.recorder is None:
             return
-        fingers = {a: self.cell.data.qpos[self.scene.arms[a].qpos_adr[ARM_DOF:]] for a in ARMS}
+        fingers = {a: self.cell.data.qpos[self.scene.arms[a].qpos_adr[ARM_DOF:]] for a in ARM_NAMES}
         self.recorder.sample(state, self.node, fingers)
 
     def _event(self, kind: EventKind, detail: str) -> None:
