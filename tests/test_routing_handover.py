@@ -80,3 +80,27 @@ def test_fingertips_reach_below_the_tcp(handed_over: Router) -> None:
     depths = [fingertip_depth_m(handed_over.scene, arm) for arm in ("leader", "follower")]
     assert depths == pytest.approx([0.0095, 0.0095], abs=5e-4)
     assert handed_over._on_board_z() == pytest.approx(0.0095 + 0.001, abs=5e-4)
+
+
+@pytest.mark.slow
+def test_the_head_is_laid_straight_out_of_each_support_clear_of_other_clips() -> None:
+    layout = plan_fixtures(load_shape("assets/shapes/route_demo.csv", scale=1.0),
+                           PlanParams(gripper=0.13))
+    router = Router(layout, RouteParams(use_perception=False), record=False)
+    board, straight = router.scene.board, 0
+    for index in range(len(router.clips)):
+        goal = router._goal(index)
+        point, along = router._lay_down_point(goal)
+        previous = router.assist if index == 0 else router.clips[index - 1]
+        axis = previous.axis_world[:2] / np.linalg.norm(previous.axis_world[:2])
+        if abs(along @ axis) < 1.0 - 1e-9:  # no straight-out point fits: midway to psi_i
+            np.testing.assert_allclose(point, 0.5 * (goal.previous_xy + goal.mouth[:2]))
+            continue
+        straight += 1
+        # On the board, clear of every other clip, ahead of the support along its axis.
+        assert 0.03 <= point[0] <= board.length - 0.03
+        assert 0.03 <= point[1] <= board.width - 0.03
+        others = [c for c in router.scene.clips if c is not previous]
+        assert min(np.linalg.norm(c.entry_world[:2] - point) for c in others) >= 0.07
+        assert (point - goal.previous_xy) @ (goal.mouth[:2] - goal.previous_xy) > 0.0
+    assert straight == len(router.clips)  # every support of the demo has room straight ahead
