@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+import dataclasses
+
 import numpy as np
 import pytest
 
@@ -11,7 +13,14 @@ from core.planning.planner import plan_fixtures
 from core.shape.loaders import load_shape
 from core.tasks.events import RouteEvent
 from core.tasks.recording import Recorder, RouteRecording
-from core.tasks.routing import RouteParams, _nearest_free, cable_for, select_skill
+from core.tasks.routing import (
+    END_ID,
+    RouteParams,
+    _nearest_free,
+    assistive_end_fixture,
+    cable_for,
+    select_skill,
+)
 from core.tasks.shape_error import shape_error
 from core.tasks.trajectory import PoseTrajectory, SpeedLimits
 from workbench.recording import Recording
@@ -160,6 +169,29 @@ def test_route_demo_plans_four_fixtures_and_the_cable_covers_it() -> None:
     cable = cable_for(layout, RouteParams())
     assert cable.length_m > layout.length + RouteParams().head_grasp_m
     assert cable.segment_length_m == pytest.approx(RouteParams().cable.segment_length_m)
+
+
+def test_end_fixture_sits_at_the_shape_end_opening_left_and_lengthens_the_cable() -> None:
+    layout = plan_fixtures(load_shape(DEMO, scale=1.0), PlanParams(gripper=0.13))
+    end = assistive_end_fixture(layout)
+    assert end.id == END_ID and end.reason == "sag"
+    np.testing.assert_allclose(end.position, layout.points[-1])
+    tangent = layout.points[-1] - layout.points[-2]
+    assert end.opening @ tangent == pytest.approx(0.0, abs=1e-12)
+    assert np.cross(tangent, end.opening) > 0.0  # the left normal
+    with_end = cable_for(layout, RouteParams()).length_m
+    without = cable_for(layout, RouteParams(end_fixture=False)).length_m
+    assert with_end - without == pytest.approx(RouteParams().leader_distance_m, abs=0.026)
+
+
+def test_no_end_fixture_within_a_gripper_of_the_last_fixture() -> None:
+    layout = plan_fixtures(load_shape(DEMO, scale=1.0), PlanParams(gripper=0.13))
+    last = layout.fixtures[-1]
+    # Cut the shape 5 cm past its last fixture: no room for AE's clip and both wrists.
+    arc = np.r_[0.0, np.cumsum(np.linalg.norm(np.diff(layout.points, axis=0), axis=1))]
+    near = dataclasses.replace(layout, points=layout.points[arc <= last.arc_length + 0.05])
+    assert cable_for(near, RouteParams()).length_m == cable_for(
+        near, RouteParams(end_fixture=False)).length_m
 
 
 def test_tracker_region_drops_cable_beyond_the_board() -> None:

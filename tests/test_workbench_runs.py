@@ -121,7 +121,7 @@ def test_the_routing_run_streams_the_routers_cell_and_stops_on_request():
     from core.planning.params import PlanParams
     from core.planning.planner import plan_fixtures
     from core.shape.loaders import load_shape
-    from core.tasks.routing import ASSIST_ID
+    from core.tasks.routing import ASSIST_ID, END_ID
     from workbench.route_run import RouteRunConfig, routing_producer
 
     params = PlanParams(gripper=0.13)
@@ -131,7 +131,9 @@ def test_the_routing_run_streams_the_routers_cell_and_stops_on_request():
     try:
         _wait(lambda: source.count() >= 5, what="five routing frames")
         shown = source.layout
-        assert [f.id for f in shown.fixtures] == [ASSIST_ID] + [f.id for f in layout.fixtures]
+        ids = [f.id for f in shown.fixtures]
+        assert ids[: len(layout.fixtures) + 1] == [ASSIST_ID] + [f.id for f in layout.fixtures]
+        assert ids[len(layout.fixtures) + 1:] == [END_ID]  # the demo's end is l_g past F4
         frame, status = source.frame(4), source.status(4)
         assert frame.node == "setup" and frame.q_leader.shape == (9,)
         assert len(status.seated) == len(shown.fixtures)

@@ -44,6 +44,8 @@ def run(args: argparse.Namespace) -> int:
     with tqdm(total=len(layout.fixtures), unit="fixture", file=sys.stderr,
               desc=f"route {args.shape.name}") as bar:
         router = Router(layout, route_params, progress=bar, record=args.record is not None)
+        bar.total = len(router.route_fixtures)  # with the end fixture, if the router adds it
+        bar.refresh()
         result = router.run()
     document = json.dumps(result.to_dict(), indent=1)
     if args.out:

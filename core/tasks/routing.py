@@ -94,6 +94,8 @@ from core.tasks.trajectory import PoseTrajectory, SpeedLimits
 
 Skill = Literal["shape_tracking", "grasp", "clip_fixing", "release", "done"]
 ASSIST_ID = "A0"
+#: Id of the assistive fixture at the shape's end (see RouteParams.end_fixture).
+END_ID = "AE"
 #: The leader's ``x'_1`` never comes closer to the mouth than this, in [m].
 MIN_LEADER_DISTANCE_M = 0.035
 #: Least distance of the follower's grasp from the previous support, in [m].
@@ -159,6 +161,10 @@ class RouteParams:
         rrt: Joint planner options.
         cell: Control and physics rates of the cell.
         use_perception: S_t from the camera (True) or from the simulator's vertices.
+        end_fixture: Route the head through an assistive fixture ``AE`` at the shape's end
+            too, after the planned ones. The planner counts the shape's end as a support,
+            but a head laid there and let go springs straight along the last clip's axis
+            (126 mm from the shape's end in the demo, measured); ``AE`` holds it there.
     """
 
     cable: CableParams = field(default_factory=CableParams)
@@ -197,6 +203,7 @@ class RouteParams:
     cell: CellConfig = field(default_factory=lambda: CellConfig(
         twist_max_speed=TWIST_MAX_SPEED_RAD_S))
     use_perception: bool = True
+    end_fixture: bool = True
 
     def __post_init__(self) -> None:
         for name in ("leader_distance_m", "grasp_distance_m", "standoff_m", "free_height_m",
@@ -292,8 +299,12 @@ def select_skill(head_at_pose: bool, follower_at_pose: bool, follower_holding: b
 
 
 def cable_for(layout: Layout, params: RouteParams) -> CableParams:
-    """The cable long enough to route ``layout``: head, shape, reserve; 25 mm elements."""
-    length = params.head_grasp_m + HEAD_MARGIN_M + layout.length + params.reserve_m
+    """The cable long enough to route ``layout``: head, shape, reserve; 25 mm elements.
+
+    With the end fixture the leader holds the head ``leader_distance_m`` past the end.
+    """
+    past_end = params.leader_distance_m if _wants_end_fixture(layout, params) else 0.0
+    length = params.head_grasp_m + HEAD_MARGIN_M + layout.length + params.reserve_m + past_end
     segment = params.cable.segment_length_m
     n = max(4, math.ceil(length / segment))
     return params.cable.replace(length_m=n * segment, n_segments=n)
@@ -307,6 +318,23 @@ def assistive_fixture(layout: Layout) -> Fixture:
     p = layout.points
     t = (p[1] - p[0]) / np.linalg.norm(p[1] - p[0])
     return Fixture(ASSIST_ID, p[0], 0.0, np.array([-t[1], t[0]]), "sag")
+
+
+def assistive_end_fixture(layout: Layout) -> Fixture:
+    """The fixture at the shape's end that holds the head after release (``end_fixture``).
+
+    Its opening is the end's left normal; its ``reason`` is ``sag``: it supports the cable.
+    """
+    p = layout.points
+    t = (p[-1] - p[-2]) / np.linalg.norm(p[-1] - p[-2])
+    return Fixture(END_ID, p[-1], layout.length, np.array([-t[1], t[0]]), "sag")
+
+
+def _wants_end_fixture(layout: Layout, params: RouteParams) -> bool:
+    """Whether ``AE`` goes in: asked for, and a gripper size l_g from the last fixture."""
+    last = layout.fixtures[-1].position if layout.fixtures else layout.points[0]
+    return params.end_fixture and bool(
+        np.linalg.norm(layout.points[-1] - last) >= layout.params.gripper)
 
 
 def initial_cable_points(layout: Layout, cable: CableParams, clip: ClipHandle,
@@ -358,8 +386,9 @@ def build_route_scene(layout: Layout, params: RouteParams) -> tuple[Scene, Cable
     """
     cable = cable_for(layout, params)
     check_layout_reachable(build_scene().board, layout)
+    end = (assistive_end_fixture(layout),) if _wants_end_fixture(layout, params) else ()
     with_assist = dataclasses.replace(layout, fixtures=(assistive_fixture(layout),
-                                                        *layout.fixtures))
+                                                        *layout.fixtures, *end))
     probe = build_scene(with_assist, cable=None, clip=params.clip, check_reach=False)
     points = initial_cable_points(layout, cable, probe.clips[0], params, probe.board)
     scene = build_scene(with_assist, cable=cable, clip=params.clip, cable_points=points,
@@ -422,7 +451,10 @@ class Router:
         #: How far the fingers reach below the TCP, in [m].
         self.fingertip_m = max(fingertip_depth_m(self.scene, a) for a in ARM_NAMES)
         self.assist = self.scene.clips[0]
+        #: The clips routed through in order: the planned ones, then the end fixture's.
         self.clips = self.scene.clips[1:]
+        #: The fixtures of ``clips``.
+        self.route_fixtures = self.scene.layout.fixtures[1:]
         self.z_entry = float(self.assist.entry_world[2])
         self.tracking = TrackingParams(
             leader_distance_m=self.params.leader_distance_m,
@@ -473,7 +505,7 @@ class Router:
         self._sample(self.cell.state())
         try:
             self.grasp_head()
-            for index, fixture in enumerate(self.layout.fixtures):
+            for index, fixture in enumerate(self.route_fixtures):
                 self._route_fixture(index, fixture)
                 if self.progress is not None:
                     self.progress.update(1)
@@ -485,7 +517,7 @@ class Router:
             if self._renderer is not None:
                 self._renderer.close()
         state = self.cell.state()
-        clipped = tuple(c.state == "seated" for c in state.clips[1:])
+        clipped = tuple(c.state == "seated" for c in state.clips[1:1 + len(self.layout.fixtures)])
         error = shape_error(state.cable_vertices[:, :2], self.layout.points)
         return RouteResult(
             fixtures=len(self.layout.fixtures),
@@ -614,12 +646,24 @@ class Router:
             self._event("planning_failed", f"leader home: {exc}")
 
     def _finish(self) -> None:
-        """The leader lays the head at the shape's end and lets go; the cable settles."""
+        """The leader lets go of the head; the cable settles.
+
+        With the end fixture seated the head is held there and the leader only opens; else it
+        lays the head at the shape's end first.
+        """
+        leader = self.roles.leader
+        has_end = len(self.clips) > len(self.layout.fixtures)
+        if has_end and self.cell.state().clips[-1].state == "seated":
+            self._open(leader)
+            self._lift(leader, 0.05)
+            self._event("released", "the leader let go of the head past the end fixture")
+            self.node = "done"
+            self._idle(self.params.settle_s)
+            return
         self.node = "shape_tracking"
         self._status("laying the end")
         end = self.layout.points[-1]
         tangent = self.layout.points[-1] - self.layout.points[-2]
-        leader = self.roles.leader
         here = self.cell.state().arm(leader).T_board_tcp
         path = self._along_shape(here, end, self._entry_tcp_z(leader), np.asarray(tangent, float))
         self._move({leader: PoseTrajectory(path, self.params.speed)})
