@@ -30,8 +30,9 @@ For each fixture psi_i in order, the status (x_h, T, C, S_t) selects the skill
 4. ``release``: the follower opens and goes home.
 
 A missed grasp, a skill Error or a planning failure is retried up to ``max_attempts`` times per
-fixture, then reported and the next fixture is tried. At the end the leader lays the head at
-the shape's end and both arms are open.
+fixture, then reported and the next fixture is tried. After the planned fixtures the head is
+routed through the assistive end fixture ``AE`` at the shape's end (``RouteParams.end_fixture``;
+without it, the leader lays the head at the shape's end); then both arms are open.
 
 S_t comes from the overhead RGB-D camera through
 :class:`core.perception.cable_tracker.CableTracker`, heights measured from the depth image (the
