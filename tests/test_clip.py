@@ -4,7 +4,7 @@ import pytest
 
 from core.errors import ParameterError, SceneError
 from core.sim.cable import CableParams, add_cable, configure_cable_options
-from core.sim.clip import ClipParams, add_clip
+from core.sim.clip import ClipParams, add_clip, entry_for_hold
 from core.sim.clip_rig import build_clip_rig
 from core.sim.contact import ContactPhase
 
@@ -59,6 +59,15 @@ def test_clip_geometry_faces_u_with_the_back_wall_two_centimetres_behind():
     inner_face = data.geom_xpos[wall] + model.geom_size[wall][0] * clip.opening_world
     assert np.allclose(inner_face, clip.back_wall_world, atol=1e-9)
     assert np.allclose(clip.jaw_openings_m(model, data), 0.0)
+
+
+def test_hold_depth_is_the_middle_of_the_seated_cables_travel():
+    clip = ClipParams(depth_m=0.02, lip_radius_m=0.0015, cable_diameter_m=0.004)
+    # Free from 3.5 mm (just behind the lips) to 18 mm (against the wall): the middle, 10.75 mm.
+    assert clip.hold_depth_m == pytest.approx(0.01075)
+    assert np.allclose(entry_for_hold([0.3, 0.2], [0.0, 2.0], clip), [0.3, 0.21075])
+    with pytest.raises(ParameterError, match="non-zero"):
+        entry_for_hold([0.3, 0.2], [0.0, 0.0], clip)
 
 
 def test_clip_state_is_seated_only_for_a_cable_inside_the_seat():

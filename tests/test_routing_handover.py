@@ -82,25 +82,73 @@ def test_fingertips_reach_below_the_tcp(handed_over: Router) -> None:
     assert handed_over._on_board_z() == pytest.approx(0.0095 + 0.001, abs=5e-4)
 
 
-@pytest.mark.slow
-def test_the_head_is_laid_straight_out_of_each_support_clear_of_other_clips() -> None:
+@pytest.fixture(scope="module")
+def demo_router() -> Router:
+    """A router over the whole demo layout, nothing moved yet."""
     layout = plan_fixtures(load_shape("assets/shapes/route_demo.csv", scale=1.0),
                            PlanParams(gripper=0.13))
-    router = Router(layout, RouteParams(use_perception=False), record=False)
-    board, straight = router.scene.board, 0
+    return Router(layout, RouteParams(use_perception=False), record=False)
+
+
+def _line(through: np.ndarray, direction: np.ndarray, before: float, after: float) -> np.ndarray:
+    """A straight S_t (N, 3) at z = 0 through ``through`` along ``direction``, 5 mm steps."""
+    s = np.arange(-before, after + 1e-9, 0.005)
+    return np.c_[through + s[:, None] * direction, np.zeros(len(s))]
+
+
+@pytest.mark.slow
+def test_the_head_is_laid_on_along_the_incoming_cable_clear_of_other_clips(
+    demo_router: Router, monkeypatch: pytest.MonkeyPatch
+) -> None:
+    router = demo_router
+    board, along_cable = router.scene.board, 0
     for index in range(len(router.clips)):
         goal = router._goal(index)
-        point, along = router._lay_down_point(goal)
         previous = router.assist if index == 0 else router.clips[index - 1]
         axis = previous.axis_world[:2] / np.linalg.norm(previous.axis_world[:2])
-        if abs(along @ axis) < 1.0 - 1e-9:  # no straight-out point fits: midway to psi_i
-            np.testing.assert_allclose(point, 0.5 * (goal.previous_xy + goal.mouth[:2]))
+        if axis @ (goal.mouth[:2] - goal.previous_xy) < 0.0:
+            axis = -axis
+        # The cable comes into the support 25 deg off its clip's axis (a seat deeper than the
+        # cable lets it cross at an angle) and is bent away past it toward the hand.
+        turn = np.radians(25.0)
+        incoming = np.array([[np.cos(turn), -np.sin(turn)], [np.sin(turn), np.cos(turn)]]) @ axis
+        shape = _line(goal.previous_xy, incoming, 0.1, 0.0)
+        shape = np.vstack([shape, _line(goal.previous_xy, -axis, 0.0, 0.08)[1:]])
+        monkeypatch.setattr(router, "perceive", lambda shape=shape: shape)
+        point, along = router._lay_down_point(goal)
+        direction = point - goal.previous_xy
+        if index == 0:  # the assistive fixture's axis: the cable behind it drops to the table
+            np.testing.assert_allclose(along, axis, atol=1e-12)
+        elif np.allclose(along, incoming, atol=1e-6):
+            along_cable += 1
+        else:  # no point along the cable fits: the clip's axis, or midway to psi_i
+            assert np.allclose(along, axis) or np.allclose(
+                point, 0.5 * (goal.previous_xy + goal.mouth[:2]))
             continue
-        straight += 1
-        # On the board, clear of every other clip, ahead of the support along its axis.
+        np.testing.assert_allclose(direction / np.linalg.norm(direction), along, atol=1e-9)
+        # On the board, clear of every other clip.
         assert 0.03 <= point[0] <= board.length - 0.03
         assert 0.03 <= point[1] <= board.width - 0.03
         others = [c for c in router.scene.clips if c is not previous]
         assert min(np.linalg.norm(c.entry_world[:2] - point) for c in others) >= 0.07
-        assert (point - goal.previous_xy) @ (goal.mouth[:2] - goal.previous_xy) > 0.0
-    assert straight == len(router.clips)  # every support of the demo has room straight ahead
+    assert along_cable >= 2
+
+
+@pytest.mark.slow
+def test_a_head_off_the_board_is_picked_up_at_its_last_point_on_the_board(
+    demo_router: Router,
+) -> None:
+    router = demo_router
+    board = router.scene.board
+    # A head on the board is taken HEAD_MARGIN_M (2 cm) from its end.
+    on_board = _line(np.array([0.3, 0.2]), np.array([0.0, 1.0]), 0.2, 0.1)
+    k = router._head_grasp_index(on_board)
+    assert on_board[k, 1] == pytest.approx(0.3 - 0.02, abs=0.0051)
+    # One that sprang 2 cm past the far edge is taken 3 cm inside it (the margin) instead.
+    off = _line(np.array([0.3, board.width]), np.array([0.0, 1.0]), 0.3, 0.02)
+    k = router._head_grasp_index(off)
+    assert off[k, 1] == pytest.approx(board.width - 0.03, abs=0.0051)
+    # Past the inset (6 cm more), it is taken at the margin from the end all the same.
+    far = _line(np.array([0.3, board.width]), np.array([0.0, 1.0]), 0.3, 0.12)
+    k = router._head_grasp_index(far)
+    assert far[k, 1] == pytest.approx(board.width + 0.12 - 0.02, abs=0.0051)

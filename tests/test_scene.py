@@ -12,6 +12,7 @@ from core.errors import SceneError
 from core.planning.layout import CurvatureProfile, Fixture, Layout
 from core.planning.params import PlanParams
 from core.sim.cable import CableParams
+from core.sim.clip import ClipParams
 from core.sim.reach import ReachParams, reach_map
 from core.sim.scene import CAMERA, CAMERA_SIZE_PX, BoardParams, build_scene
 
@@ -104,6 +105,20 @@ def test_scene_with_four_clips_and_cable_compiles():
     scene = build_scene(make_layout(STRAIGHT, fixtures), cable=CableParams())
     assert [c.name for c in scene.clips] == ["F1", "F2", "F3", "F4"]
     assert scene.cable is not None and set(scene.arms) == {"leader", "follower"}
+
+
+def test_clips_hold_the_cable_at_the_fixture_points_with_their_mouths_out_along_u():
+    clip = ClipParams()
+    fixtures = [("F1", [0.25, 0.2], [0.0, 1.0], 0.15), ("F2", [0.45, 0.2], [0.6, -0.8], 0.35)]
+    scene = build_scene(make_layout(STRAIGHT, fixtures), cable=CableParams())
+    for handle, (_, position, opening, _) in zip(scene.clips, fixtures, strict=True):
+        assert np.allclose(handle.hold_world[:2], position, atol=1e-12)
+        u = np.asarray(opening) / np.linalg.norm(opening)
+        assert np.allclose(handle.entry_world[:2], np.asarray(position) + clip.hold_depth_m * u)
+        # The hold point lies in the seat, between the lips' passage and the back wall.
+        depth = float((handle.entry_world - handle.hold_world) @ handle.opening_world)
+        behind_lips = float((handle.entry_world - handle.seat_world) @ handle.opening_world)
+        assert behind_lips < depth < clip.depth_m - clip.cable_radius_m
 
 
 @pytest.mark.slow

@@ -23,6 +23,7 @@ import viser
 
 from core.errors import ClipwrightError, PlanningError
 from core.planning.layout import Layout
+from core.sim.clip import ClipParams
 from workbench import shape_edit
 from workbench.board import board_centre
 from workbench.clip_run import (
@@ -213,7 +214,7 @@ class Workbench:
             self._shown_layout = shown
             changed.add("fixtures")
         if "source" in changed or "fixtures" in changed:
-            self._reset_trace()
+            self._reset_trace(snap.clip)
         frame, status = self._advance(snap, changed)
         self._seen.update(
             shape=snap.shape_version,
@@ -262,9 +263,10 @@ class Workbench:
             return
         self.state.set_layout(layout)
 
-    def _reset_trace(self) -> None:
+    def _reset_trace(self, clip: ClipParams) -> None:
         layout = self._shown_layout
-        self._tracker = StatusTracker(layout) if layout is not None and layout.fixtures else None
+        has_fixtures = layout is not None and bool(layout.fixtures)
+        self._tracker = StatusTracker(layout, clip=clip) if has_fixtures else None
         self._trace = []
 
     def _advance(

@@ -10,7 +10,7 @@ import numpy as np
 import viser
 
 from core.planning.layout import Layout
-from core.sim.clip import ClipParams
+from core.sim.clip import ClipParams, entry_for_hold
 from workbench import shape_edit
 from workbench.board import BOARD, board_centre
 from workbench.clip_mesh import clip_mesh, yaw_wxyz
@@ -111,7 +111,10 @@ class SceneView:
         if layout is None or not layout.fixtures:
             return
         mesh = clip_mesh(clip.depth_m, clip.seat_height_m, clip.platform_height_m)
-        positions = np.array([[*f.position, 0.0] for f in layout.fixtures])
+        # The mesh's origin is the clip's mouth, which stands out from the fixture's point.
+        positions = np.array(
+            [[*entry_for_hold(f.position, f.opening, clip), 0.0] for f in layout.fixtures]
+        )
         wxyzs = np.array([yaw_wxyz(f.opening) for f in layout.fixtures])
         colours = np.array(
             [_rgb(REASON_COLOURS[f.reason]) for f in layout.fixtures], dtype=np.uint8

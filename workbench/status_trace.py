@@ -6,7 +6,8 @@ status, so for a replay the status is estimated again with the skill's estimator
 (:mod:`core.skills.status`). The clip being worked
 on is the first one, in layout order, that is not yet seated: the routing task fixes clips in
 order along the shape. A clip counts as seated while the cable's polyline passes within
-``SEAT_TOLERANCE_M`` of its position in the board plane.
+``SEAT_TOLERANCE_M`` of its position in the board plane, where the clip holds the cable (its
+mouth stands out from there, :func:`core.sim.clip.entry_for_hold`).
 """
 
 from __future__ import annotations
@@ -17,6 +18,7 @@ import numpy as np
 
 from core.planning.layout import Fixture, Layout
 from core.shape.curve import arc_length
+from core.sim.clip import ClipParams, entry_for_hold
 from core.skills.clip_fixing import ClipFixingParams
 from core.skills.status import DloStatusEstimator, StatusThresholds, opening_force_N
 from core.skills.task import ClipTask
@@ -72,12 +74,19 @@ def seated_flags(layout: Layout, cable_board: np.ndarray) -> tuple[bool, ...]:
 class StatusTracker:
     """Frame-by-frame status over one run (stateful through the estimator's hysteresis)."""
 
-    def __init__(self, layout: Layout, thresholds: StatusThresholds | None = None) -> None:
+    def __init__(
+        self,
+        layout: Layout,
+        thresholds: StatusThresholds | None = None,
+        clip: ClipParams | None = None,
+    ) -> None:
+        """Track ``layout``'s clips (of ``clip``'s geometry) with the skill's ``thresholds``."""
         self._layout = layout
         self._thresholds = thresholds or ClipFixingParams().thresholds
+        clip = clip or ClipParams()
         self._tasks = [
             ClipTask(
-                entry_world=np.array([*fx.position, 0.0]),
+                entry_world=np.array([*entry_for_hold(fx.position, fx.opening, clip), 0.0]),
                 opening_world=np.array([*fx.opening, 0.0]),
                 tangent_world=fixture_tangent(layout, fx),
             )

@@ -133,6 +133,17 @@ class ClipParams:
         return self.cable_diameter_m + self.seat_clearance_m
 
     @property
+    def hold_depth_m(self) -> float:
+        """Where a fixture holds the cable: its axis's depth behind the entry along -u, in [m].
+
+        A seated cable is free between just behind the lips (``lip_radius_m + cable_radius_m``)
+        and against the back wall (``depth_m - cable_radius_m``); which one depends on the pull
+        of the cable beside the clip. This is the middle of that travel, where the layout's
+        fixture point goes, so the cable lies within half the travel of the desired shape.
+        """
+        return (self.lip_radius_m + self.depth_m) / 2.0
+
+    @property
     def lip_clear_m(self) -> float:
         """Distance behind the lip line at which a centred cable clears the resting lips, [m]."""
         reach = self.cable_radius_m + self.lip_radius_m
@@ -187,6 +198,11 @@ class ClipHandle:
         """Where a snugly seated cable's axis lies: just behind the lips, (3,) [m]."""
         behind = self.params.lip_radius_m + self.params.cable_radius_m
         return self.entry_world - behind * self.opening_world
+
+    @property
+    def hold_world(self) -> np.ndarray:
+        """The fixture's point: the middle of a seated cable's travel in the seat, (3,) [m]."""
+        return self.entry_world - self.params.hold_depth_m * self.opening_world
 
     @property
     def back_wall_world(self) -> np.ndarray:
@@ -248,6 +264,22 @@ class ClipHandle:
     def jaw_openings_m(self, model: mujoco.MjModel, data: mujoco.MjData) -> np.ndarray:
         """How far the upper and lower jaws are open, (2,) [m]."""
         return np.array([data.joint(n).qpos[0] for n in self.jaw_joint_names])
+
+
+def entry_for_hold(hold_xy: np.ndarray, opening_u: np.ndarray, params: ClipParams) -> np.ndarray:
+    """Board-plane entry (x, y) of a clip that holds the cable at ``hold_xy``, in [m].
+
+    A layout's fixture position is where the cable should lie; the clip's mouth stands
+    :attr:`ClipParams.hold_depth_m` out from it along the opening direction ``opening_u``.
+    """
+    xy = np.asarray(hold_xy, dtype=float).reshape(-1)
+    u = np.asarray(opening_u, dtype=float).reshape(-1)
+    if xy.shape != (2,) or u.shape != (2,) or not np.isfinite([*xy, *u]).all():
+        raise ParameterError(f"hold_xy and opening_u must be finite (x, y), got {xy}, {u}")
+    norm = float(np.linalg.norm(u))
+    if norm < 1e-9:
+        raise ParameterError(f"opening_u must be non-zero, got {u}")
+    return xy + params.hold_depth_m * u / norm
 
 
 def add_clip(

@@ -23,7 +23,7 @@ from core.errors import SceneError
 from core.planning.layout import Fixture, Layout
 from core.sim import panda_asset
 from core.sim.cable import CableHandle, CableParams, add_cable
-from core.sim.clip import ClipHandle, ClipParams, add_clip
+from core.sim.clip import ClipHandle, ClipParams, add_clip, entry_for_hold
 from core.sim.reach import check_layout_reachable
 
 ARM_NAMES: tuple[str, str] = ("leader", "follower")
@@ -188,7 +188,11 @@ def build_scene(
     for name in ARM_NAMES:
         add_arm(spec, name, board.base_pose(name))
     fixtures = layout.fixtures if layout is not None else ()
-    clips = tuple(add_clip(spec, f.id, f.position, f.opening, clip) for f in fixtures)
+    # A fixture's position is where its clip holds the cable, not the clip's mouth.
+    clips = tuple(
+        add_clip(spec, f.id, entry_for_hold(f.position, f.opening, clip), f.opening, clip)
+        for f in fixtures
+    )
     cable_handle = None
     if cable is not None:
         points = default_cable_points(board, cable) if cable_points is None else cable_points
@@ -280,13 +284,13 @@ def check_layout(
 
 
 def clip_footprint(fixture: Fixture, clip: ClipParams) -> np.ndarray:
-    """Board-plane corners (4, 2) of a fixture's platform, in [m] (it extends along -u)."""
+    """Board-plane corners (4, 2) of a fixture's platform, in [m] (from its mouth along -u)."""
     u = np.asarray(fixture.opening, dtype=float)
     u = u / np.linalg.norm(u)
     v = np.array([-u[1], u[0]])
     half_v = clip.width_m / 2 + _CLIP_WALL_M
     back = clip.depth_m + 2 * _CLIP_WALL_M
-    p = np.asarray(fixture.position, dtype=float)
+    p = entry_for_hold(fixture.position, u, clip)
     return np.array([
         p + _CLIP_WALL_M * u + half_v * v, p + _CLIP_WALL_M * u - half_v * v,
         p - back * u - half_v * v, p - back * u + half_v * v,

@@ -115,6 +115,10 @@ LAID_HEAD_TOLERANCE_M = 0.06
 #: Least distance of a laid-down head from the board's edges and from other clips, in [m].
 LAY_DOWN_EDGE_M = 0.03
 LAY_DOWN_CLEARANCE_M = 0.07
+#: Length of S_t before the previous support whose direction the laid head carries on, [m].
+INCOMING_SPAN_M = 0.03
+#: Farthest the pick up's grasp moves in from the head end to a point on the board, in [m].
+PICK_UP_INSET_M = 0.06
 #: IK solutions of the leader's pose at a fixture scored for the follower's room.
 LEADER_POSTURES = 8
 #: Where an arm parks: TCP distance in front of its base toward the board and height, in [m].
@@ -349,7 +353,7 @@ def initial_cable_points(layout: Layout, cable: CableParams, clip: ClipHandle,
     Returns:
         A polyline (K, 3) from the tail to the head, at least the cable's length, in [m].
     """
-    entry = clip.seat_world
+    entry = clip.hold_world
     axis = _start_axis(clip, layout)
     back = -axis[:2]
     head = entry + (params.head_grasp_m + HEAD_MARGIN_M) * axis
@@ -691,7 +695,7 @@ class Router:
     def _goal(self, index: int) -> Router._Goal:
         clip = self.clips[index]
         previous = self.assist if index == 0 else self.clips[index - 1]
-        previous_xy = previous.seat_world[:2]
+        previous_xy = previous.hold_world[:2]
         gap = clip.params.lip_radius_m + self.cable.radius_m + self.params.standoff_m
         mouth = clip.entry_world + gap * clip.opening_world
         line = mouth[:2] - previous_xy
@@ -734,7 +738,7 @@ class Router:
 
     def _head_grasp_pose(self) -> np.ndarray:
         axis = _start_axis(self.assist, self.layout)
-        head = self.assist.seat_world + self.params.head_grasp_m * axis
+        head = self.assist.hold_world + self.params.head_grasp_m * axis
         return SurfacePose(head[:2], 0.0, LEADER_EULER_RAD, axis[:2], self.z_entry).T_board_tcp
 
     def _along_shape(self, T_from: np.ndarray, to_xy: np.ndarray, z_to: float,
@@ -913,37 +917,65 @@ class Router:
     def _lay_down_point(self, goal: Router._Goal) -> tuple[np.ndarray, np.ndarray]:
         """Where the head is laid down (2,) [m] and the cable's direction there (2,).
 
-        Straight out of the previous support along its axis: laid at an angle to it, the stiff
-        cable stored the bend around the clip and sprang back by 8-20 cm when let go
-        (measured at the demo's F3: the pick up then missed). The distance is the longest of
-        ``handover_reach_m`` and shorter ones that keeps the head on the board and clear of
-        the other clips' platforms; if none does, it is laid midway toward psi_i.
+        Straight on from the previous support, along the cable as it comes into that support:
+        laid at an angle to it, the stiff cable stored the bend around the clip and sprang back
+        by 7-20 cm when let go, off the board where the pick up missed (measured at the demo's
+        F3 and ``AE``). A clip's seat is deeper than the cable is thick, so the cable crosses it
+        at its own angle, not along the clip's axis; the clip's axis is the next choice. The
+        distance is the longest of ``handover_reach_m`` and shorter ones that keeps the head on
+        the board and clear of the other clips' platforms; if none does, it is laid midway
+        toward psi_i.
         """
         index = self.clips.index(goal.clip)
         previous = self.assist if index == 0 else self.clips[index - 1]
         axis = previous.axis_world[:2] / np.linalg.norm(previous.axis_world[:2])
         if axis @ (goal.mouth[:2] - goal.previous_xy) < 0.0:
             axis = -axis
+        incoming = None if index == 0 else self._incoming_direction(goal.previous_xy)
+        directions = [axis] if incoming is None else [incoming, axis]
         others = np.array([c.entry_world[:2] for c in self.scene.clips if c is not previous])
         b, margin = self.scene.board, LAY_DOWN_EDGE_M
-        for reach in np.linspace(self.params.handover_reach_m, 0.5 * self.params.handover_reach_m,
-                                 4):
-            x = goal.previous_xy + reach * axis
-            on_board = margin <= x[0] <= b.length - margin and margin <= x[1] <= b.width - margin
-            clear = np.linalg.norm(others - x, axis=1).min() >= LAY_DOWN_CLEARANCE_M
-            if on_board and clear:
-                return x, axis
+        reaches = np.linspace(self.params.handover_reach_m, 0.5 * self.params.handover_reach_m, 4)
+        for direction in directions:
+            for reach in reaches:
+                x = goal.previous_xy + reach * direction
+                on_board = (margin <= x[0] <= b.length - margin
+                            and margin <= x[1] <= b.width - margin)
+                clear = np.linalg.norm(others - x, axis=1).min() >= LAY_DOWN_CLEARANCE_M
+                if on_board and clear:
+                    return x, direction
         span = goal.mouth[:2] - goal.previous_xy
         length = float(np.linalg.norm(span))
         return goal.previous_xy + 0.5 * span, span / length
+
+    def _incoming_direction(self, support_xy: np.ndarray) -> np.ndarray | None:
+        """Unit direction (2,) of S_t over the ``INCOMING_SPAN_M`` before ``support_xy``.
+
+        That piece lies between supports, relaxed, and the free cable carries it on; the piece
+        past the support is bent toward the hand that holds the head. None if S_t has no
+        such piece or does not pass the support.
+        """
+        observed = self.perceive()[:, :2]
+        arc = arc_length(observed)
+        gaps = np.linalg.norm(observed - support_xy, axis=1)
+        if gaps.min() > INCOMING_SPAN_M:  # S_t does not pass through the support
+            return None
+        at = arc[int(np.argmin(gaps))]
+        start = np.array([np.interp(at - INCOMING_SPAN_M, arc, observed[:, i]) for i in (0, 1)])
+        run = np.asarray(support_xy, dtype=float) - start
+        if np.linalg.norm(run) < 0.5 * INCOMING_SPAN_M:
+            return None
+        return _unit(run)
 
     def _pick_up_head(self) -> None:
         """The leader, empty-handed, picks the head up where S_t ends, as it was held.
 
         The grasp point is S_t's point ``HEAD_MARGIN_M`` from its head end, where every leader
-        holds the cable. A head end farther than ``LAID_HEAD_TOLERANCE_M`` from where the head
-        was laid down is not believed (an arm hides the head): the simulator's vertices are
-        used and the fallback is logged. The grasp height is the perceived one.
+        holds the cable, or up to ``PICK_UP_INSET_M`` further in if the head sprang off the
+        board (the fingers cannot reach under its edge). A head end farther than
+        ``LAID_HEAD_TOLERANCE_M`` from where the head was laid down is not believed (an arm
+        hides the head): the simulator's vertices are used and the fallback is logged. The
+        grasp height is the perceived one.
 
         Raises:
             PlanningError: No path to above the head.
@@ -961,9 +993,7 @@ class Router:
             self._event("perception_fallback", f"simulator vertices used: S_t's head end lies "
                                                f"{gap * 1e3:.0f} mm from the laid head")
             observed = np.array(self.cell.state().cable_vertices)
-        arc = arc_length(observed)
-        k = int(np.searchsorted(arc, arc[-1] - HEAD_MARGIN_M))
-        k = min(max(k, 1), len(observed) - 2)
+        k = self._head_grasp_index(observed)
         tangent = observed[k + 1, :2] - observed[k - 1, :2]
         z = self._grasp_z(observed[k, 2])
         target = SurfacePose(observed[k, :2], z - self.z_entry, LEADER_EULER_RAD,
@@ -974,6 +1004,21 @@ class Router:
         if not self._close_gripper(leader, cable_z_m=float(observed[k, 2])):
             self._let_go_missed(leader, "the head")
         self._event("setup", f"{self._fixture}: the {leader} arm holds the head again")
+
+    def _head_grasp_index(self, observed: np.ndarray) -> int:
+        """Index of the vertex of ``observed`` (N, 3) [m] the pick up grasps (see above)."""
+        arc = arc_length(observed)
+        b, margin = self.scene.board, LAY_DOWN_EDGE_M
+        inside = ((observed[:, 0] >= margin) & (observed[:, 0] <= b.length - margin)
+                  & (observed[:, 1] >= margin) & (observed[:, 1] <= b.width - margin))
+        from_head = arc[-1] - arc
+        candidates = np.flatnonzero(inside & (from_head >= HEAD_MARGIN_M)
+                                    & (from_head <= HEAD_MARGIN_M + PICK_UP_INSET_M))
+        if candidates.size:
+            k = int(candidates[-1])
+        else:
+            k = int(np.searchsorted(arc, arc[-1] - HEAD_MARGIN_M))
+        return min(max(k, 1), len(observed) - 2)
 
     def _on_board_z(self) -> float:
         """The lowest TCP height: the fingertips ``ON_BOARD_CLEARANCE_M`` above the board, [m]."""
