@@ -228,7 +228,11 @@ def build_clip_scene(params: ClipSetupParams) -> tuple[Scene, np.ndarray, np.nda
     nominal_xy = np.asarray(CLIP_XY_M)
     c, s = math.cos(params.clip_error_rad), math.sin(params.clip_error_rad)
     opening = np.array([[c, -s], [s, c]]) @ np.asarray(OPENING)
-    layout = experiment_layout(params, nominal_xy + params.clip_error_m, opening)
+    # A layout's fixture is where the clip holds the cable; the clip's mouth stands
+    # hold_depth_m out from it (core.sim.clip.entry_for_hold), at the nominal entry plus the
+    # placement error.
+    mouth_xy = nominal_xy + params.clip_error_m
+    layout = experiment_layout(params, mouth_xy - clip.hold_depth_m * opening, opening)
     # The entry's height depends only on the clip's parameters, not on its pose.
     base = clip.lip_radius_m * 2 + clip.jaw_travel_m + clip.entry_gap_m / 2
     entry = np.array([*nominal_xy, clip.platform_height_m + base])
