@@ -1,4 +1,5 @@
-"""The handover on the simulated cell: the leader lays the head down, the other arm picks it up."""
+"""The router's moves on the simulated cell: the handover (the leader lays the head down, the
+other arm picks it up) and where heads are laid down and picked up."""
 
 from __future__ import annotations
 
@@ -91,47 +92,36 @@ def demo_router() -> Router:
 
 
 def _line(through: np.ndarray, direction: np.ndarray, before: float, after: float) -> np.ndarray:
-    """A straight S_t (N, 3) at z = 0 through ``through`` along ``direction``, 5 mm steps."""
+    """A straight S_t (N, 3) at z = 0 through ``through`` along ``direction``, 5 mm steps:
+    ``before`` behind it (toward the tail), ``after`` ahead (toward the head), in [m]."""
     s = np.arange(-before, after + 1e-9, 0.005)
     return np.c_[through + s[:, None] * direction, np.zeros(len(s))]
 
 
 @pytest.mark.slow
-def test_the_head_is_laid_on_along_the_incoming_cable_clear_of_other_clips(
-    demo_router: Router, monkeypatch: pytest.MonkeyPatch
+def test_the_head_is_laid_straight_out_of_each_support_clear_of_other_clips(
+    demo_router: Router,
 ) -> None:
     router = demo_router
-    board, along_cable = router.scene.board, 0
+    board, straight = router.scene.board, 0
     for index in range(len(router.clips)):
         goal = router._goal(index)
+        point, along = router._lay_down_point(goal)
         previous = router.assist if index == 0 else router.clips[index - 1]
         axis = previous.axis_world[:2] / np.linalg.norm(previous.axis_world[:2])
-        if axis @ (goal.mouth[:2] - goal.previous_xy) < 0.0:
-            axis = -axis
-        # The cable comes into the support 25 deg off its clip's axis (a seat deeper than the
-        # cable lets it cross at an angle) and is bent away past it toward the hand.
-        turn = np.radians(25.0)
-        incoming = np.array([[np.cos(turn), -np.sin(turn)], [np.sin(turn), np.cos(turn)]]) @ axis
-        shape = _line(goal.previous_xy, incoming, 0.1, 0.0)
-        shape = np.vstack([shape, _line(goal.previous_xy, -axis, 0.0, 0.08)[1:]])
-        monkeypatch.setattr(router, "perceive", lambda shape=shape: shape)
-        point, along = router._lay_down_point(goal)
-        direction = point - goal.previous_xy
-        if index == 0:  # the assistive fixture's axis: the cable behind it drops to the table
-            np.testing.assert_allclose(along, axis, atol=1e-12)
-        elif np.allclose(along, incoming, atol=1e-6):
-            along_cable += 1
-        else:  # no point along the cable fits: the clip's axis, or midway to psi_i
-            assert np.allclose(along, axis) or np.allclose(
-                point, 0.5 * (goal.previous_xy + goal.mouth[:2]))
+        if abs(along @ axis) < 1.0 - 1e-9:  # no straight-out point fits: midway to psi_i
+            np.testing.assert_allclose(point, 0.5 * (goal.previous_xy + goal.mouth[:2]))
             continue
-        np.testing.assert_allclose(direction / np.linalg.norm(direction), along, atol=1e-9)
-        # On the board, clear of every other clip.
+        straight += 1
+        # On the board, clear of every other clip, ahead of the support along its axis.
         assert 0.03 <= point[0] <= board.length - 0.03
         assert 0.03 <= point[1] <= board.width - 0.03
         others = [c for c in router.scene.clips if c is not previous]
         assert min(np.linalg.norm(c.entry_world[:2] - point) for c in others) >= 0.07
-    assert along_cable >= 2
+        assert (point - goal.previous_xy) @ (goal.mouth[:2] - goal.previous_xy) > 0.0
+    # Every support of the demo's planned fixtures has room straight ahead; F4, next to the
+    # board's corner, may have none for the head laid toward the end fixture.
+    assert straight >= len(router.layout.fixtures)
 
 
 @pytest.mark.slow
@@ -152,3 +142,4 @@ def test_a_head_off_the_board_is_picked_up_at_its_last_point_on_the_board(
     far = _line(np.array([0.3, board.width]), np.array([0.0, 1.0]), 0.3, 0.12)
     k = router._head_grasp_index(far)
     assert far[k, 1] == pytest.approx(board.width + 0.12 - 0.02, abs=0.0051)
+

@@ -21,6 +21,7 @@ from core.planning.layout import Layout
 from core.planning.params import PlanParams
 from core.sim.cable import CableParams
 from core.sim.clip import ClipParams
+from core.tasks.routing import routing_clip
 from workbench import shape_edit
 from workbench.run_source import RunSource
 from workbench.session_store import cable_for_plan
@@ -105,7 +106,7 @@ class WorkbenchState:
     half_gripper: bool = False
     params_version: int = 0
     cable: CableParams = field(default_factory=CableParams)
-    clip: ClipParams = field(default_factory=ClipParams)
+    clip: ClipParams = field(default_factory=routing_clip)
     source: RunSource | None = None
     source_version: int = 0
     playing: bool = False

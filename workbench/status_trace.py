@@ -22,6 +22,7 @@ from core.sim.clip import ClipParams, entry_for_hold
 from core.skills.clip_fixing import ClipFixingParams
 from core.skills.status import DloStatusEstimator, StatusThresholds, opening_force_N
 from core.skills.task import ClipTask
+from core.tasks.routing import routing_clip
 from workbench.recording import Frame
 
 SEAT_TOLERANCE_M = 0.005
@@ -83,7 +84,7 @@ class StatusTracker:
         """Track ``layout``'s clips (of ``clip``'s geometry) with the skill's ``thresholds``."""
         self._layout = layout
         self._thresholds = thresholds or ClipFixingParams().thresholds
-        clip = clip or ClipParams()
+        clip = clip or routing_clip()
         self._tasks = [
             ClipTask(
                 entry_world=np.array([*entry_for_hold(fx.position, fx.opening, clip), 0.0]),

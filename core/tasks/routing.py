@@ -112,11 +112,14 @@ ON_BOARD_CLEARANCE_M = 0.001
 #: Farthest S_t's head end may lie from where the head was laid down and still be believed,
 #: in [m]: a released cable springs back a little (41 mm measured at the demo's F2).
 LAID_HEAD_TOLERANCE_M = 0.06
+#: Seat depth of the routing cell's clips, in [m]. In the clip experiment's 20 mm seat the
+#: cable rested by the lips or on the back wall (4 or 17 mm deep at the demo's clips, measured)
+#: and crossed it at its own angle, up to 54 deg across the 12 mm wide clip: the clip held
+#: neither the cable's place nor its direction.
+ROUTING_SEAT_DEPTH_M = 0.012
 #: Least distance of a laid-down head from the board's edges and from other clips, in [m].
 LAY_DOWN_EDGE_M = 0.03
 LAY_DOWN_CLEARANCE_M = 0.07
-#: Length of S_t before the previous support whose direction the laid head carries on, [m].
-INCOMING_SPAN_M = 0.03
 #: Farthest the pick up's grasp moves in from the head end to a point on the board, in [m].
 PICK_UP_INSET_M = 0.06
 #: IK solutions of the leader's pose at a fixture scored for the follower's room.
@@ -133,6 +136,11 @@ RELAX_S = 0.15
 #: the half turn): a parallel gripper takes the cable a little askew as well as square.
 APPROACH_YAWS_RAD = (0.0, math.radians(20.0), math.radians(-20.0), math.radians(40.0),
                      math.radians(-40.0))
+
+
+def routing_clip() -> ClipParams:
+    """The clip of the routing cell's fixtures: the default clip with the routing seat depth."""
+    return ClipParams(depth_m=ROUTING_SEAT_DEPTH_M)
 
 
 @dataclass(frozen=True)
@@ -173,7 +181,7 @@ class RouteParams:
     """
 
     cable: CableParams = field(default_factory=CableParams)
-    clip: ClipParams = field(default_factory=ClipParams)
+    clip: ClipParams = field(default_factory=routing_clip)
     # The skill's forces (f_s 4 N, F_s 2 N): with the clip experiment's 10 N / 5 N stretch
     # the cable's twist at the clip still diverged under the equality grasp (measured). The
     # experiment's seat check: push in succeeds only past the lips' passage, held 30 ticks.
@@ -917,55 +925,29 @@ class Router:
     def _lay_down_point(self, goal: Router._Goal) -> tuple[np.ndarray, np.ndarray]:
         """Where the head is laid down (2,) [m] and the cable's direction there (2,).
 
-        Straight on from the previous support, along the cable as it comes into that support:
-        laid at an angle to it, the stiff cable stored the bend around the clip and sprang back
-        by 7-20 cm when let go, off the board where the pick up missed (measured at the demo's
-        F3 and ``AE``). A clip's seat is deeper than the cable is thick, so the cable crosses it
-        at its own angle, not along the clip's axis; the clip's axis is the next choice. The
-        distance is the longest of ``handover_reach_m`` and shorter ones that keeps the head on
-        the board and clear of the other clips' platforms; if none does, it is laid midway
-        toward psi_i.
+        Straight out of the previous support along its axis: laid at an angle to it, the stiff
+        cable stored the bend around the clip and sprang back by 8-20 cm when let go
+        (measured at the demo's F3: the pick up then missed). The distance is the longest of
+        ``handover_reach_m`` and shorter ones that keeps the head on the board and clear of
+        the other clips' platforms; if none does, it is laid midway toward psi_i.
         """
         index = self.clips.index(goal.clip)
         previous = self.assist if index == 0 else self.clips[index - 1]
         axis = previous.axis_world[:2] / np.linalg.norm(previous.axis_world[:2])
         if axis @ (goal.mouth[:2] - goal.previous_xy) < 0.0:
             axis = -axis
-        incoming = None if index == 0 else self._incoming_direction(goal.previous_xy)
-        directions = [axis] if incoming is None else [incoming, axis]
         others = np.array([c.entry_world[:2] for c in self.scene.clips if c is not previous])
         b, margin = self.scene.board, LAY_DOWN_EDGE_M
-        reaches = np.linspace(self.params.handover_reach_m, 0.5 * self.params.handover_reach_m, 4)
-        for direction in directions:
-            for reach in reaches:
-                x = goal.previous_xy + reach * direction
-                on_board = (margin <= x[0] <= b.length - margin
-                            and margin <= x[1] <= b.width - margin)
-                clear = np.linalg.norm(others - x, axis=1).min() >= LAY_DOWN_CLEARANCE_M
-                if on_board and clear:
-                    return x, direction
+        for reach in np.linspace(self.params.handover_reach_m, 0.5 * self.params.handover_reach_m,
+                                 4):
+            x = goal.previous_xy + reach * axis
+            on_board = margin <= x[0] <= b.length - margin and margin <= x[1] <= b.width - margin
+            clear = np.linalg.norm(others - x, axis=1).min() >= LAY_DOWN_CLEARANCE_M
+            if on_board and clear:
+                return x, axis
         span = goal.mouth[:2] - goal.previous_xy
         length = float(np.linalg.norm(span))
         return goal.previous_xy + 0.5 * span, span / length
-
-    def _incoming_direction(self, support_xy: np.ndarray) -> np.ndarray | None:
-        """Unit direction (2,) of S_t over the ``INCOMING_SPAN_M`` before ``support_xy``.
-
-        That piece lies between supports, relaxed, and the free cable carries it on; the piece
-        past the support is bent toward the hand that holds the head. None if S_t has no
-        such piece or does not pass the support.
-        """
-        observed = self.perceive()[:, :2]
-        arc = arc_length(observed)
-        gaps = np.linalg.norm(observed - support_xy, axis=1)
-        if gaps.min() > INCOMING_SPAN_M:  # S_t does not pass through the support
-            return None
-        at = arc[int(np.argmin(gaps))]
-        start = np.array([np.interp(at - INCOMING_SPAN_M, arc, observed[:, i]) for i in (0, 1)])
-        run = np.asarray(support_xy, dtype=float) - start
-        if np.linalg.norm(run) < 0.5 * INCOMING_SPAN_M:
-            return None
-        return _unit(run)
 
     def _pick_up_head(self) -> None:
         """The leader, empty-handed, picks the head up where S_t ends, as it was held.
@@ -1008,17 +990,17 @@ class Router:
     def _head_grasp_index(self, observed: np.ndarray) -> int:
         """Index of the vertex of ``observed`` (N, 3) [m] the pick up grasps (see above)."""
         arc = arc_length(observed)
-        b, margin = self.scene.board, LAY_DOWN_EDGE_M
-        inside = ((observed[:, 0] >= margin) & (observed[:, 0] <= b.length - margin)
-                  & (observed[:, 1] >= margin) & (observed[:, 1] <= b.width - margin))
-        from_head = arc[-1] - arc
-        candidates = np.flatnonzero(inside & (from_head >= HEAD_MARGIN_M)
-                                    & (from_head <= HEAD_MARGIN_M + PICK_UP_INSET_M))
-        if candidates.size:
-            k = int(candidates[-1])
-        else:
-            k = int(np.searchsorted(arc, arc[-1] - HEAD_MARGIN_M))
-        return min(max(k, 1), len(observed) - 2)
+        at_margin = min(max(int(np.searchsorted(arc, arc[-1] - HEAD_MARGIN_M)), 1),
+                        len(observed) - 2)
+        b, edge = self.scene.board, LAY_DOWN_EDGE_M
+        inside = ((observed[:, 0] >= edge) & (observed[:, 0] <= b.length - edge)
+                  & (observed[:, 1] >= edge) & (observed[:, 1] <= b.width - edge))
+        if inside[at_margin]:
+            return at_margin
+        within = (arc[-1] - arc) <= HEAD_MARGIN_M + PICK_UP_INSET_M
+        candidates = np.flatnonzero(inside & within)
+        candidates = candidates[(candidates >= 1) & (candidates < at_margin)]
+        return int(candidates[-1]) if candidates.size else at_margin
 
     def _on_board_z(self) -> float:
         """The lowest TCP height: the fingertips ``ON_BOARD_CLEARANCE_M`` above the board, [m]."""
