@@ -13,9 +13,10 @@ from __future__ import annotations
 import argparse
 import json
 import math
+import sys
 import time
 from collections import Counter
-from concurrent.futures import ProcessPoolExecutor
+from concurrent.futures import ProcessPoolExecutor, as_completed
 
 import numpy as np
 from scipy.interpolate import CubicSpline
@@ -96,8 +97,15 @@ def main() -> None:
     parser.add_argument("--json", action="store_true")
     args = parser.parse_args()
     names = args.only or list(SHAPES)
+    rows_by_name = {}
     with ProcessPoolExecutor(max_workers=args.jobs) as pool:
-        rows = list(pool.map(run_shape, names, [not args.no_perception] * len(names)))
+        futures = {pool.submit(run_shape, name, not args.no_perception): name for name in names}
+        for future in as_completed(futures):
+            row = future.result()
+            rows_by_name[row["shape"]] = row
+            # Each row as it lands (a run takes minutes), the table or JSON at the end.
+            print(json.dumps(row), file=sys.stderr, flush=True)
+    rows = [rows_by_name[name] for name in names]
     ok = sum(r["success"] for r in rows)
     summary = {"shapes": len(rows), "success_rate": ok / len(rows)}
     if args.json:
