@@ -1,5 +1,4 @@
-"""The router's moves on the simulated cell: the handover (the leader lays the head down, the
-other arm picks it up) and where heads are laid down and picked up."""
+"""The handover on the simulated cell: the leader lays the head down, the other arm picks it up."""
 
 from __future__ import annotations
 
@@ -91,13 +90,6 @@ def demo_router() -> Router:
     return Router(layout, RouteParams(use_perception=False), record=False)
 
 
-def _line(through: np.ndarray, direction: np.ndarray, before: float, after: float) -> np.ndarray:
-    """A straight S_t (N, 3) at z = 0 through ``through`` along ``direction``, 5 mm steps:
-    ``before`` behind it (toward the tail), ``after`` ahead (toward the head), in [m]."""
-    s = np.arange(-before, after + 1e-9, 0.005)
-    return np.c_[through + s[:, None] * direction, np.zeros(len(s))]
-
-
 @pytest.mark.slow
 def test_the_head_is_laid_straight_out_of_each_support_clear_of_other_clips(
     demo_router: Router,
@@ -122,24 +114,4 @@ def test_the_head_is_laid_straight_out_of_each_support_clear_of_other_clips(
     # Every support of the demo's planned fixtures has room straight ahead; F4, next to the
     # board's corner, may have none for the head laid toward the end fixture.
     assert straight >= len(router.layout.fixtures)
-
-
-@pytest.mark.slow
-def test_a_head_off_the_board_is_picked_up_at_its_last_point_on_the_board(
-    demo_router: Router,
-) -> None:
-    router = demo_router
-    board = router.scene.board
-    # A head on the board is taken HEAD_MARGIN_M (2 cm) from its end.
-    on_board = _line(np.array([0.3, 0.2]), np.array([0.0, 1.0]), 0.2, 0.1)
-    k = router._head_grasp_index(on_board)
-    assert on_board[k, 1] == pytest.approx(0.3 - 0.02, abs=0.0051)
-    # One that sprang 2 cm past the far edge is taken 3 cm inside it (the margin) instead.
-    off = _line(np.array([0.3, board.width]), np.array([0.0, 1.0]), 0.3, 0.02)
-    k = router._head_grasp_index(off)
-    assert off[k, 1] == pytest.approx(board.width - 0.03, abs=0.0051)
-    # Past the inset (6 cm more), it is taken at the margin from the end all the same.
-    far = _line(np.array([0.3, board.width]), np.array([0.0, 1.0]), 0.3, 0.12)
-    k = router._head_grasp_index(far)
-    assert far[k, 1] == pytest.approx(board.width + 0.12 - 0.02, abs=0.0051)
 

@@ -87,6 +87,7 @@ from core.skills.runner import SkillRunner
 from core.skills.task import ClipTask
 from core.tasks.events import EventKind, RouteEvent
 from core.tasks.grasp import EqualityGrasp, GraspModel, fingertip_depth_m
+from core.tasks.handover import HEAD_MARGIN_M, head_grasp_index, lay_down_point
 from core.tasks.recording import DEFAULT_RATE_HZ, Recorder, RouteRecording
 from core.tasks.role_assignment import RoleChoice, choose_roles
 from core.tasks.routing_cell import RoutingCell
@@ -101,8 +102,6 @@ END_ID = "AE"
 MIN_LEADER_DISTANCE_M = 0.035
 #: Least distance of the follower's grasp from the previous support, in [m].
 PREVIOUS_CLEARANCE_M = 0.045
-#: Free cable beyond the leader's grasp at the head, in [m].
-HEAD_MARGIN_M = 0.02
 #: Damping of the cable's twist joints in the routing cell, in [N m s/rad] (see _damp_twist).
 TWIST_DAMPING = 1e-4
 #: Divergence bound of the cable's twist joints in the routing cell, in [rad/s].
@@ -117,11 +116,6 @@ LAID_HEAD_TOLERANCE_M = 0.06
 #: and crossed it at its own angle, up to 54 deg across the 12 mm wide clip: the clip held
 #: neither the cable's place nor its direction.
 ROUTING_SEAT_DEPTH_M = 0.012
-#: Least distance of a laid-down head from the board's edges and from other clips, in [m].
-LAY_DOWN_EDGE_M = 0.03
-LAY_DOWN_CLEARANCE_M = 0.07
-#: Farthest the pick up's grasp moves in from the head end to a point on the board, in [m].
-PICK_UP_INSET_M = 0.06
 #: IK solutions of the leader's pose at a fixture scored for the follower's room.
 LEADER_POSTURES = 8
 #: Where an arm parks: TCP distance in front of its base toward the board and height, in [m].
@@ -923,38 +917,19 @@ class Router:
                                            f"{exc}")
 
     def _lay_down_point(self, goal: Router._Goal) -> tuple[np.ndarray, np.ndarray]:
-        """Where the head is laid down (2,) [m] and the cable's direction there (2,).
-
-        Straight out of the previous support along its axis: laid at an angle to it, the stiff
-        cable stored the bend around the clip and sprang back by 8-20 cm when let go
-        (measured at the demo's F3: the pick up then missed). The distance is the longest of
-        ``handover_reach_m`` and shorter ones that keeps the head on the board and clear of
-        the other clips' platforms; if none does, it is laid midway toward psi_i.
-        """
+        """Where the head is laid down and its direction (:func:`handover.lay_down_point`)."""
         index = self.clips.index(goal.clip)
         previous = self.assist if index == 0 else self.clips[index - 1]
-        axis = previous.axis_world[:2] / np.linalg.norm(previous.axis_world[:2])
-        if axis @ (goal.mouth[:2] - goal.previous_xy) < 0.0:
-            axis = -axis
         others = np.array([c.entry_world[:2] for c in self.scene.clips if c is not previous])
-        b, margin = self.scene.board, LAY_DOWN_EDGE_M
-        for reach in np.linspace(self.params.handover_reach_m, 0.5 * self.params.handover_reach_m,
-                                 4):
-            x = goal.previous_xy + reach * axis
-            on_board = margin <= x[0] <= b.length - margin and margin <= x[1] <= b.width - margin
-            clear = np.linalg.norm(others - x, axis=1).min() >= LAY_DOWN_CLEARANCE_M
-            if on_board and clear:
-                return x, axis
-        span = goal.mouth[:2] - goal.previous_xy
-        length = float(np.linalg.norm(span))
-        return goal.previous_xy + 0.5 * span, span / length
+        return lay_down_point(goal.previous_xy, previous.axis_world[:2], goal.mouth[:2], others,
+                              board=self.scene.board, reach_m=self.params.handover_reach_m)
 
     def _pick_up_head(self) -> None:
         """The leader, empty-handed, picks the head up where S_t ends, as it was held.
 
         The grasp point is S_t's point ``HEAD_MARGIN_M`` from its head end, where every leader
-        holds the cable, or up to ``PICK_UP_INSET_M`` further in if the head sprang off the
-        board (the fingers cannot reach under its edge). A head end farther than
+        holds the cable, or further in if the head sprang off the board
+        (:func:`handover.head_grasp_index`). A head end farther than
         ``LAID_HEAD_TOLERANCE_M`` from where the head was laid down is not believed (an arm
         hides the head): the simulator's vertices are used and the fallback is logged. The
         grasp height is the perceived one.
@@ -975,7 +950,7 @@ class Router:
             self._event("perception_fallback", f"simulator vertices used: S_t's head end lies "
                                                f"{gap * 1e3:.0f} mm from the laid head")
             observed = np.array(self.cell.state().cable_vertices)
-        k = self._head_grasp_index(observed)
+        k = head_grasp_index(observed, self.scene.board)
         tangent = observed[k + 1, :2] - observed[k - 1, :2]
         z = self._grasp_z(observed[k, 2])
         target = SurfacePose(observed[k, :2], z - self.z_entry, LEADER_EULER_RAD,
@@ -986,21 +961,6 @@ class Router:
         if not self._close_gripper(leader, cable_z_m=float(observed[k, 2])):
             self._let_go_missed(leader, "the head")
         self._event("setup", f"{self._fixture}: the {leader} arm holds the head again")
-
-    def _head_grasp_index(self, observed: np.ndarray) -> int:
-        """Index of the vertex of ``observed`` (N, 3) [m] the pick up grasps (see above)."""
-        arc = arc_length(observed)
-        at_margin = min(max(int(np.searchsorted(arc, arc[-1] - HEAD_MARGIN_M)), 1),
-                        len(observed) - 2)
-        b, edge = self.scene.board, LAY_DOWN_EDGE_M
-        inside = ((observed[:, 0] >= edge) & (observed[:, 0] <= b.length - edge)
-                  & (observed[:, 1] >= edge) & (observed[:, 1] <= b.width - edge))
-        if inside[at_margin]:
-            return at_margin
-        within = (arc[-1] - arc) <= HEAD_MARGIN_M + PICK_UP_INSET_M
-        candidates = np.flatnonzero(inside & within)
-        candidates = candidates[(candidates >= 1) & (candidates < at_margin)]
-        return int(candidates[-1]) if candidates.size else at_margin
 
     def _on_board_z(self) -> float:
         """The lowest TCP height: the fingertips ``ON_BOARD_CLEARANCE_M`` above the board, [m]."""

@@ -1,0 +1,107 @@
+"""Handover geometry: where the giving arm lays the cable's head down, where the taker grasps it.
+
+One arm at a time works at the cable (:meth:`core.tasks.routing.Router._hand_over`): the
+leader lays the head down on the board past the previous support and parks, and the other arm
+picks it up. Both places are computed here from the board, the clips and S_t, in the board
+frame, in [m].
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from core.errors import ParameterError
+from core.shape.curve import arc_length
+from core.sim.scene import BoardParams
+
+#: Free cable beyond the leader's grasp at the head, in [m].
+HEAD_MARGIN_M = 0.02
+#: Least distance of a laid-down head from the board's edges and from other clips, in [m].
+LAY_DOWN_EDGE_M = 0.03
+LAY_DOWN_CLEARANCE_M = 0.07
+#: Farthest the pick up's grasp moves in from the head end to a point on the board, in [m].
+PICK_UP_INSET_M = 0.06
+#: Lay-down distances tried, from ``reach_m`` down to this fraction of it.
+SHORTEST_REACH = 0.5
+REACHES_TRIED = 4
+
+
+def on_board(points_xy: np.ndarray, board: BoardParams, margin_m: float) -> np.ndarray:
+    """Per point (N, 2) [m], whether it lies on the board at least ``margin_m`` inside its edges."""
+    p = np.asarray(points_xy, dtype=float).reshape(-1, 2)
+    return ((p[:, 0] >= margin_m) & (p[:, 0] <= board.length - margin_m)
+            & (p[:, 1] >= margin_m) & (p[:, 1] <= board.width - margin_m))
+
+
+def lay_down_point(
+    support_xy: np.ndarray,
+    support_axis_xy: np.ndarray,
+    goal_xy: np.ndarray,
+    other_clips_xy: np.ndarray,
+    *,
+    board: BoardParams,
+    reach_m: float,
+) -> tuple[np.ndarray, np.ndarray]:
+    """Where the head is laid down (2,) and the cable's direction there (2,), in [m].
+
+    Straight out of the previous support along its axis, toward the next clip's side: laid at
+    an angle to it, the stiff cable stored the bend around the clip and sprang back by 8-20 cm
+    when let go (measured at the demo's F3: the pick up then missed). The distance is the
+    longest of ``reach_m`` and shorter ones (down to half) that keeps the head
+    ``LAY_DOWN_EDGE_M`` inside the board and ``LAY_DOWN_CLEARANCE_M`` from the other clips;
+    if none does, it is laid midway toward ``goal_xy``.
+
+    Args:
+        support_xy: Where the previous support holds the cable. # (2,)
+        support_axis_xy: That support's axis (either sign). # (2,)
+        goal_xy: Where the next clip takes the cable (its mouth). # (2,)
+        other_clips_xy: Entries of the clips other than the support. # (K, 2)
+        board: The board.
+        reach_m: The longest lay-down distance from the support, in [m].
+
+    Raises:
+        ParameterError: A zero axis, a goal on the support or a reach that is not positive.
+    """
+    support = np.asarray(support_xy, dtype=float)
+    goal = np.asarray(goal_xy, dtype=float)
+    axis = np.asarray(support_axis_xy, dtype=float)
+    span = goal - support
+    length = float(np.linalg.norm(span))
+    if np.linalg.norm(axis) < 1e-12 or length < 1e-9 or not reach_m > 0.0:
+        raise ParameterError(
+            f"lay_down_point needs a non-zero axis, a goal off the support and reach_m > 0; "
+            f"got axis {axis}, goal {length:.3g} m from the support, reach_m {reach_m}")
+    axis = axis / np.linalg.norm(axis)
+    if axis @ span < 0.0:
+        axis = -axis
+    others = np.asarray(other_clips_xy, dtype=float).reshape(-1, 2)
+    for reach in np.linspace(reach_m, SHORTEST_REACH * reach_m, REACHES_TRIED):
+        x = support + reach * axis
+        clear = others.size == 0 or np.linalg.norm(others - x, axis=1).min() >= (
+            LAY_DOWN_CLEARANCE_M)
+        if on_board(x, board, LAY_DOWN_EDGE_M)[0] and clear:
+            return x, axis
+    return support + 0.5 * span, span / length
+
+
+def head_grasp_index(observed: np.ndarray, board: BoardParams) -> int:
+    """Index of the vertex of S_t (N, 3) [m], tail to head, where the head is picked up.
+
+    ``HEAD_MARGIN_M`` from the head end, where every leader holds the cable. If that point
+    sprang off the board (the fingers cannot reach under its edge), the last point of S_t at
+    least ``LAY_DOWN_EDGE_M`` inside the board, up to ``PICK_UP_INSET_M`` further in; if
+    there is none, the margin's point all the same. Never an end vertex: the grasp's
+    direction needs a neighbour on each side.
+    """
+    p = np.asarray(observed, dtype=float)
+    if p.ndim != 2 or p.shape[1] < 2 or len(p) < 3:
+        raise ParameterError(f"observed must be a (N >= 3, 3) polyline, got {p.shape}")
+    arc = arc_length(p)
+    at_margin = min(max(int(np.searchsorted(arc, arc[-1] - HEAD_MARGIN_M)), 1), len(p) - 2)
+    inside = on_board(p[:, :2], board, LAY_DOWN_EDGE_M)
+    if inside[at_margin]:
+        return at_margin
+    within = (arc[-1] - arc) <= HEAD_MARGIN_M + PICK_UP_INSET_M
+    candidates = np.flatnonzero(inside & within)
+    candidates = candidates[(candidates >= 1) & (candidates < at_margin)]
+    return int(candidates[-1]) if candidates.size else at_margin

@@ -1,0 +1,79 @@
+"""Handover geometry with known answers: where a head is laid down and where it is picked up."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from core.errors import ParameterError
+from core.sim.scene import BoardParams
+from core.tasks.handover import (
+    HEAD_MARGIN_M,
+    LAY_DOWN_EDGE_M,
+    head_grasp_index,
+    lay_down_point,
+    on_board,
+)
+
+BOARD = BoardParams()  # 0.7 m x 0.4 m
+
+
+def _line(through, direction, before: float, after: float) -> np.ndarray:
+    """A straight S_t (N, 3) at z = 0 through ``through`` along ``direction``, 5 mm steps:
+    ``before`` of it toward the tail, ``after`` toward the head, in [m]."""
+    s = np.arange(-before, after + 1e-9, 0.005)
+    return np.c_[np.asarray(through) + s[:, None] * np.asarray(direction), np.zeros(len(s))]
+
+
+def test_on_board_keeps_the_margin_from_every_edge():
+    points = [[0.35, 0.2], [0.02, 0.2], [0.35, 0.38], [0.68, 0.03], [0.03, 0.37]]
+    assert on_board(points, BOARD, 0.03).tolist() == [True, False, False, False, True]
+
+
+def test_head_is_laid_straight_out_of_the_support_toward_the_next_clip():
+    # The axis given backwards is turned toward the goal; the full reach fits.
+    point, along = lay_down_point([0.2, 0.2], [-1.0, 0.0], [0.4, 0.25], np.zeros((0, 2)),
+                                  board=BOARD, reach_m=0.14)
+    np.testing.assert_allclose(point, [0.34, 0.2])
+    np.testing.assert_allclose(along, [1.0, 0.0])
+
+
+def test_lay_down_shortens_for_the_board_edge_then_gives_up_midway():
+    # Reaches 0.14, 0.1167, 0.0933, 0.07 m: from x = 0.55 the first ends past the edge's
+    # margin (0.69 > 0.67 m), the second fits.
+    point, _ = lay_down_point([0.55, 0.2], [1.0, 0.0], [0.6, 0.1], np.zeros((0, 2)),
+                              board=BOARD, reach_m=0.14)
+    assert point[0] == pytest.approx(0.55 + 0.14 * 5 / 6)
+    assert point[0] <= BOARD.length - LAY_DOWN_EDGE_M
+    # From x = 0.63, with the goal on the +x side, nothing along the axis fits: midway.
+    point, along = lay_down_point([0.63, 0.2], [1.0, 0.0], [0.66, 0.1], np.zeros((0, 2)),
+                                  board=BOARD, reach_m=0.14)
+    np.testing.assert_allclose(point, [0.645, 0.15])
+    np.testing.assert_allclose(along, np.array([0.03, -0.1]) / np.hypot(0.03, 0.1))
+
+
+def test_lay_down_keeps_clear_of_other_clips():
+    # A clip at the full reach: 0.1167 and 0.0933 m end within 7 cm of it, 0.07 m does not.
+    point, _ = lay_down_point([0.2, 0.2], [1.0, 0.0], [0.4, 0.25], np.array([[0.34, 0.2]]),
+                              board=BOARD, reach_m=0.14)
+    assert point[0] == pytest.approx(0.2 + 0.14 * 0.5)
+    with pytest.raises(ParameterError, match="non-zero axis"):
+        lay_down_point([0.2, 0.2], [0.0, 0.0], [0.4, 0.25], [], board=BOARD, reach_m=0.14)
+
+
+def test_a_head_on_the_board_is_picked_up_a_margin_from_its_end():
+    shape = _line([0.3, 0.2], [0.0, 1.0], 0.2, 0.1)  # head end at y = 0.3
+    assert shape[head_grasp_index(shape, BOARD), 1] == pytest.approx(0.3 - HEAD_MARGIN_M)
+
+
+def test_a_head_off_the_board_is_picked_up_at_its_last_point_on_the_board():
+    # Sprang 2 cm past the far edge: taken at the margin inside it instead (one 5 mm step).
+    off = _line([0.3, BOARD.width], [0.0, 1.0], 0.3, 0.02)
+    assert off[head_grasp_index(off, BOARD), 1] == pytest.approx(
+        BOARD.width - LAY_DOWN_EDGE_M, abs=0.0051)
+    # 12 cm past it, beyond the inset: the margin's point all the same.
+    far = _line([0.3, BOARD.width], [0.0, 1.0], 0.3, 0.12)
+    assert far[head_grasp_index(far, BOARD), 1] == pytest.approx(
+        BOARD.width + 0.12 - HEAD_MARGIN_M)
+    with pytest.raises(ParameterError, match="polyline"):
+        head_grasp_index(np.zeros((2, 3)), BOARD)
