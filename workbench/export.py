@@ -41,7 +41,11 @@ def opening_angle_deg(opening: tuple[float, float]) -> float:
 
 
 def fixture_table_csv(layout: Layout) -> str:
-    """The fixture table: id, x [m], y [m], opening angle [deg], reason; one row per fixture."""
+    """The fixture table: id, x [m], y [m], opening angle [deg], reason; one row per fixture.
+
+    x, y is where the clip holds the cable (:func:`core.sim.clip.entry_for_hold` gives its
+    mouth, out along the opening).
+    """
     out = io.StringIO()
     writer = csv.writer(out, lineterminator="\n")
     writer.writerow(CSV_HEADER)
