@@ -178,7 +178,7 @@ def test_end_fixture_sits_at_the_shape_end_opening_left_and_lengthens_the_cable(
     np.testing.assert_allclose(end.position, layout.points[-1])
     tangent = layout.points[-1] - layout.points[-2]
     assert end.opening @ tangent == pytest.approx(0.0, abs=1e-12)
-    assert np.cross(tangent, end.opening) > 0.0  # the left normal
+    assert tangent[0] * end.opening[1] - tangent[1] * end.opening[0] > 0.0  # the left normal
     with_end = cable_for(layout, RouteParams()).length_m
     without = cable_for(layout, RouteParams(end_fixture=False)).length_m
     assert with_end - without == pytest.approx(RouteParams().leader_distance_m, abs=0.026)
