@@ -1,4 +1,5 @@
-"""The handover on the simulated cell: the leader lays the head down, the other arm picks it up."""
+"""The router on the simulated cell: the handover (the leader lays the head down, the other
+arm picks it up), where it lays the head down, and the seat seen in S_t."""
 
 from __future__ import annotations
 
@@ -115,3 +116,22 @@ def test_the_head_is_laid_straight_out_of_each_support_clear_of_other_clips(
     # board's corner, may have none for the head laid toward the end fixture.
     assert straight >= len(router.layout.fixtures)
 
+
+
+@pytest.mark.slow
+def test_the_seat_is_seen_in_s_t_only_behind_the_lips_at_the_entry_height(
+    demo_router: Router, monkeypatch: pytest.MonkeyPatch
+) -> None:
+    router = demo_router
+    clip = router.clips[1]
+    along = clip.axis_world
+    s = np.arange(-0.1, 0.1001, 0.005)[:, None]
+
+    def sees(point: np.ndarray) -> bool:
+        shape = point + s * along  # a straight S_t across the clip's middle plane
+        monkeypatch.setattr(router, "perceive", lambda: shape)
+        return router._sees_seated(clip)
+
+    assert sees(clip.hold_world)  # in the seat, at the fixture point
+    assert not sees(clip.entry_world + 0.004 * clip.opening_world)  # in front of the lips
+    assert not sees(clip.hold_world + np.array([0.0, 0.0, 0.008]))  # lying on the clip

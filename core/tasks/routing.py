@@ -568,6 +568,13 @@ class Router:
                 self._event("grasp_missed", str(exc))
             except _ClipFailed as exc:
                 self._event("clip_error", str(exc))
+                self._recover()
+                # The skill's exit (contact lost) can miss a cable that did pass the lips.
+                if self._sees_seated(self.clips[index]):
+                    self._event("clipped", f"{fixture.id}: S_t runs through the clip's seat "
+                                           "after the skill's Error")
+                    break
+                continue
             except PlanningError as exc:
                 self._event("planning_failed", str(exc))
                 unplannable = self.roles
@@ -651,6 +658,15 @@ class Router:
             self._go_home(leader)
         except PlanningError as exc:
             self._event("planning_failed", f"leader home: {exc}")
+
+    def _sees_seated(self, clip: ClipHandle) -> bool:
+        """Whether S_t (the camera's, or the fallback's) runs through ``clip``'s seat.
+
+        The seat test of :meth:`ClipHandle.state`, on S_t: the cable's centre line crosses the
+        clip's middle plane behind the lips and inside the slot, which the camera's depth
+        tells from a cable lying on the clip or in front of its mouth.
+        """
+        return clip.state(self.cell.model, self.cell.data, self.perceive()) == "seated"
 
     def _finish(self) -> None:
         """The leader lets go of the head; the cable settles.
