@@ -25,7 +25,8 @@ from core.commands.route import ROUTE_GRIPPER_M
 from core.errors import ClipwrightError
 from core.planning.params import PlanParams
 from core.planning.planner import plan_fixtures
-from core.tasks.routing import RouteParams, route
+from core.tasks.route_params import RouteParams
+from core.tasks.routing import route
 
 SAMPLES = 600
 

@@ -13,14 +13,9 @@ from core.planning.planner import plan_fixtures
 from core.shape.loaders import load_shape
 from core.tasks.events import RouteEvent
 from core.tasks.recording import Recorder, RouteRecording
-from core.tasks.routing import (
-    END_ID,
-    RouteParams,
-    _nearest_free,
-    assistive_end_fixture,
-    cable_for,
-    select_skill,
-)
+from core.tasks.route_params import RouteParams
+from core.tasks.route_scene import END_ID, assistive_end_fixture, cable_for
+from core.tasks.routing import _nearest_free, select_skill
 from core.tasks.shape_error import shape_error
 from core.tasks.trajectory import PoseTrajectory, SpeedLimits
 from workbench.recording import Recording

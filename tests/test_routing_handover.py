@@ -15,7 +15,8 @@ from core.shape.loaders import load_shape
 from core.skills.roles import ArmRoles
 from core.tasks.grasp import fingertip_depth_m
 from core.tasks.role_assignment import RoleChoice
-from core.tasks.routing import RouteParams, Router
+from core.tasks.route_params import RouteParams
+from core.tasks.routing import Router
 from core.tasks.trajectory import SpeedLimits
 
 

@@ -12,7 +12,8 @@ from core.planning.planner import plan_fixtures
 from core.shape.curve import arc_length
 from core.shape.loaders import load_shape
 from core.skills.roles import ArmRoles
-from core.tasks.routing import GraspMissed, RouteParams, Router
+from core.tasks.route_params import RouteParams
+from core.tasks.routing import GraspMissed, Router
 from core.tasks.trajectory import SpeedLimits
 
 

@@ -121,7 +121,7 @@ def test_the_routing_run_streams_the_routers_cell_and_stops_on_request():
     from core.planning.params import PlanParams
     from core.planning.planner import plan_fixtures
     from core.shape.loaders import load_shape
-    from core.tasks.routing import ASSIST_ID, END_ID
+    from core.tasks.route_scene import ASSIST_ID, END_ID
     from workbench.route_run import RouteRunConfig, routing_producer
 
     params = PlanParams(gripper=0.13)

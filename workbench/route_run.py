@@ -29,7 +29,9 @@ from core.sim.cell_state import CellState
 from core.sim.clip import ClipParams
 from core.skills import opening_force_N
 from core.tasks.recording import Recorder
-from core.tasks.routing import ASSIST_ID, RouteParams, Router, RouteResult
+from core.tasks.route_params import RouteParams
+from core.tasks.route_scene import ASSIST_ID
+from core.tasks.routing import Router, RouteResult
 from workbench.overhead_camera import CameraFeed
 from workbench.recording import Frame
 from workbench.run_source import FrameProducer, RunControl

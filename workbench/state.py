@@ -21,7 +21,7 @@ from core.planning.layout import Layout
 from core.planning.params import PlanParams
 from core.sim.cable import CableParams
 from core.sim.clip import ClipParams
-from core.tasks.routing import routing_clip
+from core.tasks.route_params import routing_clip
 from workbench import shape_edit
 from workbench.run_source import RunSource
 from workbench.session_store import cable_for_plan

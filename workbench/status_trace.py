@@ -22,7 +22,7 @@ from core.sim.clip import ClipParams, entry_for_hold
 from core.skills.clip_fixing import ClipFixingParams
 from core.skills.status import DloStatusEstimator, StatusThresholds, opening_force_N
 from core.skills.task import ClipTask
-from core.tasks.routing import routing_clip
+from core.tasks.route_params import routing_clip
 from workbench.recording import Frame
 
 SEAT_TOLERANCE_M = 0.005

@@ -14,7 +14,8 @@ from core.commands import plan
 from core.planning.planner import plan_fixtures
 from core.planning.plot import render_layout_png
 from core.shape.loaders import load_shape
-from core.tasks.routing import RouteParams, Router
+from core.tasks.route_params import RouteParams
+from core.tasks.routing import Router
 
 NAME = "route"
 #: Default l_g of ``route``: the follower's and leader's wrists must fit between fixtures, [m].

@@ -1,12 +1,13 @@
 """The task planner: route a cable through every planned fixture (paper, "Skill-based planning").
 
-The cell: the planned fixtures plus an *assistive fixture* ``A0`` at the shape's start, as in
-the paper's experiment. The cable comes from off the board (its tail lies on the table behind
-the start, a reserve of cable), passes through ``A0``, which holds it on M_fixture, and its head
-lies a few centimetres past it, where the leader grasps it at the start. Clips hold the cable
-across but let it slide along (a seated cable sits in a slot, as in real cable clips), so as the
-leader carries the head from fixture to fixture the cable is drawn through ``A0`` and the clips
-already fixed, and lies in taut chords between them: the planner's model of the routed shape.
+The cell (:mod:`core.tasks.route_scene`): the planned fixtures plus an *assistive fixture*
+``A0`` at the shape's start, as in the paper's experiment. The cable comes from off the board
+(its tail lies on the table behind the start, a reserve of cable), passes through ``A0``,
+which holds it on M_fixture, and its head lies a few centimetres past it, where the leader
+grasps it at the start. Clips hold the cable across but let it slide along (a seated cable
+sits in a slot, as in real cable clips), so as the leader carries the head from fixture to
+fixture the cable is drawn through ``A0`` and the clips already fixed, and lies in taut chords
+between them: the planner's model of the routed shape.
 
 Roles: at each fixture the arms take the leader's and the follower's role by the least total
 reach to the two grasps (:func:`core.tasks.role_assignment.choose_roles`, which never lets the
@@ -45,13 +46,12 @@ from __future__ import annotations
 import dataclasses
 import math
 import time
-from dataclasses import dataclass, field
+from dataclasses import dataclass
 from typing import Literal, Protocol
 
 import mujoco
 import numpy as np
 
-from core import validate
 from core.control.robot_model import ARM_DOF, RobotModel
 from core.errors import (
     ParameterError,
@@ -62,7 +62,7 @@ from core.errors import (
 from core.motion.collision import CollisionChecker
 from core.motion.ik import IkSolver
 from core.motion.pose_planner import PosePlanner
-from core.motion.rrt import JointPlanner, RrtParams
+from core.motion.rrt import JointPlanner
 from core.motion.tracking_poses import (
     LEADER_EULER_RAD,
     SurfacePose,
@@ -73,49 +73,39 @@ from core.perception.cable_tracker import CableTracker, TrackerParams
 from core.perception.rgbd import render_rgbd
 from core.planning.layout import Fixture, Layout
 from core.shape.curve import arc_length
-from core.sim.cable import CableParams
-from core.sim.cell import CellConfig
 from core.sim.cell_state import ArmCommand, CellState
-from core.sim.clip import ClipHandle, ClipParams
-from core.sim.reach import check_layout_reachable
-from core.sim.scene import ARM_NAMES, CAMERA, CAMERA_SIZE_PX, BoardParams, Scene, build_scene
-from core.skills.cell_plant import CellPlant, CellPlantConfig
-from core.skills.clip_fixing import ClipFixingParams, start_clip_fixing
+from core.sim.clip import ClipHandle
+from core.sim.scene import ARM_NAMES, CAMERA, CAMERA_SIZE_PX, Scene
+from core.skills.cell_plant import CellPlant
+from core.skills.clip_fixing import start_clip_fixing
 from core.skills.interface import ArmCommands, Measurement
 from core.skills.roles import ArmRoles, Role
 from core.skills.runner import SkillRunner
 from core.skills.task import ClipTask
 from core.tasks.events import EventKind, RouteEvent
 from core.tasks.grasp import EqualityGrasp, GraspModel, fingertip_depth_m
-from core.tasks.handover import HEAD_MARGIN_M, head_grasp_index, lay_down_point
-from core.tasks.recording import DEFAULT_RATE_HZ, Recorder, RouteRecording
+from core.tasks.handover import head_grasp_index, lay_down_point
+from core.tasks.recording import Recorder, RouteRecording
 from core.tasks.role_assignment import RoleChoice, choose_roles
+from core.tasks.route_params import RouteParams
+from core.tasks.route_scene import (
+    build_route_scene,
+    start_axis,
+)
 from core.tasks.routing_cell import RoutingCell
 from core.tasks.shape_error import ShapeErrorResult, shape_error
-from core.tasks.trajectory import PoseTrajectory, SpeedLimits
+from core.tasks.trajectory import PoseTrajectory
 
 Skill = Literal["shape_tracking", "grasp", "clip_fixing", "release", "done"]
-ASSIST_ID = "A0"
-#: Id of the assistive fixture at the shape's end (see RouteParams.end_fixture).
-END_ID = "AE"
 #: The leader's ``x'_1`` never comes closer to the mouth than this, in [m].
 MIN_LEADER_DISTANCE_M = 0.035
 #: Least distance of the follower's grasp from the previous support, in [m].
 PREVIOUS_CLEARANCE_M = 0.045
-#: Damping of the cable's twist joints in the routing cell, in [N m s/rad] (see _damp_twist).
-TWIST_DAMPING = 1e-4
-#: Divergence bound of the cable's twist joints in the routing cell, in [rad/s].
-TWIST_MAX_SPEED_RAD_S = 500.0
 #: Least height of the fingertips above the board, in [m].
 ON_BOARD_CLEARANCE_M = 0.001
 #: Farthest S_t's head end may lie from where the head was laid down and still be believed,
 #: in [m]: a released cable springs back a little (41 mm measured at the demo's F2).
 LAID_HEAD_TOLERANCE_M = 0.06
-#: Seat depth of the routing cell's clips, in [m]. In the clip experiment's 20 mm seat the
-#: cable rested by the lips or on the back wall (4 or 17 mm deep at the demo's clips, measured)
-#: and crossed it at its own angle, up to 54 deg across the 12 mm wide clip: the clip held
-#: neither the cable's place nor its direction.
-ROUTING_SEAT_DEPTH_M = 0.012
 #: IK solutions of the leader's pose at a fixture scored for the follower's room.
 LEADER_POSTURES = 8
 #: Where an arm parks: TCP distance in front of its base toward the board and height, in [m].
@@ -130,103 +120,6 @@ RELAX_S = 0.15
 #: the half turn): a parallel gripper takes the cable a little askew as well as square.
 APPROACH_YAWS_RAD = (0.0, math.radians(20.0), math.radians(-20.0), math.radians(40.0),
                      math.radians(-40.0))
-
-
-def routing_clip() -> ClipParams:
-    """The clip of the routing cell's fixtures: the default clip with the routing seat depth."""
-    return ClipParams(depth_m=ROUTING_SEAT_DEPTH_M)
-
-
-@dataclass(frozen=True)
-class RouteParams:
-    """Options of a routing run, in SI units.
-
-    Attributes:
-        cable: Physical cable (its length is set by :func:`cable_for`).
-        clip: Clip of every fixture, the assistive one included.
-        skill: Clip-fixing skill parameters.
-        plant: Impedance shaping of the skill's plant.
-        leader_distance_m: Distance of the leader's ``x'_1`` beyond the point in front of psi_i.
-        grasp_distance_m: The paper's ``l_p``: the follower's grasp distance from psi_i.
-        standoff_m: Gap between the cable's surface and the clip's lips before insertion.
-        free_height_m: d(M_free, M_fixture): travel height above the clips' entries.
-        climb_slope: Rise per horizontal travel of the leader on its way up to M_free.
-        max_tilt_rad: Largest follower tilt of eq. collision_plane.
-        head_grasp_m: Distance of the leader's first grasp past the assistive fixture.
-        handover_reach_m: Where the giving arm lays the head down in a handover: its distance
-            past the previous support, straight out along the support's axis.
-        handover_gain_m: Least saving in total reach worth a handover (see
-            :func:`core.tasks.role_assignment.choose_roles`).
-        reserve_m: Extra cable behind the assistive fixture beyond what routing draws.
-        speed: Speed profile of the arms' moves.
-        free_speed: Speed profile of the follower's planned moves while it holds nothing.
-        grasp_settle_s: Time the fingers hold still after a grasp is reported, in [s].
-        settle_s: Time the cable settles after the final release, in [s].
-        max_attempts: Attempts per fixture (grasp misses, skill errors, planning failures).
-        record_rate_hz: Sampling rate of the recording (>= 30).
-        clearance_m: Collision clearance of the follower's planned moves.
-        rrt: Joint planner options.
-        cell: Control and physics rates of the cell.
-        use_perception: S_t from the camera (True) or from the simulator's vertices.
-        end_fixture: Route the head through an assistive fixture ``AE`` at the shape's end
-            too, after the planned ones. The planner counts the shape's end as a support,
-            but a head laid there and let go springs straight along the last clip's axis
-            (126 mm from the shape's end in the demo, measured); ``AE`` holds it there.
-    """
-
-    cable: CableParams = field(default_factory=CableParams)
-    clip: ClipParams = field(default_factory=routing_clip)
-    # The skill's forces (f_s 4 N, F_s 2 N): with the clip experiment's 10 N / 5 N stretch
-    # the cable's twist at the clip still diverged under the equality grasp (measured). The
-    # experiment's seat check: push in succeeds only past the lips' passage, held 30 ticks.
-    skill: ClipFixingParams = field(default_factory=lambda: ClipFixingParams(
-        seat_margin_m=ClipParams().lip_radius_m + ClipParams().cable_radius_m,
-        seat_check_ticks=30))
-    plant: CellPlantConfig = field(default_factory=CellPlantConfig)
-    leader_distance_m: float = 0.07
-    grasp_distance_m: float = 0.11
-    standoff_m: float = 0.008
-    free_height_m: float = 0.035
-    climb_slope: float = 0.35
-    # 0: with eq. collision_plane's tilt (15 deg) the follower's far reach at the demo's first
-    # fixture needed joint 6 past its limit, and the impedance-driven arm stopped 2 cm short.
-    max_tilt_rad: float = 0.0
-    head_grasp_m: float = 0.04
-    handover_reach_m: float = 0.14
-    handover_gain_m: float = 0.05
-    reserve_m: float = 0.08
-    speed: SpeedLimits = field(default_factory=lambda: SpeedLimits(speed_m_s=0.1))
-    free_speed: SpeedLimits = field(default_factory=lambda: SpeedLimits(speed_m_s=0.25))
-    grasp_settle_s: float = 0.1
-    settle_s: float = 1.0
-    max_attempts: int = 3
-    record_rate_hz: float = DEFAULT_RATE_HZ
-    clearance_m: float = 0.004
-    # A longer simplification than the planner's default: the follower's raw paths wound
-    # (about 1 m of TCP travel to its grasp, measured).
-    rrt: RrtParams = field(default_factory=lambda: RrtParams(simplify_time_s=0.15))
-    # The twist next to a held head spun at 52-76 rad/s in three runs (damped 1e-5 and 1e-4),
-    # past the cell's 50 rad/s bound, with every vertex slow: 0.5 I w^2 ~ 1e-6 J, no blow-up.
-    cell: CellConfig = field(default_factory=lambda: CellConfig(
-        twist_max_speed=TWIST_MAX_SPEED_RAD_S))
-    use_perception: bool = True
-    end_fixture: bool = True
-
-    def __post_init__(self) -> None:
-        for name in ("leader_distance_m", "grasp_distance_m", "standoff_m", "free_height_m",
-                     "head_grasp_m", "settle_s", "climb_slope", "handover_reach_m"):
-            validate.positive(name, getattr(self, name))
-        validate.non_negative("reserve_m", self.reserve_m)
-        validate.non_negative("handover_gain_m", self.handover_gain_m)
-        validate.non_negative("grasp_settle_s", self.grasp_settle_s)
-        validate.in_range("max_tilt_rad", self.max_tilt_rad, 0.0, math.pi / 3)
-        validate.at_least("max_attempts", self.max_attempts, 1)
-        validate.at_least("record_rate_hz", self.record_rate_hz, 30.0)
-        validate.non_negative("clearance_m", self.clearance_m)
-
-    def replace(self, **changes: object) -> RouteParams:
-        """Return a copy with ``changes`` applied (validated again)."""
-        return dataclasses.replace(self, **changes)
 
 
 @dataclass(frozen=True)
@@ -303,119 +196,6 @@ def select_skill(head_at_pose: bool, follower_at_pose: bool, follower_holding: b
     if head_at_pose and follower_at_pose:
         return "grasp"
     return "shape_tracking"
-
-
-def cable_for(layout: Layout, params: RouteParams) -> CableParams:
-    """The cable long enough to route ``layout``: head, shape, reserve; 25 mm elements.
-
-    With the end fixture the leader holds the head ``leader_distance_m`` past the end.
-    """
-    past_end = params.leader_distance_m if _wants_end_fixture(layout, params) else 0.0
-    length = params.head_grasp_m + HEAD_MARGIN_M + layout.length + params.reserve_m + past_end
-    segment = params.cable.segment_length_m
-    n = max(4, math.ceil(length / segment))
-    return params.cable.replace(length_m=n * segment, n_segments=n)
-
-
-def assistive_fixture(layout: Layout) -> Fixture:
-    """The fixture at the shape's start that holds the cable on M_fixture (paper's experiment).
-
-    Its opening is the start's left normal; its ``reason`` is ``sag``: it supports the cable.
-    """
-    p = layout.points
-    t = (p[1] - p[0]) / np.linalg.norm(p[1] - p[0])
-    return Fixture(ASSIST_ID, p[0], 0.0, np.array([-t[1], t[0]]), "sag")
-
-
-def assistive_end_fixture(layout: Layout) -> Fixture:
-    """The fixture at the shape's end that holds the head after release (``end_fixture``).
-
-    Its opening is the end's left normal; its ``reason`` is ``sag``: it supports the cable.
-    """
-    p = layout.points
-    t = (p[-1] - p[-2]) / np.linalg.norm(p[-1] - p[-2])
-    return Fixture(END_ID, p[-1], layout.length, np.array([-t[1], t[0]]), "sag")
-
-
-def _wants_end_fixture(layout: Layout, params: RouteParams) -> bool:
-    """Whether ``AE`` goes in: asked for, and a gripper size l_g from the last fixture."""
-    last = layout.fixtures[-1].position if layout.fixtures else layout.points[0]
-    return params.end_fixture and bool(
-        np.linalg.norm(layout.points[-1] - last) >= layout.params.gripper)
-
-
-def initial_cable_points(layout: Layout, cable: CableParams, clip: ClipHandle,
-                         params: RouteParams, board: BoardParams) -> np.ndarray:
-    """The cable's start: tail on the table behind the start, through A0, head just past it.
-
-    From the head the cable runs back through the assistive fixture, down onto the board, along
-    the start's tangent off the board's edge and down onto the table, where the rest of it lies
-    straight.
-
-    Returns:
-        A polyline (K, 3) from the tail to the head, at least the cable's length, in [m].
-    """
-    entry = clip.hold_world
-    axis = _start_axis(clip, layout)
-    back = -axis[:2]
-    head = entry + (params.head_grasp_m + HEAD_MARGIN_M) * axis
-    r = cable.radius_m
-    # Level through the clip (its slot is only a little taller than the cable), then down.
-    level = np.r_[entry[:2] + 0.02 * back, entry[2]]
-    drop = np.r_[entry[:2] + 0.08 * back, r]
-    # Distance along ``back`` from the drop point to the board's edge.
-    limits = np.array([board.length, board.width])
-    with np.errstate(divide="ignore"):
-        t = np.where(back > 0, (limits - drop[:2]) / back, -drop[:2] / back)
-    to_edge = float(np.min(t[np.isfinite(t) & (t >= 0.0)], initial=0.0))
-    edge = np.r_[drop[:2] + to_edge * back, r]
-    table = np.r_[edge[:2] + 0.03 * back, r - board.table_drop]
-    if to_edge == 0.0:  # the start is within 8 cm of the edge: straight down to the table
-        table = np.r_[drop[:2], r - board.table_drop]
-    points = [head, entry, level, drop, edge, table] if to_edge > 0.0 else [
-        head, entry, level, table]
-    used = float(arc_length(np.array(points))[-1])
-    tail = table + (max(cable.length_m - used, 0.0) + 0.01) * np.r_[back, 0.0]
-    return np.array([tail, *points[::-1]])
-
-
-def _start_axis(clip: ClipHandle, layout: Layout) -> np.ndarray:
-    """The assistive clip's axis (3,), oriented along the shape."""
-    axis = clip.axis_world
-    p = layout.points
-    return axis if axis[:2] @ (p[1] - p[0]) >= 0.0 else -axis
-
-
-def build_route_scene(layout: Layout, params: RouteParams) -> tuple[Scene, CableParams]:
-    """The work cell for ``layout``: its fixtures, the assistive fixture and a long cable.
-
-    The reach of the planned fixtures is checked; the assistive fixture needs no arm.
-    """
-    cable = cable_for(layout, params)
-    check_layout_reachable(build_scene().board, layout)
-    end = (assistive_end_fixture(layout),) if _wants_end_fixture(layout, params) else ()
-    with_assist = dataclasses.replace(layout, fixtures=(assistive_fixture(layout),
-                                                        *layout.fixtures, *end))
-    probe = build_scene(with_assist, cable=None, clip=params.clip, check_reach=False)
-    points = initial_cable_points(layout, cable, probe.clips[0], params, probe.board)
-    scene = build_scene(with_assist, cable=cable, clip=params.clip, cable_points=points,
-                        timestep_s=params.cell.physics_dt_s, check_reach=False,
-                        grasp_equalities=True)
-    _damp_twist(scene)
-    return scene, cable
-
-
-def _damp_twist(scene: Scene) -> None:
-    """Give the cable's twist joints ``TWIST_DAMPING`` (they have none and ~1e-9 kg m^2).
-
-    The discrete rod's twist couples to its bending; pinching fingers would hold the twist at
-    the grasps, the equality grasp (a point) does not, and during a push the undamped twist
-    of the elements at the clip spun past the cell's divergence speed. The damping keeps the
-    twist quasi-static; it is far below what would resist the cable's bending. With 1e-5 the
-    twist next to the held head still spun at 55-76 rad/s in two demo runs (measured), i.e.
-    moments near 7e-4 N m; ten times the damping slows that spin tenfold.
-    """
-    scene.model.dof_damping[scene.cable.twist_dofs(scene.model)] = TWIST_DAMPING
 
 
 class GraspMissed(Exception):
@@ -755,7 +535,7 @@ class Router:
         return choice
 
     def _head_grasp_pose(self) -> np.ndarray:
-        axis = _start_axis(self.assist, self.layout)
+        axis = start_axis(self.assist, self.layout)
         head = self.assist.hold_world + self.params.head_grasp_m * axis
         return SurfacePose(head[:2], 0.0, LEADER_EULER_RAD, axis[:2], self.z_entry).T_board_tcp
 

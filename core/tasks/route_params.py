@@ -1,0 +1,122 @@
+"""Options of a routing run (:class:`RouteParams`) and the routing cell's clip."""
+
+from __future__ import annotations
+
+import dataclasses
+import math
+from dataclasses import dataclass, field
+
+from core import validate
+from core.motion.rrt import RrtParams
+from core.sim.cable import CableParams
+from core.sim.cell import CellConfig
+from core.sim.clip import ClipParams
+from core.skills.cell_plant import CellPlantConfig
+from core.skills.clip_fixing import ClipFixingParams
+from core.tasks.recording import DEFAULT_RATE_HZ
+from core.tasks.trajectory import SpeedLimits
+
+#: Seat depth of the routing cell's clips, in [m]. In the clip experiment's 20 mm seat the
+#: cable rested by the lips or on the back wall (4 or 17 mm deep at the demo's clips, measured)
+#: and crossed it at its own angle, up to 54 deg across the 12 mm wide clip: the clip held
+#: neither the cable's place nor its direction.
+ROUTING_SEAT_DEPTH_M = 0.012
+#: Divergence bound of the cable's twist joints in the routing cell, in [rad/s].
+TWIST_MAX_SPEED_RAD_S = 500.0
+
+
+def routing_clip() -> ClipParams:
+    """The clip of the routing cell's fixtures: the default clip with the routing seat depth."""
+    return ClipParams(depth_m=ROUTING_SEAT_DEPTH_M)
+
+
+@dataclass(frozen=True)
+class RouteParams:
+    """Options of a routing run, in SI units.
+
+    Attributes:
+        cable: Physical cable (its length is set by :func:`cable_for`).
+        clip: Clip of every fixture, the assistive one included.
+        skill: Clip-fixing skill parameters.
+        plant: Impedance shaping of the skill's plant.
+        leader_distance_m: Distance of the leader's ``x'_1`` beyond the point in front of psi_i.
+        grasp_distance_m: The paper's ``l_p``: the follower's grasp distance from psi_i.
+        standoff_m: Gap between the cable's surface and the clip's lips before insertion.
+        free_height_m: d(M_free, M_fixture): travel height above the clips' entries.
+        climb_slope: Rise per horizontal travel of the leader on its way up to M_free.
+        max_tilt_rad: Largest follower tilt of eq. collision_plane.
+        head_grasp_m: Distance of the leader's first grasp past the assistive fixture.
+        handover_reach_m: Where the giving arm lays the head down in a handover: its distance
+            past the previous support, straight out along the support's axis.
+        handover_gain_m: Least saving in total reach worth a handover (see
+            :func:`core.tasks.role_assignment.choose_roles`).
+        reserve_m: Extra cable behind the assistive fixture beyond what routing draws.
+        speed: Speed profile of the arms' moves.
+        free_speed: Speed profile of the follower's planned moves while it holds nothing.
+        grasp_settle_s: Time the fingers hold still after a grasp is reported, in [s].
+        settle_s: Time the cable settles after the final release, in [s].
+        max_attempts: Attempts per fixture (grasp misses, skill errors, planning failures).
+        record_rate_hz: Sampling rate of the recording (>= 30).
+        clearance_m: Collision clearance of the follower's planned moves.
+        rrt: Joint planner options.
+        cell: Control and physics rates of the cell.
+        use_perception: S_t from the camera (True) or from the simulator's vertices.
+        end_fixture: Route the head through an assistive fixture ``AE`` at the shape's end
+            too, after the planned ones. The planner counts the shape's end as a support,
+            but a head laid there and let go springs straight along the last clip's axis
+            (126 mm from the shape's end in the demo, measured); ``AE`` holds it there.
+    """
+
+    cable: CableParams = field(default_factory=CableParams)
+    clip: ClipParams = field(default_factory=routing_clip)
+    # The skill's forces (f_s 4 N, F_s 2 N): with the clip experiment's 10 N / 5 N stretch
+    # the cable's twist at the clip still diverged under the equality grasp (measured). The
+    # experiment's seat check: push in succeeds only past the lips' passage, held 30 ticks.
+    skill: ClipFixingParams = field(default_factory=lambda: ClipFixingParams(
+        seat_margin_m=ClipParams().lip_radius_m + ClipParams().cable_radius_m,
+        seat_check_ticks=30))
+    plant: CellPlantConfig = field(default_factory=CellPlantConfig)
+    leader_distance_m: float = 0.07
+    grasp_distance_m: float = 0.11
+    standoff_m: float = 0.008
+    free_height_m: float = 0.035
+    climb_slope: float = 0.35
+    # 0: with eq. collision_plane's tilt (15 deg) the follower's far reach at the demo's first
+    # fixture needed joint 6 past its limit, and the impedance-driven arm stopped 2 cm short.
+    max_tilt_rad: float = 0.0
+    head_grasp_m: float = 0.04
+    handover_reach_m: float = 0.14
+    handover_gain_m: float = 0.05
+    reserve_m: float = 0.08
+    speed: SpeedLimits = field(default_factory=lambda: SpeedLimits(speed_m_s=0.1))
+    free_speed: SpeedLimits = field(default_factory=lambda: SpeedLimits(speed_m_s=0.25))
+    grasp_settle_s: float = 0.1
+    settle_s: float = 1.0
+    max_attempts: int = 3
+    record_rate_hz: float = DEFAULT_RATE_HZ
+    clearance_m: float = 0.004
+    # A longer simplification than the planner's default: the follower's raw paths wound
+    # (about 1 m of TCP travel to its grasp, measured).
+    rrt: RrtParams = field(default_factory=lambda: RrtParams(simplify_time_s=0.15))
+    # The twist next to a held head spun at 52-76 rad/s in three runs (damped 1e-5 and 1e-4),
+    # past the cell's 50 rad/s bound, with every vertex slow: 0.5 I w^2 ~ 1e-6 J, no blow-up.
+    cell: CellConfig = field(default_factory=lambda: CellConfig(
+        twist_max_speed=TWIST_MAX_SPEED_RAD_S))
+    use_perception: bool = True
+    end_fixture: bool = True
+
+    def __post_init__(self) -> None:
+        for name in ("leader_distance_m", "grasp_distance_m", "standoff_m", "free_height_m",
+                     "head_grasp_m", "settle_s", "climb_slope", "handover_reach_m"):
+            validate.positive(name, getattr(self, name))
+        validate.non_negative("reserve_m", self.reserve_m)
+        validate.non_negative("handover_gain_m", self.handover_gain_m)
+        validate.non_negative("grasp_settle_s", self.grasp_settle_s)
+        validate.in_range("max_tilt_rad", self.max_tilt_rad, 0.0, math.pi / 3)
+        validate.at_least("max_attempts", self.max_attempts, 1)
+        validate.at_least("record_rate_hz", self.record_rate_hz, 30.0)
+        validate.non_negative("clearance_m", self.clearance_m)
+
+    def replace(self, **changes: object) -> RouteParams:
+        """Return a copy with ``changes`` applied (validated again)."""
+        return dataclasses.replace(self, **changes)

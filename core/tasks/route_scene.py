@@ -1,0 +1,144 @@
+"""The routing cell: the cable long enough for a layout, the assistive fixtures, the scene.
+
+The cell is the planned fixtures plus an assistive fixture ``A0`` at the shape's start, as in
+the paper's experiment, and, where there is room, ``AE`` at its end
+(:attr:`RouteParams.end_fixture`). The cable's tail lies on the table behind the start (a
+reserve), the cable passes through ``A0``, and its head lies a few centimetres past it, where
+the leader grasps it first.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import math
+
+import numpy as np
+
+from core.planning.layout import Fixture, Layout
+from core.shape.curve import arc_length
+from core.sim.cable import CableParams
+from core.sim.clip import ClipHandle
+from core.sim.reach import check_layout_reachable
+from core.sim.scene import BoardParams, Scene, build_scene
+from core.tasks.handover import HEAD_MARGIN_M
+from core.tasks.route_params import RouteParams
+
+#: Id of the assistive fixture at the shape's start.
+ASSIST_ID = "A0"
+#: Id of the assistive fixture at the shape's end (see RouteParams.end_fixture).
+END_ID = "AE"
+#: Damping of the cable's twist joints in the routing cell, in [N m s/rad] (see _damp_twist).
+TWIST_DAMPING = 1e-4
+
+
+def cable_for(layout: Layout, params: RouteParams) -> CableParams:
+    """The cable long enough to route ``layout``: head, shape, reserve; 25 mm elements.
+
+    With the end fixture the leader holds the head ``leader_distance_m`` past the end.
+    """
+    past_end = params.leader_distance_m if wants_end_fixture(layout, params) else 0.0
+    length = params.head_grasp_m + HEAD_MARGIN_M + layout.length + params.reserve_m + past_end
+    segment = params.cable.segment_length_m
+    n = max(4, math.ceil(length / segment))
+    return params.cable.replace(length_m=n * segment, n_segments=n)
+
+
+def assistive_fixture(layout: Layout) -> Fixture:
+    """The fixture at the shape's start that holds the cable on M_fixture (paper's experiment).
+
+    Its opening is the start's left normal; its ``reason`` is ``sag``: it supports the cable.
+    """
+    p = layout.points
+    t = (p[1] - p[0]) / np.linalg.norm(p[1] - p[0])
+    return Fixture(ASSIST_ID, p[0], 0.0, np.array([-t[1], t[0]]), "sag")
+
+
+def assistive_end_fixture(layout: Layout) -> Fixture:
+    """The fixture at the shape's end that holds the head after release (``end_fixture``).
+
+    Its opening is the end's left normal; its ``reason`` is ``sag``: it supports the cable.
+    """
+    p = layout.points
+    t = (p[-1] - p[-2]) / np.linalg.norm(p[-1] - p[-2])
+    return Fixture(END_ID, p[-1], layout.length, np.array([-t[1], t[0]]), "sag")
+
+
+def wants_end_fixture(layout: Layout, params: RouteParams) -> bool:
+    """Whether ``AE`` goes in: asked for, and a gripper size l_g from the last fixture."""
+    last = layout.fixtures[-1].position if layout.fixtures else layout.points[0]
+    return params.end_fixture and bool(
+        np.linalg.norm(layout.points[-1] - last) >= layout.params.gripper)
+
+
+def initial_cable_points(layout: Layout, cable: CableParams, clip: ClipHandle,
+                         params: RouteParams, board: BoardParams) -> np.ndarray:
+    """The cable's start: tail on the table behind the start, through A0, head just past it.
+
+    From the head the cable runs back through the assistive fixture, down onto the board, along
+    the start's tangent off the board's edge and down onto the table, where the rest of it lies
+    straight.
+
+    Returns:
+        A polyline (K, 3) from the tail to the head, at least the cable's length, in [m].
+    """
+    entry = clip.hold_world
+    axis = start_axis(clip, layout)
+    back = -axis[:2]
+    head = entry + (params.head_grasp_m + HEAD_MARGIN_M) * axis
+    r = cable.radius_m
+    # Level through the clip (its slot is only a little taller than the cable), then down.
+    level = np.r_[entry[:2] + 0.02 * back, entry[2]]
+    drop = np.r_[entry[:2] + 0.08 * back, r]
+    # Distance along ``back`` from the drop point to the board's edge.
+    limits = np.array([board.length, board.width])
+    with np.errstate(divide="ignore"):
+        t = np.where(back > 0, (limits - drop[:2]) / back, -drop[:2] / back)
+    to_edge = float(np.min(t[np.isfinite(t) & (t >= 0.0)], initial=0.0))
+    edge = np.r_[drop[:2] + to_edge * back, r]
+    table = np.r_[edge[:2] + 0.03 * back, r - board.table_drop]
+    if to_edge == 0.0:  # the start is within 8 cm of the edge: straight down to the table
+        table = np.r_[drop[:2], r - board.table_drop]
+    points = [head, entry, level, drop, edge, table] if to_edge > 0.0 else [
+        head, entry, level, table]
+    used = float(arc_length(np.array(points))[-1])
+    tail = table + (max(cable.length_m - used, 0.0) + 0.01) * np.r_[back, 0.0]
+    return np.array([tail, *points[::-1]])
+
+
+def start_axis(clip: ClipHandle, layout: Layout) -> np.ndarray:
+    """The assistive clip's axis (3,), oriented along the shape."""
+    axis = clip.axis_world
+    p = layout.points
+    return axis if axis[:2] @ (p[1] - p[0]) >= 0.0 else -axis
+
+
+def build_route_scene(layout: Layout, params: RouteParams) -> tuple[Scene, CableParams]:
+    """The work cell for ``layout``: its fixtures, the assistive fixture and a long cable.
+
+    The reach of the planned fixtures is checked; the assistive fixture needs no arm.
+    """
+    cable = cable_for(layout, params)
+    check_layout_reachable(build_scene().board, layout)
+    end = (assistive_end_fixture(layout),) if wants_end_fixture(layout, params) else ()
+    with_assist = dataclasses.replace(layout, fixtures=(assistive_fixture(layout),
+                                                        *layout.fixtures, *end))
+    probe = build_scene(with_assist, cable=None, clip=params.clip, check_reach=False)
+    points = initial_cable_points(layout, cable, probe.clips[0], params, probe.board)
+    scene = build_scene(with_assist, cable=cable, clip=params.clip, cable_points=points,
+                        timestep_s=params.cell.physics_dt_s, check_reach=False,
+                        grasp_equalities=True)
+    _damp_twist(scene)
+    return scene, cable
+
+
+def _damp_twist(scene: Scene) -> None:
+    """Give the cable's twist joints ``TWIST_DAMPING`` (they have none and ~1e-9 kg m^2).
+
+    The discrete rod's twist couples to its bending; pinching fingers would hold the twist at
+    the grasps, the equality grasp (a point) does not, and during a push the undamped twist
+    of the elements at the clip spun past the cell's divergence speed. The damping keeps the
+    twist quasi-static; it is far below what would resist the cable's bending. With 1e-5 the
+    twist next to the held head still spun at 55-76 rad/s in two demo runs (measured), i.e.
+    moments near 7e-4 N m; ten times the damping slows that spin tenfold.
+    """
+    scene.model.dof_damping[scene.cable.twist_dofs(scene.model)] = TWIST_DAMPING
