@@ -83,6 +83,12 @@ def test_clip_state_is_seated_only_for_a_cable_inside_the_seat():
     assert clip.state(None, None, line_through(clip.entry_world + 0.004 * u)) == "empty"
     assert clip.state(None, None, line_through(clip.back_wall_world - 0.004 * u)) == "empty"
     assert clip.state(None, None, line_through(clip.seat_world + [0, 0, 0.01])) == "empty"
+    # A margin behind the lip line (for a measured centre line) moves the seat's front back.
+    just_behind = line_through(clip.entry_world - 0.001 * u)
+    assert clip.state(None, None, just_behind) == "seated"
+    assert clip.state(None, None, just_behind, behind_m=0.002) == "empty"
+    with pytest.raises(ParameterError, match="behind_m"):
+        clip.state(None, None, just_behind, behind_m=-0.001)
 
 
 def test_bad_clip_placement_is_rejected():

@@ -134,5 +134,9 @@ def test_the_seat_is_seen_in_s_t_only_behind_the_lips_at_the_entry_height(
         return router._sees_seated(clip)
 
     assert sees(clip.hold_world)  # in the seat, at the fixture point
+    assert sees(clip.seat_world)  # snug behind the lips, 3.5 mm behind their line
+    # 1 mm behind the lip line is the seat for the simulator's vertices, within the camera's
+    # error of it for S_t.
+    assert not sees(clip.entry_world - 0.001 * clip.opening_world)
     assert not sees(clip.entry_world + 0.004 * clip.opening_world)  # in front of the lips
     assert not sees(clip.hold_world + np.array([0.0, 0.0, 0.008]))  # lying on the clip

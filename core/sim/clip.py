@@ -223,7 +223,12 @@ class ClipHandle:
         return (np.asarray(points_world, dtype=float) - p) @ R
 
     def state(
-        self, model: mujoco.MjModel, data: mujoco.MjData, cable_vertices: np.ndarray
+        self,
+        model: mujoco.MjModel,
+        data: mujoco.MjData,
+        cable_vertices: np.ndarray,
+        *,
+        behind_m: float = 0.0,
     ) -> ClipState:
         """``"seated"`` if the cable's centre line crosses the clip's middle plane inside the seat.
 
@@ -236,16 +241,20 @@ class ClipHandle:
             model: The compiled model (unused).
             data: The simulation state (unused).
             cable_vertices: Cable centre line in the world frame, (V, 3) [m].
+            behind_m: How far behind the lip line the crossing must lie, in [m]: a margin for
+                a centre line that is measured (a seated cable rests at least
+                ``lip_radius_m + cable_radius_m`` behind it), 0 for the simulator's.
         """
         del model, data
         p = self.params
+        validate.non_negative("behind_m", behind_m)
         local = self.to_clip(cable_vertices)
         y = local[:, 1]
         crossing = np.flatnonzero((y[:-1] <= 0.0) != (y[1:] <= 0.0))
         for i in crossing:
             w = y[i] / (y[i] - y[i + 1])
             x, _, z = local[i] + w * (local[i + 1] - local[i])
-            behind_lips = -p.depth_m < x < 0.0
+            behind_lips = -p.depth_m < x < -behind_m
             in_slot = abs(z) < p.seat_height_m / 2 + p.cable_radius_m / 2
             if behind_lips and in_slot:
                 return "seated"

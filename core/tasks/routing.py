@@ -106,6 +106,9 @@ ON_BOARD_CLEARANCE_M = 0.001
 #: Farthest S_t's head end may lie from where the head was laid down and still be believed,
 #: in [m]: a released cable springs back a little (41 mm measured at the demo's F2).
 LAID_HEAD_TOLERANCE_M = 0.06
+#: Least depth behind a clip's lip line at which S_t counts as seated, in [m]: the camera's
+#: centre line is within 2 mm mean of the cable's (bench/perception_bench.py).
+SEEN_SEATED_MARGIN_M = 0.002
 #: IK solutions of the leader's pose at a fixture scored for the follower's room.
 LEADER_POSTURES = 8
 #: Where an arm parks: TCP distance in front of its base toward the board and height, in [m].
@@ -444,9 +447,12 @@ class Router:
 
         The seat test of :meth:`ClipHandle.state`, on S_t: the cable's centre line crosses the
         clip's middle plane behind the lips and inside the slot, which the camera's depth
-        tells from a cable lying on the clip or in front of its mouth.
+        tells from a cable lying on the clip or in front of its mouth. The crossing must lie
+        ``SEEN_SEATED_MARGIN_M`` behind the lip line, the camera's accuracy (a seated cable
+        rests 3.5 mm or more behind it; one pressed on the lips lies 3.5 mm in front).
         """
-        return clip.state(self.cell.model, self.cell.data, self.perceive()) == "seated"
+        return clip.state(self.cell.model, self.cell.data, self.perceive(),
+                          behind_m=SEEN_SEATED_MARGIN_M) == "seated"
 
     def _finish(self) -> None:
         """The leader lets go of the head; the cable settles.
