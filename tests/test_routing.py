@@ -14,7 +14,7 @@ from core.shape.loaders import load_shape
 from core.tasks.events import RouteEvent
 from core.tasks.recording import Recorder, RouteRecording
 from core.tasks.route_params import RouteParams
-from core.tasks.route_scene import END_ID, assistive_end_fixture, cable_for
+from core.tasks.route_scene import END_ID, assistive_end_fixture, assistive_fixture, cable_for
 from core.tasks.routing import _nearest_free, select_skill
 from core.tasks.shape_error import shape_error
 from core.tasks.trajectory import PoseTrajectory, SpeedLimits
@@ -166,17 +166,33 @@ def test_route_demo_plans_four_fixtures_and_the_cable_covers_it() -> None:
     assert cable.segment_length_m == pytest.approx(RouteParams().cable.segment_length_m)
 
 
-def test_end_fixture_sits_at_the_shape_end_opening_left_and_lengthens_the_cable() -> None:
+def test_end_fixture_sits_at_the_shape_end_opening_away_from_f4_and_lengthens_the_cable(
+) -> None:
     layout = plan_fixtures(load_shape(DEMO, scale=1.0), PlanParams(gripper=0.13))
     end = assistive_end_fixture(layout)
     assert end.id == END_ID and end.reason == "sag"
     np.testing.assert_allclose(end.position, layout.points[-1])
     tangent = layout.points[-1] - layout.points[-2]
     assert end.opening @ tangent == pytest.approx(0.0, abs=1e-12)
-    assert tangent[0] * end.opening[1] - tangent[1] * end.opening[0] > 0.0  # the left normal
+    # The demo curls up to its end, F4 lies to its left: AE opens right, away from F4, so the
+    # cable's pull toward F4 loads its back wall.
+    assert tangent[0] * end.opening[1] - tangent[1] * end.opening[0] < 0.0
+    assert end.opening @ (layout.fixtures[-1].position - end.position) < 0.0
     with_end = cable_for(layout, RouteParams()).length_m
     without = cable_for(layout, RouteParams(end_fixture=False)).length_m
     assert with_end - without == pytest.approx(RouteParams().leader_distance_m, abs=0.026)
+
+
+@pytest.mark.parametrize("side", [1.0, -1.0])
+def test_start_fixture_opens_away_from_the_first_fixture(side: float) -> None:
+    x = np.linspace(0.05, 0.6, 111)
+    points = np.c_[x, 0.2 + side * 0.1 * np.clip((x - 0.15) / 0.2, 0.0, 1.0) ** 2]
+    layout = plan_fixtures(points, PlanParams(gripper=0.13))
+    start = assistive_fixture(layout)
+    np.testing.assert_allclose(start.position, points[0])
+    # The shape bends up (side 1) or down (-1) to its first fixture: A0 opens the other way.
+    assert np.sign(start.opening[1]) == -side
+    assert start.opening @ (layout.fixtures[0].position - start.position) < 0.0
 
 
 def test_no_end_fixture_within_a_gripper_of_the_last_fixture() -> None:

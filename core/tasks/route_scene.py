@@ -46,21 +46,37 @@ def cable_for(layout: Layout, params: RouteParams) -> CableParams:
 def assistive_fixture(layout: Layout) -> Fixture:
     """The fixture at the shape's start that holds the cable on M_fixture (paper's experiment).
 
-    Its opening is the start's left normal; its ``reason`` is ``sag``: it supports the cable.
+    Its opening is the start's normal on the side away from the first planned fixture (the
+    left normal if there is none): the cable is pulled toward that fixture, which loads the
+    back wall. Opening toward it, ``A0`` let the leader pull the cable out through its mouth
+    on the way to F1 (sine_two, measured: 9 cm in front of the mouth at F1's clip fixing). Its
+    ``reason`` is ``sag``: it supports the cable.
     """
     p = layout.points
-    t = (p[1] - p[0]) / np.linalg.norm(p[1] - p[0])
-    return Fixture(ASSIST_ID, p[0], 0.0, np.array([-t[1], t[0]]), "sag")
+    toward = layout.fixtures[0].position if layout.fixtures else None
+    return Fixture(ASSIST_ID, p[0], 0.0, _opening_away(p[0], p[1] - p[0], toward), "sag")
 
 
 def assistive_end_fixture(layout: Layout) -> Fixture:
     """The fixture at the shape's end that holds the head after release (``end_fixture``).
 
-    Its opening is the end's left normal; its ``reason`` is ``sag``: it supports the cable.
+    Its opening is the end's normal on the side away from the last planned fixture (the left
+    normal if there is none), for the reason of :func:`assistive_fixture`; its ``reason`` is
+    ``sag``: it supports the cable.
     """
     p = layout.points
-    t = (p[-1] - p[-2]) / np.linalg.norm(p[-1] - p[-2])
-    return Fixture(END_ID, p[-1], layout.length, np.array([-t[1], t[0]]), "sag")
+    toward = layout.fixtures[-1].position if layout.fixtures else None
+    return Fixture(END_ID, p[-1], layout.length, _opening_away(p[-1], p[-1] - p[-2], toward),
+                   "sag")
+
+
+def _opening_away(at: np.ndarray, tangent: np.ndarray, toward: np.ndarray | None) -> np.ndarray:
+    """The unit normal (2,) of ``tangent`` at ``at`` pointing away from ``toward``, [m]."""
+    t = tangent / np.linalg.norm(tangent)
+    left = np.array([-t[1], t[0]])
+    if toward is not None and left @ (np.asarray(toward) - at) > 0.0:
+        return -left
+    return left
 
 
 def wants_end_fixture(layout: Layout, params: RouteParams) -> bool:
