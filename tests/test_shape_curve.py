@@ -148,7 +148,8 @@ def test_resample_loses_no_more_length_than_chords_of_its_curvature(args):
     new_length = arc_length(out)[-1]
     # A chord of arc h on radius R is shorter by at most h^3 / (24 R^2).
     bound = length * step**2 * kappa.max() ** 2 / 24.0 + 1e-12
-    assert 0.0 <= length - new_length <= bound * 1.05
+    # Never longer (but for rounding: a straight curve keeps its length to 1e-16).
+    assert -1e-12 <= length - new_length <= bound * 1.05
     s = arc_length(out)
     assert np.all(np.diff(s) > 0)
 
