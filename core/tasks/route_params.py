@@ -36,7 +36,7 @@ class RouteParams:
 
     Attributes:
         cable: Physical cable (its length is set by :func:`cable_for`).
-        clip: Clip of every fixture, the assistive one included.
+        clip: Clip of every fixture, the assistive ones included (:func:`routing_clip`).
         skill: Clip-fixing skill parameters.
         plant: Impedance shaping of the skill's plant.
         leader_distance_m: Distance of the leader's ``x'_1`` beyond the point in front of psi_i.

@@ -88,10 +88,7 @@ from core.tasks.handover import head_grasp_index, lay_down_point
 from core.tasks.recording import Recorder, RouteRecording
 from core.tasks.role_assignment import RoleChoice, choose_roles
 from core.tasks.route_params import RouteParams
-from core.tasks.route_scene import (
-    build_route_scene,
-    start_axis,
-)
+from core.tasks.route_scene import build_route_scene, start_axis
 from core.tasks.routing_cell import RoutingCell
 from core.tasks.shape_error import ShapeErrorResult, shape_error
 from core.tasks.trajectory import PoseTrajectory
@@ -107,7 +104,7 @@ ON_BOARD_CLEARANCE_M = 0.001
 #: in [m]: a released cable springs back a little (41 mm measured at the demo's F2).
 LAID_HEAD_TOLERANCE_M = 0.06
 #: Least depth behind a clip's lip line at which S_t counts as seated, in [m]: the camera's
-#: centre line is within 2 mm mean of the cable's (bench/perception_bench.py).
+#: accuracy bound (mean <= 2 mm; 0.24 mm measured with depth, bench/perception_bench.py).
 SEEN_SEATED_MARGIN_M = 0.002
 #: IK solutions of the leader's pose at a fixture scored for the follower's room.
 LEADER_POSTURES = 8
