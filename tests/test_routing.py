@@ -166,18 +166,14 @@ def test_route_demo_plans_four_fixtures_and_the_cable_covers_it() -> None:
     assert cable.segment_length_m == pytest.approx(RouteParams().cable.segment_length_m)
 
 
-def test_end_fixture_sits_at_the_shape_end_opening_away_from_f4_and_lengthens_the_cable(
-) -> None:
+def test_end_fixture_sits_at_the_shape_end_opening_left_and_lengthens_the_cable() -> None:
     layout = plan_fixtures(load_shape(DEMO, scale=1.0), PlanParams(gripper=0.13))
     end = assistive_end_fixture(layout)
     assert end.id == END_ID and end.reason == "sag"
     np.testing.assert_allclose(end.position, layout.points[-1])
     tangent = layout.points[-1] - layout.points[-2]
     assert end.opening @ tangent == pytest.approx(0.0, abs=1e-12)
-    # The demo curls up to its end, F4 lies to its left: AE opens right, away from F4, so the
-    # cable's pull toward F4 loads its back wall.
-    assert tangent[0] * end.opening[1] - tangent[1] * end.opening[0] < 0.0
-    assert end.opening @ (layout.fixtures[-1].position - end.position) < 0.0
+    assert tangent[0] * end.opening[1] - tangent[1] * end.opening[0] > 0.0  # the left normal
     with_end = cable_for(layout, RouteParams()).length_m
     without = cable_for(layout, RouteParams(end_fixture=False)).length_m
     assert with_end - without == pytest.approx(RouteParams().leader_distance_m, abs=0.026)

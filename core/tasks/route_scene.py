@@ -60,14 +60,14 @@ def assistive_fixture(layout: Layout) -> Fixture:
 def assistive_end_fixture(layout: Layout) -> Fixture:
     """The fixture at the shape's end that holds the head after release (``end_fixture``).
 
-    Its opening is the end's normal on the side away from the last planned fixture (the left
-    normal if there is none), for the reason of :func:`assistive_fixture`; its ``reason`` is
-    ``sag``: it supports the cable.
+    Its opening is the end's left normal; its ``reason`` is ``sag``: it supports the cable.
+    Opening away from the last planned fixture instead (the rule of :func:`assistive_fixture`)
+    turned the demo's ``AE`` toward the board's near edge, where the follower's pose at its
+    mouth was out of reach (0.698 m of the board's 0.7 m, measured): ``AE`` was given up.
     """
     p = layout.points
-    toward = layout.fixtures[-1].position if layout.fixtures else None
-    return Fixture(END_ID, p[-1], layout.length, _opening_away(p[-1], p[-1] - p[-2], toward),
-                   "sag")
+    t = (p[-1] - p[-2]) / np.linalg.norm(p[-1] - p[-2])
+    return Fixture(END_ID, p[-1], layout.length, np.array([-t[1], t[0]]), "sag")
 
 
 def _opening_away(at: np.ndarray, tangent: np.ndarray, toward: np.ndarray | None) -> np.ndarray:
