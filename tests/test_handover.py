@@ -12,7 +12,6 @@ from core.tasks.handover import (
     LAY_DOWN_EDGE_M,
     head_grasp_index,
     lay_down_point,
-    on_board,
 )
 
 BOARD = BoardParams()  # 0.7 m x 0.4 m
@@ -23,11 +22,6 @@ def _line(through, direction, before: float, after: float) -> np.ndarray:
     ``before`` of it toward the tail, ``after`` toward the head, in [m]."""
     s = np.arange(-before, after + 1e-9, 0.005)
     return np.c_[np.asarray(through) + s[:, None] * np.asarray(direction), np.zeros(len(s))]
-
-
-def test_on_board_keeps_the_margin_from_every_edge():
-    points = [[0.35, 0.2], [0.02, 0.2], [0.35, 0.38], [0.68, 0.03], [0.03, 0.37]]
-    assert on_board(points, BOARD, 0.03).tolist() == [True, False, False, False, True]
 
 
 def test_head_is_laid_straight_out_of_the_support_toward_the_next_clip():

@@ -107,6 +107,12 @@ def test_scene_with_four_clips_and_cable_compiles():
     assert scene.cable is not None and set(scene.arms) == {"leader", "follower"}
 
 
+def test_board_inside_keeps_the_margin_from_every_edge():
+    points = [[0.35, 0.2], [0.02, 0.2], [0.35, 0.38], [0.68, 0.03], [0.03, 0.37]]
+    assert BoardParams().inside(points, 0.03).tolist() == [True, False, False, False, True]
+    assert BoardParams().inside(points).all()
+
+
 def test_clips_hold_the_cable_at_the_fixture_points_with_their_mouths_out_along_u():
     clip = ClipParams()
     fixtures = [("F1", [0.25, 0.2], [0.0, 1.0], 0.15), ("F2", [0.45, 0.2], [0.6, -0.8], 0.35)]

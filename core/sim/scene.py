@@ -87,6 +87,12 @@ class BoardParams:
         """``T_board_base`` (4, 4) of every arm, by name."""
         return {arm: self.base_pose(arm) for arm in ARM_NAMES}
 
+    def inside(self, points_xy: np.ndarray, margin_m: float = 0.0) -> np.ndarray:
+        """Per point of ``points_xy`` (N, 2) [m], whether it lies ``margin_m`` inside the edges."""
+        p = np.asarray(points_xy, dtype=float).reshape(-1, 2)
+        return ((p[:, 0] >= margin_m) & (p[:, 0] <= self.length - margin_m)
+                & (p[:, 1] >= margin_m) & (p[:, 1] <= self.width - margin_m))
+
     def overhang(self, points_xy: np.ndarray) -> float:
         """How far, in [m], the farthest of ``points_xy`` lies outside the board (0 if inside)."""
         p = np.asarray(points_xy, dtype=float).reshape(-1, 2)

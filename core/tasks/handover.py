@@ -26,13 +26,6 @@ SHORTEST_REACH = 0.5
 REACHES_TRIED = 4
 
 
-def on_board(points_xy: np.ndarray, board: BoardParams, margin_m: float) -> np.ndarray:
-    """Per point (N, 2) [m], whether it lies on the board at least ``margin_m`` inside its edges."""
-    p = np.asarray(points_xy, dtype=float).reshape(-1, 2)
-    return ((p[:, 0] >= margin_m) & (p[:, 0] <= board.length - margin_m)
-            & (p[:, 1] >= margin_m) & (p[:, 1] <= board.width - margin_m))
-
-
 def lay_down_point(
     support_xy: np.ndarray,
     support_axis_xy: np.ndarray,
@@ -79,7 +72,7 @@ def lay_down_point(
         x = support + reach * axis
         clear = others.size == 0 or np.linalg.norm(others - x, axis=1).min() >= (
             LAY_DOWN_CLEARANCE_M)
-        if on_board(x, board, LAY_DOWN_EDGE_M)[0] and clear:
+        if board.inside(x, LAY_DOWN_EDGE_M)[0] and clear:
             return x, axis
     return support + 0.5 * span, span / length
 
@@ -98,7 +91,7 @@ def head_grasp_index(observed: np.ndarray, board: BoardParams) -> int:
         raise ParameterError(f"observed must be a (N >= 3, 3) polyline, got {p.shape}")
     arc = arc_length(p)
     at_margin = min(max(int(np.searchsorted(arc, arc[-1] - HEAD_MARGIN_M)), 1), len(p) - 2)
-    inside = on_board(p[:, :2], board, LAY_DOWN_EDGE_M)
+    inside = board.inside(p[:, :2], LAY_DOWN_EDGE_M)
     if inside[at_margin]:
         return at_margin
     within = (arc[-1] - arc) <= HEAD_MARGIN_M + PICK_UP_INSET_M
