@@ -114,3 +114,23 @@ def test_the_arms_stand_at_the_entry_height_before_clip_fixing(carried: Router) 
     # The skill's plant anchors at the TCPs: they must stand at the clip's mouth height.
     for arm in ("leader", "follower"):
         assert abs(state.arm(arm).tcp_position[2] - router.z_entry) < 0.002
+
+
+@pytest.mark.slow
+def test_the_follower_lets_go_before_the_physics_goes_coarse(carried: Router, monkeypatch) -> None:
+    router = carried
+    assert router.grasp.holding(router.cell, "follower")  # still grasped from the test above
+    router.cell.fine_near((0,))  # as a clip fixing leaves it
+    seen = []
+    lift = router._lift
+
+    def recording_lift(arm: str, dz: float, to_height: float | None = None) -> None:
+        seen.append((router.cell.contact_phase is not None,
+                     router.grasp.holding(router.cell, "follower")))
+        lift(arm, dz, to_height)
+
+    monkeypatch.setattr(router, "_lift", recording_lift)
+    router._release_tension("follower")
+    # Opened and lifted at the fine step; coarse again only once clear of the cable.
+    assert seen == [(True, False)]
+    assert router.cell.contact_phase is None

@@ -280,6 +280,11 @@ class Cell:
         del h
         return np.zeros(6)
 
+    @property
+    def contact_phase(self) -> ContactPhase | None:
+        """The policy that switches the physics to the fine step (None: the coarse step)."""
+        return self._phase
+
     def set_contact_phase(self, phase: ContactPhase | None) -> None:
         """Which clips switch the physics to the fine step (None: the coarse step always)."""
         self._phase = phase

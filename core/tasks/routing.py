@@ -399,9 +399,8 @@ class Router:
                     raise _ClipFailed(f"{self._fixture}: the clip-fixing skill ended in Error"
                                       f"{_why(self.skill_runs[-1])}")
             elif skill == "release":
-                self._open(follower)
+                self._release_tension(follower)
                 holding = False
-                self._lift(follower, 0.05)
                 self._event("released", f"{self._fixture}: the follower let go")
                 try:
                     self._go_home(follower)
@@ -419,10 +418,7 @@ class Router:
         """
         self._status("recover")
         follower = self.roles.follower
-        if self.cell.state().arm(follower).gripper.width_m < (
-                self.grasp.params.open_width_m - 0.005):
-            self._open(follower)
-        self._lift(follower, 0.05)
+        self._release_tension(follower)
         try:
             self._go_home(follower)
         except PlanningError as exc:
@@ -831,17 +827,34 @@ class Router:
         plant = CellPlant(self.cell, task, self.params.plant, roles=self.roles)
         self.perceive()
         # The push needs the fine step at this clip; the stretch and push also pull on the
-        # cable where it is seated in the assistive fixture and the clips already fixed.
+        # cable where it is seated in the assistive fixture and the clips already fixed. The
+        # fine step stays on until the follower has let go (see _release_tension).
         self.cell.fine_near(tuple(range(2 + self.clips.index(goal.clip))))
         try:
             while not runner.done:
                 self.node = runner.node
                 commands = runner.step(self._measure(plant))
                 self._apply(plant, commands)
-        finally:
+        except BaseException:
             self.cell.fine_near(None)
+            raise
         self.node = runner.node
         return runner.succeeded
+
+    def _release_tension(self, follower: str) -> None:
+        """The follower opens and lifts clear of the cable, then the physics goes coarse again.
+
+        At the coarse step a seated cable leaves a routing clip at about half the pull it takes
+        at the fine step (bare clip, measured: out through the lips 5.3 N against 9.3 N, into
+        the back wall 4.9 N against 16 N). Right after a clip fixing the stretched cable still
+        loads the clips behind it, and switching to the coarse step there let it out of one
+        (corners_z: F3 empty 0.1 s after AE's Error), so the switch waits for the follower.
+        """
+        if self.cell.state().arm(follower).gripper.width_m < (
+                self.grasp.params.open_width_m - 0.005):
+            self._open(follower)
+        self._lift(follower, 0.05)
+        self.cell.fine_near(None)
 
     # ------------------------------------------------------------------- status
 
