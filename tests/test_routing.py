@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import dataclasses
+import math
 
 import numpy as np
 import pytest
@@ -14,7 +15,13 @@ from core.shape.loaders import load_shape
 from core.tasks.events import RouteEvent
 from core.tasks.recording import Recorder, RouteRecording
 from core.tasks.route_params import RouteParams
-from core.tasks.route_scene import END_ID, assistive_end_fixture, assistive_fixture, cable_for
+from core.tasks.route_scene import (
+    END_ID,
+    assistive_end_fixture,
+    assistive_fixture,
+    cable_for,
+    turned_toward,
+)
 from core.tasks.routing import _nearest_free, select_skill
 from core.tasks.shape_error import shape_error
 from core.tasks.trajectory import PoseTrajectory, SpeedLimits
@@ -225,3 +232,28 @@ def test_tracker_region_drops_cable_beyond_the_board() -> None:
     assert cut.points_board[0, 0] == pytest.approx(0.3, abs=0.005)
     with pytest.raises(ParameterError, match="region_board"):
         tracker.observe(image, region_board=board[:2])
+
+
+def test_turned_toward_keeps_a_direction_within_the_angle_and_turns_one_beyond_it() -> None:
+    bound = math.radians(30.0)
+    np.testing.assert_allclose(turned_toward(np.array([2.0, 0.0]), np.array([1.0, 0.5]), bound),
+                               [1.0, 0.0])
+    # 60 degrees to the left of +x: turned by 30 to 30 degrees; mirrored for the right.
+    for side in (1.0, -1.0):
+        target = np.array([math.cos(math.radians(60.0)), side * math.sin(math.radians(60.0))])
+        turned = turned_toward(np.array([1.0, 0.0]), 5.0 * target, bound)
+        np.testing.assert_allclose(turned, [math.cos(bound), side * math.sin(bound)], atol=1e-12)
+
+
+def test_start_fixture_bends_the_cable_to_its_first_fixture_at_most_thirty_degrees() -> None:
+    x = np.linspace(0.05, 0.6, 111)
+    # The shape leaves its start downhill at ~31 degrees and turns up to a crest (sine_two).
+    points = np.c_[x, 0.2 + 0.08 * np.sin(2 * np.pi * 1.5 * (x - 0.1) / 0.54)
+                   * np.clip((x - 0.05) / 0.1, 0.0, 1.0)]
+    layout = plan_fixtures(points, PlanParams(gripper=0.13))
+    start = assistive_fixture(layout)
+    axis = np.array([start.opening[1], -start.opening[0]])  # either sign: the bend is unsigned
+    chord = layout.fixtures[0].position - start.position
+    bend = math.degrees(math.acos(abs(axis @ chord) / np.linalg.norm(chord)))
+    assert bend == pytest.approx(30.0, abs=1e-6)
+    assert start.opening @ chord < 0.0  # and still opens away from F1

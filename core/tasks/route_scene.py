@@ -27,6 +27,8 @@ from core.tasks.route_params import RouteParams
 ASSIST_ID = "A0"
 #: Id of the assistive fixture at the shape's end (see RouteParams.end_fixture).
 END_ID = "AE"
+#: The largest bend of the taut cable at ``A0``: between its axis and the chord to F1, [rad].
+MAX_ASSIST_BEND_RAD = math.radians(30.0)
 #: Damping of the cable's twist joints in the routing cell, in [N m s/rad] (see _damp_twist).
 TWIST_DAMPING = 1e-4
 
@@ -46,15 +48,39 @@ def cable_for(layout: Layout, params: RouteParams) -> CableParams:
 def assistive_fixture(layout: Layout) -> Fixture:
     """The fixture at the shape's start that holds the cable on M_fixture (paper's experiment).
 
-    Its opening is the start's normal on the side away from the first planned fixture (the
-    left normal if there is none): the cable is pulled toward that fixture, which loads the
-    back wall. Opening toward it, ``A0`` let the leader pull the cable out through its mouth
-    on the way to F1 (sine_two, measured: 9 cm in front of the mouth at F1's clip fixing). Its
+    Its axis is the start's tangent, turned toward the first planned fixture as far as needed
+    for the taut cable to bend at most ``MAX_ASSIST_BEND_RAD`` there: stretched for F1's clip
+    fixing, the cable runs straight from ``A0`` to F1. In sine_two it bent 60 degrees at the
+    clip's edge; the 25 mm element across the 12 mm clip then levered out through the lips (the
+    cable at the lip line 6 s into the stretch, measured), on every run. With its axis on the
+    chord F1 clipped. sine_low's 35 degrees held in three suite runs.
+
+    Its opening is the axis's normal on the side away from the first planned fixture (the left
+    normal if there is none): the cable is pulled toward that fixture, which loads the back
+    wall. Opening toward it, ``A0`` let the leader pull the cable out through its mouth on the
+    way to F1 (sine_two, measured: 9 cm in front of the mouth at F1's clip fixing). Its
     ``reason`` is ``sag``: it supports the cable.
     """
     p = layout.points
-    toward = layout.fixtures[0].position if layout.fixtures else None
-    return Fixture(ASSIST_ID, p[0], 0.0, _opening_away(p[0], p[1] - p[0], toward), "sag")
+    if not layout.fixtures:
+        return Fixture(ASSIST_ID, p[0], 0.0, _opening_away(p[0], p[1] - p[0], None), "sag")
+    toward = layout.fixtures[0].position
+    axis = turned_toward(p[1] - p[0], toward - p[0], MAX_ASSIST_BEND_RAD)
+    return Fixture(ASSIST_ID, p[0], 0.0, _opening_away(p[0], axis, toward), "sag")
+
+
+def turned_toward(direction: np.ndarray, target: np.ndarray, max_angle_rad: float) -> np.ndarray:
+    """``direction`` (2,) turned toward ``target`` (2,) until at most ``max_angle_rad`` apart.
+
+    Returns:
+        A unit vector (2,): ``direction`` itself if it is already within the angle.
+    """
+    d = np.asarray(direction, dtype=float) / np.linalg.norm(direction)
+    t = np.asarray(target, dtype=float)
+    angle = math.atan2(d[0] * t[1] - d[1] * t[0], d @ t)  # signed, from d to t
+    turn = math.copysign(max(abs(angle) - max_angle_rad, 0.0), angle)
+    c, s = math.cos(turn), math.sin(turn)
+    return np.array([c * d[0] - s * d[1], s * d[0] + c * d[1]])
 
 
 def assistive_end_fixture(layout: Layout) -> Fixture:
