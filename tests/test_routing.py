@@ -22,7 +22,7 @@ from core.tasks.route_scene import (
     cable_for,
     turned_toward,
 )
-from core.tasks.routing import _nearest_free, select_skill
+from core.tasks.routing import MAX_CORNER_ANGLE_RAD, _nearest_free, corner_clearance, select_skill
 from core.tasks.shape_error import shape_error
 from core.tasks.trajectory import PoseTrajectory, SpeedLimits
 from workbench.recording import Recording
@@ -257,3 +257,22 @@ def test_start_fixture_bends_the_cable_to_its_first_fixture_at_most_thirty_degre
     bend = math.degrees(math.acos(abs(axis @ chord) / np.linalg.norm(chord)))
     assert bend == pytest.approx(30.0, abs=1e-6)
     assert start.opening @ chord < 0.0  # and still opens away from F1
+
+
+@pytest.mark.parametrize(("previous_xy", "expected_tan"), [
+    ((-0.2, 0.0), 0.0),  # along the clip's axis
+    ((-0.1, -0.1), 1.0),  # 45 degrees, from behind the lip line
+    ((-0.1, 0.1), 0.0),  # 45 degrees, from in front: clear of the corner
+    ((-0.01, -0.2), math.tan(MAX_CORNER_ANGLE_RAD)),  # nearly square to the axis: capped
+])
+def test_corner_clearance_moves_the_mouth_out_by_the_near_corner(previous_xy, expected_tan):
+    import mujoco
+
+    from core.sim.clip import add_clip
+    from core.tasks.route_params import routing_clip
+
+    spec = mujoco.MjSpec()
+    clip = add_clip(spec, "c", np.zeros(2), np.array([0.0, 1.0]), routing_clip())  # u = +y
+    assert clip.axis_world[:2] @ np.array([-1.0, 0.0]) == pytest.approx(1.0)
+    expected = clip.params.outer_half_width_m * expected_tan
+    assert corner_clearance(clip, np.array(previous_xy)) == pytest.approx(expected)

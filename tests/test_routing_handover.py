@@ -140,3 +140,26 @@ def test_the_seat_is_seen_in_s_t_only_behind_the_lips_at_the_entry_height(
     assert not sees(clip.entry_world - 0.001 * clip.opening_world)
     assert not sees(clip.entry_world + 0.004 * clip.opening_world)  # in front of the lips
     assert not sees(clip.hold_world + np.array([0.0, 0.0, 0.008]))  # lying on the clip
+
+
+@pytest.mark.slow
+def test_the_leader_walks_v_star_only_to_the_follower_grasp(demo_router: Router) -> None:
+    router = demo_router
+    goal = router._goal(1)
+    until = router._expected_grasp_xy(goal)
+    shape = router.layout.points
+    arc = arc_length(shape)
+
+    def walked(path: np.ndarray) -> float:  # farthest arc length of the walk along V*
+        return max(arc[int(np.argmin(np.linalg.norm(shape - T[:2, 3], axis=1)))]
+                   for T in path[1:-2])
+
+    start = router._head_grasp_pose()
+    s_until = arc[int(np.argmin(np.linalg.norm(shape - until, axis=1)))]
+    bounded = router._along_shape(start, goal.leader.x, router.z_entry, goal.line_xy,
+                                  until_xy=until)
+    free = router._along_shape(start, goal.leader.x, router.z_entry, goal.line_xy)
+    assert walked(bounded) <= s_until + 1e-9 < walked(free)
+    # Then straight to above x'_1 and down onto it.
+    np.testing.assert_allclose(bounded[-1][:2, 3], goal.leader.x)
+    np.testing.assert_allclose(bounded[-2][:2, 3], goal.leader.x)

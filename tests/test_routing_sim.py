@@ -109,7 +109,7 @@ def test_the_arms_stand_at_the_entry_height_before_clip_fixing(carried: Router) 
     router = carried
     assert router.grasp.holding(router.cell, "follower")  # grasped in the test above
     router._align(router._goal(0))
-    router._relax()
+    router._relax(router._goal(0))
     state = router.cell.state()
     # The skill's plant anchors at the TCPs: they must stand at the clip's mouth height.
     for arm in ("leader", "follower"):

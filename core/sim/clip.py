@@ -144,6 +144,11 @@ class ClipParams:
         return (self.lip_radius_m + self.depth_m) / 2.0
 
     @property
+    def outer_half_width_m(self) -> float:
+        """Half the clip's outer extent along the cable (its plates and platform), in [m]."""
+        return self.width_m / 2.0 + _WALL_M
+
+    @property
     def lip_clear_m(self) -> float:
         """Distance behind the lip line at which a centred cable clears the resting lips, [m]."""
         reach = self.cable_radius_m + self.lip_radius_m

@@ -294,7 +294,7 @@ def clip_footprint(fixture: Fixture, clip: ClipParams) -> np.ndarray:
     u = np.asarray(fixture.opening, dtype=float)
     u = u / np.linalg.norm(u)
     v = np.array([-u[1], u[0]])
-    half_v = clip.width_m / 2 + _CLIP_WALL_M
+    half_v = clip.outer_half_width_m
     back = clip.depth_m + 2 * _CLIP_WALL_M
     p = entry_for_hold(fixture.position, u, clip)
     return np.array([

@@ -113,6 +113,11 @@ PARK_REACH_M = 0.3
 PARK_HEIGHT_M = 0.3
 #: Margin inside the board's edges within which the camera's S_t is taken, in [m].
 BOARD_INSET_M = 0.012
+#: Largest approach angle to a clip's axis that :func:`corner_clearance` allows for, [rad].
+MAX_CORNER_ANGLE_RAD = math.radians(60.0)
+#: How far the arms rise to carry the grasped segment over a clip in :meth:`Router._align`,
+#: in [m]: the clip stands 4 mm above its entry; the rest is the cable's radius and sag.
+ALIGN_OVER_M = 0.03
 #: Rounds and duration of each of :meth:`Router._relax` before clip fixing, in [-] and [s].
 RELAX_ROUNDS = 3
 RELAX_S = 0.15
@@ -393,7 +398,7 @@ class Router:
                 holding = True
             elif skill == "clip_fixing":
                 self._align(goal)
-                self._relax()
+                self._relax(goal)
                 fixed = self._fix_clip(goal)
                 if not fixed:
                     raise _ClipFailed(f"{self._fixture}: the clip-fixing skill ended in Error"
@@ -493,7 +498,8 @@ class Router:
         clip = self.clips[index]
         previous = self.assist if index == 0 else self.clips[index - 1]
         previous_xy = previous.hold_world[:2]
-        gap = clip.params.lip_radius_m + self.cable.radius_m + self.params.standoff_m
+        gap = (clip.params.lip_radius_m + self.cable.radius_m + self.params.standoff_m
+               + corner_clearance(clip, previous_xy))
         mouth = clip.entry_world + gap * clip.opening_world
         line = mouth[:2] - previous_xy
         line /= np.linalg.norm(line)
@@ -519,6 +525,10 @@ class Router:
         room = float(np.linalg.norm(goal.mouth[:2] - goal.previous_xy)) - PREVIOUS_CLEARANCE_M
         return max(min(l_p, room), MIN_LEADER_DISTANCE_M)
 
+    def _expected_grasp_xy(self, goal: Router._Goal) -> np.ndarray:
+        """Where the follower is expected to grasp, l_p before the mouth on its line, (2,) [m]."""
+        return goal.mouth[:2] - self._grasp_distance(goal, 1) * goal.line_xy
+
     def _choose_roles(self, goal: Router._Goal, attempt: int, gain_m: float,
                       avoid: ArmRoles | None = None) -> RoleChoice:
         """The roles at ``goal``: the shorter total reach to x'_1 and x'_2 (role_assignment).
@@ -539,17 +549,20 @@ class Router:
         return SurfacePose(head[:2], 0.0, LEADER_EULER_RAD, axis[:2], self.z_entry).T_board_tcp
 
     def _along_shape(self, T_from: np.ndarray, to_xy: np.ndarray, z_to: float,
-                     tangent_to: np.ndarray) -> np.ndarray:
+                     tangent_to: np.ndarray, until_xy: np.ndarray | None = None) -> np.ndarray:
         """Leader poses along V* at M_free to above ``to_xy``, then down to ``z_to``.
 
         The climb to M_free is a ramp of slope ``climb_slope`` along the shape, not a lift on
         the spot: lifting the head steeply next to a clip would drag the cable through the
-        clip's slot around a sharp kink.
+        clip's slot around a sharp kink. With ``until_xy`` the walk along V* ends at the
+        shape's point nearest it, and the head goes straight from there to above ``to_xy``.
         """
         shape = self.layout.points
         arc = arc_length(shape)
         s_from = arc[int(np.argmin(np.linalg.norm(shape - T_from[:2, 3], axis=1)))]
         s_to = arc[int(np.argmin(np.linalg.norm(shape - to_xy, axis=1)))]
+        if until_xy is not None:
+            s_to = min(s_to, arc[int(np.argmin(np.linalg.norm(shape - until_xy, axis=1)))])
         z_free = self.tracking.free_height_m
         z0 = float(T_from[2, 3])
         slope = self.params.climb_slope
@@ -581,13 +594,21 @@ class Router:
         self._track_leader(self._goal(index))
 
     def _track_leader(self, goal: Router._Goal) -> None:
-        """Shape tracking, leader: carry the head along V* and come down beyond psi_i."""
+        """Shape tracking, leader: carry the head along V* and come down beyond psi_i.
+
+        The head follows V* only until the follower's grasp point (l_p before the mouth), then
+        goes straight over the mouth to x'_1, so the cable from the previous support comes down
+        on the line through the mouth. Carried along V* over psi_i, at a trough after a crest,
+        the cable came down on top of the clip and slid off behind it (sine_two's F2,
+        measured), and the skill's push never met it.
+        """
         self.node = "shape_tracking"
         self._status("shape tracking: leader")
         leader = self.roles.leader
         state = self.cell.state().arm(leader)
+        grasp_xy = self._expected_grasp_xy(goal)
         path = self._along_shape(state.T_board_tcp, goal.leader.x, self._entry_tcp_z(leader),
-                                 goal.line_xy)
+                                 goal.line_xy, until_xy=grasp_xy)
         self._check_reach(leader, path)
         q_end = self._leader_posture(goal, path[-1])
         postures = None
@@ -614,7 +635,7 @@ class Router:
                                                max_solutions=LEADER_POSTURES)
         if not candidates:
             return None
-        x2 = goal.mouth[:2] - self._grasp_distance(goal, 1) * goal.line_xy
+        x2 = self._expected_grasp_xy(goal)
         above = SurfacePose(x2, self.params.free_height_m, LEADER_EULER_RAD, goal.line_xy,
                             self.z_entry).T_board_tcp
         goals = [r.q for yaw in APPROACH_YAWS_RAD[:3] for turn in (0.0, math.pi)
@@ -771,7 +792,15 @@ class Router:
         return float(np.clip(z_cable, self._on_board_z(), self.tracking.free_height_m))
 
     def _align(self, goal: Router._Goal) -> None:
-        """Turn the grasped segment parallel to the clip, in front of its mouth."""
+        """Turn the grasped segment parallel to the clip, in front of its mouth.
+
+        A grasp behind the mouth's line (the cable came in from behind the clip, at a bend)
+        crosses it over the clip: both arms rise ``ALIGN_OVER_M``, move, and come down in
+        front, as shape tracking moves at M_free and descends at a fixture. Moved across at
+        the entry height, the taut segment swept into the clip and wrapped behind it
+        (sine_two's F2: the follower came 83 mm forward, and the cable between the grasps ended
+        13 mm behind the lip line, measured), where the skill's push never met it.
+        """
         self.node = "align"
         self._status("align")
         state = self.cell.state()
@@ -795,10 +824,27 @@ class Router:
             pose = SurfacePose(x, self._entry_tcp_z(arm) - self.z_entry, w, goal.axis_xy,
                                self.z_entry).T_board_tcp
             moves[arm] = _continuous_yaw(np.array([T, pose]))
-        duration = max(PoseTrajectory(m, self.params.speed).duration_s for m in moves.values())
-        self._move({a: PoseTrajectory(m, self.params.speed, duration) for a, m in moves.items()})
+        u = goal.clip.opening_world[:2]
+        crosses = any(float((state.arm(a).tcp_position[:2] - goal.mouth[:2]) @ u) < 0.0
+                      for a in ARM_NAMES)
+        if not crosses:
+            self._move_together(moves)
+            return
+        over = {}
+        for arm, (start, end) in moves.items():
+            up, above = start.copy(), end.copy()
+            up[2, 3] = above[2, 3] = max(start[2, 3], end[2, 3]) + ALIGN_OVER_M
+            over[arm] = (up, above)
+        self._move_together({a: np.array([moves[a][0], over[a][0]]) for a in moves})
+        self._move_together({a: np.array(over[a]) for a in moves})
+        self._move_together({a: np.array([over[a][1], moves[a][1]]) for a in moves})
 
-    def _relax(self) -> None:
+    def _move_together(self, paths: dict[str, np.ndarray]) -> None:
+        """Move the arms along their pose paths (arm -> (K, 4, 4)) in the same time."""
+        duration = max(PoseTrajectory(m, self.params.speed).duration_s for m in paths.values())
+        self._move({a: PoseTrajectory(m, self.params.speed, duration) for a, m in paths.items()})
+
+    def _relax(self, goal: Router._Goal) -> None:
         """Let the grasped segment's pull take the arms along the board, back at z_entry.
 
         The align move keeps the grasps' distance, and the cable between them can pull the
@@ -807,12 +853,21 @@ class Router:
         then met the clip 4-6 mm below its mouth and slid under it. The targets follow the
         TCPs in x, y (easing the pull) and hold the held cable at the entry height
         (:meth:`_entry_tcp_z`).
+
+        They never follow a TCP behind the mouth's line along the clip's axis. Where the
+        previous support lies behind that line (a trough after a crest), the cable from it
+        pulled the follower back 26 mm (sine_two's F2, measured), the cable between the grasps
+        then lay against the clip's back wall, and the skill's push toward the clip never met
+        it (establish contact timed out in sine_two and drawn_wave).
         """
+        u = goal.clip.opening_world[:2]
         for _ in range(RELAX_ROUNDS):
             state = self.cell.state()
             for arm in ARM_NAMES:
                 T = state.arm(arm).T_board_target.copy()
-                T[:2, 3] = state.arm(arm).tcp_position[:2]
+                xy = state.arm(arm).tcp_position[:2]
+                behind = max(float((goal.mouth[:2] - xy) @ u), 0.0)
+                T[:2, 3] = xy + behind * u
                 T[2, 3] = self._entry_tcp_z(arm)
                 self.cell.set_command(arm, ArmCommand(T_board_tcp=T))
             self._idle(RELAX_S)
@@ -1158,6 +1213,26 @@ def _bridge_to(path: np.ndarray, head: np.ndarray, step_m: float) -> np.ndarray:
         return path.copy()
     t = np.linspace(0.0, 1.0, math.ceil(gap / step_m) + 1)[1:]
     return np.vstack([path, path[-1] + t[:, None] * (end - path[-1])])
+
+
+def corner_clearance(clip: ClipHandle, previous_xy: np.ndarray) -> float:
+    """How much farther out the mouth goes for a cable drawn in from behind the clip, [m].
+
+    The leader draws the cable from the previous support straight through the mouth. From a
+    support behind the lip line at angle theta to the clip's axis, that line passes the clip's
+    near corner ``outer_half_width * tan(theta)`` closer than the mouth (theta capped at
+    ``MAX_CORNER_ANGLE_RAD``). Without this the cable caught the corner and wrapped behind the
+    clip at bends of 45-49 degrees (sine_two's and drawn_wave's F2, measured: the cable between
+    the grasps lay at the back wall, and the skill's push never met it).
+    """
+    u = clip.opening_world[:2]
+    chord = clip.entry_world[:2] - previous_xy
+    along_u = float(chord @ u)
+    if along_u <= 0.0:  # the support lies in front: the cable comes in clear of the corners
+        return 0.0
+    across = abs(float(chord @ clip.axis_world[:2]))
+    tan = min(along_u / max(across, 1e-9), math.tan(MAX_CORNER_ANGLE_RAD))
+    return clip.params.outer_half_width_m * tan
 
 
 def _why(runner: SkillRunner) -> str:
