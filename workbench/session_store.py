@@ -26,6 +26,7 @@ from core.planning.layout import Layout
 from core.planning.params import PlanParams
 from core.sim.cable import CableParams
 from core.sim.clip import ClipParams
+from core.tasks.route_params import routing_clip
 from workbench.recording import Recording
 
 SCHEMA = "clipwright.session/2"
@@ -72,7 +73,8 @@ class Session:
         layout: The planned layout, if any.
         cable: The simulated cable (its density and EI follow ``params``, see
             :func:`cable_for_plan`).
-        clip: The clips placed at the fixtures.
+        clip: The clips placed at the fixtures; by default the routing clip
+            (:func:`core.tasks.route_params.routing_clip`), as the workbench's own state.
         recording: A recorded run, if any.
         run_layout: The layout the recorded run's cell was built from when it is not
             ``layout`` (the clip-fixing run's one-clip cell), else None.
@@ -84,7 +86,7 @@ class Session:
     half_gripper: bool = False
     layout: Layout | None = None
     cable: CableParams = field(default_factory=CableParams)
-    clip: ClipParams = field(default_factory=ClipParams)
+    clip: ClipParams = field(default_factory=routing_clip)
     recording: Recording | None = None
     run_layout: Layout | None = None
 
