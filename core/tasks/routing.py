@@ -119,7 +119,9 @@ MAX_CORNER_ANGLE_RAD = math.radians(60.0)
 #: in [m]: the clip stands 4 mm above its entry; the rest is the cable's radius and sag.
 ALIGN_OVER_M = 0.03
 #: Rounds and duration of each of :meth:`Router._relax` before clip fixing, in [-] and [s].
-RELAX_ROUNDS = 3
+#: After an align over the clip the grasps pulled with 21 N; three rounds left the leader's TCP
+#: 2.9 mm under the entry height, five 1.1 mm (the one-fixture demo cell, measured).
+RELAX_ROUNDS = 5
 RELAX_S = 0.15
 #: Turns of the follower's approach about its tool z tried in order, in [rad] (each also with
 #: the half turn): a parallel gripper takes the cable a little askew as well as square.
