@@ -602,7 +602,8 @@ class Router:
         goes straight over the mouth to x'_1, so the cable from the previous support comes down
         on the line through the mouth. Carried along V* over psi_i, at a trough after a crest,
         the cable came down on top of the clip and slid off behind it (sine_two's F2,
-        measured), and the skill's push never met it.
+        measured). It still came down across the clip with this (it leaves the previous clip
+        along that clip's axis and bows inside the chord); :meth:`_align` carries it over.
         """
         self.node = "shape_tracking"
         self._status("shape tracking: leader")
@@ -1223,9 +1224,9 @@ def corner_clearance(clip: ClipHandle, previous_xy: np.ndarray) -> float:
     The leader draws the cable from the previous support straight through the mouth. From a
     support behind the lip line at angle theta to the clip's axis, that line passes the clip's
     near corner ``outer_half_width * tan(theta)`` closer than the mouth (theta capped at
-    ``MAX_CORNER_ANGLE_RAD``). Without this the cable caught the corner and wrapped behind the
-    clip at bends of 45-49 degrees (sine_two's and drawn_wave's F2, measured: the cable between
-    the grasps lay at the back wall, and the skill's push never met it).
+    ``MAX_CORNER_ANGLE_RAD``). At sine_two's and drawn_wave's F2 (45 and 49 degrees) the cable
+    between the grasps ended at the clip's back wall and the skill's push never met it; this
+    clearance went in with the align over the clip, and its share was not measured alone.
     """
     u = clip.opening_world[:2]
     chord = clip.entry_world[:2] - previous_xy
