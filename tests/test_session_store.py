@@ -191,3 +191,15 @@ def test_a_run_on_its_own_cell_keeps_that_layout(tmp_path, layout):
     np.testing.assert_allclose(back.run_layout.fixture_positions, [[0.35, 0.2]])
     assert [f.id for f in back.layout.fixtures] == [f.id for f in layout.fixtures]
     assert store.load("own").run_layout is not None and Session(shape=SHAPE).run_layout is None
+
+
+def test_a_new_session_and_a_document_without_clip_settings_get_the_routing_clip(tmp_path):
+    from core.tasks.route_params import routing_clip
+
+    assert Session(shape=SHAPE).clip == routing_clip()
+    doc = Session(shape=SHAPE, clip=ClipParams()).to_dict()
+    (tmp_path / "clip.json").write_text(json.dumps(doc))
+    assert load_session_file(tmp_path / "clip.json").clip == ClipParams()  # stored: kept
+    del doc["clip"]
+    (tmp_path / "no_clip.json").write_text(json.dumps(doc))
+    assert load_session_file(tmp_path / "no_clip.json").clip == routing_clip()

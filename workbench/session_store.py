@@ -128,7 +128,8 @@ class Session:
                 cable = cable_for_plan(CableParams(**_renamed(cable, V1_CABLE_KEYS)), params)
                 clip = ClipParams(**_renamed(clip, V1_CLIP_KEYS))
             else:
-                cable, clip = CableParams(**cable), ClipParams(**clip)
+                # A document without clip settings gets a new session's clip.
+                cable, clip = CableParams(**cable), ClipParams(**clip) if clip else routing_clip()
             return cls(
                 shape=np.asarray(data["shape"]["points"], dtype=float),
                 shape_source=str(data["shape"].get("source", "drawn")),

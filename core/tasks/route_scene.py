@@ -97,7 +97,7 @@ def assistive_end_fixture(layout: Layout) -> Fixture:
 
 
 def _opening_away(at: np.ndarray, tangent: np.ndarray, toward: np.ndarray | None) -> np.ndarray:
-    """The unit normal (2,) of ``tangent`` at ``at`` pointing away from ``toward``, [m]."""
+    """The unit normal (2,) of ``tangent`` at ``at`` [m] pointing away from ``toward`` [m]."""
     t = tangent / np.linalg.norm(tangent)
     left = np.array([-t[1], t[0]])
     if toward is not None and left @ (np.asarray(toward) - at) > 0.0:

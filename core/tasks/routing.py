@@ -561,10 +561,14 @@ class Router:
         """
         shape = self.layout.points
         arc = arc_length(shape)
-        s_from = arc[int(np.argmin(np.linalg.norm(shape - T_from[:2, 3], axis=1)))]
-        s_to = arc[int(np.argmin(np.linalg.norm(shape - to_xy, axis=1)))]
+
+        def arc_nearest(xy: np.ndarray) -> float:
+            return float(arc[int(np.argmin(np.linalg.norm(shape - xy, axis=1)))])
+
+        s_from = arc_nearest(T_from[:2, 3])
+        s_to = arc_nearest(to_xy)
         if until_xy is not None:
-            s_to = min(s_to, arc[int(np.argmin(np.linalg.norm(shape - until_xy, axis=1)))])
+            s_to = min(s_to, arc_nearest(until_xy))
         z_free = self.tracking.free_height_m
         z0 = float(T_from[2, 3])
         slope = self.params.climb_slope
