@@ -130,6 +130,22 @@ def test_pose_planner_reaches_the_pose(cell):
         planner.plan(READY, top_down_pose([0.35, 0.3, -0.01]))
 
 
+@pytest.mark.slow
+def test_pose_planner_leaves_the_wrist_room_to_turn(cell):
+    checker = _checker(cell, 0.005, READY)
+    joints = JointPlanner(checker, cell[2].model.arm_limits)
+    q_start = _follower_q(cell, [0.4, 0.3, 0.1]).copy()
+    q_start[6] = math.radians(150.0)  # joint 7 16 deg from its limit
+    T = cell[2].model.tcp_pose(np.r_[q_start, 0.0, 0.0])
+    # The start itself solves the target, but its wrist could not turn on with the cable.
+    roomy = PosePlanner(cell[2], joints).plan(q_start, T)
+    assert roomy.ik.q[6] == pytest.approx(math.radians(-30.0), abs=math.radians(5.0))
+    nearest = PosePlanner(cell[2], joints, wrist_room_rad=0.0).plan(q_start, T)
+    assert nearest.ik.q[6] == pytest.approx(q_start[6], abs=1e-3)
+    with pytest.raises(ParameterError, match="wrist_room_rad"):
+        PosePlanner(cell[2], joints, wrist_room_rad=-0.1)
+
+
 def test_joint_path_interpolation_and_validation():
     waypoints = np.array([np.zeros(7), np.r_[0.1, np.zeros(6)], np.r_[0.1, 0.05, np.zeros(5)]])
     path = JointPath(waypoints, "straight", 0.0)

@@ -1,13 +1,14 @@
 """A move of one arm to a TCP pose: IK goal selection, then a joint-space path to it.
 
 The IK solutions of the target (and, for a parallel gripper, of the target turned half a turn
-about the tool axis, which grasps the same) are sorted by their joint distance from the start;
-the nearest collision-free ones are tried in turn as goals of
-:class:`~core.motion.rrt.JointPlanner`.
+about the tool axis, which grasps the same) are sorted by their joint distance from the start,
+those that leave the wrist (joint 7) room to turn first; the nearest collision-free ones are
+tried in turn as goals of :class:`~core.motion.rrt.JointPlanner`.
 """
 
 from __future__ import annotations
 
+import math
 import time
 from dataclasses import dataclass
 
@@ -19,6 +20,7 @@ from core.motion.ik import IkResult, IkSolver
 from core.motion.rrt import JointPath, JointPlanner
 
 _HALF_TURN_Z = np.diag([-1.0, -1.0, 1.0, 1.0])
+WRIST_JOINT = 6  # joint 7, the flange's turn about the tool axis
 
 
 @dataclass(frozen=True)
@@ -49,15 +51,22 @@ class PosePlanner:
         symmetric_grasp: Also accept the target turned by pi about the tool z axis.
         max_goals: How many collision-free IK goals to try before giving up.
         solutions_per_target: Distinct IK solutions sought per target orientation.
+        wrist_room_rad: Goals whose wrist (joint 7) is nearer than this to either of its
+            limits are tried after all others. An arm that grasps the cable at the goal turns
+            its wrist with the cable's tangent as it carries it, and it cannot turn the grasp
+            half a turn while holding. Joint 7's range (331 deg on the Panda) always leaves
+            one of the two half turns at least 75 deg from both limits.
     """
 
     def __init__(
         self,
         ik: IkSolver,
         planner: JointPlanner,
+        *,
         symmetric_grasp: bool = True,
         max_goals: int = 3,
         solutions_per_target: int = 4,
+        wrist_room_rad: float = math.radians(70.0),
     ) -> None:
         self.ik = ik
         self.planner = planner
@@ -66,6 +75,7 @@ class PosePlanner:
         self.solutions_per_target = validate.at_least(
             "solutions_per_target", solutions_per_target, 1
         )
+        self.wrist_room_rad = validate.non_negative("wrist_room_rad", wrist_room_rad)
 
     def plan(self, q_start: np.ndarray, T_board_tcp: np.ndarray) -> PoseMove:
         """Plan from ``q_start`` (7,) [rad] to the TCP pose ``T_board_tcp`` (4, 4).
@@ -82,7 +92,8 @@ class PosePlanner:
             r for T in targets
             for r in self.ik.solutions(T, q_ref=q_start, max_solutions=self.solutions_per_target)
         ]
-        found.sort(key=lambda r: float(np.linalg.norm(r.q - q_start)))
+        found.sort(key=lambda r: (self.wrist_room(r.q) < self.wrist_room_rad,
+                                  float(np.linalg.norm(r.q - q_start))))
         checker = self.planner.checker
         goals = [r for r in found if checker.is_free(r.q)]
         ik_time = time.perf_counter() - t0
@@ -106,3 +117,8 @@ class PosePlanner:
         raise PlanningError(
             f"no joint path to any of {len(errors)} IK goals: " + "; ".join(errors)
         )
+
+    def wrist_room(self, q: np.ndarray) -> float:
+        """How far joint 7 of ``q`` (7,) [rad] is from its nearer limit, in [rad]."""
+        lo, hi = self.ik.model.arm_limits[:, WRIST_JOINT]
+        return float(min(q[WRIST_JOINT] - lo, hi - q[WRIST_JOINT]))
