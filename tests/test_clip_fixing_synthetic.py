@@ -14,6 +14,7 @@ from core.skills import (
     start_clip_fixing,
     start_motion_only,
 )
+from core.skills.triggers import ShapeInSeat
 
 TASK = ClipTask(entry_world=[0.5, 0.2, 0.03], opening_world=[0, 1, 0], tangent_world=[1, 0, 0])
 X, U = TASK.tangent_world, TASK.opening_world
@@ -112,6 +113,48 @@ def test_push_in_ends_only_when_past_x_c_and_out_of_contact(row, seated):
         assert last.values["f_u_N"] == pytest.approx(row[1])
         assert script.runner.succeeded
         assert script.runner.commands.leader.hold and script.runner.commands.follower.hold
+
+
+# The routing clip's seat: 2 mm (the camera's margin) to 20 mm behind the entry, 5 mm of height.
+SEEN = ShapeInSeat(behind_m=0.002, depth_m=0.02, half_height_m=0.005)
+
+
+def cable_across(depth_m: float, height_m: float = 0.0) -> np.ndarray:
+    """S_t straight along x' through the clip, ``depth_m`` behind the entry along -u."""
+    along = np.linspace(-0.1, 0.1, 21)[:, None]
+    return TASK.entry_world + along * X - depth_m * U + height_m * np.cross(X, U)
+
+
+@pytest.mark.parametrize(
+    ("shape", "seated"),
+    [
+        (None, False),  # nothing perceived yet
+        (cable_across(0.008), True),  # in the seat
+        (cable_across(0.001), False),  # between the lips, inside the camera's margin
+        (cable_across(0.025), False),  # behind the back wall
+        (cable_across(0.008, height_m=0.012), False),  # lying on top of the clip
+    ],
+)
+def test_push_in_also_ends_when_the_shape_runs_through_the_seat(shape, seated):
+    script = at_push_in(EXACT.replace(seen_seat=SEEN))
+    # Pressed on the back wall: f_u stays above F_c, so the paper's exit never holds.
+    script.runner.step(Measurement(script.k * DT, TASK.entry_world + 0.1 * X - 0.01 * U,
+                                   -3.0 * X + 7.4 * U, shape_world=shape))
+    assert script.runner.node == ("success" if seated else "push_in")
+    if seated:
+        last = script.runner.transitions[-1]
+        assert last.trigger.startswith("S_t in the seat")
+        assert last.values["seat_depth_m"] == pytest.approx(0.008)
+    assert at_push_in().feed((3.0, 7.4, 0.01)) == "push_in"  # without it, the paper's graph
+
+
+def test_shape_in_seat_validation():
+    with pytest.raises(ParameterError, match="depth_m"):
+        ShapeInSeat(behind_m=0.01, depth_m=0.005, half_height_m=0.005)
+    with pytest.raises(ParameterError, match="half_height_m"):
+        ShapeInSeat(behind_m=0.0, depth_m=0.02, half_height_m=0.0)
+    with pytest.raises(ParameterError, match="seen_seat"):
+        ClipFixingParams(seen_seat=0.02)
 
 
 def test_default_debounce_waits_ten_ticks_and_marks_the_first():

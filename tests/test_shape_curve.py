@@ -1,4 +1,4 @@
-"""Polyline helpers: arc length, resampling, self-intersection and validation."""
+"""Polyline helpers: arc length, resampling, self-intersection, plane crossings, validation."""
 
 from __future__ import annotations
 
@@ -15,6 +15,7 @@ from core.shape.curve import (
     arc_length,
     drop_repeats,
     find_self_intersection,
+    plane_crossings,
     resample,
     validate_curve,
 )
@@ -291,3 +292,15 @@ def test_validate_curve_rejects_too_many_points_before_other_checks():
     pts = np.zeros((MAX_POINTS + 1, 2))
     with pytest.raises(ShapeError, match="at most 1000000"):
         validate_curve(pts, "big.csv")
+
+
+def test_plane_crossings_of_a_zigzag_are_interpolated_in_order():
+    zigzag = np.array([[0.0, -1.0, 0.0], [1.0, 1.0, 2.0], [2.0, -3.0, 4.0], [3.0, -1.0, 0.0]])
+    crossings = plane_crossings(zigzag, axis=1)
+    np.testing.assert_allclose(crossings, [[0.5, 0.0, 1.0], [1.25, 0.0, 2.5]])
+    # Vertices on the plane count with the <= 0 side: z leaves 0 at the start, returns at the end.
+    on_plane = plane_crossings(zigzag, axis=2)
+    np.testing.assert_allclose(on_plane, [[0.0, -1.0, 0.0], [3.0, -1.0, 0.0]])
+    assert plane_crossings(zigzag + [1.0, 0.0, 0.0], axis=0).shape == (0, 3)
+    with pytest.raises(ShapeError, match="axis"):
+        plane_crossings(zigzag, axis=3)

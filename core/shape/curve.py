@@ -1,4 +1,4 @@
-"""Planar polylines: arc length, uniform resampling, self-intersection and validation.
+"""Polylines: arc length, uniform resampling, self-intersection, plane crossings, validation.
 
 A desired shape is an open polyline on the harness board (plane M), ``(N, 2)`` in [m], board
 frame (x right, y up). Every loader hands its points to :func:`validate_curve`, so the rest of
@@ -78,6 +78,28 @@ def resample(points: np.ndarray, step: float) -> np.ndarray:
     out = np.column_stack([np.interp(s_new, s, points[:, k]) for k in range(points.shape[1])])
     out[-1] = points[-1]
     return out
+
+
+def plane_crossings(points: np.ndarray, axis: int) -> np.ndarray:
+    """Where a polyline crosses the plane on which coordinate ``axis`` is zero.
+
+    Args:
+        points: Polyline vertices.  # (N, D)
+        axis: The coordinate whose zero level is the plane.
+
+    Returns:
+        The crossing points, linearly interpolated on each segment whose ends lie on
+        opposite sides (a vertex on the plane counts with the side of ``<= 0``), in the
+        points' order.  # (K, D)
+    """
+    points = np.asarray(points, dtype=float)
+    if points.ndim != 2 or not 0 <= axis < points.shape[1]:
+        raise ShapeError(f"expected (N, D) points and 0 <= axis < D, got shape {points.shape} "
+                         f"and axis {axis}")
+    level = points[:, axis]
+    i = np.flatnonzero((level[:-1] <= 0.0) != (level[1:] <= 0.0))
+    w = (level[i] / (level[i] - level[i + 1]))[:, None]
+    return points[i] + w * (points[i + 1] - points[i])
 
 
 def drop_repeats(points: np.ndarray) -> np.ndarray:

@@ -30,6 +30,7 @@ import numpy as np
 
 from core import validate
 from core.errors import ParameterError, SceneError
+from core.shape.curve import plane_crossings
 from core.sim.contact import contact_force_on_flex
 
 ClipState = Literal["empty", "seated"]
@@ -253,12 +254,7 @@ class ClipHandle:
         del model, data
         p = self.params
         validate.non_negative("behind_m", behind_m)
-        local = self.to_clip(cable_vertices)
-        y = local[:, 1]
-        crossing = np.flatnonzero((y[:-1] <= 0.0) != (y[1:] <= 0.0))
-        for i in crossing:
-            w = y[i] / (y[i] - y[i + 1])
-            x, _, z = local[i] + w * (local[i + 1] - local[i])
+        for x, _, z in plane_crossings(self.to_clip(cable_vertices), axis=1):
             behind_lips = -p.depth_m < x < -behind_m
             in_slot = abs(z) < p.seat_height_m / 2 + p.cable_radius_m / 2
             if behind_lips and in_slot:

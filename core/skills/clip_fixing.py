@@ -20,6 +20,7 @@ from core.skills.triggers import (
     ElapsedAbove,
     ForceNormAbove,
     PastMark,
+    ShapeInSeat,
     TensityIs,
     Trigger,
 )
@@ -58,6 +59,12 @@ class ClipFixingParams:
             goes on, before Success (None: ``debounce_ticks``). A cable hovering at the ridge
             reads f_u about at the release level and either reads above it again within the
             check or is pushed over the ridge, where the lips pull it in.
+        seen_seat: A second way out of push in to Success: S_t, the status's shape, runs
+            through the seat (None: the paper's graph, contact loss only). On a clip whose
+            lips give less than F_c along u the cable passes them unnoticed, contact is found
+            at the back wall, and it is never lost (the routing clip: f_u peaked at 1.3 N at
+            the lips, then 7.4 N at the wall for 7 s until t_max; measured). Like the status,
+            S_t is only as fresh as the caller's last perception.
     """
 
     F_s_N: float = 2.0
@@ -71,6 +78,7 @@ class ClipFixingParams:
     debounce_ticks: int = 10
     seat_margin_m: float = 0.0
     seat_check_ticks: int | None = None
+    seen_seat: ShapeInSeat | None = None
 
     def __post_init__(self) -> None:
         for name in (
@@ -87,6 +95,8 @@ class ClipFixingParams:
         validate.non_negative("seat_margin_m", self.seat_margin_m)
         if self.seat_check_ticks is not None:
             validate.at_least("seat_check_ticks", self.seat_check_ticks, 1)
+        if self.seen_seat is not None and not isinstance(self.seen_seat, ShapeInSeat):
+            raise ParameterError(f"seen_seat must be a ShapeInSeat or None, got {self.seen_seat!r}")
         if self.F_s_N >= self.f_s_N:
             raise ParameterError(
                 f"F_s_N ({self.F_s_N:g} N) must be below the stretching force f_s_N "
@@ -133,8 +143,9 @@ def clip_fixing_graph(params: ClipFixingParams | None = None) -> SkillGraph:
     contact is C = 0, i.e. f_u <= F_c, the complement of the contact test f_u > F_c (the paper
     writes f_u < F_c; they differ only at equality), or f_u < F_c - hysteresis with a band; with
     ``seat_margin_m`` and ``seat_check_ticks`` (see :class:`ClipFixingParams`) that exit needs
-    more travel past ``x_c`` and must hold longer. Any non-terminal node goes to Error on
-    |f_ext| > F_max or t > t_max.
+    more travel past ``x_c`` and must hold longer; with ``seen_seat`` push in also succeeds
+    when S_t runs through the seat. Any non-terminal node goes to Error on |f_ext| > F_max or
+    t > t_max.
     """
     p = params or ClipFixingParams()
     n = p.debounce_ticks
@@ -154,6 +165,8 @@ def clip_fixing_graph(params: ClipFixingParams | None = None) -> SkillGraph:
         Edge("establish_contact", "push_in", ContactIs(True), n, mark="x_c"),
         Edge("push_in", "success", seated, seat_ticks),
     )
+    if p.seen_seat is not None:
+        edges += (Edge("push_in", "success", p.seen_seat, n),)
     return SkillGraph(CONTACT_AWARE, nodes, edges, initial="init")
 
 

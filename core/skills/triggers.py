@@ -15,6 +15,7 @@ import numpy as np
 
 from core import validate
 from core.errors import ParameterError
+from core.shape.curve import plane_crossings
 from core.skills.context import TickContext
 
 # Commanded travel counts as reached this close to the goal (float sums of v * dt).
@@ -199,6 +200,65 @@ class TravelAtLeast(Trigger):
     def values(self, ctx: TickContext) -> dict[str, float]:
         """The commanded travel."""
         return {"travel_m": ctx.travel_m}
+
+
+@dataclass(frozen=True)
+class ShapeInSeat(Trigger):
+    """S_t runs through the clip's seat: the status's shape, not a force, says it is in.
+
+    The shape must cross the clip's middle plane (through the entry, normal to x') between
+    ``behind_m`` and ``depth_m`` behind the entry along -u, and within ``half_height_m`` of
+    the entry along the board normal (a cable lying on top of the clip crosses higher).
+    Without a perceived shape it does not hold.
+
+    Attributes:
+        behind_m: Least depth of the crossing behind the entry (the lip line), in [m]: the
+            perception's margin, as a seated cable rests at least the lip's and its own
+            radius behind it.
+        depth_m: The seat's back wall behind the entry, in [m].
+        half_height_m: Largest distance of the crossing from the entry along the board
+            normal, in [m].
+    """
+
+    behind_m: float
+    depth_m: float
+    half_height_m: float
+
+    def __post_init__(self) -> None:
+        validate.non_negative("behind_m", self.behind_m)
+        validate.positive("half_height_m", self.half_height_m)
+        if self.depth_m <= self.behind_m:
+            raise ParameterError(f"depth_m ({self.depth_m:g} m) must exceed behind_m "
+                                 f"({self.behind_m:g} m): the seat would be empty")
+
+    @property
+    def description(self) -> str:
+        """Condition text."""
+        return (f"S_t in the seat ({self.behind_m:g} to {self.depth_m:g} m behind the entry, "
+                f"within {self.half_height_m:g} m of its height)")
+
+    def _seated_depths(self, ctx: TickContext) -> np.ndarray:
+        """Depths behind the entry [m] of the shape's crossings inside the seat, (K,)."""
+        shape = ctx.status.shape
+        if shape is None:
+            return np.empty(0)
+        task = ctx.task
+        normal = np.cross(task.tangent_world, task.opening_world)
+        offset = shape - task.entry_world
+        local = np.c_[offset @ -task.opening_world, offset @ task.tangent_world, offset @ normal]
+        crossings = plane_crossings(local, axis=1)
+        inside = ((crossings[:, 0] > self.behind_m) & (crossings[:, 0] < self.depth_m)
+                  & (np.abs(crossings[:, 2]) < self.half_height_m))
+        return crossings[inside, 0]
+
+    def holds(self, ctx: TickContext) -> bool:
+        """Whether a crossing of S_t lies in the seat."""
+        return bool(len(self._seated_depths(ctx)))
+
+    def values(self, ctx: TickContext) -> dict[str, float]:
+        """The depth of the seated crossing behind the entry (NaN if none)."""
+        depths = self._seated_depths(ctx)
+        return {"seat_depth_m": float(depths[0]) if len(depths) else float("nan")}
 
 
 @dataclass(frozen=True)

@@ -77,11 +77,12 @@ from core.sim.cell_state import ArmCommand, CellState
 from core.sim.clip import ClipHandle
 from core.sim.scene import ARM_NAMES, CAMERA, CAMERA_SIZE_PX, Scene
 from core.skills.cell_plant import CellPlant
-from core.skills.clip_fixing import start_clip_fixing
+from core.skills.clip_fixing import ClipFixingParams, start_clip_fixing
 from core.skills.interface import ArmCommands, Measurement
 from core.skills.roles import ArmRoles, Role
 from core.skills.runner import SkillRunner
 from core.skills.task import ClipTask
+from core.skills.triggers import ShapeInSeat
 from core.tasks.events import EventKind, RouteEvent
 from core.tasks.grasp import EqualityGrasp, GraspModel, fingertip_depth_m
 from core.tasks.handover import head_grasp_index, lay_down_point
@@ -106,6 +107,9 @@ LAID_HEAD_TOLERANCE_M = 0.06
 #: Least depth behind a clip's lip line at which S_t counts as seated, in [m]: the camera's
 #: accuracy bound (mean <= 2 mm; 0.24 mm measured with depth, bench/perception_bench.py).
 SEEN_SEATED_MARGIN_M = 0.002
+#: How often S_t is perceived while the skill pushes in, for its seen-seat exit, in [s] of
+#: simulated time (a render and a tracking, about 25 ms of wall time each).
+SEAT_LOOK_S = 0.5
 #: IK solutions of the leader's pose at a fixture scored for the follower's room.
 LEADER_POSTURES = 8
 #: Where an arm parks: TCP distance in front of its base toward the board and height, in [m].
@@ -884,7 +888,7 @@ class Router:
         self._status("clip fixing")
         entry = goal.clip.entry_world
         task = ClipTask.on_board(np.eye(4), entry, goal.clip.opening_world[:2], goal.axis_xy)
-        runner = start_clip_fixing(task, self.params.skill)
+        runner = start_clip_fixing(task, self._skill_params(goal.clip))
         self.skill_runs.append(runner)
         plant = CellPlant(self.cell, task, self.params.plant, roles=self.roles)
         self.perceive()
@@ -892,9 +896,13 @@ class Router:
         # cable where it is seated in the assistive fixture and the clips already fixed. The
         # fine step stays on until the follower has let go (see _release_tension).
         self.cell.fine_near(tuple(range(2 + self.clips.index(goal.clip))))
+        looked_s = self.cell.time_s
         try:
             while not runner.done:
                 self.node = runner.node
+                if runner.node == "push_in" and self.cell.time_s - looked_s >= SEAT_LOOK_S:
+                    self.perceive()
+                    looked_s = self.cell.time_s
                 commands = runner.step(self._measure(plant))
                 self._apply(plant, commands)
         except BaseException:
@@ -902,6 +910,17 @@ class Router:
             raise
         self.node = runner.node
         return runner.succeeded
+
+    def _skill_params(self, clip: ClipHandle) -> ClipFixingParams:
+        """The skill's parameters at ``clip``: push in may also end on S_t seen in its seat.
+
+        The seat test is :meth:`_sees_seated`'s: behind the lip line by the camera's accuracy,
+        in front of the back wall, within the slot's height.
+        """
+        p = clip.params
+        seen = ShapeInSeat(SEEN_SEATED_MARGIN_M, p.depth_m,
+                           p.seat_height_m / 2 + p.cable_radius_m / 2)
+        return self.params.skill.replace(seen_seat=seen)
 
     def _release_tension(self, follower: str) -> None:
         """The follower opens and lifts clear of the cable, then the physics goes coarse again.
@@ -957,7 +976,10 @@ class Router:
             if holding:
                 self._shape = _bridge_to(self._shape, head, self._tracker.params.step_m)
         except PerceptionError as exc:
-            self._event("perception_fallback", f"simulator vertices used: {exc}")
+            detail = f"simulator vertices used: {exc}"
+            last = self.events[-1] if self.events else None
+            if last is None or (last.kind, last.detail) != ("perception_fallback", detail):
+                self._event("perception_fallback", detail)  # once per run of the same reason
             self._shape = np.array(state.cable_vertices)
         return self._shape
 
