@@ -65,9 +65,13 @@ def test_a_head_off_the_board_is_picked_up_at_its_last_point_on_the_board():
     off = _line([0.3, BOARD.width], [0.0, 1.0], 0.3, 0.02)
     assert off[head_grasp_index(off, BOARD), 1] == pytest.approx(
         BOARD.width - LAY_DOWN_EDGE_M, abs=0.0051)
-    # 12 cm past it, beyond the inset: the margin's point all the same.
-    far = _line([0.3, BOARD.width], [0.0, 1.0], 0.3, 0.12)
+    # 9 cm past it (drawn_wave's head after F2): still taken on the board.
+    over = _line([0.3, BOARD.width], [0.0, 1.0], 0.3, 0.09)
+    assert over[head_grasp_index(over, BOARD), 1] == pytest.approx(
+        BOARD.width - LAY_DOWN_EDGE_M, abs=0.0051)
+    # 15 cm past it, beyond the inset: the margin's point all the same.
+    far = _line([0.3, BOARD.width], [0.0, 1.0], 0.3, 0.15)
     assert far[head_grasp_index(far, BOARD), 1] == pytest.approx(
-        BOARD.width + 0.12 - HEAD_MARGIN_M)
+        BOARD.width + 0.15 - HEAD_MARGIN_M)
     with pytest.raises(ParameterError, match="polyline"):
         head_grasp_index(np.zeros((2, 3)), BOARD)

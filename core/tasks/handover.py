@@ -20,7 +20,10 @@ HEAD_MARGIN_M = 0.02
 LAY_DOWN_EDGE_M = 0.03
 LAY_DOWN_CLEARANCE_M = 0.07
 #: Farthest the pick up's grasp moves in from the head end to a point on the board, in [m].
-PICK_UP_INSET_M = 0.06
+#: Past a support whose cable leaves it at an angle to its axis, the laid head springs back
+#: to that line: drawn_wave's head sprang 9 cm over the board's edge after F2, and 6 cm
+#: left every pick up off the board (the fingers closed 26 mm above the hanging cable).
+PICK_UP_INSET_M = 0.12
 #: Lay-down distances tried, from ``reach_m`` down to this fraction of it.
 SHORTEST_REACH = 0.5
 REACHES_TRIED = 4
