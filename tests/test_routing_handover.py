@@ -44,7 +44,10 @@ def handed_over() -> Router:
     goal = router._goal(0)
     router._hand_over(goal, RoleChoice(ArmRoles().swapped, 1.0, 1.1, handover=True))
     router.laid = router.cell.state().cable_vertices.copy()
-    router._pick_up_head()
+    router._pick_up_head(goal)
+    state = router.cell.state().arm("follower")
+    router.carry_turns = router._carry_turns(goal, state.T_board_tcp)
+    router.q_pick_up = state.q.copy()
     return router
 
 
@@ -59,6 +62,17 @@ def test_the_other_arm_holds_the_head_after_a_handover(handed_over: Router) -> N
     kinds = [e.kind for e in router.events]
     assert "handover" in kinds
     assert "perception_fallback" not in kinds  # the laid head was found by the camera
+
+
+@pytest.mark.slow
+def test_the_pick_up_leaves_the_wrist_room_for_the_carry(handed_over: Router) -> None:
+    router = handed_over
+    lo, hi = router.models["follower"].arm_limits[:, 6]
+    turns = np.array(router.carry_turns)
+    assert turns[0] <= 0.0 <= turns[1]  # the turns count from the grasp itself
+    q7_after = router.q_pick_up[6] + turns
+    # Held, the grasp cannot turn half a turn: joint 7 must stay inside its range all the way.
+    assert np.all(q7_after > lo + 0.2) and np.all(q7_after < hi - 0.2)
 
 
 @pytest.mark.slow

@@ -138,10 +138,18 @@ def test_pose_planner_leaves_the_wrist_room_to_turn(cell):
     q_start[6] = math.radians(150.0)  # joint 7 16 deg from its limit
     T = cell[2].model.tcp_pose(np.r_[q_start, 0.0, 0.0])
     # The start itself solves the target, but its wrist could not turn on with the cable.
-    roomy = PosePlanner(cell[2], joints).plan(q_start, T)
+    planner = PosePlanner(cell[2], joints)
+    roomy = planner.plan(q_start, T, wrist_turns_rad=(0.0, 0.0))
     assert roomy.ik.q[6] == pytest.approx(math.radians(-30.0), abs=math.radians(5.0))
-    nearest = PosePlanner(cell[2], joints, wrist_room_rad=0.0).plan(q_start, T)
+    # An empty-handed move (no turns announced) takes the nearest goal, as does no room.
+    assert planner.plan(q_start, T).ik.q[6] == pytest.approx(q_start[6], abs=1e-3)
+    nearest = PosePlanner(cell[2], joints, wrist_room_rad=0.0).plan(q_start, T,
+                                                                    wrist_turns_rad=(0.0, 0.0))
     assert nearest.ik.q[6] == pytest.approx(q_start[6], abs=1e-3)
+    # A carry that will turn the tool 143 deg back about its z: from -30 deg joint 7 would
+    # end 7 deg past its limit, from 150 deg 16 deg inside the other one.
+    back = planner.plan(q_start, T, wrist_turns_rad=(-2.5, 0.0))
+    assert back.ik.q[6] == pytest.approx(q_start[6], abs=math.radians(5.0))
     with pytest.raises(ParameterError, match="wrist_room_rad"):
         PosePlanner(cell[2], joints, wrist_room_rad=-0.1)
 

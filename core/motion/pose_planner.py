@@ -1,9 +1,10 @@
 """A move of one arm to a TCP pose: IK goal selection, then a joint-space path to it.
 
 The IK solutions of the target (and, for a parallel gripper, of the target turned half a turn
-about the tool axis, which grasps the same) are sorted by their joint distance from the start,
-those that leave the wrist (joint 7) room to turn first; the nearest collision-free ones are
-tried in turn as goals of :class:`~core.motion.rrt.JointPlanner`.
+about the tool axis, which grasps the same) are sorted by their joint distance from the start
+(for an arm that will carry the cable, those that leave the wrist, joint 7, room for the turns
+of the carry first); the nearest collision-free ones are tried in turn as goals of
+:class:`~core.motion.rrt.JointPlanner`.
 """
 
 from __future__ import annotations
@@ -51,11 +52,13 @@ class PosePlanner:
         symmetric_grasp: Also accept the target turned by pi about the tool z axis.
         max_goals: How many collision-free IK goals to try before giving up.
         solutions_per_target: Distinct IK solutions sought per target orientation.
-        wrist_room_rad: Goals whose wrist (joint 7) is nearer than this to either of its
-            limits are tried after all others. An arm that grasps the cable at the goal turns
-            its wrist with the cable's tangent as it carries it, and it cannot turn the grasp
-            half a turn while holding. Joint 7's range (331 deg on the Panda) always leaves
-            one of the two half turns at least 75 deg from both limits.
+        wrist_room_rad: For a move whose caller announces the turns after it (see
+            :meth:`plan`): goals that leave the wrist (joint 7) this much room from its limits
+            after them are tried first, nearest first; the others follow, roomiest first. An
+            arm that grasps the cable at the goal turns its wrist with the cable's tangent as
+            it carries it, and it cannot turn the grasp half a turn while holding. Joint 7's
+            range (331 deg on the Panda) always leaves one of the two half turns at least
+            75 deg from both limits when the arm does not turn.
     """
 
     def __init__(
@@ -77,8 +80,19 @@ class PosePlanner:
         )
         self.wrist_room_rad = validate.non_negative("wrist_room_rad", wrist_room_rad)
 
-    def plan(self, q_start: np.ndarray, T_board_tcp: np.ndarray) -> PoseMove:
+    def plan(self, q_start: np.ndarray, T_board_tcp: np.ndarray, *,
+             wrist_turns_rad: tuple[float, float] | None = None) -> PoseMove:
         """Plan from ``q_start`` (7,) [rad] to the TCP pose ``T_board_tcp`` (4, 4).
+
+        Args:
+            q_start: Start joints (7,) [rad].
+            T_board_tcp: Target TCP pose (4, 4).
+            wrist_turns_rad: For an arm that will hold the cable after the move: the least
+                and the most its tool will turn about its own z axis after the goal, relative
+                to it, in [rad]. Goals are then ordered by the wrist's room after each turn
+                (joint 7 turns the flange about that axis, about one for one), see
+                ``wrist_room_rad``. None: nearest first, whatever the wrist (an empty-handed
+                move can turn its grasp half a turn before it takes the cable).
 
         Raises:
             PlanningError: No collision-free IK solution, or no path to any tried goal.
@@ -92,8 +106,17 @@ class PosePlanner:
             r for T in targets
             for r in self.ik.solutions(T, q_ref=q_start, max_solutions=self.solutions_per_target)
         ]
-        found.sort(key=lambda r: (self.wrist_room(r.q) < self.wrist_room_rad,
-                                  float(np.linalg.norm(r.q - q_start))))
+        turns = None if wrist_turns_rad is None else (min(wrist_turns_rad), 0.0,
+                                                      max(wrist_turns_rad))
+
+        def key(r: IkResult) -> tuple[float, float]:
+            distance = float(np.linalg.norm(r.q - q_start))
+            if turns is None:
+                return 0.0, distance
+            room = min(self.wrist_room(r.q, t) for t in turns)
+            return -min(room, self.wrist_room_rad), distance
+
+        found.sort(key=key)
         checker = self.planner.checker
         goals = [r for r in found if checker.is_free(r.q)]
         ik_time = time.perf_counter() - t0
@@ -118,7 +141,11 @@ class PosePlanner:
             f"no joint path to any of {len(errors)} IK goals: " + "; ".join(errors)
         )
 
-    def wrist_room(self, q: np.ndarray) -> float:
-        """How far joint 7 of ``q`` (7,) [rad] is from its nearer limit, in [rad]."""
+    def wrist_room(self, q: np.ndarray, turn_rad: float = 0.0) -> float:
+        """How far joint 7 of ``q`` (7,) [rad] is from its nearer limit, in [rad].
+
+        ``turn_rad`` is added to joint 7 first; the room is negative past a limit.
+        """
         lo, hi = self.ik.model.arm_limits[:, WRIST_JOINT]
-        return float(min(q[WRIST_JOINT] - lo, hi - q[WRIST_JOINT]))
+        q7 = float(q[WRIST_JOINT]) + turn_rad
+        return min(q7 - lo, hi - q7)

@@ -387,7 +387,7 @@ class Router:
         if choice.handover:
             self._hand_over(goal, choice)
         if not self.grasp.holding(self.cell, self.roles.leader):
-            self._pick_up_head()
+            self._pick_up_head(goal)
         follower = self.roles.follower
         head_at = follower_at = holding = fixed = False
         while True:
@@ -690,10 +690,15 @@ class Router:
         approach[:2, 3] = target[:2, 3]
         self._come_down("follower", approach, target)
 
-    def _come_down(self, role: Role, approach: np.ndarray, target: np.ndarray) -> None:
-        """Plan the arm in ``role`` to ``approach`` (turned as it must be), then descend."""
+    def _come_down(self, role: Role, approach: np.ndarray, target: np.ndarray,
+                   wrist_turns_rad: tuple[float, float] | None = None) -> None:
+        """Plan the arm in ``role`` to ``approach`` (turned as it must be), then descend.
+
+        ``wrist_turns_rad``: the turns the arm makes after it grasps (:meth:`_plan_and_move`).
+        """
         arm = self.roles.arm(role)
-        reached = self._plan_and_move(arm, approach, APPROACH_YAWS_RAD, descend_to=target)
+        reached = self._plan_and_move(arm, approach, APPROACH_YAWS_RAD, descend_to=target,
+                                      wrist_turns_rad=wrist_turns_rad)
         # Down at the cable with the approach's turn (the planner may have chosen another).
         down = reached.copy()
         down[:3, 3] = target[:3, 3]
@@ -751,7 +756,7 @@ class Router:
         return lay_down_point(goal.previous_xy, previous.axis_world[:2], goal.mouth[:2], others,
                               board=self.scene.board, reach_m=self.params.handover_reach_m)
 
-    def _pick_up_head(self) -> None:
+    def _pick_up_head(self, goal: Router._Goal) -> None:
         """The leader, empty-handed, picks the head up where S_t ends, as it was held.
 
         The grasp point is S_t's point ``HEAD_MARGIN_M`` from its head end, where every leader
@@ -759,7 +764,10 @@ class Router:
         (:func:`handover.head_grasp_index`). A head end farther than
         ``LAID_HEAD_TOLERANCE_M`` from where the head was laid down is not believed (an arm
         hides the head): the simulator's vertices are used and the fallback is logged. The
-        grasp height is the perceived one.
+        grasp height is the perceived one. Of the two half turns of the grasp, the one whose
+        wrist has room for the turns of the carry to ``goal`` (:meth:`_carry_turns`) is
+        preferred: holding, it cannot turn half a turn (drawn_wave's F2 leader took the head
+        with joint 7 58 deg from its stop and jammed there, measured).
 
         Raises:
             PlanningError: No path to above the head.
@@ -784,10 +792,25 @@ class Router:
                              _unit(tangent), self.z_entry).T_board_tcp
         approach = target.copy()
         approach[2, 3] = self.tracking.free_height_m
-        self._come_down("leader", approach, target)
+        self._come_down("leader", approach, target, self._carry_turns(goal, target))
         if not self._close_gripper(leader, cable_z_m=float(observed[k, 2])):
             self._let_go_missed(leader, "the head")
         self._event("setup", f"{self._fixture}: the {leader} arm holds the head again")
+
+    def _carry_turns(self, goal: Router._Goal, T_grasp: np.ndarray) -> tuple[float, float]:
+        """The least and most the leader turns about its tool z from ``T_grasp`` to ``goal``.
+
+        The carry of :meth:`_track_leader` and the turn of :meth:`_align` to the clip's axis,
+        relative to the grasp pose (4, 4), in [rad].
+        """
+        carry = self._along_shape(T_grasp, goal.leader.x, self.z_entry, goal.line_xy,
+                                  until_xy=self._expected_grasp_xy(goal))
+        aligned = SurfacePose(goal.leader.x, 0.0, LEADER_EULER_RAD, goal.axis_xy,
+                              self.z_entry).T_board_tcp
+        poses = _continuous_yaw(np.vstack([carry, aligned[None]]))
+        steps = [_tool_turn(a, b) for a, b in zip(poses[:-1], poses[1:])]
+        turns = np.cumsum([0.0, *steps])
+        return float(turns.min()), float(turns.max())
 
     def _on_board_z(self) -> float:
         """The lowest TCP height: the fingertips ``ON_BOARD_CLEARANCE_M`` above the board, [m]."""
@@ -976,10 +999,9 @@ class Router:
             if holding:
                 self._shape = _bridge_to(self._shape, head, self._tracker.params.step_m)
         except PerceptionError as exc:
-            detail = f"simulator vertices used: {exc}"
-            last = self.events[-1] if self.events else None
-            if last is None or (last.kind, last.detail) != ("perception_fallback", detail):
-                self._event("perception_fallback", detail)  # once per run of the same reason
+            # A run of fallbacks (the looks while pushing in) is logged once, at its first.
+            if not self.events or self.events[-1].kind != "perception_fallback":
+                self._event("perception_fallback", f"simulator vertices used: {exc}")
             self._shape = np.array(state.cable_vertices)
         return self._shape
 
@@ -1003,13 +1025,17 @@ class Router:
 
     def _plan_and_move(self, arm: str, T_target: np.ndarray,
                        yaws_rad: tuple[float, ...] = (0.0,),
-                       descend_to: np.ndarray | None = None) -> np.ndarray:
+                       descend_to: np.ndarray | None = None,
+                       wrist_turns_rad: tuple[float, float] | None = None) -> np.ndarray:
         """A collision-free joint path (IK + RRT around the other arm), run as TCP poses.
 
         The checker holds the other arm's present body. The target turned about its tool z by
         each of ``yaws_rad`` (and each of those by the half turn) is tried in turn; with
         ``descend_to`` a turn counts only if the arm can also reach that position below the
-        target with the same orientation. An empty-handed follower moves at ``free_speed``.
+        target with the same orientation. ``wrist_turns_rad`` are the turns about the tool z
+        an arm that will hold the cable makes after the move, relative to ``T_target``
+        (:meth:`PosePlanner.plan`; None for any other move).
+        An empty-handed follower moves at ``free_speed``.
 
         Returns:
             The TCP pose (4, 4) the move ends at (the turn that was planned).
@@ -1034,7 +1060,10 @@ class Router:
         errors = []
         for yaw in yaws_rad:
             try:
-                move = planner.plan(q_from, T_target @ _turn_z(yaw))
+                # The later poses are fixed: turned by yaw here, the arm turns that much less.
+                turns = None if wrist_turns_rad is None else (wrist_turns_rad[0] - yaw,
+                                                              wrist_turns_rad[1] - yaw)
+                move = planner.plan(q_from, T_target @ _turn_z(yaw), wrist_turns_rad=turns)
             except PlanningError as exc:
                 errors.append(f"turn {math.degrees(yaw):+.0f} deg: {exc}")
                 continue
@@ -1310,6 +1339,12 @@ def _turn_z(angle_rad: float) -> np.ndarray:
     T = np.eye(4)
     T[:2, :2] = [[c, -s], [s, c]]
     return T
+
+
+def _tool_turn(T_from: np.ndarray, T_to: np.ndarray) -> float:
+    """The turn about ``T_from``'s tool z that takes its x axis to ``T_to``'s, in [rad]."""
+    R = T_from[:3, :3].T @ T_to[:3, :3]
+    return math.atan2(R[1, 0], R[0, 0])
 
 
 def _continuous_yaw(poses: np.ndarray) -> np.ndarray:
