@@ -148,6 +148,18 @@ def test_push_in_also_ends_when_the_shape_runs_through_the_seat(shape, seated):
     assert at_push_in().feed((3.0, 7.4, 0.01)) == "push_in"  # without it, the paper's graph
 
 
+def test_the_seen_seat_must_hold_its_own_ticks():
+    script = at_push_in(EXACT.replace(seen_seat=SEEN, seen_seat_ticks=3))
+    nodes = []
+    for shape in (cable_across(0.008), cable_across(0.001), cable_across(0.008),
+                  cable_across(0.008), cable_across(0.008)):
+        script.runner.step(Measurement(script.k * DT, TASK.entry_world + 0.1 * X - 0.01 * U,
+                                       -3.0 * X + 7.4 * U, shape_world=shape))
+        script.k += 1
+        nodes.append(script.runner.node)
+    assert nodes == ["push_in"] * 4 + ["success"]  # the look between the lips restarts it
+
+
 def test_shape_in_seat_validation():
     with pytest.raises(ParameterError, match="depth_m"):
         ShapeInSeat(behind_m=0.01, depth_m=0.005, half_height_m=0.005)
@@ -155,6 +167,8 @@ def test_shape_in_seat_validation():
         ShapeInSeat(behind_m=0.0, depth_m=0.02, half_height_m=0.0)
     with pytest.raises(ParameterError, match="seen_seat"):
         ClipFixingParams(seen_seat=0.02)
+    with pytest.raises(ParameterError, match="seen_seat_ticks"):
+        ClipFixingParams(seen_seat=SEEN, seen_seat_ticks=0)
 
 
 def test_default_debounce_waits_ten_ticks_and_marks_the_first():

@@ -65,6 +65,9 @@ class ClipFixingParams:
             at the back wall, and it is never lost (the routing clip: f_u peaked at 1.3 N at
             the lips, then 7.4 N at the wall for 7 s until t_max; measured). Like the status,
             S_t is only as fresh as the caller's last perception.
+        seen_seat_ticks: Consecutive ticks the seen-seat exit must hold (None:
+            ``debounce_ticks``). Longer than the caller's perception period, it needs two
+            perceptions in a row to agree.
     """
 
     F_s_N: float = 2.0
@@ -79,6 +82,7 @@ class ClipFixingParams:
     seat_margin_m: float = 0.0
     seat_check_ticks: int | None = None
     seen_seat: ShapeInSeat | None = None
+    seen_seat_ticks: int | None = None
 
     def __post_init__(self) -> None:
         for name in (
@@ -95,6 +99,8 @@ class ClipFixingParams:
         validate.non_negative("seat_margin_m", self.seat_margin_m)
         if self.seat_check_ticks is not None:
             validate.at_least("seat_check_ticks", self.seat_check_ticks, 1)
+        if self.seen_seat_ticks is not None:
+            validate.at_least("seen_seat_ticks", self.seen_seat_ticks, 1)
         if self.seen_seat is not None and not isinstance(self.seen_seat, ShapeInSeat):
             raise ParameterError(f"seen_seat must be a ShapeInSeat or None, got {self.seen_seat!r}")
         if self.F_s_N >= self.f_s_N:
@@ -166,7 +172,8 @@ def clip_fixing_graph(params: ClipFixingParams | None = None) -> SkillGraph:
         Edge("push_in", "success", seated, seat_ticks),
     )
     if p.seen_seat is not None:
-        edges += (Edge("push_in", "success", p.seen_seat, n),)
+        seen_ticks = n if p.seen_seat_ticks is None else p.seen_seat_ticks
+        edges += (Edge("push_in", "success", p.seen_seat, seen_ticks),)
     return SkillGraph(CONTACT_AWARE, nodes, edges, initial="init")
 
 

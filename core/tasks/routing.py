@@ -937,13 +937,18 @@ class Router:
     def _skill_params(self, clip: ClipHandle) -> ClipFixingParams:
         """The skill's parameters at ``clip``: push in may also end on S_t seen in its seat.
 
-        The seat test is :meth:`_sees_seated`'s: behind the lip line by the camera's accuracy,
-        in front of the back wall, within the slot's height.
+        The seat test is :meth:`_sees_seated`'s (in front of the back wall, within the slot's
+        height), but the crossing must lie behind where a snugly seated cable rests (the lip's
+        and the cable's radius behind the lip line) by the camera's accuracy, and two looks in
+        a row must agree. At the lip line's 2 mm margin the skill stopped on a cable 2.2 mm
+        behind the lip line, still between the lips, which later slipped out (the demo's F2,
+        measured); a cable pushed past the lips goes on to the back wall.
         """
         p = clip.params
-        seen = ShapeInSeat(SEEN_SEATED_MARGIN_M, p.depth_m,
+        seen = ShapeInSeat(p.lip_radius_m + p.cable_radius_m + SEEN_SEATED_MARGIN_M, p.depth_m,
                            p.seat_height_m / 2 + p.cable_radius_m / 2)
-        return self.params.skill.replace(seen_seat=seen)
+        looks = 1.5 * SEAT_LOOK_S / self.params.cell.control_dt_s
+        return self.params.skill.replace(seen_seat=seen, seen_seat_ticks=math.ceil(looks))
 
     def _release_tension(self, follower: str) -> None:
         """The follower opens and lifts clear of the cable, then the physics goes coarse again.
