@@ -85,7 +85,12 @@ from core.skills.task import ClipTask
 from core.skills.triggers import ShapeInSeat
 from core.tasks.events import EventKind, RouteEvent
 from core.tasks.grasp import EqualityGrasp, GraspModel, fingertip_depth_m
-from core.tasks.handover import head_grasp_index, lay_down_point
+from core.tasks.handover import (
+    LAY_DOWN_EDGE_M,
+    head_grasp_index,
+    lay_down_point,
+    spring_back_xy,
+)
 from core.tasks.recording import Recorder, RouteRecording
 from core.tasks.role_assignment import RoleChoice, choose_roles
 from core.tasks.route_params import RouteParams
@@ -379,11 +384,14 @@ class Router:
         """One pass of the skill selection loop at fixture ``index``.
 
         First the roles: if the other arm is the better leader here (or the present roles
-        found no path on the last attempt), the cable is handed over.
+        found no path on the last attempt), the cable is handed over, unless the head laid
+        down would spring off the board (:meth:`_head_would_leave_board`).
         """
         goal = self._goal(index)
         choice = self._choose_roles(goal, attempt, gain_m=self.params.handover_gain_m,
                                     avoid=unplannable)
+        if choice.handover and unplannable is None and self._head_would_leave_board(goal):
+            choice = RoleChoice(self.roles, choice.other_reach_m, choice.reach_m, False)
         if choice.handover:
             self._hand_over(goal, choice)
         if not self.grasp.holding(self.cell, self.roles.leader):
@@ -747,6 +755,24 @@ class Router:
         except PlanningError as exc:
             self._event("planning_failed", f"{giver} home after the handover (stays above): "
                                            f"{exc}")
+
+    def _head_would_leave_board(self, goal: Router._Goal) -> bool:
+        """Whether the held head, let go past the previous support, would spring off the board.
+
+        Then the present roles are kept (and the event says so): a head over the board's edge
+        hangs below the fingers' reach (drawn_wave's F3: every pick up closed 23-26 mm above
+        it, measured). Let go within ``LAY_DOWN_EDGE_M`` of the edge counts as off.
+        """
+        if not self.grasp.holding(self.cell, self.roles.leader):
+            return False
+        rest = spring_back_xy(self.perceive(), goal.previous_xy)
+        if self.scene.board.inside(rest, LAY_DOWN_EDGE_M)[0]:
+            return False
+        rest_mm = np.round(rest * 1e3).astype(int).tolist()
+        self._event("handover", f"{self._fixture}: no handover: the head let go would spring "
+                                f"to {rest_mm} mm, off the board; the {self.roles.leader} arm "
+                                "keeps it")
+        return True
 
     def _lay_down_point(self, goal: Router._Goal) -> tuple[np.ndarray, np.ndarray]:
         """Where the head is laid down and its direction (:func:`handover.lay_down_point`)."""
