@@ -10,9 +10,11 @@ from core.sim.scene import BoardParams
 from core.tasks.handover import (
     HEAD_MARGIN_M,
     LAY_DOWN_EDGE_M,
+    PICK_UP_INSET_M,
+    PICK_UP_STEP_M,
     head_grasp_index,
+    head_grasp_indices,
     lay_down_point,
-    spring_back_xy,
 )
 
 BOARD = BoardParams()  # 0.7 m x 0.4 m
@@ -78,20 +80,15 @@ def test_a_head_off_the_board_is_picked_up_at_its_last_point_on_the_board():
         head_grasp_index(np.zeros((2, 3)), BOARD)
 
 
-def test_a_head_let_go_springs_straight_out_of_the_support_as_far_as_the_free_cable():
-    # S_t comes in along x, leaves the support at (0.3, 0.3) at 45 deg, then bends back along
-    # x (as the leader holds it): the free 0.1 m + 0.05 m springs to the 45 deg line.
-    d = np.array([1.0, 1.0]) / np.sqrt(2.0)
-    out = _line([0.3, 0.3], d, 0.0, 0.1)
-    bent = _line(out[-1, :2], [1.0, 0.0], 0.0, 0.05)[1:]
-    tail = _line([0.3, 0.3], [1.0, 0.0], 0.2, 0.0)[:-1]
-    shape = np.vstack([tail, out, bent])
-    rest = spring_back_xy(shape, [0.3, 0.3])
-    np.testing.assert_allclose(rest, np.array([0.3, 0.3]) + 0.15 * d, atol=1e-9)
-    # The same 6 cm below the board's far edge (drawn_wave's F2): over the edge.
-    near_edge = shape + [0.0, BOARD.width - 0.36, 0.0]
-    over = spring_back_xy(near_edge, [0.3, BOARD.width - 0.06])
-    assert over[1] == pytest.approx(BOARD.width - 0.06 + 0.15 * d[1])
-    assert not BOARD.inside(over, 0.0)[0]
-    with pytest.raises(ParameterError, match="polyline"):
-        spring_back_xy(np.zeros((1, 3)), [0.3, 0.3])
+def test_further_pick_up_points_step_in_along_the_cable_on_the_board():
+    shape = _line([0.3, 0.2], [0.0, 1.0], 0.3, 0.1)  # head end at y = 0.3, 5 mm steps
+    ys = shape[list(head_grasp_indices(shape, BOARD)), 1]
+    # The margin's point first, then every 2 cm further in, up to the inset from the end.
+    expected = 0.3 - HEAD_MARGIN_M - PICK_UP_STEP_M * np.arange(len(ys))
+    np.testing.assert_allclose(ys, expected, atol=1e-9)
+    assert 0.3 - ys[-1] <= HEAD_MARGIN_M + PICK_UP_INSET_M + 1e-9
+    assert 0.3 - ys[-1] >= HEAD_MARGIN_M + PICK_UP_INSET_M - PICK_UP_STEP_M - 1e-9
+    # A head 2 cm over the far edge: only points inside the board's margin.
+    off = _line([0.3, BOARD.width], [0.0, 1.0], 0.3, 0.02)
+    assert np.all(off[list(head_grasp_indices(off, BOARD)), 1] <= BOARD.width - LAY_DOWN_EDGE_M
+                  + 1e-9)

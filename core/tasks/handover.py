@@ -24,8 +24,8 @@ LAY_DOWN_CLEARANCE_M = 0.07
 #: to that line: drawn_wave's head sprang 9 cm over the board's edge after F2, and 6 cm
 #: left every pick up off the board (the fingers closed 26 mm above the hanging cable).
 PICK_UP_INSET_M = 0.12
-#: Length of S_t past a support over which the cable's direction out of it is taken, [m].
-EXIT_SPAN_M = 0.03
+#: Spacing of the further pick-up points tried when one cannot be reached, in [m].
+PICK_UP_STEP_M = 0.02
 #: Lay-down distances tried, from ``reach_m`` down to this fraction of it.
 SHORTEST_REACH = 0.5
 REACHES_TRIED = 4
@@ -82,35 +82,6 @@ def lay_down_point(
     return support + 0.5 * span, span / length
 
 
-def spring_back_xy(observed: np.ndarray, support_xy: np.ndarray) -> np.ndarray:
-    """Where the head comes to rest when it is let go past a support, (2,) [m].
-
-    The stiff cable springs straight out of the support along the direction in which it
-    leaves it (S_t over ``EXIT_SPAN_M`` past the point nearest the support), as far as the
-    free cable reaches: laid at an angle to that line, the head sprang back to it
-    (drawn_wave's F2 leaves its clip 40 deg off the clip's axis, toward the board's near edge;
-    laid along the axis, the head sprang 9 cm over the edge, measured).
-
-    Args:
-        observed: S_t, tail to head. # (N, 2 or 3)
-        support_xy: Where the support holds the cable. # (2,)
-
-    Raises:
-        ParameterError: ``observed`` is not a polyline of at least 2 points.
-    """
-    p = np.asarray(observed, dtype=float)
-    if p.ndim != 2 or p.shape[1] < 2 or len(p) < 2:
-        raise ParameterError(f"observed must be a (N >= 2, 2 or 3) polyline, got {p.shape}")
-    support = np.asarray(support_xy, dtype=float).reshape(2)
-    free = p[int(np.argmin(np.linalg.norm(p[:, :2] - support, axis=1))):, :2]
-    arc = arc_length(free)
-    if len(free) < 2 or arc[-1] <= 0.0:
-        return free[-1].copy()
-    k = min(int(np.searchsorted(arc, EXIT_SPAN_M)), len(free) - 1)
-    direction = (free[k] - free[0]) / np.linalg.norm(free[k] - free[0])
-    return support + arc[-1] * direction
-
-
 def head_grasp_index(observed: np.ndarray, board: BoardParams) -> int:
     """Index of the vertex of S_t (N, 3) [m], tail to head, where the head is picked up.
 
@@ -132,3 +103,24 @@ def head_grasp_index(observed: np.ndarray, board: BoardParams) -> int:
     candidates = np.flatnonzero(inside & within)
     candidates = candidates[(candidates >= 1) & (candidates < at_margin)]
     return int(candidates[-1]) if candidates.size else at_margin
+
+
+def head_grasp_indices(observed: np.ndarray, board: BoardParams) -> tuple[int, ...]:
+    """Indices of S_t (N, 3), tail to head, where the head may be picked up, best first.
+
+    :func:`head_grasp_index` first, then points further in every ``PICK_UP_STEP_M`` that lie
+    ``LAY_DOWN_EDGE_M`` inside the board, within ``HEAD_MARGIN_M + PICK_UP_INSET_M`` of the
+    head end: where the fingers cannot come down at the first (a clip stands beside the
+    cable there), a point further along the cable may be free.
+    """
+    first = head_grasp_index(observed, board)
+    p = np.asarray(observed, dtype=float)
+    arc = arc_length(p)
+    inside = board.inside(p[:, :2], LAY_DOWN_EDGE_M)
+    out = [first]
+    for k in range(first - 1, 0, -1):
+        if arc[-1] - arc[k] > HEAD_MARGIN_M + PICK_UP_INSET_M:
+            break
+        if inside[k] and arc[out[-1]] - arc[k] >= PICK_UP_STEP_M - 1e-9:
+            out.append(k)
+    return tuple(out)

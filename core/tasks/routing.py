@@ -85,12 +85,7 @@ from core.skills.task import ClipTask
 from core.skills.triggers import ShapeInSeat
 from core.tasks.events import EventKind, RouteEvent
 from core.tasks.grasp import EqualityGrasp, GraspModel, fingertip_depth_m
-from core.tasks.handover import (
-    LAY_DOWN_EDGE_M,
-    head_grasp_index,
-    lay_down_point,
-    spring_back_xy,
-)
+from core.tasks.handover import head_grasp_indices, lay_down_point
 from core.tasks.recording import Recorder, RouteRecording
 from core.tasks.role_assignment import RoleChoice, choose_roles
 from core.tasks.route_params import RouteParams
@@ -115,6 +110,8 @@ SEEN_SEATED_MARGIN_M = 0.002
 #: How often S_t is perceived while the skill pushes in, for its seen-seat exit, in [s] of
 #: simulated time (a render and a tracking, about 25 ms of wall time each).
 SEAT_LOOK_S = 0.5
+#: The board's geom: the only obstacle a grasp's fingertips may come down near.
+BOARD_GEOM = "board"
 #: IK solutions of the leader's pose at a fixture scored for the follower's room.
 LEADER_POSTURES = 8
 #: Where an arm parks: TCP distance in front of its base toward the board and height, in [m].
@@ -384,14 +381,11 @@ class Router:
         """One pass of the skill selection loop at fixture ``index``.
 
         First the roles: if the other arm is the better leader here (or the present roles
-        found no path on the last attempt), the cable is handed over, unless the head laid
-        down would spring off the board (:meth:`_head_would_leave_board`).
+        found no path on the last attempt), the cable is handed over.
         """
         goal = self._goal(index)
         choice = self._choose_roles(goal, attempt, gain_m=self.params.handover_gain_m,
                                     avoid=unplannable)
-        if choice.handover and unplannable is None and self._head_would_leave_board(goal):
-            choice = RoleChoice(self.roles, choice.other_reach_m, choice.reach_m, False)
         if choice.handover:
             self._hand_over(goal, choice)
         if not self.grasp.holding(self.cell, self.roles.leader):
@@ -756,24 +750,6 @@ class Router:
             self._event("planning_failed", f"{giver} home after the handover (stays above): "
                                            f"{exc}")
 
-    def _head_would_leave_board(self, goal: Router._Goal) -> bool:
-        """Whether the held head, let go past the previous support, would spring off the board.
-
-        Then the present roles are kept (and the event says so): a head over the board's edge
-        hangs below the fingers' reach (drawn_wave's F3: every pick up closed 23-26 mm above
-        it, measured). Let go within ``LAY_DOWN_EDGE_M`` of the edge counts as off.
-        """
-        if not self.grasp.holding(self.cell, self.roles.leader):
-            return False
-        rest = spring_back_xy(self.perceive(), goal.previous_xy)
-        if self.scene.board.inside(rest, LAY_DOWN_EDGE_M)[0]:
-            return False
-        rest_mm = np.round(rest * 1e3).astype(int).tolist()
-        self._event("handover", f"{self._fixture}: no handover: the head let go would spring "
-                                f"to {rest_mm} mm, off the board; the {self.roles.leader} arm "
-                                "keeps it")
-        return True
-
     def _lay_down_point(self, goal: Router._Goal) -> tuple[np.ndarray, np.ndarray]:
         """Where the head is laid down and its direction (:func:`handover.lay_down_point`)."""
         index = self.clips.index(goal.clip)
@@ -787,7 +763,8 @@ class Router:
 
         The grasp point is S_t's point ``HEAD_MARGIN_M`` from its head end, where every leader
         holds the cable, or further in if the head sprang off the board
-        (:func:`handover.head_grasp_index`). A head end farther than
+        (:func:`handover.head_grasp_index`; where the arm cannot come down there, the
+        points further in of :func:`handover.head_grasp_indices`). A head end farther than
         ``LAID_HEAD_TOLERANCE_M`` from where the head was laid down is not believed (an arm
         hides the head): the simulator's vertices are used and the fallback is logged. The
         grasp height is the perceived one. Of the two half turns of the grasp, the one whose
@@ -811,14 +788,22 @@ class Router:
             self._event("perception_fallback", f"simulator vertices used: S_t's head end lies "
                                                f"{gap * 1e3:.0f} mm from the laid head")
             observed = np.array(self.cell.state().cable_vertices)
-        k = head_grasp_index(observed, self.scene.board)
-        tangent = observed[k + 1, :2] - observed[k - 1, :2]
-        z = self._grasp_z(observed[k, 2])
-        target = SurfacePose(observed[k, :2], z - self.z_entry, LEADER_EULER_RAD,
-                             _unit(tangent), self.z_entry).T_board_tcp
-        approach = target.copy()
-        approach[2, 3] = self.tracking.free_height_m
-        self._come_down("leader", approach, target, self._carry_turns(goal, target))
+        errors = []
+        for k in head_grasp_indices(observed, self.scene.board):
+            tangent = observed[k + 1, :2] - observed[k - 1, :2]
+            z = self._grasp_z(observed[k, 2])
+            target = SurfacePose(observed[k, :2], z - self.z_entry, LEADER_EULER_RAD,
+                                 _unit(tangent), self.z_entry).T_board_tcp
+            approach = target.copy()
+            approach[2, 3] = self.tracking.free_height_m
+            try:
+                self._come_down("leader", approach, target, self._carry_turns(goal, target))
+                break
+            except PlanningError as exc:
+                errors.append(str(exc))
+        else:
+            raise PlanningError(f"no pick up of the head at {len(errors)} points: "
+                                + " | ".join(errors))
         if not self._close_gripper(leader, cable_z_m=float(observed[k, 2])):
             self._let_go_missed(leader, "the head")
         self._event("setup", f"{self._fixture}: the {leader} arm holds the head again")
@@ -1102,8 +1087,17 @@ class Router:
             if descend_to is not None:
                 down = reached.copy()
                 down[:3, 3] = descend_to[:3, 3]
-                if not self.ik[arm].solve(down, q_ref=move.ik.q).converged:
+                below = self.ik[arm].solve(down, q_ref=move.ik.q)
+                if not below.converged:
                     errors.append(f"turn {math.degrees(yaw):+.0f} deg: no IK below the goal")
+                    continue
+                # The fingertips end just above the board; anything else there blocks them
+                # (drawn_wave's F4 pick up: the open fingers came down on a clip's top).
+                blocked = sorted({c.other_geom for c in checker.contacts(below.q)
+                                  if c.other_geom != BOARD_GEOM})
+                if blocked:
+                    errors.append(f"turn {math.degrees(yaw):+.0f} deg: the fingers would come "
+                                  f"down on {', '.join(blocked)}")
                     continue
             break
         else:
