@@ -5,6 +5,7 @@ from __future__ import annotations
 import dataclasses
 import math
 
+import mujoco
 import numpy as np
 import pytest
 
@@ -12,9 +13,10 @@ from core.errors import InputError, ParameterError, PlanningError
 from core.planning.params import PlanParams
 from core.planning.planner import plan_fixtures
 from core.shape.loaders import load_shape
+from core.sim.clip import add_clip
 from core.tasks.events import RouteEvent
 from core.tasks.recording import Recorder, RouteRecording
-from core.tasks.route_params import RouteParams
+from core.tasks.route_params import RouteParams, routing_clip
 from core.tasks.route_scene import (
     END_ID,
     assistive_end_fixture,
@@ -266,11 +268,6 @@ def test_start_fixture_bends_the_cable_to_its_first_fixture_at_most_thirty_degre
     ((-0.01, -0.2), math.tan(MAX_CORNER_ANGLE_RAD)),  # nearly square to the axis: capped
 ])
 def test_corner_clearance_moves_the_mouth_out_by_the_near_corner(previous_xy, expected_tan):
-    import mujoco
-
-    from core.sim.clip import add_clip
-    from core.tasks.route_params import routing_clip
-
     spec = mujoco.MjSpec()
     clip = add_clip(spec, "c", np.zeros(2), np.array([0.0, 1.0]), routing_clip())  # u = +y
     assert clip.axis_world[:2] @ np.array([-1.0, 0.0]) == pytest.approx(1.0)

@@ -12,6 +12,7 @@ from core.planning.params import PlanParams
 from core.planning.planner import plan_fixtures
 from core.sim.cable import CableParams
 from core.sim.clip import ClipParams
+from core.tasks.route_params import routing_clip
 from workbench.recording import Recording
 from workbench.session_store import (
     SCHEMA,
@@ -194,8 +195,6 @@ def test_a_run_on_its_own_cell_keeps_that_layout(tmp_path, layout):
 
 
 def test_a_new_session_and_a_document_without_clip_settings_get_the_routing_clip(tmp_path):
-    from core.tasks.route_params import routing_clip
-
     assert Session(shape=SHAPE).clip == routing_clip()
     doc = Session(shape=SHAPE, clip=ClipParams()).to_dict()
     (tmp_path / "clip.json").write_text(json.dumps(doc))

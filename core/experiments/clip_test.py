@@ -89,8 +89,7 @@ class ClipTestConfig:
         """The seating margin the contact-aware skill uses, in [m]."""
         if self.seat_margin_m is not None:
             return self.seat_margin_m
-        clip = self.setup.clip
-        return clip.lip_radius_m + clip.cable_radius_m
+        return self.setup.clip.snug_depth_m
 
     def strategy(self, name: str) -> Strategy:
         """The strategy ``name`` with this configuration's skill parameters and seat check."""

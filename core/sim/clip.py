@@ -134,10 +134,26 @@ class ClipParams:
         return self.cable_diameter_m + self.seat_clearance_m
 
     @property
+    def snug_depth_m(self) -> float:
+        """How far behind the lip line a snugly seated cable's axis rests, in [m].
+
+        The lip's radius plus the cable's: the shallowest a seated cable lies.
+        """
+        return self.lip_radius_m + self.cable_radius_m
+
+    @property
+    def slot_half_height_m(self) -> float:
+        """Largest height of a seated cable's axis from the seat's middle, in [m].
+
+        Half the slot's inner height, plus half the cable's radius for a measured axis.
+        """
+        return self.seat_height_m / 2 + self.cable_radius_m / 2
+
+    @property
     def hold_depth_m(self) -> float:
         """Where a fixture holds the cable: its axis's depth behind the entry along -u, in [m].
 
-        A seated cable is free between just behind the lips (``lip_radius_m + cable_radius_m``)
+        A seated cable is free between just behind the lips (:attr:`snug_depth_m`)
         and against the back wall (``depth_m - cable_radius_m``); which one depends on the pull
         of the cable beside the clip. This is the middle of that travel, where the layout's
         fixture point goes, so the cable lies within half the travel of the desired shape.
@@ -202,8 +218,7 @@ class ClipHandle:
     @property
     def seat_world(self) -> np.ndarray:
         """Where a snugly seated cable's axis lies: just behind the lips, (3,) [m]."""
-        behind = self.params.lip_radius_m + self.params.cable_radius_m
-        return self.entry_world - behind * self.opening_world
+        return self.entry_world - self.params.snug_depth_m * self.opening_world
 
     @property
     def hold_world(self) -> np.ndarray:
@@ -249,14 +264,14 @@ class ClipHandle:
             cable_vertices: Cable centre line in the world frame, (V, 3) [m].
             behind_m: How far behind the lip line the crossing must lie, in [m]: a margin for
                 a centre line that is measured (a seated cable rests at least
-                ``lip_radius_m + cable_radius_m`` behind it), 0 for the simulator's.
+                :attr:`ClipParams.snug_depth_m` behind it), 0 for the simulator's.
         """
         del model, data
         p = self.params
         validate.non_negative("behind_m", behind_m)
         for x, _, z in plane_crossings(self.to_clip(cable_vertices), axis=1):
             behind_lips = -p.depth_m < x < -behind_m
-            in_slot = abs(z) < p.seat_height_m / 2 + p.cable_radius_m / 2
+            in_slot = abs(z) < p.slot_half_height_m
             if behind_lips and in_slot:
                 return "seated"
         return "empty"

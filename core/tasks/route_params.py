@@ -73,7 +73,7 @@ class RouteParams:
     # the cable's twist at the clip still diverged under the equality grasp (measured). The
     # experiment's seat check: push in succeeds only past the lips' passage, held 30 ticks.
     skill: ClipFixingParams = field(default_factory=lambda: ClipFixingParams(
-        seat_margin_m=routing_clip().lip_radius_m + routing_clip().cable_radius_m,
+        seat_margin_m=routing_clip().snug_depth_m,
         seat_check_ticks=30))
     plant: CellPlantConfig = field(default_factory=CellPlantConfig)
     leader_distance_m: float = 0.07

@@ -956,8 +956,7 @@ class Router:
         measured); a cable pushed past the lips goes on to the back wall.
         """
         p = clip.params
-        seen = ShapeInSeat(p.lip_radius_m + p.cable_radius_m + SEEN_SEATED_MARGIN_M, p.depth_m,
-                           p.seat_height_m / 2 + p.cable_radius_m / 2)
+        seen = ShapeInSeat(p.snug_depth_m + SEEN_SEATED_MARGIN_M, p.depth_m, p.slot_half_height_m)
         looks = 1.5 * SEAT_LOOK_S / self.params.cell.control_dt_s
         return self.params.skill.replace(seen_seat=seen, seen_seat_ticks=math.ceil(looks))
 
