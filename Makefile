@@ -15,6 +15,7 @@ system:
 	ldconfig -p | grep -q 'libEGL.so.1 ' || missing="$$missing libegl1"; \
 	ldconfig -p | grep -q libEGL_mesa.so.0 || missing="$$missing libegl-mesa0 libgl1-mesa-dri"; \
 	ldconfig -p | grep -q libOpenGL.so.0 || missing="$$missing libopengl0"; \
+	command -v pdftoppm >/dev/null 2>&1 || missing="$$missing poppler-utils"; \
 	if [ -n "$$missing" ]; then \
 	  echo "installing Debian packages:$$missing"; \
 	  apt-get update -qq && DEBIAN_FRONTEND=noninteractive apt-get install -y -qq --no-install-recommends $$missing; \
@@ -23,7 +24,7 @@ system:
 $(STAMP): pyproject.toml
 	test -x $(PY) || python3 -m venv $(VENV)
 	$(PY) -m pip install -q --upgrade pip
-	$(PY) -m pip install -q -e '.[test,dev]'
+	$(PY) -m pip install -q -e '.[test,dev,rerun]'
 	rm -f $(VENV)/.installed-*
 	touch $@
 
