@@ -102,3 +102,35 @@ def test_invalid_arguments_raise(solver):
         solver.solve(np.eye(4), q_ref=np.zeros(6))
     with pytest.raises(ParameterError, match="max_iterations"):
         IkParams(max_iterations=0)
+
+
+def test_converged_reference_descent_ends_the_search(solver):
+    """Known answer: a target near q_ref's pose converges from q_ref, in one descent only."""
+    q_ref = np.array([0.3, -0.5, 0.2, -2.2, 0.1, 1.9, 0.5])
+    T = solver.model.tcp_pose(q_ref)
+    T[:3, 3] += [0.01, -0.005, 0.004]
+    calls = []
+    descend = solver._descend
+
+    def counting(*args):
+        calls.append(args[-1])
+        return descend(*args)
+
+    solver._descend = counting
+    try:
+        result = solver.solve(T, q_ref=q_ref)
+    finally:
+        del solver._descend
+    assert result.converged and result.seed_index == 0
+    assert calls == [0]
+    assert np.max(np.abs(result.q - q_ref)) < 0.1
+
+
+def test_failed_reference_falls_back_to_the_nearest_other_seed(solver):
+    """A reference jammed at joint limits cannot descend; another seed's solution is returned."""
+    lo, _ = solver.limits
+    T = top_down_pose([0.35, 0.25, 0.08])
+    result = solver.solve(T, q_ref=lo)
+    assert result.converged and result.seed_index > 0
+    nearest = solver.solutions(T, q_ref=lo)[0]  # every seed's solutions, nearest first
+    np.testing.assert_array_equal(result.q, nearest.q)

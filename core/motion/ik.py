@@ -136,12 +136,16 @@ class IkSolver:
         q_ref: np.ndarray | None = None,
         seeds: Sequence[np.ndarray] | None = None,
     ) -> IkResult:
-        """The converged solution nearest to ``q_ref``, or the best failed descent.
+        """The descent from ``q_ref`` if it converges, else the converged solution nearest to it.
+
+        The reference's own descent stays on its solution branch (the continuation of a motion),
+        so when it converges no other seed is tried: one descent instead of every seed's.
 
         Args:
             T_board_tcp: Target TCP pose (4, 4) in the board frame.
-            q_ref: Reference configuration (7,) in [rad]; tried first, and the tie-break among
-                solutions (nearest in joint space). None: the first converged seed wins.
+            q_ref: Reference configuration (7,) in [rad]; tried first, and, when its own descent
+                fails, the tie-break among the other seeds' solutions (nearest in joint space).
+                None: the first converged seed wins.
             seeds: Seeds (7,) to use instead of the fixed and random ones (after ``q_ref``).
 
         Returns:
@@ -149,7 +153,7 @@ class IkSolver:
             smallest remaining error (``converged`` False).
         """
         limit = 1 if q_ref is None else None
-        found, best_failure = self._run(T_board_tcp, q_ref, seeds, limit)
+        found, best_failure = self._run(T_board_tcp, q_ref, seeds, limit, stop_at_reference=True)
         return found[0] if found else best_failure
 
     def solutions(
@@ -184,8 +188,13 @@ class IkSolver:
         seeds: Sequence[np.ndarray] | None,
         max_solutions: int | None,
         distinct_rad: float = 1e-2,
+        *,
+        stop_at_reference: bool = False,
     ) -> tuple[tuple[IkResult, ...], IkResult | None]:
-        """Converged solutions (sorted) and the best failed descent (None if none failed)."""
+        """Converged solutions (sorted) and the best failed descent (None if none failed).
+
+        With ``stop_at_reference``, a converged descent from ``q_ref`` (seed 0) ends the search.
+        """
         T_target = np.asarray(T_board_tcp, dtype=float)
         if T_target.shape != (4, 4) or not np.all(np.isfinite(T_target)):
             raise ParameterError(f"T_board_tcp must be a finite 4x4 pose, got {T_target!r}")
@@ -200,6 +209,8 @@ class IkSolver:
                 continue
             if all(np.max(np.abs(result.q - r.q)) > distinct_rad for r in found):
                 found.append(result)
+            if stop_at_reference and ref is not None and index == 0:
+                break
             if max_solutions is not None and len(found) >= max_solutions:
                 break
         if ref is not None:
