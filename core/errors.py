@@ -43,6 +43,10 @@ class SessionError(InputError):
     """A saved workbench session is missing, malformed or has an invalid name."""
 
 
+class RecordingError(InputError):
+    """A run recording (npz) is unreadable, of an unknown schema, or beyond its size bounds."""
+
+
 class PerceptionError(ClipwrightError):
     """The camera image does not show a usable cable (none in view, or too little of it)."""
 

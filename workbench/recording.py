@@ -1,9 +1,11 @@
 """A recorded routing run: the ``clipwright route --record`` npz arrays, replayable frame by frame.
 
-The npz holds ``t`` (T,), ``q_leader`` and ``q_follower`` (T, 9), ``wrench_leader`` and
+The npz is a ``clipwright.recording/1`` file (:mod:`core.recording.schema`); a frame uses its
+core arrays: ``t`` (T,), ``q_leader`` and ``q_follower`` (T, 9), ``wrench_leader`` and
 ``wrench_follower`` (T, 6), ``cable_board`` (T, N, 3) and ``node`` (T,) strings; it is read with
-``allow_pickle=False``. Wrenches are [f_x, f_y, f_z, m_x, m_y, m_z] in [N] and [N m], expressed in
-the board frame; cable vertices are in the board frame in [m] (z is the height above plane M).
+``allow_pickle=False`` and within :class:`core.recording.RecordingBounds`. Wrenches are
+[f_x, f_y, f_z, m_x, m_y, m_z] in [N] and [N m], expressed in the board frame; cable
+vertices are in the board frame in [m] (z is the height above plane M).
 """
 
 from __future__ import annotations

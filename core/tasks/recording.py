@@ -1,95 +1,34 @@
-"""The ``clipwright route --record`` npz: the run sampled at a fixed rate for replay.
+"""The ``clipwright route --record`` recorder: the run sampled at a fixed rate of simulated time.
 
-Arrays (read with ``np.load(path, allow_pickle=False)``; the workbench's
-``workbench.recording.Recording`` reads the same file):
-
-- ``t`` (T,): simulated time, in [s];
-- ``q_leader``, ``q_follower`` (T, 9): 7 arm joints [rad] and 2 finger slides [m];
-- ``wrench_leader``, ``wrench_follower`` (T, 6): estimated external wrench at the flange,
-  board axes, [N] and [N m];
-- ``cable_board`` (T, N, 3): cable vertices in the board frame (x, y in the shape's
-  coordinates, z the height above M), in [m];
-- ``node`` (T,): the active skill node, fixed-width unicode.
+The file is a ``clipwright.recording/1`` npz (:mod:`core.recording.schema` lists every array;
+read it with ``np.load(path, allow_pickle=False)`` or :meth:`RouteRecording.load`). From each
+sampled :class:`CellState` the recorder takes the time, both arms' joints, estimated and true
+wrenches and applied stiffness, the cable's vertices and the clips' states; the caller gives
+the active skill node and the finger slides. The cell's constant geometry
+(:class:`RecordingContext`, e.g. ``RecordingContext.from_scene(scene)``) and the run's events
+are stored when the caller hands them over.
 """
 
 from __future__ import annotations
 
-import io
-import os
-import zipfile
-from dataclasses import dataclass
-from pathlib import Path
+from collections.abc import Iterable
 
 import numpy as np
 
 from core import validate
-from core.atomic import write_atomic
 from core.errors import InputError
+from core.recording.context import RecordingContext
+from core.recording.run_recording import RecordedEvent, RunRecording
+from core.recording.schema import CORE_FIELDS
 from core.sim.cell_state import CellState
 
-ARRAYS: tuple[str, ...] = (
-    "t", "q_leader", "q_follower", "wrench_leader", "wrench_follower", "cable_board", "node",
-)
+#: The arrays every recording holds (also those written before the schema).
+ARRAYS: tuple[str, ...] = CORE_FIELDS
 DEFAULT_RATE_HZ = 50.0
-
-
-@dataclass(frozen=True)
-class RouteRecording:
-    """A sampled run (see the module docstring for the arrays' shapes and frames)."""
-
-    t: np.ndarray
-    q_leader: np.ndarray
-    q_follower: np.ndarray
-    wrench_leader: np.ndarray
-    wrench_follower: np.ndarray
-    cable_board: np.ndarray
-    node: np.ndarray
-
-    def __post_init__(self) -> None:
-        n = len(self.t)
-        shapes = {
-            "q_leader": (n, 9), "q_follower": (n, 9), "wrench_leader": (n, 6),
-            "wrench_follower": (n, 6), "node": (n,),
-        }
-        for name, shape in shapes.items():
-            if np.shape(getattr(self, name)) != shape:
-                raise InputError(f"recording: {name} must have shape {shape}, "
-                                 f"got {np.shape(getattr(self, name))}")
-        cable = np.shape(self.cable_board)
-        if len(cable) != 3 or cable[0] != n or cable[2] != 3:
-            raise InputError(f"recording: cable_board must be ({n}, N, 3), got {cable}")
-        for name in ARRAYS:
-            value = np.array(getattr(self, name), dtype=str if name == "node" else float)
-            value.setflags(write=False)
-            object.__setattr__(self, name, value)
-
-    def __len__(self) -> int:
-        return len(self.t)
-
-    def save(self, path: str | os.PathLike) -> Path:
-        """Write the compressed npz atomically to ``path``."""
-        buffer = io.BytesIO()
-        np.savez_compressed(buffer, **{name: getattr(self, name) for name in ARRAYS})
-        return write_atomic(path, buffer.getvalue())
-
-    @classmethod
-    def load(cls, path: str | os.PathLike) -> RouteRecording:
-        """Read a recording written by :meth:`save` (``allow_pickle=False``).
-
-        Raises:
-            InputError: The file is missing, not an npz, or lacks or misshapes an array.
-        """
-        p = Path(path)
-        try:
-            with np.load(p, allow_pickle=False) as data:
-                missing = [name for name in ARRAYS if name not in data.files]
-                if missing:
-                    raise InputError(f"{p}: recording lacks arrays {missing}")
-                return cls(**{name: data[name] for name in ARRAYS})
-        except FileNotFoundError:
-            raise InputError(f"{p}: no such recording") from None
-        except (OSError, ValueError, zipfile.BadZipFile) as exc:
-            raise InputError(f"{p}: not a readable npz recording ({exc})") from None
+#: The recording value (the name routing and the workbench import).
+RouteRecording = RunRecording
+_ROWS = (*ARRAYS, "wrench_true_leader", "wrench_true_follower", "stiffness_leader",
+         "stiffness_follower", "clip_seated")
 
 
 class Recorder:
@@ -97,12 +36,17 @@ class Recorder:
 
     Args:
         rate_hz: Samples per simulated second (>= 30 for the workbench's replay).
+        context: The cell's constant geometry, stored with the run if given.
     """
 
-    def __init__(self, rate_hz: float = DEFAULT_RATE_HZ) -> None:
-        self.period_s = 1.0 / validate.at_least("rate_hz", rate_hz, 30.0)
+    def __init__(self, rate_hz: float = DEFAULT_RATE_HZ,
+                 context: RecordingContext | None = None) -> None:
+        self.rate_hz = validate.at_least("rate_hz", rate_hz, 30.0)
+        self.period_s = 1.0 / self.rate_hz
+        self.context = context
         self._next_s = 0.0
-        self._rows: dict[str, list] = {name: [] for name in ARRAYS}
+        self._rows: dict[str, list] = {name: [] for name in _ROWS}
+        self._clip_names: tuple[str, ...] | None = None
 
     def __len__(self) -> int:
         return len(self._rows["t"])
@@ -114,9 +58,17 @@ class Recorder:
             state: The cell's snapshot.
             node: The active skill node's name.
             q_fingers: Each arm's two finger slides (2,) in [m], by arm name.
+
+        Raises:
+            InputError: The state's clips differ from those of the first sample.
         """
         if state.time_s + 1e-9 < self._next_s:
             return
+        names = tuple(c.name for c in state.clips)
+        if self._clip_names is None:
+            self._clip_names = names
+        elif names != self._clip_names:
+            raise InputError(f"recording: the clips changed from {self._clip_names} to {names}")
         self._next_s = state.time_s + self.period_s
         rows = self._rows
         rows["t"].append(state.time_s)
@@ -124,18 +76,35 @@ class Recorder:
             a = state.arm(arm)
             rows[f"q_{arm}"].append(np.r_[a.q, q_fingers[arm]])
             rows[f"wrench_{arm}"].append(np.array(a.wrench_estimate))
+            rows[f"wrench_true_{arm}"].append(np.array(a.wrench_true))
+            rows[f"stiffness_{arm}"].append(np.array(a.stiffness))
         rows["cable_board"].append(np.array(state.cable_vertices))
         rows["node"].append(node)
+        rows["clip_seated"].append([c.state == "seated" for c in state.clips])
 
-    def recording(self) -> RouteRecording:
+    def recording(self, events: Iterable[object] | None = None) -> RunRecording:
         """Everything sampled so far.
+
+        Args:
+            events: The run's events (objects with ``time_s``, ``kind``, ``fixture``,
+                ``attempt`` and ``detail``, as :class:`core.tasks.events.RouteEvent`); None
+                leaves them out of the file.
 
         Raises:
             InputError: Nothing was sampled yet.
         """
         if not self._rows["t"]:
             raise InputError("recording: no samples taken")
-        return RouteRecording(**{
-            name: np.array(rows, dtype=str) if name == "node" else np.array(rows)
-            for name, rows in self._rows.items()
-        })
+        rows = self._rows
+        k = len(self._clip_names or ())
+        return RunRecording(
+            **{name: np.array(rows[name], dtype=str) if name == "node" else np.array(rows[name])
+               for name in _ROWS if name != "clip_seated"},
+            clip_name=np.array(self._clip_names or (), dtype=str),
+            clip_seated=np.array(rows["clip_seated"], dtype=bool).reshape(len(self), k),
+            rate_hz=self.rate_hz,
+            context=self.context,
+            events=None if events is None else tuple(
+                RecordedEvent(float(e.time_s), str(e.kind), e.fixture or "", int(e.attempt),
+                              str(e.detail)) for e in events),
+        )
