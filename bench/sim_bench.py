@@ -10,7 +10,14 @@ Two phases, each timed separately (wall time split into physics, control and sen
 The arms do not carry the cable in this benchmark; it measures the cost of simulating the
 whole cell (arms, cable, clips and their contacts) under each step.
 
-Usage: ``python bench/sim_bench.py [--seconds 2] [--json]``.
+``rtf_bare`` is the physical limit: the same scenes, from the same states, stepped by
+``mj_step`` alone (the actuators hold the last tick's torques; no control, no sensing). Bare and
+controlled stepping alternate in chunks of ``CHUNK_TICKS`` ticks within one run: each bare chunk
+starts from a copy of the controlled state and steps as many physics steps as the controlled
+chunk after it, so a shared machine's load slows both alike and the overhead ratio
+``rtf_bare / rtf`` stays meaningful. The load average is reported with the numbers.
+
+Usage: ``python bench/sim_bench.py [--seconds 2] [--control-dt 0.001] [--json]``.
 """
 
 from __future__ import annotations
@@ -18,19 +25,23 @@ from __future__ import annotations
 import argparse
 import json
 import math
+import os
 import time
 
+import mujoco
 import numpy as np
 
 from core.planning.layout import CurvatureProfile, Fixture, Layout
 from core.planning.params import PlanParams
 from core.sim.cable import CableParams
-from core.sim.cell import Cell
+from core.sim.cell import Cell, CellConfig
 from core.sim.cell_state import ArmCommand
 from core.sim.scene import build_scene
 
 CLIP_Y = 0.2
 CLIP_XS = (0.2, 0.3, 0.4, 0.5)
+#: Control ticks per alternation of bare and controlled stepping.
+CHUNK_TICKS = 50
 
 
 def _layout() -> Layout:
@@ -47,23 +58,52 @@ def _layout() -> Layout:
     )
 
 
+def _command(cell: Cell, homes: dict[str, np.ndarray], k: int) -> None:
+    """A new target every 10 ms: a 0.5 Hz, 5 cm sweep along x, the arms in opposition."""
+    t = k * cell.config.control_dt_s
+    for arm, sign in (("leader", 1.0), ("follower", -1.0)):
+        target = homes[arm].copy()
+        target[0, 3] += sign * 0.05 * math.sin(math.pi * t)
+        cell.set_command(arm, ArmCommand(T_board_tcp=target))
+
+
+def _bare_chunk(cell: Cell, bare: mujoco.MjData, ticks: int) -> tuple[float, float]:
+    """Step a copy of the cell's state ``ticks`` control periods by mj_step alone.
+
+    The physics step is the one the cell's contact phase chose for the state. Returns the wall
+    time and the simulated time, in [s].
+    """
+    mujoco.mj_copyData(bare, cell.model, cell.data)
+    steps = ticks * round(cell.config.control_dt_s / cell.model.opt.timestep)
+    wall = time.perf_counter()
+    mujoco.mj_step(cell.model, bare, nstep=steps)
+    return time.perf_counter() - wall, steps * cell.model.opt.timestep
+
+
 def _run(cell: Cell, seconds: float) -> dict[str, float]:
     homes = {a: cell.state().arm(a).T_board_tcp.copy() for a in ("leader", "follower")}
+    dt = cell.config.control_dt_s
+    every = max(1, round(0.01 / dt))  # ticks between new targets
+    cell.step()  # the contact phase picks its step for the starting state
     before = dict(vars(cell.timings))
-    wall = time.perf_counter()
-    ticks = round(seconds / cell.config.control_dt_s)
-    for k in range(ticks):
-        if k % 10 == 0:  # a new target every 10 ms: a 0.5 Hz, 5 cm sweep along x
-            t = k * cell.config.control_dt_s
-            for arm, sign in (("leader", 1.0), ("follower", -1.0)):
-                target = homes[arm].copy()
-                target[0, 3] += sign * 0.05 * math.sin(math.pi * t)
-                cell.set_command(arm, ArmCommand(T_board_tcp=target))
-        cell.step()
-    wall = time.perf_counter() - wall
+    bare = mujoco.MjData(cell.model)
+    ticks = round(seconds / dt)
+    wall = bare_wall = bare_sim = 0.0
+    for start in range(0, ticks, CHUNK_TICKS):
+        chunk = range(start, min(ticks, start + CHUNK_TICKS))
+        dt_wall, dt_sim = _bare_chunk(cell, bare, len(chunk))
+        bare_wall += dt_wall
+        bare_sim += dt_sim
+        t0 = time.perf_counter()
+        for k in chunk:
+            if k % every == 0:
+                _command(cell, homes, k)
+            cell.step()
+        wall += time.perf_counter() - t0
     spent = {k: vars(cell.timings)[k] - before[k] for k in before}
     return {
         "rtf": seconds / wall,
+        "rtf_bare": bare_sim / bare_wall,
         "physics_s": spent["physics_s"],
         "control_s": spent["control_s"],
         "sensing_s": spent["sensing_s"],
@@ -73,8 +113,11 @@ def _run(cell: Cell, seconds: float) -> dict[str, float]:
 
 
 def main() -> None:
+    """Time both phases and print a table (or the JSON summary)."""
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--seconds", type=float, default=2.0, help="simulated time per phase")
+    parser.add_argument("--control-dt", type=float, default=CellConfig.control_dt_s,
+                        help="control period in [s] (the physics steps divide it)")
     parser.add_argument("--json", action="store_true", help="print the JSON summary only")
     args = parser.parse_args()
 
@@ -88,22 +131,32 @@ def main() -> None:
     clip_points = np.array([[-0.15, y_clip, entry_z], [0.85, y_clip, entry_z]])
     scene_clip = build_scene(layout, cable=cable, cable_points=clip_points)
 
-    free = _run(Cell(scene_free), args.seconds)
-    clip = _run(Cell(scene_clip), args.seconds)
+    config = CellConfig(control_dt_s=args.control_dt)
+    load_before = os.getloadavg()
+    free = _run(Cell(scene_free, config), args.seconds)
+    clip = _run(Cell(scene_clip, config), args.seconds)
+    load = [round(v, 2) for v in os.getloadavg()]
     if args.json:
         print(json.dumps({
             "rtf": round(free["rtf"], 3), "rtf_clip": round(clip["rtf"], 3),
+            "rtf_bare": round(free["rtf_bare"], 3), "rtf_bare_clip": round(clip["rtf_bare"], 3),
+            "overhead": round(free["rtf_bare"] / free["rtf"], 3),
+            "overhead_clip": round(clip["rtf_bare"] / clip["rtf"], 3),
             "physics_s": round(free["physics_s"], 3), "control_s": round(free["control_s"], 3),
             "sensing_s": round(free["sensing_s"], 3),
+            "control_dt_s": args.control_dt, "seconds": args.seconds,
+            "loadavg_before": [round(v, 2) for v in load_before], "loadavg": load,
         }))
         return
-    print(f"{'phase':<14}{'RTF':>7}{'physics s':>11}{'control s':>11}{'sensing s':>11}"
-          f"{'fine step':>11}")
+    print(f"{'phase':<14}{'RTF':>7}{'bare':>7}{'ratio':>7}{'physics s':>11}{'control s':>11}"
+          f"{'sensing s':>11}{'fine step':>11}")
     for name, row in (("free motion", free), ("clip contact", clip)):
-        print(f"{name:<14}{row['rtf']:>7.2f}{row['physics_s']:>11.3f}{row['control_s']:>11.3f}"
-              f"{row['sensing_s']:>11.3f}{row['fine_share']:>10.0%}")
-    print(f"({args.seconds:g} s simulated per phase, 1 kHz control, 2 arms, "
-          f"{cable.n_segments}-segment cable, {len(CLIP_XS)} clips)")
+        print(f"{name:<14}{row['rtf']:>7.2f}{row['rtf_bare']:>7.2f}"
+              f"{row['rtf_bare'] / row['rtf']:>7.2f}{row['physics_s']:>11.3f}"
+              f"{row['control_s']:>11.3f}{row['sensing_s']:>11.3f}{row['fine_share']:>10.0%}")
+    print(f"({args.seconds:g} s simulated per phase, {1 / args.control_dt:g} Hz control, 2 arms, "
+          f"{cable.n_segments}-segment cable, {len(CLIP_XS)} clips; os.getloadavg() = "
+          f"{', '.join(f'{v:.2f}' for v in load)})")
 
 
 if __name__ == "__main__":
