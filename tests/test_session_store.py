@@ -56,8 +56,10 @@ def test_round_trip_keeps_everything(tmp_path, layout):
         recording=recording,
     )
     path = store.save("demo", session)
-    assert path == tmp_path / "demo.json" and (tmp_path / "demo.npz").is_file()
-    assert json.loads(path.read_text())["schema"] == SCHEMA
+    document = json.loads(path.read_text())
+    assert path == tmp_path / "demo.json" and document["schema"] == SCHEMA
+    assert [p.name for p in store.recordings_of("demo")] == [document["recording"]]
+    assert document["recording"].startswith("demo.") and not document["partial_run"]
     back = store.load("demo")
     np.testing.assert_allclose(back.shape, SHAPE, atol=1e-9)
     assert back.params == session.params and back.half_gripper
@@ -71,8 +73,9 @@ def test_round_trip_keeps_everything(tmp_path, layout):
 def test_saving_without_a_recording_removes_a_stale_one(tmp_path, layout):
     store = SessionStore(tmp_path)
     store.save("s", Session(shape=SHAPE, recording=synthetic_recording(layout, rate_hz=5.0)))
+    assert len(store.recordings_of("s")) == 1
     store.save("s", Session(shape=SHAPE))
-    assert not (tmp_path / "s.npz").exists()
+    assert store.recordings_of("s") == []
     assert store.load("s").recording is None
 
 
@@ -83,12 +86,12 @@ def test_bad_documents_raise_session_errors(tmp_path):
     (tmp_path / "broken.json").write_text("{not json")
     with pytest.raises(SessionError, match="not valid JSON"):
         load_session_file(tmp_path / "broken.json")
-    with pytest.raises(SessionError, match="no such session"):
+    with pytest.raises(SessionError, match="no such session file"):
         load_session_file(tmp_path / "missing.json")
     doc = Session(shape=SHAPE).to_dict()
     doc["params"]["window"] = 0
     (tmp_path / "badparam.json").write_text(json.dumps(doc))
-    with pytest.raises(SessionError, match="window"):
+    with pytest.raises(SessionError, match=r"Expected `int` >= 1 - at `\$.params.window`"):
         load_session_file(tmp_path / "badparam.json")
 
 
@@ -165,7 +168,7 @@ def test_a_version_1_document_loads_onto_the_core_parameters(tmp_path):
     doc["clip"] = {
         "depth": 0.025, "entry_gap": 0.003, "jaw_stiffness": 2e4, "platform_height": 0.01
     }
-    del doc["run_layout"]
+    del doc["run_layout"], doc["partial_run"]  # /1 had neither
     (tmp_path / "old.json").write_text(json.dumps(doc))
     back = load_session_file(tmp_path / "old.json")
     assert (back.cable.length_m, back.cable.radius_m, back.cable.friction) == (1.2, 0.0025, 0.4)
@@ -176,7 +179,7 @@ def test_a_version_1_document_loads_onto_the_core_parameters(tmp_path):
     assert back.clip.retention_N == ClipParams().retention_N
     doc["cable"]["colour"] = "grey"
     (tmp_path / "odd.json").write_text(json.dumps(doc))
-    with pytest.raises(SessionError, match="unknown settings"):
+    with pytest.raises(SessionError, match=r"unknown field `colour` - at `\$.cable`"):
         load_session_file(tmp_path / "odd.json")
 
 
