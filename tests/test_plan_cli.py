@@ -53,16 +53,20 @@ def test_sag_table_option_changes_the_layout(tmp_path):
 @pytest.mark.parametrize(
     ("option", "value", "message"),
     [
-        ("--step", "0", "step must be > 0"),
+        ("--step", "0", "step must be in 1e-05..0.1 m, got 0"),
+        ("--step", "1e-9", "step must be in 1e-05..0.1 m"),
         ("--step", "nan", "step must be finite"),
-        ("--gripper", "-0.1", "gripper must be > 0"),
-        ("--sag-limit", "0", "sag_limit must be > 0"),
-        ("--linear-density", "-1", "linear_density must be > 0"),
-        ("--bending-stiffness", "0", "bending_stiffness must be > 0"),
-        ("--window", "0", "window must be an integer >= 1"),
-        ("--passes", "-1", "passes must be an integer >= 0"),
+        ("--gripper", "-0.1", "gripper must be in 0.001..2 m"),
+        ("--sag-limit", "0", "sag_limit must be in 1e-05..0.5 m"),
+        ("--linear-density", "-1", "linear_density must be in 0.0001..20 kg/m"),
+        ("--bending-stiffness", "0", "bending_stiffness must be in 1e-08..10000 N m^2"),
+        ("--window", "0", "window must be an integer in 1..501 samples"),
+        ("--window", "10000000", "window must be an integer in 1..501 samples"),
+        ("--passes", "-1", "passes must be an integer in 0..50"),
+        ("--passes", "100000", "passes must be an integer in 0..50"),
         ("--cost-threshold", "inf", "cost_threshold must be finite"),
-        ("--scale", "0", "scale must be > 0"),
+        ("--scale", "0", "scale must be in 1e-06..100 m per unit"),
+        ("--scale", "1e-12", "scale must be in 1e-06..100 m per unit"),
     ],
 )
 def test_invalid_options_exit_2_with_one_line_and_keep_old_output(
@@ -108,3 +112,33 @@ def test_layout_plot_draws_a_routed_cable_in_red():
 
     assert red_pixels(render_layout_png(layout, routed_xy=cable)) > red_pixels(
         render_layout_png(layout)) + 100
+
+
+@pytest.mark.parametrize(
+    ("name", "content", "options", "message"),
+    [
+        ("huge.csv", "x,y\n0,0\n1e300,0\n1e300,1e300\n", [], "within +-100 m, got 1e+300"),
+        ("deep.svg", '<svg xmlns="http://www.w3.org/2000/svg">' + "<g>" * 5000
+         + '<path d="M0 0 L10 0 L10 10"/>' + "</g>" * 5000 + "</svg>", [], "nested more than"),
+        ("tiny.svg", '<svg xmlns="http://www.w3.org/2000/svg"><polyline points="0,0 1,0 1,1"/>'
+         "</svg>", ["--scale", "1e-5"], "at least 0.001 m is needed"),
+        ("long.csv", "x,y\n0,0\n90,0\n90,90\n", ["--step", "1e-4"], "at most 200000"),
+    ],
+)
+def test_hostile_shapes_exit_2_with_one_line(  # noqa: PLR0917
+    tmp_path, capsys, name, content, options, message
+):
+    path = tmp_path / name
+    path.write_text(content)
+    code = main(["plan", str(path), *options])
+    err = capsys.readouterr().err
+    assert code == 2, err
+    assert message in err and name in err
+    assert len(err.strip().splitlines()) == 1 and "Traceback" not in err
+
+
+def test_unknown_method_is_a_usage_error(capsys):
+    with pytest.raises(SystemExit) as exc:
+        main(["plan", f"{SHAPES}/polyline.csv", "--method", "best"])
+    assert exc.value.code == 2
+    assert "invalid choice: 'best'" in capsys.readouterr().err

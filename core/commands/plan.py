@@ -1,22 +1,33 @@
-"""``clipwright plan``: desired shape -> fixture layout JSON (and the paper's placement figure)."""
+"""``clipwright plan``: desired shape -> fixture layout JSON (and the paper's placement figure).
+
+Only argparse-level modules are imported at top level (see :mod:`core.cli`); the planner, the
+shape loaders and matplotlib load inside :func:`run`.
+"""
 
 from __future__ import annotations
 
 import argparse
 import sys
 from pathlib import Path
+from typing import TYPE_CHECKING
 
-from core.atomic import write_atomic
-from core.planning.params import PlanParams
-from core.planning.planner import plan_fixtures
-from core.planning.plot import render_layout_png
-from core.planning.sag import load_sag_table
-from core.shape.loaders import load_shape
+from core.planning.params import BOUNDS, METHODS, PlanParams, check_shape_bounds
+
+if TYPE_CHECKING:
+    import numpy as np
 
 NAME = "plan"
 HELP = "Plan clip fixtures for a desired cable shape (CSV, JSON, SVG or image)."
 
 _DEFAULTS = PlanParams()
+
+
+def _option(parser: argparse.ArgumentParser, flag: str, field: str, kind: type,
+            meaning: str) -> None:
+    """One bounded planner option; its help states the default and the valid range."""
+    default = getattr(_DEFAULTS, field)
+    parser.add_argument(flag, type=kind, default=default,
+                        help=f"{meaning} [{default}; {BOUNDS[field].text()}]")
 
 
 def add_arguments(parser: argparse.ArgumentParser,
@@ -27,35 +38,34 @@ def add_arguments(parser: argparse.ArgumentParser,
         parser: The subcommand's parser.
         out_help: What ``--out`` writes (commands built on ``plan`` write other documents).
     """
-    d = _DEFAULTS
     parser.add_argument("shape", type=Path, help="desired shape: .csv .json .svg .png .jpg")
     parser.add_argument("--out", type=Path, help=out_help)
     parser.add_argument("--plot", type=Path, help="write the layout and ROC figure (PNG) here")
-    parser.add_argument("--scale", type=float, default=d.scale,
-                        help=f"metres per pixel (images) or per user unit (SVG) [{d.scale}]")
-    parser.add_argument("--step", type=float, default=d.step,
-                        help=f"arc-length resampling step in m [{d.step}]")
-    parser.add_argument("--window", type=int, default=d.window,
-                        help=f"moving-average window in samples [{d.window}]")
-    parser.add_argument("--passes", type=int, default=d.passes,
-                        help=f"moving-average passes [{d.passes}]")
-    parser.add_argument("--gripper", type=float, default=d.gripper,
-                        help=f"gripper size l_g: minimum fixture spacing in m [{d.gripper}]")
-    parser.add_argument("--sag-limit", type=float, default=d.sag_limit,
-                        help=f"maximum sag between supports J_d in m [{d.sag_limit}]")
-    parser.add_argument("--linear-density", type=float, default=d.linear_density,
-                        help=f"cable mass per length in kg/m [{d.linear_density}]")
-    parser.add_argument("--bending-stiffness", type=float, default=d.bending_stiffness,
-                        help=f"cable bending stiffness EI in N m^2 [{d.bending_stiffness}]")
+    parser.add_argument("--method", choices=METHODS, default=_DEFAULTS.method,
+                        help="support placement: optimal (dynamic programming) or greedy (the "
+                             f"paper's Algorithm 1) [{_DEFAULTS.method}]")
+    parser.add_argument("--scale", type=float, default=None,
+                        help="metres per pixel (images) or per SVG user unit; for an SVG with "
+                             "absolute width/height units it overrides them "
+                             f"[{_DEFAULTS.scale}; {BOUNDS['scale'].text()}]")
+    _option(parser, "--step", "step", float, "arc-length resampling step in m")
+    _option(parser, "--window", "window", int, "moving-average window in samples")
+    _option(parser, "--passes", "passes", int, "moving-average passes")
+    _option(parser, "--gripper", "gripper", float, "gripper size l_g: minimum fixture spacing, m")
+    _option(parser, "--sag-limit", "sag_limit", float, "maximum sag between supports J_d in m")
+    _option(parser, "--linear-density", "linear_density", float, "cable mass per length, kg/m")
+    _option(parser, "--bending-stiffness", "bending_stiffness", float,
+            "cable bending stiffness EI, N m^2")
     parser.add_argument("--sag-table", type=Path,
                         help="measured span-to-sag table (CSV span,sag or calibrate JSON)")
-    parser.add_argument("--cost-threshold", type=float, default=d.cost_threshold,
-                        help=f"shape cost J_s* at which extra fixtures stop, m^2 "
-                             f"[{d.cost_threshold}]")
+    _option(parser, "--cost-threshold", "cost_threshold", float,
+            "shape cost J_s* at which extra fixtures stop, m^2")
 
 
 def params_from_args(args: argparse.Namespace) -> PlanParams:
     """Validated planner parameters from parsed options (raises ParameterError)."""
+    from core.planning.sag import load_sag_table  # noqa: PLC0415  (keeps the parser light)
+
     return PlanParams(
         step=args.step,
         window=args.window,
@@ -66,15 +76,32 @@ def params_from_args(args: argparse.Namespace) -> PlanParams:
         bending_stiffness=args.bending_stiffness,
         cost_threshold=args.cost_threshold,
         sag_table=load_sag_table(args.sag_table) if args.sag_table else None,
-        scale=args.scale,
+        scale=_DEFAULTS.scale if args.scale is None else args.scale,
+        method=args.method,
     )
+
+
+def load_planned_shape(args: argparse.Namespace, params: PlanParams) -> np.ndarray:
+    """The shape of ``args.shape`` in [m]: ``--scale`` given explicitly overrides SVG units."""
+    from core.shape.loaders import load_shape  # noqa: PLC0415
+
+    return load_shape(args.shape, scale=params.scale, scale_override=args.scale is not None)
 
 
 def run(args: argparse.Namespace) -> int:
     """Plan, then write the outputs only once everything has succeeded."""
+    from core.atomic import write_atomic  # noqa: PLC0415  (heavy modules load only to run)
+    from core.planning.planner import plan_fixtures  # noqa: PLC0415
+
     params = params_from_args(args)
-    layout = plan_fixtures(load_shape(args.shape, scale=params.scale), params)
-    png = render_layout_png(layout) if args.plot else None
+    points = load_planned_shape(args, params)
+    check_shape_bounds(points, params.step, str(args.shape))
+    layout = plan_fixtures(points, params)
+    png = None
+    if args.plot:
+        from core.planning.plot import render_layout_png  # noqa: PLC0415  (matplotlib)
+
+        png = render_layout_png(layout)
     if args.out:
         layout.save(args.out)
     if png is not None:
@@ -83,7 +110,7 @@ def run(args: argparse.Namespace) -> int:
     status = "converged" if layout.converged else "not converged"
     print(f"{args.shape}: {layout.length:.3f} m, {len(layout.fixtures)} fixtures ({reasons}); "
           f"J_s = {layout.shape_cost:.3g} m^2 ({status}); longest span {layout.max_span:.3f} m; "
-          f"planned in {layout.plan_s * 1e3:.1f} ms")
+          f"method {params.method}; planned in {layout.plan_s * 1e3:.1f} ms")
     for warning in layout.warnings:
         print(f"warning: {warning}", file=sys.stderr)
     return 0

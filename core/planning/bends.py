@@ -45,11 +45,13 @@ class BendApex(NamedTuple):
 
 def smoothing_noise_gain(window: int, passes: int) -> float:
     """White-noise standard-deviation gain of ``passes`` moving averages of ``window`` samples."""
-    kernel = np.ones(1)
-    box = np.ones(window) / window
-    for _ in range(passes if window > 1 else 0):
-        kernel = np.convolve(kernel, box)
-    return float(np.linalg.norm(kernel))
+    if window <= 1 or passes == 0:
+        return 1.0
+    # The kernel is the box convolved with itself ``passes`` times; by Parseval its norm is that
+    # of the box's spectrum to the power ``passes`` (FFT: O(K log K) for any window and passes).
+    size = passes * (window - 1) + 1
+    spectrum = np.fft.rfft(np.ones(window) / window, n=size) ** passes
+    return float(np.linalg.norm(np.fft.irfft(spectrum, n=size)))
 
 
 def find_bend_apexes(

@@ -1,23 +1,143 @@
-"""Parameters of the fixture planner (the paper's Algorithm 1), in SI units."""
+"""Parameters of the fixture planner (the paper's Algorithm 1), in SI units, and their bounds.
+
+Every planner input has a closed range, stated once here in :data:`BOUNDS` and enforced by
+:class:`PlanParams` and :func:`check_shape_bounds`. The command line, session loading and the
+workbench's sliders read the same table, so they cannot disagree. Why the ranges are what they
+are (a harness board is at most a few metres; a clip is placed to about a millimetre):
+
+- ``step`` 10 um .. 10 cm: finer than any clip can be placed, coarser than the gripper;
+  together with :data:`MAX_SAMPLES` it bounds the memory and time of one plan.
+- ``window`` 1 .. 501 samples and ``passes`` 0 .. 50: the moving average's support is about
+  ``passes * window`` samples; beyond these it smooths away every bend of any drawing.
+- ``gripper`` 1 mm .. 2 m: from tweezers to the widest two-arm cell.
+- ``sag_limit`` 10 um .. 0.5 m; ``linear_density`` 0.1 g/m (a fine signal wire) .. 20 kg/m
+  (a heavy battery cable); ``bending_stiffness`` 1e-8 .. 1e4 N m^2 (a thread .. a steel bar).
+- ``cost_threshold`` 0 .. 100 m^2: J_s is length times mean deviation, so 100 m^2 is 1 m off
+  over a 100 m shape, beyond anything a board can hold.
+- ``scale`` 1 um .. 100 m per input unit (SVG user units, image pixels).
+- shape: coordinates within +-100 m, an extent of at least 1 mm (below that, a drawing read at
+  the wrong scale, planned "converged" with no fixture), and at most :data:`MAX_SAMPLES`
+  samples after resampling (shape length / step), checked before any work is done.
+"""
 
 from __future__ import annotations
 
 import dataclasses
+import math
 from dataclasses import dataclass
+from types import MappingProxyType
+from typing import NamedTuple
+
+import numpy as np
 
 from core import validate
+from core.errors import ParameterError, ShapeError
 
 GRAVITY_M_S2 = 9.81
+METHODS: tuple[str, ...] = ("optimal", "greedy")
+"""Placement methods: ``optimal`` (dynamic programming) and ``greedy`` (the paper's Alg. 1)."""
+
+
+class Bound(NamedTuple):
+    """A closed range ``[lo, hi]`` of one planner input, in ``unit``."""
+
+    lo: float
+    hi: float
+    unit: str
+
+    def text(self) -> str:
+        """The range as a message would say it, e.g. ``1..501 samples``."""
+        return f"{self.lo:g}..{self.hi:g}" + (f" {self.unit}" if self.unit else "")
+
+
+MAX_SAMPLES = 200_000
+"""Most samples a resampled shape may have (its length / step)."""
+
+BOUNDS: MappingProxyType[str, Bound] = MappingProxyType({
+    "step": Bound(1e-5, 0.1, "m"),
+    "window": Bound(1, 501, "samples"),
+    "passes": Bound(0, 50, ""),
+    "gripper": Bound(1e-3, 2.0, "m"),
+    "sag_limit": Bound(1e-5, 0.5, "m"),
+    "linear_density": Bound(1e-4, 20.0, "kg/m"),
+    "bending_stiffness": Bound(1e-8, 1e4, "N m^2"),
+    "cost_threshold": Bound(0.0, 100.0, "m^2"),
+    "scale": Bound(1e-6, 100.0, "m per unit"),
+    "sag_table_span": Bound(1e-4, 100.0, "m"),
+    "sag_table_sag": Bound(0.0, 100.0, "m"),
+    "sag_table_rows": Bound(2, 1000, "rows"),
+    "coordinate": Bound(-100.0, 100.0, "m"),
+    "extent": Bound(1e-3, 200.0, "m"),
+    "samples": Bound(3, MAX_SAMPLES, "samples"),
+})
+"""Name -> closed range of every planner input (see the module docstring for why)."""
+
+_INTEGERS = frozenset({"window", "passes"})
+
+
+def check_bound(name: str, value: object) -> float | int:
+    """``value`` checked against ``BOUNDS[name]``; integers stay integers.
+
+    Raises:
+        ParameterError: Not a number, not finite, not an integer where one is needed, or out of
+            range; the message says the range.
+    """
+    bound = BOUNDS[name]
+    if name in _INTEGERS:
+        whole = isinstance(value, int) or (isinstance(value, float) and value.is_integer())
+        if isinstance(value, bool) or not whole or not bound.lo <= value <= bound.hi:
+            raise ParameterError(f"{name} must be an integer in {bound.text()}, got {value!r}")
+        return int(value)
+    if isinstance(value, (bool, str, bytes)):
+        raise ParameterError(f"{name} must be a number in {bound.text()}, got {value!r}")
+    number = validate.finite(name, value)
+    if not bound.lo <= number <= bound.hi:
+        raise ParameterError(f"{name} must be in {bound.text()}, got {number:g}")
+    return number
+
+
+def check_shape_bounds(points: np.ndarray, step: float, source: str = "shape") -> None:
+    """Refuse a shape outside the planner's bounds before any work is done on it.
+
+    Args:
+        points: Shape vertices in [m], board frame.  # (N, 2)
+        step: The resampling step in [m].
+        source: What the points came from, for messages.
+
+    Raises:
+        ShapeError: A coordinate beyond +-100 m, an extent below 1 mm, or more than
+            :data:`MAX_SAMPLES` samples after resampling.
+    """
+    p = np.asarray(points, dtype=float)
+    coord, extent, samples = BOUNDS["coordinate"], BOUNDS["extent"], BOUNDS["samples"]
+    finite = np.isfinite(p)
+    if not finite.all() or np.abs(p).max(initial=0.0) > coord.hi:
+        worst = float(np.nanmax(np.where(finite, np.abs(p), np.inf), initial=0.0))
+        raise ShapeError(
+            f"{source}: coordinates must be finite and within +-{coord.hi:g} m, got {worst:g}")
+    size = float(np.ptp(p, axis=0).max()) if p.size else 0.0
+    if size < extent.lo:
+        raise ShapeError(
+            f"{source}: the shape spans {size:.3g} m; at least {extent.lo:g} m is needed "
+            "(check the scale)")
+    length = float(np.linalg.norm(np.diff(p, axis=0), axis=1).sum())
+    n = math.ceil(length / step) + 1
+    if n > samples.hi:
+        raise ShapeError(
+            f"{source}: {length:.4g} m at step {step:g} m makes {n} samples; at most "
+            f"{samples.hi:g} are allowed (use a step of at least {length / samples.hi:.3g} m)")
 
 
 @dataclass(frozen=True)
 class PlanParams:
     """Options of :func:`core.planning.planner.plan_fixtures`; defaults suit a 1 m USB cable.
 
+    Every value is checked against :data:`BOUNDS`.
+
     Attributes:
         step: Arc-length step of the resampled shape, in [m].
-        window: Moving-average window of the ROC smoothing, in samples (>= 1).
-        passes: How many times the moving average is applied (>= 0).
+        window: Moving-average window of the ROC smoothing, in samples.
+        passes: How many times the moving average is applied.
         gripper: Minimum distance between two fixtures, the gripper size l_g, in [m].
         sag_limit: Maximum allowed midspan sag J_d between consecutive supports, in [m].
         linear_density: Cable mass per length, in [kg/m].
@@ -26,6 +146,7 @@ class PlanParams:
             4e-3, is a 4 mm mean deviation from the taut chords over a 1 m cable.
         sag_table: Optional measured (span [m], sag [m]) pairs replacing beam theory.
         scale: Metres per input unit for images and SVG (unused for CSV/JSON in metres).
+        method: ``optimal`` (dynamic programming) or ``greedy`` (the paper's Algorithm 1).
     """
 
     step: float = 0.005
@@ -38,25 +159,16 @@ class PlanParams:
     cost_threshold: float = 4e-3
     sag_table: tuple[tuple[float, float], ...] | None = None
     scale: float = 0.001
+    method: str = "greedy"
 
     def __post_init__(self) -> None:
-        validate.positive("step", self.step)
-        validate.at_least("window", self.window, 1)
-        validate.at_least("passes", self.passes, 0)
-        validate.positive("gripper", self.gripper)
-        validate.positive("sag_limit", self.sag_limit)
-        validate.positive("linear_density", self.linear_density)
-        validate.positive("bending_stiffness", self.bending_stiffness)
-        validate.non_negative("cost_threshold", self.cost_threshold)
-        validate.positive("scale", self.scale)
+        for name in ("step", "window", "passes", "gripper", "sag_limit", "linear_density",
+                     "bending_stiffness", "cost_threshold", "scale"):
+            object.__setattr__(self, name, check_bound(name, getattr(self, name)))
+        if self.method not in METHODS:
+            raise ParameterError(f"method must be one of {list(METHODS)}, got {self.method!r}")
         if self.sag_table is not None:
-            rows = tuple((float(s), float(d)) for s, d in self.sag_table)
-            if len(rows) < 2:
-                raise validate.ParameterError("sag_table needs at least 2 (span, sag) rows")
-            for span, sag in rows:
-                validate.positive("sag_table span", span)
-                validate.non_negative("sag_table sag", sag)
-            object.__setattr__(self, "sag_table", rows)
+            object.__setattr__(self, "sag_table", _checked_table(self.sag_table))
 
     def replace(self, **changes: object) -> PlanParams:
         """Return a copy with ``changes`` applied (validated again)."""
@@ -70,14 +182,35 @@ class PlanParams:
 
     @classmethod
     def from_dict(cls, data: dict) -> PlanParams:
-        """Inverse of :meth:`to_dict`; unknown keys are an error."""
+        """Inverse of :meth:`to_dict`; unknown keys are an error, missing ones take defaults."""
+        if not isinstance(data, dict):
+            raise ParameterError(f"plan parameters must be an object, got {type(data).__name__}")
         names = {f.name for f in dataclasses.fields(cls)}
         unknown = sorted(set(data) - names)
         if unknown:
-            raise validate.ParameterError(
+            raise ParameterError(
                 f"unknown plan parameters {unknown}; valid: {sorted(names)}"
             )
         kwargs = dict(data)
         if kwargs.get("sag_table") is not None:
-            kwargs["sag_table"] = tuple(tuple(r) for r in kwargs["sag_table"])
+            table = kwargs["sag_table"]
+            if not isinstance(table, (list, tuple)) or not all(
+                    isinstance(r, (list, tuple)) for r in table):
+                raise ParameterError("sag_table must be a list of [span, sag] pairs")
+            kwargs["sag_table"] = tuple(tuple(r) for r in table)
         return cls(**kwargs)
+
+
+def _checked_table(table: object) -> tuple[tuple[float, float], ...]:
+    """A sag table as (span, sag) float pairs within the bounds."""
+    rows_bound = BOUNDS["sag_table_rows"]
+    try:
+        rows = tuple((r[0], r[1]) for r in table if len(r) == 2)  # type: ignore[union-attr]
+        if len(rows) != len(table):  # type: ignore[arg-type]
+            raise TypeError
+    except (TypeError, IndexError, KeyError):
+        raise ParameterError("sag_table must be a list of (span, sag) pairs") from None
+    if not rows_bound.lo <= len(rows) <= rows_bound.hi:
+        raise ParameterError(f"sag_table needs {rows_bound.text()}, got {len(rows)}")
+    return tuple((float(check_bound("sag_table_span", s)), float(check_bound("sag_table_sag", d)))
+                 for s, d in rows)

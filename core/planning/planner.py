@@ -31,7 +31,7 @@ from core.planning.curvature import (
     roc_from_curvature,
 )
 from core.planning.layout import CurvatureProfile, Fixture, Layout
-from core.planning.params import PlanParams
+from core.planning.params import PlanParams, check_shape_bounds
 from core.planning.sag import sag_model_for
 from core.planning.shape_cost import chord_deviation, span_cost
 from core.shape.curve import resample, validate_curve
@@ -87,7 +87,9 @@ def plan_fixtures(points: np.ndarray, params: PlanParams | None = None) -> Layou
     """
     params = params or PlanParams()
     t0 = time.perf_counter()
-    shape = resample(validate_curve(points, "shape"), params.step)
+    clean = validate_curve(points, "shape")
+    check_shape_bounds(clean, params.step)
+    shape = resample(clean, params.step)
     step = float(np.linalg.norm(np.diff(shape, axis=0), axis=1).mean())
     n = shape.shape[0]
     arc = np.arange(n, dtype=float) * step

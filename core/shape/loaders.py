@@ -21,7 +21,7 @@ from pathlib import Path
 
 import numpy as np
 
-from core.errors import ShapeError
+from core.errors import ClipwrightError, ShapeError
 from core.shape.curve import MAX_POINTS, validate_curve
 from core.shape.raster import load_raster
 from core.shape.svg import load_svg
@@ -165,13 +165,16 @@ def _check_size(name: str, size: int, loader: Callable) -> None:
         )
 
 
-def load_shape_bytes(data: bytes, filename: str, scale: float = 0.001) -> np.ndarray:
+def load_shape_bytes(data: bytes, filename: str, scale: float = 0.001,
+                     scale_override: bool = False) -> np.ndarray:
     """Read a shape from the bytes of a file (an upload); the extension picks the format.
 
     Args:
         data: File content.
         filename: The file's name, for the format and the messages.
         scale: SVG user unit or image pixel size on the board, in [m]; unused for CSV/JSON.
+        scale_override: For SVG: use ``scale`` even where absolute ``width``/``height`` units
+            with the ``viewBox`` give the size of a user unit (without it, they win).
 
     Returns:
         The validated shape in [m], board frame, without consecutive duplicates.  # (N, 2)
@@ -185,15 +188,27 @@ def load_shape_bytes(data: bytes, filename: str, scale: float = 0.001) -> np.nda
     if not data.strip():
         raise ShapeError(f"{filename}: the file is empty")
     _check_size(filename, len(data), loader)
-    return validate_curve(loader(data, filename, scale), filename)
+    try:
+        if loader is load_svg:
+            points = load_svg(data, filename, scale, scale_override=scale_override)
+        else:
+            points = loader(data, filename, scale)
+    except ClipwrightError:
+        raise
+    except Exception as exc:  # noqa: BLE001  (malformed input must end in one line, exit 2)
+        raise ShapeError(f"{filename}: cannot be read as a shape ({type(exc).__name__}: "
+                         f"{str(exc)[:120]})") from None
+    return validate_curve(points, filename)
 
 
-def load_shape(path: str | os.PathLike, scale: float = 0.001) -> np.ndarray:
+def load_shape(path: str | os.PathLike, scale: float = 0.001,
+               scale_override: bool = False) -> np.ndarray:
     """Read a shape file; the extension picks the format (see the module docstring).
 
     Args:
         path: The shape file.
         scale: SVG user unit or image pixel size on the board, in [m]; unused for CSV/JSON.
+        scale_override: See :func:`load_shape_bytes`.
 
     Returns:
         The validated shape in [m], board frame, without consecutive duplicates.  # (N, 2)
@@ -220,4 +235,4 @@ def load_shape(path: str | os.PathLike, scale: float = 0.001) -> np.ndarray:
         data = file.read_bytes()
     except OSError as exc:
         raise ShapeError(f"{name}: cannot be read ({exc.strerror})") from None
-    return load_shape_bytes(data, name, scale)
+    return load_shape_bytes(data, name, scale, scale_override)

@@ -20,6 +20,9 @@ from core.errors import ShapeError
 SAMPLE_SPACING_M = 0.0005
 """Largest spacing of samples along SVG curves and arcs on the board, in [m]."""
 
+MAX_DEPTH = 100
+"""Deepest element nesting read (drawing programs nest a few groups)."""
+
 _MIN_CURVE_SAMPLES = 8
 _MAX_CURVE_SAMPLES = 4096
 # Subtrees that define reusable content rather than drawing it.
@@ -29,6 +32,9 @@ _PATH_TOKEN = re.compile(rf"\s*,?\s*([MmLlHhVvCcSsQqTtAaZz]|{_NUMBER})")
 _NUMBER_TOKEN = re.compile(rf"\s*,?\s*({_NUMBER})")
 _FLAG_TOKEN = re.compile(r"\s*,?\s*([01])")
 _TRANSFORM = re.compile(r"\s*,?\s*(matrix|translate|scale|rotate|skewX|skewY)\s*\(([^)]*)\)")
+_LENGTH = re.compile(rf"\s*({_NUMBER})\s*(mm|cm|in|pt|pc|px)\s*")
+_UNIT_M = {"mm": 1e-3, "cm": 1e-2, "in": 0.0254, "pt": 0.0254 / 72, "pc": 0.0254 / 6,
+           "px": 0.0254 / 96}
 _ARITY = {"M": 2, "L": 2, "H": 1, "V": 1, "C": 6, "S": 4, "Q": 4, "T": 2, "A": 7, "Z": 0}
 
 
@@ -37,13 +43,17 @@ def _local(tag: str) -> str:
     return tag.rsplit("}", 1)[-1]
 
 
-def load_svg(data: bytes, source: str, scale: float) -> np.ndarray:
+def load_svg(data: bytes, source: str, scale: float, *, scale_override: bool = True
+             ) -> np.ndarray:
     """Read the first path or polyline of an SVG document.
 
     Args:
         data: The SVG document.
         source: Name used in messages.
-        scale: Size of one SVG user unit on the board, in [m].
+        scale: Size of one SVG user unit on the board, in [m], where the document does not
+            give one (or always, with ``scale_override``).
+        scale_override: Use ``scale`` even where the root's ``width``/``height`` carry
+            absolute units (see :func:`_unit_size_m`).
 
     Returns:
         The curve in [m], board frame (not yet validated).  # (N, 2)
@@ -69,6 +79,8 @@ def load_svg(data: bytes, source: str, scale: float) -> np.ndarray:
         points = _path_points(element.get("d", ""), source, spacing)
     points = points @ transform[:2, :2].T + transform[:2, 2]
     canvas = _canvas(root)
+    if not scale_override:
+        scale = _unit_size_m(root, canvas) or scale
     if canvas is None:
         return np.column_stack([points[:, 0] * scale, -points[:, 1] * scale])
     min_x, min_y, _, height = canvas
@@ -77,9 +89,12 @@ def load_svg(data: bytes, source: str, scale: float) -> np.ndarray:
 
 
 def _first_shape(
-    node: ET.Element, transform: np.ndarray, source: str
+    node: ET.Element, transform: np.ndarray, source: str, depth: int = 1
 ) -> tuple[ET.Element, np.ndarray] | None:
     """Depth-first search, in document order, for the first path or polyline and its transform."""
+    if depth > MAX_DEPTH:
+        raise ShapeError(f"{source}: elements nested more than {MAX_DEPTH} deep; at most "
+                         f"{MAX_DEPTH} levels are read")
     for child in node:
         tag = _local(child.tag) if isinstance(child.tag, str) else ""
         if tag in _NON_RENDERED:
@@ -87,7 +102,7 @@ def _first_shape(
         local = transform @ _parse_transform(child.get("transform", ""), source)
         if tag in ("path", "polyline"):
             return child, local
-        found = _first_shape(child, local, source)
+        found = _first_shape(child, local, source, depth + 1)
         if found is not None:
             return found
     return None
@@ -106,6 +121,30 @@ def _canvas(root: ET.Element) -> tuple[float, float, float, float] | None:
     if w and h and float(w.group(1)) > 0 and float(h.group(1)) > 0:
         return 0.0, 0.0, float(w.group(1)), float(h.group(1))
     return None
+
+
+def _length_m(text: str) -> float | None:
+    """A CSS length with an absolute unit (mm cm in pt pc px) in [m]; None if unitless or bad."""
+    match = _LENGTH.fullmatch(text or "")
+    if match is None or float(match.group(1)) <= 0.0:
+        return None
+    return float(match.group(1)) * _UNIT_M[match.group(2)]
+
+
+def _unit_size_m(root: ET.Element, canvas: tuple[float, float, float, float] | None
+                 ) -> float | None:
+    """Metres per user unit from the root's absolute ``width``/``height``, if both have units.
+
+    With a ``viewBox`` the canvas maps onto width x height (preserveAspectRatio's default
+    "meet": the smaller of the two ratios); without one a user unit is a CSS px (1/96 in).
+    Unitless sizes (user units) say nothing physical: the caller's scale applies.
+    """
+    width, height = _length_m(root.get("width", "")), _length_m(root.get("height", ""))
+    if width is None or height is None:
+        return None
+    if canvas is None or root.get("viewBox") is None:
+        return _UNIT_M["px"]
+    return min(width / canvas[2], height / canvas[3])
 
 
 def _parse_transform(text: str, source: str) -> np.ndarray:
