@@ -17,7 +17,6 @@ from dataclasses import dataclass
 import numpy as np
 
 from core.planning.layout import Fixture, Layout
-from core.shape.curve import arc_length
 from core.sim.clip import ClipParams, entry_for_hold
 from core.skills.clip_fixing import ClipFixingParams
 from core.skills.status import DloStatusEstimator, StatusThresholds, opening_force_N
@@ -52,11 +51,8 @@ class StatusSample:
 
 
 def fixture_tangent(layout: Layout, fixture: Fixture) -> np.ndarray:
-    """Unit tangent of the shape at ``fixture``, along increasing arc length, in 3-D.  # (3,)."""
-    s = arc_length(layout.points)
-    i = int(np.clip(np.searchsorted(s, fixture.arc_length), 1, len(s) - 1))
-    d = layout.points[i] - layout.points[i - 1]
-    d = d / max(float(np.linalg.norm(d)), 1e-12)
+    """The clip's axis at ``fixture`` (:meth:`Layout.fixture_tangent`), in 3-D.  # (3,)."""
+    d = layout.fixture_tangent(fixture)
     return np.array([d[0], d[1], 0.0])
 
 

@@ -21,6 +21,17 @@ Reason = Literal["curvature", "shape_error", "sag"]
 REASONS: tuple[str, ...] = ("curvature", "shape_error", "sag")
 
 
+def clip_axis(opening: np.ndarray, direction: np.ndarray) -> np.ndarray:
+    """The unit normal of ``opening`` (2,) in the board plane on the side of ``direction`` (2,).
+
+    A clip's axis is orthogonal to its opening u by construction; ``direction`` (the shape's
+    local direction) only picks which of the two normals points along the shape.
+    """
+    u = np.asarray(opening, dtype=float)
+    axis = np.array([u[1], -u[0]]) / max(float(np.linalg.norm(u)), 1e-300)
+    return axis if float(axis @ np.asarray(direction, dtype=float)) >= 0.0 else -axis
+
+
 @dataclass(frozen=True)
 class Fixture:
     """One clip fixture on the board plane M.
@@ -118,6 +129,25 @@ class Layout:
         object.__setattr__(self, "fixtures", tuple(self.fixtures))
         object.__setattr__(self, "warnings", tuple(self.warnings))
         object.__setattr__(self, "cost_history", tuple(float(c) for c in self.cost_history))
+
+    def fixture_tangent(self, fixture: Fixture) -> np.ndarray:
+        """The clip's axis at ``fixture`` (2,): the unit tangent x' the cell and the skill use.
+
+        It is the opening u turned by a right angle, oriented along increasing arc length (the
+        side of the shape's direction around the fixture), so it is exactly orthogonal to u:
+        the clip built in the cell (whose axis is z x u) and the skill's frame agree at any
+        corner. One definition, used by the planner's opening and every consumer of a layout.
+        """
+        return clip_axis(fixture.opening, self._direction_at(fixture.arc_length))
+
+    def _direction_at(self, s: float) -> np.ndarray:
+        """The shape's central-difference direction at arc length ``s`` [m], (2,)."""
+        arc = self.curvature.arc_length
+        if arc.size != self.points.shape[0]:
+            arc = np.concatenate([[0.0], np.cumsum(np.linalg.norm(np.diff(self.points, axis=0),
+                                                                 axis=1))])
+        i = int(np.clip(np.searchsorted(arc, s), 1, self.points.shape[0] - 2))
+        return self.points[i + 1] - self.points[i - 1]
 
     @property
     def fixture_positions(self) -> np.ndarray:
