@@ -1,0 +1,43 @@
+"""Which clip type a layout gets: by the cable's diameter, or the part the user names."""
+
+from __future__ import annotations
+
+from core.clips.catalogue import Catalogue, ClipType
+from core.errors import InputError
+from core.validate import positive
+
+_MM = 1e3
+
+
+def choose_clip(catalogue: Catalogue, cable_diameter_m: float,
+                part: str | None = None) -> ClipType:
+    """The clip type for a cable of ``cable_diameter_m`` [m]: ``part`` if given, else by size.
+
+    Without ``part``, the first catalogue entry (the catalogue is in order of preference) whose
+    diameter range holds the cable is taken. A named ``part`` must exist and take the cable too:
+    a clip for another diameter would not hold it.
+
+    Raises:
+        InputError: ``part`` is unknown or does not take the cable, or no clip takes the cable;
+            the message lists the parts and their ranges.
+    """
+    diameter = positive("cable diameter", cable_diameter_m)
+    if part is not None:
+        clip = catalogue.get(part)
+        if not clip.takes(diameter):
+            raise InputError(f"clip {part} takes cables of {_range(clip)}, not "
+                             f"{diameter * _MM:g} mm; {_offer(catalogue)}")
+        return clip
+    for clip in catalogue.clips:
+        if clip.takes(diameter):
+            return clip
+    raise InputError(f"no clip in {catalogue.source} takes a {diameter * _MM:g} mm cable; "
+                     f"{_offer(catalogue)}")
+
+
+def _range(clip: ClipType) -> str:
+    return f"{clip.cable_diameter_min_m * _MM:g}-{clip.cable_diameter_max_m * _MM:g} mm"
+
+
+def _offer(catalogue: Catalogue) -> str:
+    return "parts: " + ", ".join(f"{c.part} ({_range(c)})" for c in catalogue.clips)
