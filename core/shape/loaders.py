@@ -7,6 +7,7 @@ Every loader returns an ``(N, 2)`` curve in [m], board frame (x right, y up), ch
 - ``.json``: ``{"points": [[x, y], ...]}`` in [m].
 - ``.svg``: the first ``<path>`` or ``<polyline>``, user units times ``scale``, y flipped.
 - ``.png``, ``.jpg``, ``.jpeg``: one dark stroke on a light background, ``scale`` in [m/px].
+- ``.dxf``: the open polyline or spline on ``layer`` (:mod:`core.shape.dxf`), ``$INSUNITS``.
 
 Problems raise :class:`core.errors.ShapeError` with one line naming the file.
 """
@@ -23,6 +24,7 @@ import numpy as np
 
 from core.errors import ClipwrightError, ShapeError
 from core.shape.curve import MAX_POINTS, validate_curve
+from core.shape.dxf import load_dxf
 from core.shape.raster import load_raster
 from core.shape.svg import load_svg
 from core.validate import positive
@@ -141,6 +143,7 @@ _LOADERS: dict[str, Callable[[bytes, str, float], np.ndarray]] = {
     ".png": load_raster,
     ".jpg": load_raster,
     ".jpeg": load_raster,
+    ".dxf": load_dxf,
 }
 FORMATS: tuple[str, ...] = tuple(_LOADERS)
 """File extensions :func:`load_shape` understands."""
@@ -166,7 +169,7 @@ def _check_size(name: str, size: int, loader: Callable) -> None:
 
 
 def load_shape_bytes(data: bytes, filename: str, scale: float = 0.001,
-                     scale_override: bool = False) -> np.ndarray:
+                     scale_override: bool = False, layer: str | None = None) -> np.ndarray:
     """Read a shape from the bytes of a file (an upload); the extension picks the format.
 
     Args:
@@ -175,6 +178,8 @@ def load_shape_bytes(data: bytes, filename: str, scale: float = 0.001,
         scale: SVG user unit or image pixel size on the board, in [m]; unused for CSV/JSON.
         scale_override: For SVG: use ``scale`` even where absolute ``width``/``height`` units
             with the ``viewBox`` give the size of a user unit (without it, they win).
+        layer: For DXF: the path's layer (default ``CABLE`` when it has one, see
+            :mod:`core.shape.dxf`).
 
     Returns:
         The validated shape in [m], board frame, without consecutive duplicates.  # (N, 2)
@@ -191,6 +196,8 @@ def load_shape_bytes(data: bytes, filename: str, scale: float = 0.001,
     try:
         if loader is load_svg:
             points = load_svg(data, filename, scale, scale_override=scale_override)
+        elif loader is load_dxf:
+            points = load_dxf(data, filename, scale, layer=layer)
         else:
             points = loader(data, filename, scale)
     except ClipwrightError:
@@ -202,13 +209,14 @@ def load_shape_bytes(data: bytes, filename: str, scale: float = 0.001,
 
 
 def load_shape(path: str | os.PathLike, scale: float = 0.001,
-               scale_override: bool = False) -> np.ndarray:
+               scale_override: bool = False, layer: str | None = None) -> np.ndarray:
     """Read a shape file; the extension picks the format (see the module docstring).
 
     Args:
         path: The shape file.
         scale: SVG user unit or image pixel size on the board, in [m]; unused for CSV/JSON.
         scale_override: See :func:`load_shape_bytes`.
+        layer: See :func:`load_shape_bytes`.
 
     Returns:
         The validated shape in [m], board frame, without consecutive duplicates.  # (N, 2)
@@ -235,4 +243,4 @@ def load_shape(path: str | os.PathLike, scale: float = 0.001,
         data = file.read_bytes()
     except OSError as exc:
         raise ShapeError(f"{name}: cannot be read ({exc.strerror})") from None
-    return load_shape_bytes(data, name, scale, scale_override)
+    return load_shape_bytes(data, name, scale, scale_override, layer)
