@@ -38,7 +38,10 @@ def add_arguments(parser: argparse.ArgumentParser,
         parser: The subcommand's parser.
         out_help: What ``--out`` writes (commands built on ``plan`` write other documents).
     """
-    parser.add_argument("shape", type=Path, help="desired shape: .csv .json .svg .png .jpg")
+    parser.add_argument("shape", type=Path,
+                        help="desired shape: .csv .json .svg .png .jpg .dxf")
+    parser.add_argument("--layer", help="DXF layer of the path [CABLE when it has one, else "
+                                        "the first open polyline or spline]")
     parser.add_argument("--out", type=Path, help=out_help)
     parser.add_argument("--plot", type=Path, help="write the layout and ROC figure (PNG) here")
     parser.add_argument("--method", choices=METHODS, default=_DEFAULTS.method,
@@ -85,7 +88,8 @@ def load_planned_shape(args: argparse.Namespace, params: PlanParams) -> np.ndarr
     """The shape of ``args.shape`` in [m]: ``--scale`` given explicitly overrides SVG units."""
     from core.shape.loaders import load_shape  # noqa: PLC0415
 
-    return load_shape(args.shape, scale=params.scale, scale_override=args.scale is not None)
+    return load_shape(args.shape, scale=params.scale, scale_override=args.scale is not None,
+                      layer=getattr(args, "layer", None))
 
 
 def run(args: argparse.Namespace) -> int:
