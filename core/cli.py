@@ -34,6 +34,7 @@ CORE_COMMANDS: tuple[str, ...] = (
     "core.commands.calibrate",
     "core.commands.clip_test",
     "core.commands.route",
+    "core.commands.export_cell",
     "core.commands.export",
 )
 
