@@ -29,7 +29,7 @@ from core.shape.curve import arc_length
 from workbench.app import Workbench
 from workbench.clip_run import CLIP_FIXING_RUN, ClipRunConfig, clip_fixing_producer
 from workbench.headless_chromium import CHROMIUM_ARGS, chromium_executable
-from workbench.run_source import LiveSource
+from workbench.live_source import LiveSource
 from workbench.state import Request
 
 # Count distinct "frame i/N" readouts of the Execution panel, and animation frames, for a time.

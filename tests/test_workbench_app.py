@@ -31,7 +31,7 @@ def _titles(wb: Workbench) -> list[str]:
 
 def test_a_shape_is_planned_and_shown(bench):
     bench.state.set_shape(SINE, "drawn")
-    bench.tick()
+    bench.settle()
     assert bench.state.layout is not None and bench.state.layout.fixtures
     assert "fixtures" in bench.fixtures_panel.summary.content
 
@@ -39,20 +39,25 @@ def test_a_shape_is_planned_and_shown(bench):
 def test_bad_upload_is_a_notice_and_the_server_goes_on(bench):
     bench.state.request(Request("upload", None, "shape.csv", b"x,y\n1,nope\n", 0.001))
     bench.state.request(Request("upload", None, "shape.docx", b"PK\x03\x04", 0.001))
-    bench.tick()
+    bench.settle()
+    # The newer upload superseded the older one before it ran: one notice, about the newer.
+    assert _titles(bench) == ["Upload failed"]
+    assert "shape.docx" in bench.notice_log[0].body
+    bench.state.request(Request("upload", None, "shape.csv", b"x,y\n1,nope\n", 0.001))
+    bench.settle()
     assert _titles(bench) == ["Upload failed", "Upload failed"]
-    assert "shape.csv" in bench.notice_log[0].body
+    assert "shape.csv" in bench.notice_log[1].body
     bench.state.set_shape(SINE, "drawn")
-    bench.tick()
+    bench.settle()
     assert bench.state.layout is not None
 
 
 def test_planner_failure_is_reported_once(bench):
     crossing = np.array([[0.1, 0.1], [0.4, 0.3], [0.4, 0.1], [0.1, 0.3]])  # an X: self-crossing
     bench.state.set_shape(crossing, "drawn")
-    bench.tick()
+    bench.settle()
     bench.state.set_params(window=11)  # the same failure again is not repeated
-    bench.tick()
+    bench.settle()
     assert bench.state.layout is None and bench.state.plan_error
     assert _titles(bench) == ["Planning failed"]
     assert "No layout" in bench.fixtures_panel.summary.content
@@ -60,12 +65,12 @@ def test_planner_failure_is_reported_once(bench):
 
 def test_run_export_and_save_through_requests(bench, tmp_path):
     bench.state.request(Request("export", None, "early"))
-    bench.tick()
+    bench.settle()
     assert _titles(bench) == ["Export failed"]
     bench.state.set_shape(SINE, "drawn")
-    bench.tick()
+    bench.settle()
     bench.state.request(Request("start_run", None, SYNTHETIC_RUN))
-    bench.tick()
+    bench.settle()
     assert bench.state.source is not None and bench.state.playing
     # The run's producer thread may lag on a loaded machine: stop only once it has frames.
     deadline = time.monotonic() + 10.0
@@ -75,10 +80,22 @@ def test_run_export_and_save_through_requests(bench, tmp_path):
     bench.state.request(Request("save", None, "after_run"))
     bench.state.request(Request("export", None, "after_run"))
     bench.state.request(Request("save", None, "no good"))
-    bench.tick()
-    assert _titles(bench)[1:] == ["Session saved", "Exported", "Save failed"]
+    bench.settle()
+    # Export is done on the loop, the save on the worker: the order of their notices may vary.
+    titles = _titles(bench)[1:]
+    assert sorted(t for t in titles if "stopped" not in t) == [
+        "Exported", "Save failed", "Session saved"
+    ]
     assert SessionStore(tmp_path).load("after_run").recording is not None
     assert (tmp_path / "exports" / "after_run.pdf").is_file()
+    # A save over an existing session waits for the tab's confirmation; with it, it goes ahead.
+    saved_at = (tmp_path / "after_run.json").stat().st_mtime_ns
+    bench.state.request(Request("save", None, "after_run"))
+    bench.settle()
+    assert (tmp_path / "after_run.json").stat().st_mtime_ns == saved_at
+    bench.state.request(Request("save", None, "after_run", overwrite=True))
+    bench.settle()
+    assert (tmp_path / "after_run.json").stat().st_mtime_ns != saved_at
 
 
 def test_a_busy_port_moves_and_the_url_says_where(tmp_path):
@@ -101,11 +118,11 @@ def test_serve_rejects_an_invalid_port():
 
 
 def test_the_camera_image_shows_only_while_asked_for(bench):
-    from workbench.run_source import LiveSource
+    from workbench.live_source import LiveSource
     from workbench.synthetic_run import synthetic_frames
 
     bench.state.set_shape(SINE, "drawn")
-    bench.tick()
+    bench.settle()
     picture = np.full((240, 320, 3), 90, dtype=np.uint8)
 
     def one_frame_with_an_image(control):
@@ -115,14 +132,14 @@ def test_the_camera_image_shows_only_while_asked_for(bench):
     source = LiveSource(one_frame_with_an_image, "camera test", paced=False)
     assert source.join()
     bench.state.set_source(source)
-    bench.tick()
+    bench.settle()
     assert not bench.execution_panel.image.visible  # the camera is off by default
     bench.state.set_camera(True)
-    bench.tick()
+    bench.settle()
     assert bench.execution_panel.image.visible
     np.testing.assert_array_equal(bench.execution_panel.image.image, picture)
     bench.state.set_camera(False)
-    bench.tick()
+    bench.settle()
     assert not bench.execution_panel.image.visible
 
 
@@ -132,12 +149,12 @@ def test_a_run_on_its_own_cell_shows_its_fixtures_until_the_plan_changes(bench):
     from workbench.synthetic_run import synthetic_recording
 
     bench.state.set_shape(SINE, "drawn")
-    bench.tick()
+    bench.settle()
     own = experiment_layout(ClipSetupParams(), np.array([0.35, 0.2]), np.array([1.0, 0.0]))
     recording = synthetic_recording(bench.state.layout, rate_hz=5.0)
     bench.state.set_source(ReplaySource(recording, "own cell", layout=own))
-    bench.tick()
+    bench.settle()
     assert bench.shown_layout is own
     bench.state.set_params(window=11)
-    bench.tick()
+    bench.settle()
     assert bench.shown_layout is bench.state.layout and bench.state.source is not None

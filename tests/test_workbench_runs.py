@@ -15,8 +15,8 @@ from core.skills import ClipFixingParams
 from core.skills.motion_only import POSITION_CONTROLLED_FROM
 from workbench.app import Workbench
 from workbench.clip_run import CLIP_FIXING_RUN, ClipRunConfig, clip_fixing_producer
+from workbench.live_source import LiveSource
 from workbench.process_run import ProcessProducer
-from workbench.run_source import LiveSource
 from workbench.state import Request
 
 pytestmark = pytest.mark.slow

@@ -11,7 +11,8 @@ from core.errors import ShapeError
 from core.planning.params import PlanParams
 from core.planning.planner import plan_fixtures
 from workbench import shape_edit
-from workbench.run_source import LiveSource, ReplaySource, frames_producer
+from workbench.live_source import LiveSource
+from workbench.run_source import ReplaySource, frames_producer
 from workbench.state import WorkbenchState
 from workbench.status_trace import StatusTracker, seated_flags
 from workbench.synthetic_run import synthetic_frames, synthetic_recording

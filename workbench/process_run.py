@@ -5,14 +5,16 @@ updates take turns on the interpreter lock: streaming to a browser cut the simul
 about a third on 2 cores. :class:`ProcessProducer` is a :data:`~workbench.run_source.FrameProducer`
 that starts a spawned child, builds the real producer there (``factory(*args)``, all picklable)
 and relays what it publishes to the source running it, which keeps every rule of
-:class:`~workbench.run_source.LiveSource`:
+:class:`~workbench.live_source.LiveSource`:
 
 - frames are acknowledged one by one and the child keeps at most :data:`WINDOW` unacknowledged,
   so a pause of the source holds the child within a few frames;
 - at a primitive's end the child waits until the source's ``primitive_done`` returns (a Step
   pauses it exactly there);
-- the source's camera wish is forwarded; a stop, or the source's thread ending, stops the child,
-  and a fault in it ends the run with the child's own description.
+- the source's camera wish is forwarded; a stop (checked while the child is still building its
+  cell, too), or the source's thread ending, stops the child, which is terminated if it has not
+  ended within :data:`STOP_GRACE_S`; a fault in it ends the run with the child's own
+  description.
 """
 
 from __future__ import annotations
@@ -71,8 +73,11 @@ class ProcessProducer:
 
 
 def _relay(conn: Connection, control: RunControl, child: multiprocessing.Process) -> None:
+    """Hand the child's messages to ``control`` until the child is done, fails or is stopped."""
     camera = False
     while True:
+        if control.should_stop():
+            raise RunStopped
         due = control.camera_due()
         if due != camera:
             camera = due
@@ -85,24 +90,30 @@ def _relay(conn: Connection, control: RunControl, child: multiprocessing.Process
             kind, *payload = conn.recv()
         except EOFError:
             raise _died(child) from None
-        if kind == "frame":
-            control.emit(*payload)
-            conn.send(("ack",))
-        elif kind == "boundary":
-            control.primitive_done()
-            conn.send(("go",))
-        elif kind == "layout":
-            control.publish_layout(*payload)
-        elif kind == "phase":
-            control.publish_phase(*payload)
-        elif kind == "summary":
-            control.publish_summary(*payload)
-        elif kind == "image":
-            control.publish_image(*payload)
-        elif kind == "error":
-            raise ProducerFailed(*payload)
-        elif kind == "done":
+        if kind == "done":
             return
+        if kind == "error":
+            raise ProducerFailed(*payload)
+        _deliver(conn, control, kind, payload)
+
+
+def _deliver(conn: Connection, control: RunControl, kind: str, payload: list) -> None:
+    """One message of the child: published to ``control``, acknowledged where the child waits."""
+    if kind == "frame":
+        control.emit(*payload)
+        conn.send(("ack",))
+    elif kind == "boundary":
+        control.primitive_done()
+        conn.send(("go",))
+    else:
+        publish = {
+            "layout": control.publish_layout,
+            "phase": control.publish_phase,
+            "summary": control.publish_summary,
+            "event": control.publish_event,
+            "image": control.publish_image,
+        }
+        publish[kind](*payload)
 
 
 def _died(child: multiprocessing.Process) -> SimulationError:
@@ -165,6 +176,13 @@ class _ChildControl:
 
     def publish_summary(self, text: str) -> None:
         self._conn.send(("summary", text))
+
+    def publish_event(self, event: dict) -> None:
+        self._conn.send(("event", event))
+
+    def should_stop(self) -> bool:
+        self._read(block=False)  # raises RunStopped once the parent said stop
+        return False
 
     def camera_due(self) -> bool:
         self._read(block=False)

@@ -24,6 +24,9 @@ URDF_DOF = 8  # yourdfpy drives 7 arm joints + finger 1 (finger 2 mimics it)
 #: Joint change below which a new pose is not sent, in [rad] / [m] (0.1 mm at the TCP):
 #: posing one arm costs the loop ~5 ms, and during clip fixing the arms barely move.
 SHOW_TOLERANCE = 1e-4
+TCP_LINK = "panda_hand_tcp"
+#: Opacity of the coarse arm meshes in the "arms faded" camera preset.
+FADED_OPACITY = 0.2
 
 
 class ArmsDisplay:
@@ -39,6 +42,7 @@ class ArmsDisplay:
         if detail not in MESH_DETAILS:
             raise ParameterError(f"mesh detail must be one of {MESH_DETAILS}, got {detail!r}")
         collision = detail == "collision"
+        self._collision = collision
         # Only the graph that is drawn: yourdfpy re-poses every scene graph it has per update.
         self._urdf = panda_asset.load_yourdfpy(
             build_scene_graph=not collision,
@@ -49,6 +53,8 @@ class ArmsDisplay:
         self._T_board_base = arm_base_poses()
         self._displays: dict[str, ViserUrdf] = {}
         self._shown: dict[str, np.ndarray] = {}
+        self._tcp_board = {name: T[:3, 3] for name, T in self._T_board_base.items()}
+        self._faded = False
         for name, T in self._T_board_base.items():
             server.scene.add_frame(
                 f"/arms/{name}",
@@ -76,3 +82,27 @@ class ArmsDisplay:
             return
         self._displays[arm].update_cfg(cfg)
         self._shown[arm] = cfg
+        T_base_tcp = self._urdf.get_transform(
+            TCP_LINK, "panda_link0", collision_geometry=self._collision
+        )
+        self._tcp_board[arm] = (self._T_board_base[arm] @ T_base_tcp)[:3, 3]
+
+    def tcp_position(self, arm: str) -> np.ndarray:
+        """Board-frame position [m] of ``arm``'s TCP as last shown (its base before any pose)."""
+        return self._tcp_board[arm].copy()
+
+    def set_faded(self, faded: bool) -> None:
+        """Draw the arms see-through (coarse meshes) or hide them (full meshes), or restore.
+
+        Only the coarse meshes are simple meshes with an opacity; viser draws the full visual
+        meshes as glTF, which has none, so those are hidden instead.
+        """
+        if faded == self._faded:
+            return
+        self._faded = faded
+        for display in self._displays.values():
+            for mesh in display._meshes:  # noqa: SLF001 (ViserUrdf exposes no per-mesh API)
+                if hasattr(mesh, "opacity"):
+                    mesh.opacity = FADED_OPACITY if faded else 1.0
+                else:
+                    mesh.visible = not faded

@@ -6,7 +6,7 @@ layout, and routes. The router samples its cell through its recorder every tick;
 here is a :class:`core.tasks.recording.Recorder` that also streams: it hands the source a frame
 at each sample it takes (``frame_rate_hz`` of simulated time), at each change of node, and at
 least ``min_frames_per_s`` per wall second; a change of node ends a primitive (the source
-pauses there after a Step).
+pauses there after a Step). The router's events go to the source's event log as they happen.
 
 Each frame's status: while a clip-fixing skill runs, its own DLO status (T, C) and f_u along
 its clip's opening; in the other phases (shape tracking, grasp, align, release) there is no
@@ -112,6 +112,7 @@ class StreamingRecorder(Recorder):
         self._control = control
         self._node: str | None = None
         self._emitted_at: float | None = None
+        self._events_sent = 0
         self._camera = CameraFeed(router.cell.model)
         fixtures = router.scene.layout.fixtures
         self._openings = {f.id: np.array([*f.opening, 0.0]) for f in fixtures}
@@ -120,6 +121,7 @@ class StreamingRecorder(Recorder):
         """Record ``state`` when due, and stream it then or when the node changed."""
         before = len(self)
         super().sample(state, node, q_fingers)
+        self._send_events()
         if self._emitted_at is not None and state.time_s <= self._emitted_at:
             return  # a state already streamed, sampled again: a new node shows at the next tick
         changed = self._node is not None and node != self._node
@@ -136,8 +138,16 @@ class StreamingRecorder(Recorder):
             self._control.primitive_done()
 
     def close(self) -> None:
-        """Free the camera (in the run's thread, which made it)."""
+        """Send the last events; free the camera (in the run's thread, which made it)."""
+        self._send_events()
         self._camera.close()
+
+    def _send_events(self) -> None:
+        """The router's events since the last call, to the event log."""
+        events = self._router.events
+        while self._events_sent < len(events):
+            self._control.publish_event(events[self._events_sent].to_dict())
+            self._events_sent += 1
 
     def _status(self, state: CellState) -> StatusSample:
         force = np.asarray(state.leader.wrench_estimate[:3])

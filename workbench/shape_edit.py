@@ -53,6 +53,45 @@ def add_point(points: np.ndarray, xy: np.ndarray) -> np.ndarray:
     return np.vstack([points.reshape(-1, 2), np.asarray(xy, dtype=float).reshape(1, 2)])
 
 
+def insert_point(points: np.ndarray, xy: np.ndarray) -> np.ndarray:
+    """Insert ``xy`` into the segment of the control polygon nearest to it.
+
+    With fewer than two points, or when ``xy`` lies beyond an end (its nearest point on the
+    polygon is an end point and it is not between the ends), the point extends the shape at that
+    end, so a click past the start prepends. Raises ShapeError beyond MAX_CONTROL_POINTS.
+    """
+    pts = points.reshape(-1, 2)
+    if len(pts) >= MAX_CONTROL_POINTS:
+        raise ShapeError(f"a drawn shape holds at most {MAX_CONTROL_POINTS} control points")
+    p = np.asarray(xy, dtype=float).reshape(2)
+    if len(pts) < 2:
+        return np.vstack([pts, p[None]])
+    a, b = pts[:-1], pts[1:]
+    ab = b - a
+    denom = np.maximum(np.einsum("ij,ij->i", ab, ab), 1e-18)
+    s = np.einsum("ij,ij->i", p - a, ab) / denom
+    nearest = a + np.clip(s, 0.0, 1.0)[:, None] * ab
+    k = int(np.argmin(np.linalg.norm(nearest - p, axis=1)))
+    if k == 0 and s[0] < 0.0:
+        return np.vstack([p[None], pts])
+    if k == len(ab) - 1 and s[-1] > 1.0:
+        return np.vstack([pts, p[None]])
+    return np.insert(pts, k + 1, p, axis=0)
+
+
+def outside_board(points: np.ndarray, size_m: tuple[float, float], margin_m: float = 0.0) -> int:
+    """How many of ``points`` (N, 2) [m] lie outside the board [0, L] x [0, W] grown by margin."""
+    pts = np.asarray(points, dtype=float).reshape(-1, 2)
+    length, width = size_m
+    inside = (
+        (pts[:, 0] >= -margin_m)
+        & (pts[:, 0] <= length + margin_m)
+        & (pts[:, 1] >= -margin_m)
+        & (pts[:, 1] <= width + margin_m)
+    )
+    return int(np.count_nonzero(~inside))
+
+
 def move_point(points: np.ndarray, index: int, xy: np.ndarray) -> np.ndarray:
     """Return a copy with control point ``index`` moved to ``xy``."""
     _check_index(points, index)

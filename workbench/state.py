@@ -12,11 +12,10 @@ from __future__ import annotations
 import threading
 from collections import deque
 from dataclasses import dataclass, field
-from typing import Literal
 
 import numpy as np
 
-from core.errors import ClipwrightError, ShapeError
+from core.errors import ClipwrightError, ParameterError, ShapeError
 from core.planning.layout import Layout
 from core.planning.params import PlanParams
 from core.sim.cable import CableParams
@@ -25,72 +24,25 @@ from core.tasks.route_params import routing_clip
 from workbench import shape_edit
 from workbench.run_source import RunSource
 from workbench.session_store import cable_for_plan
+from workbench.shape_history import ShapeHistory
+from workbench.state_values import (
+    CAMERA_PRESETS,
+    EDIT_MODES,
+    Change,
+    Notice,
+    Request,
+    Snapshot,
+)
 
-EditMode = Literal["add", "move", "delete"]
-EDIT_MODES: tuple[str, ...] = ("add", "move", "delete")
-RequestKind = Literal[
-    "upload", "example", "save", "load", "export", "start_run", "stop_run", "clear_shape"
+__all__ = [
+    "CAMERA_PRESETS",
+    "EDIT_MODES",
+    "Change",
+    "Notice",
+    "Request",
+    "Snapshot",
+    "WorkbenchState",
 ]
-
-
-@dataclass(frozen=True)
-class Request:
-    """Work a callback asks the loop to do.
-
-    Attributes:
-        kind: What to do.
-        client_id: The tab that asked (its notifications go there), or None.
-        name: File, example, session or run-source name the request is about.
-        content: Uploaded bytes, if any.
-        scale: Metres per unit of an uploaded image or SVG.
-    """
-
-    kind: RequestKind
-    client_id: int | None = None
-    name: str = ""
-    content: bytes = b""
-    scale: float = 0.001
-
-
-@dataclass(frozen=True)
-class Notice:
-    """A notification for one tab (``client_id``) or all of them (None)."""
-
-    title: str
-    body: str
-    error: bool = True
-    client_id: int | None = None
-
-
-@dataclass(frozen=True)
-class Snapshot:
-    """A consistent copy of what the loop needs for one tick (arrays are read-only)."""
-
-    control_points: np.ndarray
-    shape_source: str
-    shape_version: int
-    edit_mode: str
-    selected: int | None
-    params: PlanParams
-    half_gripper: bool
-    params_version: int
-    cable: CableParams
-    clip: ClipParams
-    source: RunSource | None
-    source_version: int
-    playing: bool
-    follow: bool
-    speed: float
-    play_index: int
-    seek_version: int
-    camera: bool
-
-    @property
-    def planner_params(self) -> PlanParams:
-        """Parameters the planner gets: the gripper halved under the paper's 0.5 l_g option."""
-        if not self.half_gripper:
-            return self.params
-        return self.params.replace(gripper=0.5 * self.params.gripper)
 
 
 @dataclass
@@ -117,6 +69,11 @@ class WorkbenchState:
     seek_version: int = 0
     #: Whether the Execution panel shows the overhead camera image of a live run.
     camera: bool = False
+    #: The tab whose edit made the shape, and the parameters, what they are (errors go there).
+    shape_client: int | None = None
+    params_client: int | None = None
+    camera_preset: str = "board"
+    camera_version: int = 0
     # Written by the loop only; read by tests and the bench.
     layout: Layout | None = None
     layout_version: int = 0
@@ -127,44 +84,91 @@ class WorkbenchState:
         self.wake = threading.Event()
         self._requests: deque[Request] = deque()
         self._notices: deque[Notice] = deque()
+        self._history = ShapeHistory()
+        self._drag_pushed = False
 
     # --- shape -----------------------------------------------------------------------------
 
     def click(self, xy: np.ndarray, client_id: int | None = None) -> None:
         """Apply a click on plane M at board ``xy`` [m] according to the edit mode."""
         with self.lock:
-            pts = self.control_points
             try:
-                if self.edit_mode == "add":
-                    self._set_points(shape_edit.add_point(pts, xy))
-                elif self.edit_mode == "delete":
-                    hit = shape_edit.nearest_point(pts, xy)
-                    if hit is not None:
-                        self._set_points(shape_edit.delete_point(pts, hit))
-                elif self.selected is None:
-                    self.selected = shape_edit.nearest_point(pts, xy)
-                    self.shape_version += 1
-                else:
-                    index, self.selected = self.selected, None
-                    self._set_points(shape_edit.move_point(pts, index, xy))
+                self._click(np.asarray(xy, dtype=float), client_id)
             except ShapeError as exc:
                 self.notify("Shape", str(exc), client_id=client_id)
         self.wake.set()
 
-    def move_selected(self, xy: np.ndarray) -> None:
-        """Drag the selected control point to board ``xy`` [m] (transform-gizmo updates)."""
+    def _click(self, xy: np.ndarray, client_id: int | None) -> None:
+        pts = self.control_points
+        mode = self.edit_mode
+        if mode == "add":
+            self._edit(shape_edit.add_point(pts, xy), client_id)
+        elif mode == "insert":
+            self._edit(shape_edit.insert_point(pts, xy), client_id)
+        elif mode == "delete":
+            hit = shape_edit.nearest_point(pts, xy)
+            if hit is not None:
+                self._edit(shape_edit.delete_point(pts, hit), client_id)
+        elif self.selected is None:
+            self.selected = shape_edit.nearest_point(pts, xy)
+            self._drag_pushed = False
+            self.shape_version += 1
+        else:
+            index, self.selected = self.selected, None
+            self._edit(shape_edit.move_point(pts, index, xy), client_id, push=not self._drag_pushed)
+
+    def move_selected(self, xy: np.ndarray, client_id: int | None = None) -> None:
+        """Drag the selected control point to board ``xy`` [m] (transform-gizmo updates).
+
+        The first move of a drag is one undo step; the others replace the points in place.
+        """
         with self.lock:
             if self.selected is not None and self.selected < len(self.control_points):
-                self._set_points(shape_edit.move_point(self.control_points, self.selected, xy))
+                moved = shape_edit.move_point(self.control_points, self.selected, xy)
+                self._edit(moved, client_id, push=not self._drag_pushed)
+                self._drag_pushed = True
         self.wake.set()
 
-    def set_shape(self, points: np.ndarray, source: str) -> None:
-        """Replace the whole shape's control points (an upload, an example, a session)."""
+    def set_shape(
+        self, points: np.ndarray, source: str, client_id: int | None = None, undoable: bool = True
+    ) -> None:
+        """Replace the whole shape's control points (an upload, an example, a session, Clear)."""
         with self.lock:
             self.selected = None
+            if undoable:
+                self._history.push(self.control_points, self.shape_source)
             self._set_points(np.asarray(points, dtype=float).reshape(-1, 2))
             self.shape_source = source
+            self.shape_client = client_id
         self.wake.set()
+
+    def undo(self, client_id: int | None = None) -> bool:
+        """Go back one shape edit; False if there is none."""
+        return self._travel(self._history.undo, client_id)
+
+    def redo(self, client_id: int | None = None) -> bool:
+        """Redo the edit the last undo took back; False if there is none."""
+        return self._travel(self._history.redo, client_id)
+
+    def _travel(self, step, client_id: int | None) -> bool:
+        with self.lock:
+            restored = step(self.control_points, self.shape_source)
+            if restored is None:
+                return False
+            self.selected = None
+            self._set_points(restored[0])
+            self.shape_source = restored[1]
+            self.shape_client = client_id
+        self.wake.set()
+        return True
+
+    def _edit(self, points: np.ndarray, client_id: int | None, push: bool = True) -> None:
+        if push:
+            self._history.push(self.control_points, self.shape_source)
+        self._set_points(points)
+        self.shape_client = client_id
+        if self.shape_source != "drawn" and not self.shape_source.endswith(" (edited)"):
+            self.shape_source += " (edited)"
 
     def set_edit_mode(self, mode: str) -> None:
         """Choose what a click does: ``add``, ``move`` or ``delete``."""
@@ -181,8 +185,6 @@ class WorkbenchState:
         points.setflags(write=False)
         self.control_points = points
         self.shape_version += 1
-        if self.shape_source != "drawn" and not self.shape_source.endswith(" (edited)"):
-            self.shape_source += " (edited)"
 
     # --- parameters ------------------------------------------------------------------------
 
@@ -197,13 +199,15 @@ class WorkbenchState:
                 return
             self.params = params
             self.params_version += 1
+            self.params_client = client_id
         self.wake.set()
 
-    def set_half_gripper(self, on: bool) -> None:
+    def set_half_gripper(self, on: bool, client_id: int | None = None) -> None:
         """Switch the paper's 0.5 l_g option."""
         with self.lock:
             self.half_gripper = bool(on)
             self.params_version += 1
+            self.params_client = client_id
         self.wake.set()
 
     def load_settings(
@@ -269,6 +273,15 @@ class WorkbenchState:
                 self.source.set_camera(self.camera)
         self.wake.set()
 
+    def set_camera_preset(self, preset: str) -> None:
+        """Choose the camera preset every tab shows (see :data:`CAMERA_PRESETS`)."""
+        if preset not in CAMERA_PRESETS:
+            raise ParameterError(f"camera preset must be one of {CAMERA_PRESETS}, got {preset!r}")
+        with self.lock:
+            self.camera_preset = preset
+            self.camera_version += 1
+        self.wake.set()
+
     def seek(self, index: int) -> None:
         """Show frame ``index`` of the run (the timeline slider)."""
         with self.lock:
@@ -312,6 +325,11 @@ class WorkbenchState:
         with self.lock:
             self._requests.append(request)
         self.wake.set()
+
+    def has_requests(self) -> bool:
+        """Whether requests wait for the loop."""
+        with self.lock:
+            return bool(self._requests)
 
     def take_requests(self) -> list[Request]:
         """Remove and return every queued request, oldest first."""
@@ -364,4 +382,10 @@ class WorkbenchState:
                 play_index=self.play_index,
                 seek_version=self.seek_version,
                 camera=self.camera,
+                shape_client=self.shape_client,
+                params_client=self.params_client,
+                can_undo=self._history.can_undo,
+                can_redo=self._history.can_redo,
+                camera_preset=self.camera_preset,
+                camera_version=self.camera_version,
             )

@@ -11,7 +11,7 @@ import viser
 
 from core.planning.layout import Layout
 from workbench.recording import Frame
-from workbench.state import Snapshot, WorkbenchState
+from workbench.state import Change, Snapshot, WorkbenchState
 from workbench.status_trace import StatusSample
 
 #: Frames of status history the live plots show (6 s at 100 Hz).
@@ -33,6 +33,7 @@ class View:
         trace: The status of the last :data:`PLOT_WINDOW` frames up to the one on display.
         image: The run's latest overhead camera image, if any.  # (H, W, 3) uint8
         image_version: Counts the run's camera images (0: none yet).
+        shown_layout: The fixtures on display: the plan's, or the shown run's own cell's.
     """
 
     snapshot: Snapshot
@@ -45,6 +46,7 @@ class View:
     trace: tuple[StatusSample, ...] = ()
     image: np.ndarray | None = None
     image_version: int = 0
+    shown_layout: Layout | None = None
 
 
 class Throttle:
@@ -86,11 +88,10 @@ class Panel(ABC):
         """Add the folder's controls (called inside the folder's context)."""
 
     @abstractmethod
-    def sync(self, view: View, changed: frozenset[str]) -> None:
+    def sync(self, view: View, changed: Change) -> None:
         """Show ``view`` in the panel.
 
         Args:
             view: What the loop shows this tick.
-            changed: What moved since the last tick: ``shape``, ``params``, ``layout``,
-                ``source``, ``fixtures`` (the fixtures on display), ``frame``.
+            changed: What moved since the last tick (see :class:`~workbench.state.Change`).
         """

@@ -1,9 +1,14 @@
 """The Execution panel: start/stop a run, play, pause, speed, step by primitive, live plots.
 
-The status line names the skill's current node and status; the plots show f_u, |f|, T and C
-over the last :data:`~workbench.panels.base.PLOT_WINDOW` frames, redrawn at most every
-:data:`PLOT_PERIOD_S`. The overhead camera image (off by default: rendering it slows the
-simulation) shows the live run's latest image, at most one a second.
+The status line says what the run is doing: ``fixture k/N`` (the fixture worked on, from the
+run's events, else the first one not yet seated), the skill's current node, simulated and wall
+time, the simulator's real-time factor, and whether it is live, paused, stepping, held at a
+primitive boundary or stopped. The event log lists the run's events (the routing run's
+``events`` as they happen). The plot shows f_u, |f|, T and C over the last
+:data:`~workbench.panels.base.PLOT_WINDOW` frames on a numeric time axis in simulated seconds,
+redrawn at most every :data:`PLOT_PERIOD_S`. The camera preset applies to every tab. The
+overhead camera image (off by default: rendering it slows the simulation) shows the live run's
+latest image, at most one a second.
 """
 
 from __future__ import annotations
@@ -14,7 +19,12 @@ from viser import uplot
 
 from workbench.overhead_camera import SHOWN_SIZE_PX
 from workbench.panels.base import Panel, Throttle, View
-from workbench.state import Request, WorkbenchState
+from workbench.state import CAMERA_PRESETS, Change, Request, WorkbenchState
+
+#: Events shown in the log (the newest).
+EVENT_LOG_LINES = 12
+#: Camera preset labels, in the order of :data:`~workbench.state.CAMERA_PRESETS`.
+PRESET_LABELS = ("top-down board", "follow the leader", "arms faded")
 
 #: Least wall time between two plot redraws, in [s]: redrawing 600 samples per frame is what a
 #: software-rendered browser can least afford while a run streams.
@@ -31,6 +41,7 @@ class ExecutionPanel(Panel):
     ) -> None:
         self._run_names = run_names
         self._status_text = ""
+        self._events_shown = -1
         self._image_version = 0
         self._plot = Throttle(PLOT_PERIOD_S)
         super().__init__(server, state)
@@ -50,6 +61,12 @@ class ExecutionPanel(Panel):
             initial_value=state.camera,
             hint="Render the cell's overhead camera (about 1 image/s; slows the simulation)",
         )
+        self.view = gui.add_dropdown(
+            "Camera",
+            PRESET_LABELS,
+            initial_value=PRESET_LABELS[0],
+            hint="Top-down board view, follow the leader's hand, or see-through arms",
+        )
         self.status = gui.add_markdown("No run.")
         empty = np.zeros(2)
         self.plot = gui.add_uplot(
@@ -63,8 +80,17 @@ class ExecutionPanel(Panel):
             ),
             title="Leader force and DLO status",
             aspect=1.6,
-            scales={"flag": uplot.Scale(auto=False, range=(-0.1, 3.0))},
+            scales={
+                "x": uplot.Scale(time=False, auto=True),
+                "flag": uplot.Scale(auto=False, range=(-0.1, 3.0)),
+            },
+            axes=(
+                uplot.Axis(label="simulated time t [s]"),
+                uplot.Axis(label="force [N]"),
+                uplot.Axis(scale="flag", side=1, label="T, C", grid={"show": False}),
+            ),
         )
+        self.log = gui.add_markdown("")
 
         self.image = gui.add_image(
             np.zeros((SHOWN_SIZE_PX[1], SHOWN_SIZE_PX[0], 3), dtype=np.uint8),
@@ -73,45 +99,37 @@ class ExecutionPanel(Panel):
             jpeg_quality=80,
             visible=False,
         )
+        self._connect()
 
-        @self.camera.on_update
-        def _(event: viser.GuiEvent) -> None:
-            if event.client is not None:
-                state.set_camera(self.camera.value)
+    def _connect(self) -> None:
+        state = self.state
+        # Value callbacks act on a user's change only (the loop's own updates have no client).
+        on_user(
+            self.view,
+            lambda _: state.set_camera_preset(CAMERA_PRESETS[PRESET_LABELS.index(self.view.value)]),
+        )
+        on_user(self.camera, lambda _: state.set_camera(self.camera.value))
+        on_user(self.speed, lambda _: state.set_speed(self.speed.value))
+        self.start.on_click(
+            lambda e: state.request(Request("start_run", e.client_id, self.source.value))
+        )
+        self.stop.on_click(lambda e: state.request(Request("stop_run", e.client_id)))
+        self.play.on_click(lambda _: state.set_playing(self.play.value == "Play"))
+        self.previous.on_click(lambda _: state.step_primitive(forward=False))
+        self.next.on_click(lambda _: state.step_primitive(forward=True))
 
-        @self.start.on_click
-        def _(event: viser.GuiEvent) -> None:
-            state.request(Request("start_run", event.client_id, self.source.value))
-
-        @self.stop.on_click
-        def _(event: viser.GuiEvent) -> None:
-            state.request(Request("stop_run", event.client_id))
-
-        @self.play.on_click
-        def _(event: viser.GuiEvent) -> None:
-            state.set_playing(self.play.value == "Play")
-
-        @self.speed.on_update
-        def _(event: viser.GuiEvent) -> None:
-            if event.client is not None:
-                state.set_speed(self.speed.value)
-
-        @self.previous.on_click
-        def _(event: viser.GuiEvent) -> None:
-            state.step_primitive(forward=False)
-
-        @self.next.on_click
-        def _(event: viser.GuiEvent) -> None:
-            state.step_primitive(forward=True)
-
-    def sync(self, view: View, changed: frozenset[str]) -> None:
-        """Status line, camera image, and the plots when a new frame is shown."""
+    def sync(self, view: View, changed: Change) -> None:
+        """Status line, event log, camera image, and the plots when a new frame is shown."""
         snap = view.snapshot
         self.speed.value = snap.speed
         self.camera.value = snap.camera
+        preset = PRESET_LABELS[CAMERA_PRESETS.index(snap.camera_preset)]
+        if self.view.value != preset:
+            self.view.value = preset
         self._show_status(status_text(view))
+        self._sync_log(view, changed)
         self._sync_image(view)
-        if not self._plot.due("frame" in changed or "source" in changed):
+        if not self._plot.due(bool(changed & (Change.FRAME | Change.SOURCE))):
             return
         trace = view.trace
         if len(trace) >= 2:
@@ -122,6 +140,14 @@ class ExecutionPanel(Panel):
                 np.array([float(x.tensity) for x in trace]),
                 np.array([float(x.contact) * 2.0 for x in trace]),
             )
+
+    def _sync_log(self, view: View, changed: Change) -> None:
+        source = view.snapshot.source
+        events = source.events() if source is not None else ()
+        if len(events) == self._events_shown and not changed & Change.SOURCE:
+            return
+        self._events_shown = len(events)
+        self.log.content = event_log(events)
 
     def _show_status(self, text: str) -> None:
         if text != self._status_text:
@@ -137,26 +163,89 @@ class ExecutionPanel(Panel):
             self.image.image = view.image
 
 
+def on_user(handle, callback) -> None:
+    """Call ``callback(event)`` on updates of ``handle`` that came from a tab."""
+
+    def call(event: viser.GuiEvent) -> None:
+        if event.client is not None:
+            callback(event)
+
+    handle.on_update(call)
+
+
 def status_text(view: View) -> str:
-    """Markdown: run, state, time, frame, the simulator's speed, node, clip and DLO status."""
+    """Markdown: run, state, fixture k/N, node, times, the simulator's speed, clip and DLO."""
     source = view.snapshot.source
     if source is None:
         return "No run."
     if view.frame is None:
+        if source.stopped:
+            return f"{source.name}: **stopped** before its first frame."
         return f"{source.name}: {source.phase or 'waiting for the first frame'}…"
-    live = "live" if source.live and not source.finished else "recorded"
-    state = "playing" if view.snapshot.playing else "paused"
-    rtf = source.real_time_factor
-    speed = f" · simulator at {rtf:.2f}× real time" if rtf is not None else ""
     s = view.status
-    clip = (
-        f" · clip **{s.active or 'all seated'}** · T={int(s.tensity)} C={int(s.contact)} · "
-        f"f_u={s.f_u:.1f} N · |f|={s.f_norm:.1f} N"
-        if s
-        else ""
-    )
-    return (
-        f"{source.name} ({live}, {state}) · t = {view.frame.t:.2f} s · "
-        f"frame {view.frame_index + 1}/{view.frame_count}{speed}\n\n"
-        f"node **{view.frame.node}**{clip}"
-    )
+    lines = [
+        f"{source.name} · **{run_state(view)}**",
+        f"{fixture_progress(view)}node **{view.frame.node}** · frame "
+        f"{view.frame_index + 1}/{view.frame_count}",
+        f"t = {view.frame.t:.2f} s simulated{_wall_and_rtf(source)}",
+    ]
+    if s is not None:
+        lines.append(
+            f"clip **{s.active or 'all seated'}** · T={int(s.tensity)} C={int(s.contact)} · "
+            f"f_u={s.f_u:.1f} N · |f|={s.f_norm:.1f} N"
+        )
+    return "\n\n".join(lines)
+
+
+def run_state(view: View) -> str:
+    """The run's state in words: stopped, stepping, held at a boundary, playing, paused."""
+    source = view.snapshot.source
+    if source.stopped:
+        return "stopped"
+    if source.live and not source.finished:
+        if source.stepping:
+            return "live, stepping to the next primitive boundary…"
+        if source.held_at_boundary:
+            return "live, paused at a primitive boundary (Step)"
+        return "live, " + ("playing" if view.snapshot.playing else "paused")
+    if source.error:
+        return "failed"
+    return "recorded, " + ("playing" if view.snapshot.playing else "paused")
+
+
+def fixture_progress(view: View) -> str:
+    """``fixture k/N · `` of the fixtures on display, or '' when there are none."""
+    layout = view.shown_layout
+    if layout is None or not layout.fixtures:
+        return ""
+    ids = [f.id for f in layout.fixtures]
+    events = view.snapshot.source.events() if view.snapshot.source is not None else ()
+    current = next((e["fixture"] for e in reversed(events) if e.get("fixture") in ids), None)
+    if current is None and view.status is not None and view.status.active in ids:
+        current = view.status.active
+    if current is None:
+        done = view.status is not None and view.status.seated and all(view.status.seated)
+        return f"fixture {len(ids)}/{len(ids)} (done) · " if done else f"fixture –/{len(ids)} · "
+    return f"fixture {ids.index(current) + 1}/{len(ids)} ({current}) · "
+
+
+def _wall_and_rtf(source) -> str:
+    wall = source.wall_time_s
+    rtf = source.real_time_factor
+    text = f" · {wall:.1f} s wall" if wall is not None else ""
+    return text + (f" · simulator at {rtf:.2f}× real time" if rtf is not None else "")
+
+
+def event_log(events: tuple[dict, ...]) -> str:
+    """Markdown list of the newest :data:`EVENT_LOG_LINES` events (time, fixture, kind, detail)."""
+    if not events:
+        return ""
+    shown = events[-EVENT_LOG_LINES:]
+    rows = [
+        f"- {e.get('time_s', 0.0):.1f} s · {e.get('fixture') or '—'} · {e.get('kind', '')}: "
+        f"{e.get('detail', '')}"
+        for e in shown
+    ]
+    more = len(events) - len(shown)
+    head = f"**Events** ({len(events)}{f', {more} older not shown' if more else ''})"
+    return "\n".join([head, "", *rows])

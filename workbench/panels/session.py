@@ -1,12 +1,17 @@
-"""The Session panel: save and load named sessions, replay with a timeline, export the layout."""
+"""The Session panel: save and load named sessions, open a recording, replay, export the layout.
+
+Saving over an existing session asks the tab first. "Open recording" takes an npz made by
+``clipwright route --record`` (or a session's own) and replays it with the timeline.
+"""
 
 from __future__ import annotations
 
 import viser
 
 from workbench.panels.base import Panel, Throttle, View
+from workbench.panels.shape import MAX_UPLOAD_BYTES, confirm
 from workbench.session_store import SessionStore
-from workbench.state import Request, WorkbenchState
+from workbench.state import Change, Request, WorkbenchState
 
 #: Least wall time between two timeline updates while a run streams, in [s].
 TIMELINE_PERIOD_S = 0.2
@@ -32,6 +37,10 @@ class SessionPanel(Panel):
         names = self._store.names()
         self.saved = gui.add_dropdown("Saved sessions", names or ["(none)"])
         self.load = gui.add_button("Load session", disabled=not names)
+        self.open_recording = gui.add_upload_button(
+            "Open recording (.npz)",
+            hint="a run recorded by `clipwright route --record run.npz`, or a session's npz",
+        )
         self.timeline = gui.add_slider(
             "Timeline [frame]", min=0, max=1, step=1, initial_value=0, disabled=True
         )
@@ -45,6 +54,19 @@ class SessionPanel(Panel):
         @self.load.on_click
         def _(event: viser.GuiEvent) -> None:
             state.request(Request("load", event.client_id, self.saved.value))
+
+        @self.open_recording.on_upload
+        def _(event: viser.GuiEvent) -> None:
+            file = self.open_recording.value
+            if len(file.content) > MAX_UPLOAD_BYTES:
+                state.notify(
+                    "Open recording refused",
+                    f"{file.name} is {len(file.content) / 2**20:.1f} MB; the limit is "
+                    f"{MAX_UPLOAD_BYTES // 2**20} MB (serve --replay FILE has none)",
+                    client_id=event.client_id,
+                )
+                return
+            state.request(Request("open_recording", event.client_id, file.name, file.content))
 
         @self.timeline.on_update
         def _(event: viser.GuiEvent) -> None:
@@ -63,9 +85,22 @@ class SessionPanel(Panel):
             self.saved.value = selected
         self.load.disabled = not names
 
-    def sync(self, view: View, changed: frozenset[str]) -> None:
+    def confirm_overwrite(self, request: Request, name: str) -> None:
+        """Ask the tab that asked to save whether session ``name`` may be replaced."""
+        client = self.server.get_clients().get(request.client_id)
+        if client is None:
+            return
+        confirm(
+            client,
+            f"Overwrite session {name}?",
+            "Overwrite",
+            lambda: self.state.request(Request("save", request.client_id, name, overwrite=True)),
+            f"A session named `{name}` is already saved in `{self._store.root}`.",
+        )
+
+    def sync(self, view: View, changed: Change) -> None:
         """Timeline range and position follow the run on display (at most 5 times a second)."""
-        if not self._timeline.due("frame" in changed or "source" in changed):
+        if not self._timeline.due(bool(changed & (Change.FRAME | Change.SOURCE))):
             return
         count = view.frame_count
         self.timeline.disabled = count < 2

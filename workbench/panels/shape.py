@@ -1,4 +1,8 @@
-"""The Shape panel: draw on the board, edit points, upload a shape file, pick a bundled example."""
+"""The Shape panel: draw on the board, edit points, undo/redo, upload a file, pick an example.
+
+It also holds the short help text and the colour legend of the scene, and warns when the shape
+leaves the board.
+"""
 
 from __future__ import annotations
 
@@ -9,12 +13,33 @@ import viser
 
 from core.shape.curve import arc_length
 from workbench import shape_edit
+from workbench.board import board_size_m
+from workbench.export import REASON_COLOURS
 from workbench.panels.base import Panel, View
-from workbench.state import EDIT_MODES, Request, WorkbenchState
+from workbench.state import EDIT_MODES, Change, Request, WorkbenchState
 
 EXAMPLES_DIR = Path(__file__).resolve().parents[2] / "assets" / "shapes"
 SHAPE_SUFFIXES = (".csv", ".json", ".svg", ".png", ".jpg", ".jpeg")
 MAX_UPLOAD_BYTES = 10 * 1024 * 1024
+HELP_MD = (
+    "**Draw** by clicking on the board (*Click does*: add at the end, insert into the nearest "
+    "segment, move — click a point, then where it goes, or drag its handle — or delete). "
+    "**Ctrl+Z / Ctrl+Y** undo and redo. The planner re-runs on every change; **Fixtures** "
+    "shows its result, **Execution** runs it, **Session** saves it. Lengths are in mm."
+)
+
+
+def legend_md() -> str:
+    """The scene's colours: the shape, the clips by reason and by state, the cable."""
+    swatch = '<span style="color:{}">■</span> {}'
+    items = [
+        swatch.format("#3c3cc8", "shape (spline)"),
+        *(swatch.format(REASON_COLOURS[r], f"clip: {r.replace('_', ' ')}") for r in REASON_COLOURS),
+        swatch.format("#28aa3c", "clip seated (runs)"),
+        swatch.format("#c8c8c8", "clip empty (runs)"),
+        swatch.format("#141414", "cable"),
+    ]
+    return " · ".join(items)
 
 
 def example_names(folder: Path = EXAMPLES_DIR) -> list[str]:
@@ -25,7 +50,7 @@ def example_names(folder: Path = EXAMPLES_DIR) -> list[str]:
 
 
 class ShapePanel(Panel):
-    """Clicks on plane M add, move or delete control points; their spline is the shape."""
+    """Clicks on plane M edit the control points; their spline is the shape."""
 
     title = "Shape"
 
@@ -40,10 +65,18 @@ class ShapePanel(Panel):
             if xy is not None:
                 state.click(xy, client_id=event.client_id)
 
+        for label, hotkey, step in (("Undo", "Z", state.undo), ("Redo", "Y", state.redo)):
+            command = server.gui.add_command(
+                f"{label} shape edit", hotkey=hotkey, modifier="cmd/ctrl"
+            )
+            command.on_trigger(lambda event, step=step: step(event.client_id))
+
     def build(self) -> None:
-        """Edit mode, point buttons, upload with its scale, example picker, summary."""
-        gui, state = self.server.gui, self.state
+        """Help, edit mode, point buttons, upload with its scale, examples, summary, legend."""
+        gui = self.server.gui
+        gui.add_markdown(HELP_MD)
         self.mode = gui.add_dropdown("Click does", EDIT_MODES, initial_value="add")
+        self.undo, self.redo = gui.add_button("Undo (Ctrl+Z)"), gui.add_button("Redo (Ctrl+Y)")
         self.remove_last = gui.add_button("Remove last point")
         self.clear = gui.add_button("Clear shape")
         self.scale = gui.add_number("Upload scale [m/unit]", 0.001, min=1e-6, max=1.0, step=1e-4)
@@ -54,22 +87,37 @@ class ShapePanel(Panel):
         self.example = gui.add_dropdown("Example", names or ["(none bundled)"])
         self.load_example = gui.add_button("Load example", disabled=not names)
         self.summary = gui.add_markdown("No shape yet: click on the board.")
+        gui.add_markdown(legend_md())
+        self._connect()
+
+    def _connect(self) -> None:
+        state = self.state
 
         @self.mode.on_update
         def _(event: viser.GuiEvent) -> None:
             if event.client is not None:
                 state.set_edit_mode(self.mode.value)
 
+        self.undo.on_click(lambda event: state.undo(event.client_id))
+        self.redo.on_click(lambda event: state.redo(event.client_id))
+
         @self.remove_last.on_click
         def _(event: viser.GuiEvent) -> None:
             with state.lock:
-                pts = state.control_points
+                pts, source = state.control_points, state.shape_source
             if len(pts):
-                state.set_shape(pts[:-1], state.shape_source)
+                state.set_shape(pts[:-1], source, client_id=event.client_id)
 
         @self.clear.on_click
         def _(event: viser.GuiEvent) -> None:
-            state.set_shape(np.zeros((0, 2)), "drawn")
+            if event.client is not None:
+                confirm(
+                    event.client,
+                    "Clear the shape?",
+                    "Clear",
+                    lambda: state.set_shape(np.zeros((0, 2)), "drawn", client_id=event.client_id),
+                    "Undo (Ctrl+Z) brings it back.",
+                )
 
         @self.upload.on_upload
         def _(event: viser.GuiEvent) -> None:
@@ -90,24 +138,18 @@ class ShapePanel(Panel):
         def _(event: viser.GuiEvent) -> None:
             state.request(Request("example", event.client_id, self.example.value))
 
-    def sync(self, view: View, changed: frozenset[str]) -> None:
+    def sync(self, view: View, changed: Change) -> None:
         """Summary text, the edit mode of other tabs, and the drag gizmo on a selected point."""
         snap = view.snapshot
-        if "shape" not in changed:
+        if not changed & Change.SHAPE:
             return
         self.mode.value = snap.edit_mode
-        pts = snap.control_points
-        curve = shape_edit.spline_through(pts)
-        length = float(arc_length(curve)[-1]) if len(curve) else 0.0
-        self.summary.content = (
-            f"{len(pts)} points, length {length:.3f} m, source: {snap.shape_source}"
-            if len(pts)
-            else "No shape yet: click on the board."
-        )
-        self._sync_gizmo(snap.selected, pts)
+        self.undo.disabled, self.redo.disabled = not snap.can_undo, not snap.can_redo
+        self.summary.content = shape_summary(snap.control_points, snap.shape_source)
+        self._sync_gizmo(snap.selected, snap.control_points)
 
     def _sync_gizmo(self, selected: int | None, pts: np.ndarray) -> None:
-        if selected == self._gizmo_index and self._gizmo is not None:
+        if self._gizmo is not None and selected == self._gizmo_index:
             return
         if self._gizmo is not None:
             self._gizmo.remove()
@@ -124,6 +166,39 @@ class ShapePanel(Panel):
 
         @gizmo.on_update
         def _(event: viser.TransformControlsEvent) -> None:
-            self.state.move_selected(np.asarray(gizmo.position[:2]))
+            self.state.move_selected(np.asarray(gizmo.position[:2]), event.client_id)
 
         self._gizmo, self._gizmo_index = gizmo, selected
+
+
+def shape_summary(points: np.ndarray, source: str) -> str:
+    """Markdown: point count, length in mm, source, and a warning if the shape leaves the board."""
+    if not len(points):
+        return "No shape yet: click on the board."
+    curve = shape_edit.spline_through(points)
+    length_mm = float(arc_length(curve)[-1]) * 1e3 if len(curve) else 0.0
+    text = f"{len(points)} points, length {length_mm:.0f} mm, source: {source}"
+    off = shape_edit.outside_board(curve, board_size_m())
+    if off:
+        length, width = board_size_m()
+        text += (
+            f"\n\n⚠ **the shape leaves the board** ({length * 1e3:.0f} × {width * 1e3:.0f} mm) "
+            f"at {off} of its {len(curve)} spline samples"
+        )
+    return text
+
+
+def confirm(client, title: str, action: str, on_confirm, detail: str = "") -> None:
+    """Ask ``client`` in a modal dialog; ``on_confirm()`` runs only if they press ``action``."""
+    with client.gui.add_modal(title) as modal:
+        if detail:
+            client.gui.add_markdown(detail)
+        yes = client.gui.add_button(action, color="red")
+        no = client.gui.add_button("Cancel")
+
+    @yes.on_click
+    def _(_: viser.GuiEvent) -> None:
+        modal.close()
+        on_confirm()
+
+    no.on_click(lambda _: modal.close())
