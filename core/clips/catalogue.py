@@ -31,6 +31,9 @@ _MM = 1e-3
 #: Largest mismatch between a catalogue size and the simulated clip's, in [m].
 _SIZE_TOLERANCE_M = 1e-5
 _SIM_FIELDS: tuple[str, ...] = tuple(f.name for f in dataclasses.fields(ClipParams))
+#: ``sim``: every ClipParams field, required, a number.
+_Sim = msgspec.defstruct("_Sim", [(name, float) for name in _SIM_FIELDS], frozen=True,
+                         forbid_unknown_fields=True)
 
 
 class _Range(msgspec.Struct, frozen=True, forbid_unknown_fields=True):
@@ -58,7 +61,7 @@ class _Entry(msgspec.Struct, frozen=True, forbid_unknown_fields=True):
     seat_mm: _Seat
     base_mm: _Base
     hold_depth_mm: float
-    sim: dict[str, float]
+    sim: _Sim  # type: ignore[valid-type]
 
 
 class _Document(msgspec.Struct, frozen=True, forbid_unknown_fields=True):
@@ -149,15 +152,10 @@ def load_catalogue(path: str | os.PathLike = CATALOGUE_PATH) -> Catalogue:
 
 
 def _clip_type(entry: _Entry, where: str) -> ClipType:
-    missing = sorted(set(_SIM_FIELDS) - set(entry.sim))
-    unknown = sorted(set(entry.sim) - set(_SIM_FIELDS))
-    if missing or unknown:
-        raise InputError(f"{where}.sim`: missing {missing}, unknown {unknown}; "
-                         f"give every ClipParams field: {', '.join(_SIM_FIELDS)}")
     if not entry.part.strip():
         raise InputError(f"{where}.part`: the part number is empty")
     try:
-        params = ClipParams(**entry.sim)
+        params = ClipParams(**msgspec.structs.asdict(entry.sim))
     except InputError as exc:
         raise InputError(f"{where}.sim`: {exc}") from None
     d = entry.cable_diameter_mm

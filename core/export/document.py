@@ -162,3 +162,14 @@ def _planned_cable(cable: CableParams, layout: Layout) -> CableParams:
     params = layout.params
     return cable.replace(linear_density_kg_m=params.linear_density,
                          young_Pa=params.bending_stiffness / cable.second_moment_m4)
+
+
+def source_from_layout(layout: Layout, name: str, cable: CableParams | None = None,
+                       clip: ClipParams | None = None) -> ExportSource:
+    """The export of a layout in memory (the workbench's), with its session's cable and clip.
+
+    Without ``cable``, the simulator's default cable with the planner's density and stiffness.
+    """
+    cable = cable if cable is not None else _planned_cable(CableParams(), layout)
+    parts = {f.id: getattr(f, "clip", None) for f in layout.fixtures}
+    return ExportSource(layout, cable, name, parts, clip)

@@ -63,12 +63,17 @@ def _tile_figure(doc, grid: TileGrid):
     w, h = grid.page_mm
     aw, ah = grid.area_mm
     axes = figure.add_axes((MARGIN_MM / w, BOTTOM_MARGIN_MM / h, aw / w, ah / h))
+    draw_document(doc, axes)
+    return figure, axes
+
+
+def draw_document(doc, axes) -> None:
+    """Render ``doc``'s model space into ``axes`` (black on white), its limits left to set."""
     config = Configuration(background_policy=BackgroundPolicy.WHITE, min_lineweight=0.18)
     backend = MatplotlibBackend(axes, adjust_figure=False)
     Frontend(RenderContext(doc), backend, config=config).draw_layout(doc.modelspace())
     axes.set_aspect("auto")
     axes.set_axis_off()
-    return figure, axes
 
 
 def _page_mm(figure, x_mm: float, y_mm: float) -> tuple[float, float]:

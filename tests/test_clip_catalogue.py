@@ -1,0 +1,70 @@
+"""The clip catalogue: the bundled entries are the simulator's clips; errors name the field."""
+
+import json
+
+import pytest
+
+from core.clips.catalogue import CATALOGUE_PATH, load_catalogue
+from core.clips.choice import choose_clip
+from core.errors import InputError
+from core.sim.clip import ClipParams
+from core.tasks.route_params import routing_clip
+
+
+@pytest.fixture(scope="module")
+def catalogue():
+    return load_catalogue()
+
+
+def _write(tmp_path, mutate):
+    doc = json.loads(CATALOGUE_PATH.read_text())
+    mutate(doc)
+    path = tmp_path / "catalogue.json"
+    path.write_text(json.dumps(doc))
+    return path
+
+
+def test_bundled_entries_are_the_routing_clip_and_the_experiments_2cm_clip(catalogue):
+    by_depth = {round(c.params.depth_m, 4): c for c in catalogue.clips}
+    assert by_depth[0.012].params == routing_clip()
+    assert by_depth[0.02].params == ClipParams()  # the clip experiment's default clip
+    routing = by_depth[0.012]
+    # Known sizes: hold depth (lip radius 1.5 mm + seat 12 mm) / 2, base = seat + 2 mm walls.
+    assert routing.hold_depth_m == pytest.approx(0.00675)
+    assert routing.base_m[:2] == pytest.approx((0.016, 0.016))
+    assert routing.base_extent_u_m() == pytest.approx((-0.014, 0.002))
+    assert catalogue.parts[0] == routing.part  # the routing cell's clip is preferred
+
+
+def test_choice_by_diameter_and_by_part(catalogue):
+    assert choose_clip(catalogue, 0.004).params == routing_clip()
+    other = catalogue.parts[1]
+    assert choose_clip(catalogue, 0.004, part=other).part == other
+    with pytest.raises(InputError, match="no clip .* takes a 8 mm cable; parts: CW-RC12-4"):
+        choose_clip(catalogue, 0.008)
+    with pytest.raises(InputError, match="unknown clip part 'NOPE'"):
+        choose_clip(catalogue, 0.004, part="NOPE")
+    with pytest.raises(InputError, match="takes cables of 3.5-4.5 mm, not 6 mm"):
+        choose_clip(catalogue, 0.006, part=other)
+
+
+@pytest.mark.parametrize(("mutate", "message"), [
+    (lambda d: d["clips"][1]["sim"].update(depth_m="deep"),
+     r"Expected `float`, got `str` - at `\$.clips\[1\].sim.depth_m`"),
+    (lambda d: d["clips"][0].update(hold_depth_mm=7.0),
+     r"`\$.clips\[0\].hold_depth_mm`: 7 mm, but the simulated clip .* is 6.75 mm"),
+    (lambda d: d["clips"][0]["sim"].pop("friction"),
+     r"missing required field `friction` - at `\$.clips\[0\].sim`"),
+    (lambda d: d["clips"][0]["cable_diameter_mm"].update(min=2.0),
+     r"`\$.clips\[0\].cable_diameter_mm`: \[2, 4.5\] mm must lie above the mouth's 3 mm gap"),
+    (lambda d: d["clips"][1].update(part=d["clips"][0]["part"]),
+     "part numbers must be unique; repeated: CW-RC12-4"),
+    (lambda d: d["clips"][0].update(colour="red"), r"unknown field `colour`"),
+    (lambda d: d["clips"][0]["sim"].update(depth_m=0.004),
+     r"`\$.clips\[0\].sim`: depth_m \(0.004 m\) leaves no seat"),
+])
+def test_bad_catalogue_is_refused_naming_the_file_and_field(tmp_path, mutate, message):
+    path = _write(tmp_path, mutate)
+    with pytest.raises(InputError, match=message) as error:
+        load_catalogue(path)
+    assert str(path) in str(error.value) and "\n" not in str(error.value)
