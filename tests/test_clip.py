@@ -6,6 +6,7 @@ from core.errors import ParameterError, SceneError
 from core.sim.cable import CableParams, add_cable, configure_cable_options
 from core.sim.clip import ClipParams, add_clip, entry_for_hold
 from core.sim.clip_rig import build_clip_rig
+from core.sim.clip_seats import ClipSeats
 from core.sim.contact import ContactPhase
 
 SHORT_CABLE = CableParams(length_m=0.3, n_segments=12)
@@ -89,6 +90,31 @@ def test_clip_state_is_seated_only_for_a_cable_inside_the_seat():
     assert clip.state(None, None, just_behind, behind_m=0.002) == "empty"
     with pytest.raises(ParameterError, match="behind_m"):
         clip.state(None, None, just_behind, behind_m=-0.001)
+
+
+def test_all_clips_at_once_give_each_clips_own_state():
+    """ClipSeats applies ClipHandle.state's rule to several clips: the same answers."""
+    spec = mujoco.MjSpec()
+    configure_cable_options(spec, 2.5e-4)
+    clips = [add_clip(spec, f"c{i}", np.array(xy), np.array(u), ClipParams(), board_height=0.01)
+             for i, (xy, u) in enumerate([((0.2, 0.2), (0.0, 1.0)), ((0.4, 0.2), (1.0, 1.0)),
+                                          ((0.3, 0.3), (-1.0, 0.0))])]
+    seats = ClipSeats(clips)
+    rng = np.random.default_rng(3)
+    seen = set()
+    for k in range(300):
+        clip = clips[k % len(clips)]
+        # Lines through each clip near its seat, mouth and back wall, tilted and shifted.
+        centre = clip.entry_world - rng.uniform(-0.005, 0.025) * clip.opening_world
+        centre = centre + [0.0, 0.0, rng.uniform(-0.004, 0.004)]
+        axis = clip.axis_world + rng.normal(scale=0.3, size=3)
+        line = centre + np.linspace(-0.1, 0.1, 21)[:, None] * axis
+        behind = float(rng.choice([0.0, 0.002]))
+        expected = tuple(c.state(None, None, line, behind_m=behind) for c in clips)
+        assert seats.states(line, behind_m=behind) == expected
+        seen.add(expected[k % len(clips)])
+    assert seen == {"seated", "empty"}
+    assert ClipSeats([]).states(np.zeros((3, 3))) == ()
 
 
 def test_bad_clip_placement_is_rejected():

@@ -11,8 +11,6 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 
-import numpy as np
-
 from core import validate
 
 MAX_WIDTH_M = 0.08
@@ -115,10 +113,10 @@ class GripperController:
         limit = MOVE_FORCE_N if cmd.force_N is None else cmd.force_N
         goal = cmd.width_m if cmd.force_N is None else cmd.width_m - limit / self.kp
         step = cmd.speed_m_s * dt_s
-        self._setpoint += float(np.clip(goal - self._setpoint, -step, step))
+        self._setpoint += min(step, max(-step, goal - self._setpoint))
         # By virtual work, the generalized force on the opening is each finger's force.
         force = self.kp * (self._setpoint - width_m) - self.kd * width_rate_m_s
-        force = float(np.clip(force, -limit, limit))
+        force = min(limit, max(-limit, float(force)))
         grasped = (
             cmd.force_N is not None
             and abs(width_rate_m_s) < _STALL_SPEED_M_S

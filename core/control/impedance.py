@@ -19,16 +19,20 @@ nullspace of the dynamically consistent pseudo-inverse, so it does not disturb t
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass
 
 import numpy as np
 
 from core import validate
 from core.control.robot_model import ARM_DOF, ArmDynamics
+from core.control.spd import spd_inverse, spd_solve
 from core.errors import ParameterError
 
 #: Regularisation of the operational-space inertia near singular configurations.
 _LAMBDA_EPS = 1e-6
+_EPS_I6 = _LAMBDA_EPS * np.eye(6)
+_EPS_I6.setflags(write=False)
 
 
 @dataclass(frozen=True)
@@ -93,17 +97,17 @@ def pose_error(T: np.ndarray, T_target: np.ndarray) -> np.ndarray:
 
 def rotation_vector(R: np.ndarray) -> np.ndarray:
     """Axis times angle (3,) of a rotation matrix, robust near 0 and pi."""
-    cos = np.clip((np.trace(R) - 1.0) / 2.0, -1.0, 1.0)
-    angle = float(np.arccos(cos))
+    cos = min(1.0, max(-1.0, (float(R[0, 0] + R[1, 1] + R[2, 2]) - 1.0) / 2.0))
+    angle = math.acos(cos)
     axis = np.array([R[2, 1] - R[1, 2], R[0, 2] - R[2, 0], R[1, 0] - R[0, 1]])
     if angle < 1e-6:
         return axis / 2.0
-    if np.pi - angle < 1e-4:
+    if math.pi - angle < 1e-4:
         # sin(angle) ~ 0: take the axis from the symmetric part, sign from the skew part.
         k = int(np.argmax(np.diag(R)))
         v = (R[:, k] + np.eye(3)[k]) / np.sqrt(2.0 * (1.0 + R[k, k]))
         return angle * (v if v @ axis >= 0.0 else -v)
-    return angle * axis / (2.0 * np.sin(angle))
+    return axis * (angle / (2.0 * math.sin(angle)))
 
 
 class CartesianImpedance:
@@ -142,17 +146,18 @@ class CartesianImpedance:
             The torque and the tracking errors.
         """
         J = dyn.J_tcp
-        M_inv = np.linalg.inv(dyn.M)
-        lam_inv = J @ M_inv @ J.T
-        lam = np.linalg.inv(lam_inv + _LAMBDA_EPS * np.eye(6))
+        g = self.gains
+        tau_posture = g.nullspace_stiffness * (self.q_posture - q) - g.nullspace_damping * dq
+        # One Cholesky solve gives M^-1 J^T (7, 6) and M^-1 tau_posture (7,).
+        X = spd_solve(dyn.M, np.column_stack([J.T, tau_posture]))
+        lam = spd_inverse(J @ X[:, :6] + _EPS_I6)
         e = pose_error(dyn.T_board_tcp, target.T_board_tcp)
         e_dot = J @ dq - target.twist
-        inertia = np.clip(np.diag(lam), 0.0, None)
-        damping = 2.0 * self.gains.damping_ratio * np.sqrt(stiffness * inertia)
+        inertia = np.maximum(lam.diagonal(), 0.0)
+        damping = (2.0 * g.damping_ratio) * np.sqrt(stiffness * inertia)
         f = target.wrench - stiffness * e - damping * e_dot + lam @ target.accel
-        # Nullspace projector of the dynamically consistent pseudo-inverse J# = M^-1 J^T Lambda.
-        null_proj = np.eye(ARM_DOF) - J.T @ lam @ J @ M_inv
-        tau_posture = self.gains.nullspace_stiffness * (self.q_posture - q)
-        tau_posture -= self.gains.nullspace_damping * dq
-        tau = J.T @ f + dyn.nle + dyn.damping_torque + null_proj @ tau_posture
+        # The nullspace projector of the dynamically consistent pseudo-inverse
+        # J# = M^-1 J^T Lambda, I - J^T Lambda J M^-1, applied to tau_posture.
+        tau_null = tau_posture - J.T @ (lam @ (J @ X[:, 6]))
+        tau = J.T @ f + dyn.nle + dyn.damping_torque + tau_null
         return ImpedanceOutput(tau=tau, error=e, error_rate=e_dot)

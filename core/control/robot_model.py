@@ -4,7 +4,9 @@ The model holds all 9 joints of the URDF (7 arm joints, 2 finger slides) so that
 same multibody MuJoCo simulates; the arm controller uses the 7x7 arm block, in which the
 fingers ride as rigid bodies at their current opening. Results are expressed in the board
 frame through the arm's base placement ``T_board_base``. One :func:`pinocchio.computeAllTerms`
-per call (it also fills G) keeps a control tick cheap (about 4 us).
+per tick (it also fills G and the joint Jacobians) serves both the impedance law and the
+wrench observer; the Python around it is kept to a few array operations, since at 1 kHz for
+two arms every microsecond per call is a millisecond per simulated second.
 """
 
 from __future__ import annotations
@@ -19,6 +21,7 @@ from core.sim import panda_asset
 
 ARM_DOF = 7
 PANDA_DOF = 9
+_WORLD_ALIGNED = pin.ReferenceFrame.LOCAL_WORLD_ALIGNED
 # Reflected rotor inertia [kg m^2] and viscous joint friction [N m s/rad] (MuJoCo Menagerie's
 # Panda values); the fingers get a light damping that still lets them close at 0.1 m/s.
 ARM_ARMATURE = 0.1
@@ -54,6 +57,8 @@ class ArmDynamics:
         T_board_flange: Pose of the flange (``panda_link8``).  # (4, 4)
         J_tcp: TCP Jacobian.  # (6, 7)
         J_flange: Flange Jacobian.  # (6, 7)
+        M_rows: The arm rows ``[M, M_fingers]`` of the 9-dof mass matrix (None: stacked from
+            them).  # (7, 9)
     """
 
     M: np.ndarray
@@ -65,6 +70,11 @@ class ArmDynamics:
     T_board_flange: np.ndarray
     J_tcp: np.ndarray
     J_flange: np.ndarray
+    M_rows: np.ndarray | None = None
+
+    def __post_init__(self) -> None:
+        if self.M_rows is None:
+            object.__setattr__(self, "M_rows", np.hstack([self.M, self.M_fingers]))
 
 
 class RobotModel:
@@ -96,6 +106,8 @@ class RobotModel:
         self._R6 = np.kron(np.eye(2), T[:3, :3])
         self.tcp_frame = self.model.getFrameId(panda_asset.TCP_LINK)
         self.flange_frame = self.model.getFrameId(panda_asset.FLANGE_LINK)
+        self._lower = np.tril_indices(PANDA_DOF, -1)  # Pinocchio fills M's upper triangle
+        self._arm_damping = self.damping[:ARM_DOF].copy()
         lower = self.model.lowerPositionLimit[:ARM_DOF].copy()
         upper = self.model.upperPositionLimit[:ARM_DOF].copy()
         self.arm_limits = np.stack([lower, upper])  # (2, 7) in [rad]
@@ -105,18 +117,21 @@ class RobotModel:
         """All arm terms at joint positions ``q`` (9,) [rad, m] and velocities ``dq`` (9,)."""
         d = self.data
         pin.computeAllTerms(self.model, d, q, dq)
-        M = np.triu(d.M)
-        M = M + np.triu(M, 1).T
+        M = d.M.copy()
+        M[self._lower] = M.T[self._lower]
+        J = pin.getFrameJacobian(self.model, d, self.tcp_frame, _WORLD_ALIGNED)
+        J_flange = pin.getFrameJacobian(self.model, d, self.flange_frame, _WORLD_ALIGNED)
         return ArmDynamics(
             M=M[:ARM_DOF, :ARM_DOF],
             M_fingers=M[:ARM_DOF, ARM_DOF:],
             nle=d.nle[:ARM_DOF].copy(),
             gravity=d.g[:ARM_DOF].copy(),
-            damping_torque=self.damping[:ARM_DOF] * np.asarray(dq)[:ARM_DOF],
+            damping_torque=self._arm_damping * np.asarray(dq)[:ARM_DOF],
             T_board_tcp=self._pose(self.tcp_frame),
             T_board_flange=self._pose(self.flange_frame),
-            J_tcp=self._jacobian(self.tcp_frame),
-            J_flange=self._jacobian(self.flange_frame),
+            J_tcp=self._R6 @ J[:, :ARM_DOF],
+            J_flange=self._R6 @ J_flange[:, :ARM_DOF],
+            M_rows=M[:ARM_DOF],
         )
 
     def full_terms(self, q: np.ndarray, dq: np.ndarray) -> tuple[np.ndarray, np.ndarray]:

@@ -22,6 +22,7 @@ import numpy as np
 
 from core import validate
 from core.control.robot_model import ARM_DOF, ArmDynamics
+from core.control.spd import spd_solve
 
 
 @dataclass(frozen=True)
@@ -68,7 +69,7 @@ class MomentumObserver:
             tau: Joint torque measured over the tick that just ended, in [N m].  # (7,)
             dt_s: Length of that tick, in [s].
         """
-        M_rows = np.hstack([dyn.M, dyn.M_fingers])  # arm rows of the 9-dof mass matrix
+        M_rows = dyn.M_rows  # arm rows of the 9-dof mass matrix
         p = M_rows @ dq_full
         known = dyn.nle + dyn.damping_torque
         if self._last is None:
@@ -80,7 +81,7 @@ class MomentumObserver:
             self._integral += (tau - 0.5 * (known + known_prev) + self.residual) * dt_s
             self._integral += m_dot_qd
             self.residual = self.gain * (p - self._p0 - self._integral)
-        self._last = (M_rows, known, np.array(dq_full, dtype=float))
+        self._last = (M_rows, known, dq_full)
         return self.residual.copy()
 
 
@@ -125,10 +126,10 @@ class WrenchEstimator:
             tau_measured = tau_measured + self._rng.normal(
                 scale=self.params.torque_noise_Nm, size=ARM_DOF
             )
-        dq_full = np.asarray(dq_full, dtype=float)
+        dq_full = np.array(dq_full, dtype=float)  # a copy: the observer keeps it a tick
         tau_ext = self.observer.update(dyn, dq_full[:ARM_DOF], dq_full, tau_measured, self.dt_s)
         # pinv(J^T) tau = (J J^T)^-1 J tau for the full-rank 6 x 7 Jacobian, without an SVD.
         J = dyn.J_flange
-        raw = np.linalg.solve(J @ J.T, J @ tau_ext)
+        raw = spd_solve(J @ J.T, J @ tau_ext)
         self._wrench += self._alpha * (raw - self._wrench)
         return self._wrench.copy()

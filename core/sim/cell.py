@@ -26,6 +26,7 @@ from core.control.robot_model import ARM_DOF, RobotModel
 from core.control.wrench_estimator import EstimatorParams, WrenchEstimator
 from core.errors import ParameterError, SimulationDiverged
 from core.sim.cell_state import ArmCommand, ArmState, CellState, ClipStatus
+from core.sim.clip_seats import ClipSeats
 from core.sim.contact import ContactPhase
 from core.sim.reach import ReachParams, solve_top_down
 from core.sim.scene import ARM_NAMES, ArmHandle, Scene
@@ -35,6 +36,10 @@ _RESET_WARNINGS = (
     mujoco.mjtWarning.mjWARN_BADQPOS, mujoco.mjtWarning.mjWARN_BADQVEL,
     mujoco.mjtWarning.mjWARN_BADQACC,
 )
+
+
+_NO_ACCEL = np.zeros(6)
+_NO_ACCEL.setflags(write=False)
 
 
 def _default_stiffness() -> np.ndarray:
@@ -116,6 +121,15 @@ class _Arm:
         self.tau = np.zeros(ARM_DOF)
         self.wrench_true = np.zeros(6)
         self.dyn = None
+        # Addresses as slices where they are contiguous (as MuJoCo lays out one arm's joints):
+        # a slice reads a view, an index array a copy, and both are read every tick.
+        self.qpos = _slice(handle.qpos_adr)
+        self.dof = _slice(handle.dof_adr)
+        self.qpos_arm = _slice(handle.qpos_adr[:ARM_DOF])
+        self.dof_arm = _slice(handle.dof_adr[:ARM_DOF])
+        self.qpos_fingers = _slice(handle.qpos_adr[ARM_DOF:])
+        self.dof_fingers = _slice(handle.dof_adr[ARM_DOF:])
+        self.hand_bodies = np.asarray(handle.hand_bodies)
 
 
 class Cell:
@@ -146,6 +160,8 @@ class Cell:
             for name, h in scene.arms.items()
         }
         self._bad_qacc = 0
+        self._seats = ClipSeats(scene.clips)
+        self._reset_warnings = np.array([int(w) for w in _RESET_WARNINGS])
         #: Divergence bound per dof, in [rad/s] or [m/s].
         self._speed_bound = np.full(self.model.nv, self.config.max_speed)
         if scene.cable is not None and self.config.twist_max_speed is not None:
@@ -240,35 +256,35 @@ class Cell:
     def _control(self, arm: _Arm, dt: float) -> None:
         cmd = arm.command
         h = arm.handle
-        q = self.data.qpos[h.qpos_adr[:ARM_DOF]]
-        dq = self.data.qvel[h.dof_adr[:ARM_DOF]]
+        d = self.data
+        q = d.qpos[arm.qpos_arm]
+        dq = d.qvel[arm.dof_arm]
         twist = cmd.twist
-        if np.any(twist):
+        if twist.any():
             arm.target = _integrate(arm.target, twist, dt)
-        target = ImpedanceTarget(arm.target, twist, np.zeros(6), cmd.wrench)
+        target = ImpedanceTarget(arm.target, twist, _NO_ACCEL, cmd.wrench)
         if cmd.adaptive:
             out = arm.impedance.torque(arm.dyn, q, dq, target, arm.adaptive.stiffness)
             arm.stiffness = arm.adaptive.update(out.error, out.error_rate, dt)
         else:
             arm.stiffness = self.config.stiffness if cmd.stiffness is None else cmd.stiffness
             out = arm.impedance.torque(arm.dyn, q, dq, target, arm.stiffness)
-        self.data.ctrl[h.arm_actuators] = out.tau
-        fingers = self.data.qpos[h.qpos_adr[ARM_DOF:]]
-        rates = self.data.qvel[h.dof_adr[ARM_DOF:]]
-        force = arm.gripper.update(float(fingers.sum()), float(rates.sum()), dt)
+        d.ctrl[h.arm_actuators] = out.tau
+        fingers = d.qpos[arm.qpos_fingers]
+        rates = d.qvel[arm.dof_fingers]
+        force = arm.gripper.update(float(fingers[0] + fingers[1]), float(rates[0] + rates[1]), dt)
         # One motor drives the mimic-coupled pair: it carries both fingers' force.
-        self.data.ctrl[h.finger_actuator] = 2.0 * force
+        d.ctrl[h.finger_actuator] = 2.0 * force
 
     def _sense(self) -> None:
         d = self.data
         for arm in self._arms.values():
             h = arm.handle
-            q_full = d.qpos[h.qpos_adr]
-            dq_full = d.qvel[h.dof_adr]
-            arm.dyn = arm.model.compute(q_full, dq_full)
-            arm.tau = d.actuator_force[h.arm_actuators].copy()
+            dq_full = d.qvel[arm.dof]
+            arm.dyn = arm.model.compute(d.qpos[arm.qpos], dq_full)
+            arm.tau = d.actuator_force[h.arm_actuators]
             arm.estimator.update(arm.dyn, dq_full, arm.tau)
-            arm.wrench_true = self._true_wrench(h) + self.hold_wrench(h)
+            arm.wrench_true = self._true_wrench(arm) + self.hold_wrench(h)
 
     def hold_wrench(self, h: ArmHandle) -> np.ndarray:
         """A wrench (6,) on ``h``'s hand that no contact carries, at the flange, board axes.
@@ -289,27 +305,29 @@ class Cell:
         """Which clips switch the physics to the fine step (None: the coarse step always)."""
         self._phase = phase
 
-    def _true_wrench(self, h: ArmHandle) -> np.ndarray:
+    def _true_wrench(self, arm: _Arm) -> np.ndarray:
         """Contact plus applied wrench on the hand and fingers, at the flange, board axes."""
         m, d = self.model, self.data
+        h = arm.handle
         origin = d.xpos[h.flange_body]
         total = np.zeros(6)
-        local = np.zeros(6)
-        geoms = d.contact.geom[: d.ncon]  # (ncon, 2), -1 for a flex side
-        mine = self._hand_geoms[h.name][geoms] & (geoms >= 0)
-        # Skip contacts not touching this hand, and the fingers touching each other.
-        for i in np.flatnonzero(mine[:, 0] != mine[:, 1]):
-            c = d.contact[i]
-            mujoco.mj_contactForce(m, d, i, local)
-            frame = c.frame.reshape(3, 3).T
-            # The contact force acts on object 2 along +normal; object 1 receives the opposite.
-            sign = 1.0 if mine[i, 1] else -1.0
-            f = sign * frame @ local[:3]
-            total[:3] += f
-            total[3:] += sign * frame @ local[3:] + _cross(c.pos - origin, f)
-        for body in h.hand_bodies:
-            f, tq = d.xfrc_applied[body, :3], d.xfrc_applied[body, 3:]
-            if f.any() or tq.any():
+        if d.ncon:
+            local = np.zeros(6)
+            geoms = d.contact.geom[: d.ncon]  # (ncon, 2), -1 for a flex side
+            mine = self._hand_geoms[h.name][geoms] & (geoms >= 0)
+            # Skip contacts not touching this hand, and the fingers touching each other.
+            for i in np.flatnonzero(mine[:, 0] != mine[:, 1]):
+                c = d.contact[i]
+                mujoco.mj_contactForce(m, d, i, local)
+                frame = c.frame.reshape(3, 3).T
+                # The contact force acts on object 2 along +normal; object 1 the opposite.
+                sign = 1.0 if mine[i, 1] else -1.0
+                f = sign * frame @ local[:3]
+                total[:3] += f
+                total[3:] += sign * frame @ local[3:] + _cross(c.pos - origin, f)
+        if d.xfrc_applied[arm.hand_bodies].any():
+            for body in h.hand_bodies:
+                f, tq = d.xfrc_applied[body, :3], d.xfrc_applied[body, 3:]
                 total[:3] += f
                 total[3:] += tq + _cross(d.xipos[body] - origin, f)
         return total
@@ -322,13 +340,15 @@ class Cell:
     def _check_divergence(self) -> None:
         d = self.data
         # MuJoCo resets the state by itself on a bad qpos/qvel/qacc: its warning counters tell.
-        bad = sum(int(d.warning[w].number) for w in _RESET_WARNINGS)
+        bad = int(d.warning.number[self._reset_warnings].sum())
         reason = None
-        if not (np.all(np.isfinite(d.qpos)) and np.all(np.isfinite(d.qvel))):
+        # One comparison catches both NaN (it compares False) and runaway speeds.
+        speed_ok = bool((np.abs(d.qvel) <= self._speed_bound).all())
+        if not speed_ok and not np.all(np.isfinite(d.qvel)) or not np.isfinite(d.qpos).all():
             reason = "NaN in the state"
         elif bad > self._bad_qacc:
             reason = "MuJoCo found NaN or a bad acceleration and reset the state"
-        elif np.any(np.abs(d.qvel) > self._speed_bound):
+        elif not speed_ok:
             dof = int(np.argmax(np.abs(d.qvel) / self._speed_bound))
             reason = (
                 f"speed {abs(d.qvel[dof]):.3g} of dof {dof} exceeds {self._speed_bound[dof]:g}"
@@ -347,11 +367,10 @@ class Cell:
         d = self.data
         arms = {}
         for name, arm in self._arms.items():
-            h = arm.handle
             arms[name] = ArmState(
                 name=name,
-                q=d.qpos[h.qpos_adr[:ARM_DOF]],
-                dq=d.qvel[h.dof_adr[:ARM_DOF]],
+                q=d.qpos[arm.qpos_arm],
+                dq=d.qvel[arm.dof_arm],
                 tau=arm.tau,
                 T_board_flange=arm.dyn.T_board_flange,
                 T_board_tcp=arm.dyn.T_board_tcp,
@@ -363,9 +382,10 @@ class Cell:
             )
         cable = self.scene.cable
         vertices = cable.vertex_positions(self.model, d) if cable is not None else np.zeros((0, 3))
-        clips = tuple(
-            ClipStatus(c.name, c.state(self.model, d, vertices)) for c in self.scene.clips
-        )
+        states = self._seats.states(vertices) if len(vertices) else ("empty",) * len(
+            self.scene.clips)
+        clips = tuple(ClipStatus(c.name, st) for c, st in zip(self.scene.clips, states,
+                                                             strict=True))
         return CellState(
             time_s=float(d.time), leader=arms["leader"], follower=arms["follower"],
             cable_vertices=vertices, clips=clips,
@@ -379,6 +399,14 @@ def _home_positions(scene: Scene) -> dict[str, tuple[float, float, float]]:
         "leader": (b.length / 2, b.width * 0.3, 0.2),
         "follower": (b.length / 2, b.width * 0.7, 0.2),
     }
+
+
+def _slice(addresses: np.ndarray) -> slice | np.ndarray:
+    """``addresses`` as a slice when they run contiguously, else the index array itself."""
+    a = np.asarray(addresses, dtype=int)
+    if a.size and np.all(np.diff(a) == 1):
+        return slice(int(a[0]), int(a[-1]) + 1)
+    return a
 
 
 def _cross(a: np.ndarray, b: np.ndarray) -> np.ndarray:

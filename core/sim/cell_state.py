@@ -17,9 +17,21 @@ from core.control.gripper import GripperCommand, GripperState
 from core.errors import ParameterError
 from core.validate import frozen_array
 
+_I3 = np.eye(3)
+#: Per-entry tolerance on R R^T = I: numpy.allclose's (atol 1e-6, rtol 1e-5) against I.
+_ORTHO_TOL = 1e-6 + 1e-5 * _I3
+
 
 def _finite_array(value: object, name: str, shape: tuple[int, ...]) -> np.ndarray:
     return frozen_array(value, name=name, shape=shape, require_finite=True)
+
+
+def _is_rotation(R: np.ndarray) -> bool:
+    """Whether ``R`` (3, 3) is orthonormal with determinant +1 (a command is checked per tick)."""
+    if not (np.abs(R @ R.T - _I3) <= _ORTHO_TOL).all():
+        return False
+    (a, b, c), (d, e, f), (g, h, i) = R.tolist()
+    return a * (e * i - f * h) - b * (d * i - f * g) + c * (d * h - e * g) >= 0.0
 
 
 @dataclass(frozen=True)
@@ -47,8 +59,7 @@ class ArmCommand:
     def __post_init__(self) -> None:
         if self.T_board_tcp is not None:
             T = _finite_array(self.T_board_tcp, "T_board_tcp", (4, 4))
-            R = T[:3, :3]
-            if not np.allclose(R @ R.T, np.eye(3), atol=1e-6) or np.linalg.det(R) < 0.0:
+            if not _is_rotation(T[:3, :3]):
                 raise ParameterError("T_board_tcp must hold a proper rotation matrix")
             object.__setattr__(self, "T_board_tcp", T)
         object.__setattr__(self, "twist", _finite_array(self.twist, "twist", (6,)))
