@@ -18,11 +18,9 @@ import time
 import traceback
 from collections import deque
 
-import viser
-
 from core.errors import ClipwrightError
 from core.planning.layout import Layout
-from workbench import shape_edit
+from workbench import security, shape_edit
 from workbench.board import board_centre
 from workbench.camera_presets import CameraPresets
 from workbench.clip_run import CLIP_FIXING_RUN, MOTION_ONLY_RUN, ClipRunConfig
@@ -31,7 +29,7 @@ from workbench.panels.base import PLOT_WINDOW, View
 from workbench.panels.execution import ExecutionPanel
 from workbench.panels.fixtures import FixturesPanel
 from workbench.panels.session import SessionPanel
-from workbench.panels.shape import ShapePanel
+from workbench.panels.shape import MAX_UPLOAD_BYTES, ShapePanel
 from workbench.playback import Playback
 from workbench.recording import Recording
 from workbench.request_handler import (
@@ -46,6 +44,7 @@ from workbench.run_source import ReplaySource
 from workbench.scene_view import SceneView
 from workbench.session_store import Session, SessionStore, load_session_file
 from workbench.state import Change, Notice, Request, Snapshot, WorkbenchState
+from workbench.upload_limit import limit_uploads
 
 __all__ = ["SYNTHETIC_RUN", "Workbench"]
 
@@ -81,8 +80,11 @@ class Workbench:
         route_run: RouteRunConfig | None = None,
         replay: str | os.PathLike | None = None,
     ) -> None:
-        self.server = viser.ViserServer(host=host, port=port, label="Clipwright", verbose=False)
+        # Only the page's own origin connects (off loopback, with self.access.token).
+        self.server, self.access = security.guarded_server(host, port, label="Clipwright")
         self.state = WorkbenchState()
+        limit_uploads(self.server, MAX_UPLOAD_BYTES,
+                      lambda client, text: self.state.notify("Upload refused", text, True, client))
         self.store = SessionStore(sessions_dir)
         self.jobs = Jobs(self.state.wake)
         self.scene = SceneView(self.server)
@@ -142,7 +144,7 @@ class Workbench:
         """Where to open the workbench."""
         host = self.server.get_host()
         shown = "localhost" if host in ("127.0.0.1", "::1", "localhost") else host
-        return f"http://{shown}:{self.port}"
+        return f"http://{shown}:{self.port}{self.access.url_suffix}"
 
     def serve_forever(self) -> None:
         """Run the loop in this thread until :meth:`stop`."""

@@ -121,7 +121,8 @@ class RequestHandler:
 
             def apply() -> None:
                 self._bench.session_panel.refresh_names(name)
-                self.state.notify("Session saved", str(path), False, request.client_id)
+                partial = " (a partial run: it was still going)" if session.partial_run else ""
+                self.state.notify("Session saved", f"{path}{partial}", False, request.client_id)
 
             return apply
 
@@ -227,6 +228,8 @@ def load_recording_bytes(content: bytes, name: str) -> Recording:
 def session_for(bench: Workbench) -> Session:
     """The session the workbench's state describes now (with the shown run's frames)."""
     snap = bench.state.snapshot()
+    source = snap.source  # a live run still going is saved as a partial run (read before frames)
+    partial = source is not None and source.live and not source.finished
     return Session(
         shape=snap.control_points,
         shape_source=snap.shape_source,
@@ -237,4 +240,5 @@ def session_for(bench: Workbench) -> Session:
         clip=snap.clip,
         recording=None if snap.source is None else snap.source.recording(),
         run_layout=None if snap.source is None else snap.source.layout,
+        partial_run=partial,
     )
