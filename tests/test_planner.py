@@ -1,4 +1,4 @@
-"""Known answers and invariants of the fixture planner (the paper's Algorithm 1)."""
+"""Known answers of the paper's Algorithm 1 (``method="greedy"``) and invariants of both methods."""
 
 import json
 
@@ -8,12 +8,12 @@ from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 
 from core.planning.layout import SCHEMA, Layout
-from core.planning.params import PlanParams
+from core.planning.params import METHODS, PlanParams
 from core.planning.planner import plan_fixtures
 from core.planning.sag import BeamSag
 from core.planning.shape_cost import shape_cost
 
-DEFAULT = PlanParams()
+DEFAULT = PlanParams(method="greedy")
 
 
 def supports_of(layout):
@@ -21,7 +21,7 @@ def supports_of(layout):
 
 
 def test_l_shape_gets_fixture_at_corner_opening_away_from_centre():
-    layout = plan_fixtures(np.array([[0.0, 0.0], [0.3, 0.0], [0.3, 0.3]]))
+    layout = plan_fixtures(np.array([[0.0, 0.0], [0.3, 0.0], [0.3, 0.3]]), DEFAULT)
     corner = [f for f in layout.fixtures if f.reason == "curvature"]
     assert len(corner) == 1
     assert np.linalg.norm(corner[0].position - [0.3, 0.0]) < 0.01
@@ -30,7 +30,7 @@ def test_l_shape_gets_fixture_at_corner_opening_away_from_centre():
 
 
 def test_straight_line_gets_only_sag_fixtures_within_limit():
-    layout = plan_fixtures(np.array([[0.0, 0.0], [0.5, 0.0], [1.0, 0.0]]))
+    layout = plan_fixtures(np.array([[0.0, 0.0], [0.5, 0.0], [1.0, 0.0]]), DEFAULT)
     assert layout.fixtures, "a 1 m span sags far beyond 5 mm and must be split"
     assert {f.reason for f in layout.fixtures} == {"sag"}
     chords = np.linalg.norm(np.diff(supports_of(layout), axis=0), axis=1)
@@ -52,7 +52,7 @@ def test_sine_gets_fixtures_at_peaks_and_troughs(noise):
     rng = np.random.default_rng(0)
     x = np.linspace(0.0, 0.6, 600)
     pts = np.c_[x, 0.05 * np.sin(2 * np.pi * x / 0.3) + rng.normal(0.0, noise, x.size)]
-    layout = plan_fixtures(pts)
+    layout = plan_fixtures(pts, DEFAULT)
     bends = np.array([f.position for f in layout.fixtures if f.reason == "curvature"])
     apexes = np.array([[0.075, 0.05], [0.225, -0.05], [0.375, 0.05], [0.525, -0.05]])
     assert bends.shape == apexes.shape
@@ -87,7 +87,7 @@ def test_threshold_reached_converges_and_unreachable_warns():
 
 
 def test_layout_json_has_the_contract_fields_and_round_trips(tmp_path):
-    layout = plan_fixtures(np.array([[0.0, 0.0], [0.3, 0.0], [0.3, 0.3]]))
+    layout = plan_fixtures(np.array([[0.0, 0.0], [0.3, 0.0], [0.3, 0.3]]), DEFAULT)
     path = layout.save(tmp_path / "layout.json")
     doc = json.loads(path.read_text())
     assert doc["schema"] == SCHEMA
@@ -114,13 +114,14 @@ def smooth_curves():
     )
 
 
+@pytest.mark.parametrize("method", METHODS)
 @settings(max_examples=30, deadline=None, suppress_health_check=[HealthCheck.too_slow])
 @given(curve=smooth_curves(), gripper=st.floats(0.03, 0.1), cost=st.floats(0.0, 2e-3))
-def test_constraints_hold_and_fixtures_lie_on_the_shape_in_order(curve, gripper, cost):
+def test_constraints_hold_and_fixtures_lie_on_the_shape_in_order(curve, gripper, cost, method):
     amplitudes, length, _ = curve
     x = np.linspace(0.0, length, 400)
     y = sum(a * np.sin((k + 1) * np.pi * x / length) for k, a in enumerate(amplitudes))
-    params = DEFAULT.replace(gripper=gripper, cost_threshold=cost)
+    params = DEFAULT.replace(gripper=gripper, cost_threshold=cost, method=method)
     layout = plan_fixtures(np.c_[x, y], params)
 
     sup = supports_of(layout)

@@ -388,7 +388,7 @@ def test_load_shape_bytes_matches_load_shape(tmp_path):
 
 
 def test_bundled_examples_fit_the_board():
-    assert set(FORMATS) == {".csv", ".json", ".svg", ".png", ".jpg", ".jpeg"}
+    assert set(FORMATS) == {".csv", ".json", ".svg", ".png", ".jpg", ".jpeg", ".dxf"}
     polyline = load_shape(ASSETS / "polyline.csv")
     for name in ("polyline.json", "polyline.svg"):
         assert np.allclose(load_shape(ASSETS / name), polyline, atol=1e-12)

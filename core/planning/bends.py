@@ -35,12 +35,16 @@ class BendApex(NamedTuple):
         kappa: Smoothed signed curvature at the apex, in [1/m].
         turn_rad: Tangent turn over the bend's half-height width, in [rad].
         prominence: Prominence of the extremum, in [1/m].
+        left: Where the bend's curvature first rises to half the apex value, in samples.
+        right: Where it falls below half again, in samples.
     """
 
     index: int
     kappa: float
     turn_rad: float
     prominence: float
+    left: float = 0.0
+    right: float = 0.0
 
 
 def smoothing_noise_gain(window: int, passes: int) -> float:
@@ -91,6 +95,7 @@ def find_bend_apexes(
             if turn < MIN_TURN_RAD:
                 continue
             index = int(peak)
-            apexes.append(BendApex(index, float(kappa_smoothed[index]), turn, float(prom)))
+            apexes.append(BendApex(index, float(kappa_smoothed[index]), turn, float(prom),
+                                   float(lo), float(hi)))
     apexes.sort(key=lambda a: -a.turn_rad)
     return apexes

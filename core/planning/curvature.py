@@ -42,12 +42,15 @@ class CurvatureResult(NamedTuple):
         kappa_spline: Curvature of the smoothing spline through the vertices, in [1/m].
         kappa_smoothed: After the moving-average passes, in [1/m].
         vertex_sigma: Robust noise level of the vertices, in [m].
+        spline_points: The smoothing spline at the vertices' arc lengths: the shape with the
+            drawing's noise removed, in [m].  # (N, 2)
     """
 
     kappa_raw: np.ndarray
     kappa_spline: np.ndarray
     kappa_smoothed: np.ndarray
     vertex_sigma: float
+    spline_points: np.ndarray
 
 
 def menger_curvature(points: np.ndarray) -> np.ndarray:
@@ -105,7 +108,7 @@ def vertex_noise(points: np.ndarray) -> float:
     return robust_sigma(np.diff(points, 4, axis=0).ravel()) / np.sqrt(_D4_VARIANCE)
 
 
-def spline_curvature(points: np.ndarray, step: float) -> tuple[np.ndarray, float]:
+def spline_curvature(points: np.ndarray, step: float) -> tuple[np.ndarray, float, np.ndarray]:
     """Curvature of a cubic smoothing spline through uniformly spaced vertices.
 
     Args:
@@ -113,7 +116,8 @@ def spline_curvature(points: np.ndarray, step: float) -> tuple[np.ndarray, float
         step: The spacing, in [m].
 
     Returns:
-        The spline's signed curvature at every vertex (N,) and the vertex noise sigma in [m].
+        The spline's signed curvature at every vertex (N,), the vertex noise sigma in [m] and
+        the spline's points at the vertices (N, 2).
     """
     sigma = vertex_noise(points)
     extent = float(np.ptp(points, axis=0).max())
@@ -124,7 +128,7 @@ def spline_curvature(points: np.ndarray, step: float) -> tuple[np.ndarray, float
     tck, _ = splprep(points.T, u=s, k=3, s=0.0 if exact else points.size * sigma**2)
     d1 = np.column_stack(splev(s, tck, der=1))
     d2 = np.column_stack(splev(s, tck, der=2))
-    return derivative_curvature(d1, d2), sigma
+    return derivative_curvature(d1, d2), sigma, np.column_stack(splev(s, tck))
 
 
 def moving_average(values: np.ndarray, window: int, passes: int) -> np.ndarray:
@@ -148,11 +152,11 @@ def curvature_profile(points: np.ndarray, step: float, window: int, passes: int)
     """
     kappa_raw = menger_curvature(points)
     if points.shape[0] >= 4:
-        kappa_spline, sigma = spline_curvature(points, step)
+        kappa_spline, sigma, smooth = spline_curvature(points, step)
     else:
-        kappa_spline, sigma = kappa_raw, 0.0
+        kappa_spline, sigma, smooth = kappa_raw, 0.0, np.asarray(points, dtype=float)
     return CurvatureResult(kappa_raw, kappa_spline, moving_average(kappa_spline, window, passes),
-                           sigma)
+                           sigma, smooth)
 
 
 def roc_from_curvature(kappa: np.ndarray, cap: float = ROC_CAP_M) -> np.ndarray:

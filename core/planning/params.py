@@ -159,7 +159,7 @@ class PlanParams:
     cost_threshold: float = 4e-3
     sag_table: tuple[tuple[float, float], ...] | None = None
     scale: float = 0.001
-    method: str = "greedy"
+    method: str = "optimal"
 
     def __post_init__(self) -> None:
         for name in ("step", "window", "passes", "gripper", "sag_limit", "linear_density",

@@ -20,10 +20,12 @@ from __future__ import annotations
 
 import time
 from dataclasses import dataclass, field
+from typing import NamedTuple
 
 import numpy as np
 
-from core.planning.bends import find_bend_apexes, smoothing_noise_gain
+from core.errors import ShapeError
+from core.planning.bends import BendApex, find_bend_apexes, smoothing_noise_gain
 from core.planning.curvature import (
     ROC_CAP_M,
     curvature_profile,
@@ -31,10 +33,11 @@ from core.planning.curvature import (
     roc_from_curvature,
 )
 from core.planning.layout import CurvatureProfile, Fixture, Layout
+from core.planning.optimal import optimal_supports, support_reasons
 from core.planning.params import PlanParams, check_shape_bounds
-from core.planning.sag import sag_model_for
+from core.planning.sag import SagModel, sag_model_for
 from core.planning.shape_cost import chord_deviation, span_cost
-from core.shape.curve import resample, validate_curve
+from core.shape.curve import find_self_intersection, jitter_loop, resample, validate_curve
 
 #: Candidates of one span tried for a cost decrease before the span is given up.
 _CANDIDATES_PER_SPAN = 24
@@ -96,6 +99,7 @@ def plan_fixtures(points: np.ndarray, params: PlanParams | None = None) -> Layou
     warnings: list[str] = []
 
     curv = curvature_profile(shape, step, params.window, params.passes)
+    _check_crossing(curv.spline_points, step)
     sigma_s = robust_sigma(curv.kappa_spline - curv.kappa_smoothed) * smoothing_noise_gain(
         params.window, params.passes
     )
@@ -103,29 +107,12 @@ def plan_fixtures(points: np.ndarray, params: PlanParams | None = None) -> Layou
 
     sag_model = sag_model_for(params)
     d_max = sag_model.max_span(params.sag_limit)
-    sup = _Supports(shape, step, params.gripper, d_max * (1.0 + _SPAN_SLACK))
-    sup.add(0, "end")
-    sup.add(n - 1, "end")
+    place = _place_optimal if params.method == "optimal" else _place_greedy
+    placed = place(shape, step, apexes, sag_model=sag_model, d_max=d_max, params=params)
+    warnings += placed.warnings
+    supports, cost_history, converged = placed.supports, placed.history, placed.converged
 
-    for apex in apexes:
-        if sup.gap_ok(np.array([apex.index]))[0]:
-            sup.add(apex.index, "curvature")
-        else:
-            warnings.append(
-                f"bend apex at s={arc[apex.index]:.3f} m dropped: closer than the gripper size "
-                f"{params.gripper:g} m to another support"
-            )
-
-    warnings += _split_sagging_spans(sup, arc, sag_model, params)
-    cost_history, converged, why = _add_shape_error_fixtures(sup, params)
-    if not converged:
-        warnings.append(
-            f"shape cost {cost_history[-1]:.3g} m^2 stays above the threshold "
-            f"{params.cost_threshold:g} m^2: {why}"
-        )
-
-    supports = sup.sorted()
-    fixtures = _make_fixtures(shape, arc, supports, sup.reason, curv.kappa_smoothed)
+    fixtures = _make_fixtures(shape, arc, supports, placed.reasons, curv.kappa_smoothed)
     chords = np.linalg.norm(np.diff(shape[supports], axis=0), axis=1)
     profile = CurvatureProfile(
         arc_length=arc,
@@ -139,13 +126,91 @@ def plan_fixtures(points: np.ndarray, params: PlanParams | None = None) -> Layou
         params=params,
         curvature=profile,
         fixtures=fixtures,
-        shape_cost=cost_history[-1],
+        shape_cost=placed.cost,
         converged=converged,
         max_span=float(chords.max()),
         warnings=tuple(warnings),
         plan_s=time.perf_counter() - t0,
         cost_history=tuple(cost_history),
     )
+
+
+class _Placement(NamedTuple):
+    """Supports chosen by one method: sorted sample indices (ends included) and why."""
+
+    supports: np.ndarray
+    reasons: dict[int, str]
+    cost: float
+    history: list[float]
+    converged: bool
+    warnings: list[str]
+
+
+def _place_greedy(shape: np.ndarray, step: float, apexes: list[BendApex], *,
+                  sag_model: SagModel, d_max: float, params: PlanParams) -> _Placement:
+    """The paper's Algorithm 1: bend apexes, sag splits, then greedy shape-error fixtures."""
+    n = shape.shape[0]
+    arc = np.arange(n, dtype=float) * step
+    warnings: list[str] = []
+    sup = _Supports(shape, step, params.gripper, d_max * (1.0 + _SPAN_SLACK))
+    sup.add(0, "end")
+    sup.add(n - 1, "end")
+    for apex in apexes:
+        if sup.gap_ok(np.array([apex.index]))[0]:
+            sup.add(apex.index, "curvature")
+        else:
+            warnings.append(
+                f"bend apex at s={arc[apex.index]:.3f} m dropped: closer than the gripper size "
+                f"{params.gripper:g} m to another support"
+            )
+    warnings += _split_sagging_spans(sup, arc, sag_model, params)
+    cost_history, converged, why = _add_shape_error_fixtures(sup, params)
+    if not converged:
+        warnings.append(
+            f"shape cost {cost_history[-1]:.3g} m^2 stays above the threshold "
+            f"{params.cost_threshold:g} m^2: {why}"
+        )
+    return _Placement(sup.sorted(), sup.reason, cost_history[-1], cost_history, converged,
+                      warnings)
+
+
+def _place_optimal(shape: np.ndarray, step: float, apexes: list[BendApex], *,
+                   sag_model: SagModel, d_max: float, params: PlanParams) -> _Placement:
+    """Dynamic programming (:mod:`core.planning.optimal`); greedy where C(d) has no solution."""
+    found = optimal_supports(shape, step, params.gripper, d_max * (1.0 + _SPAN_SLACK),
+                             params.cost_threshold)
+    if found.supports is None:
+        greedy = _place_greedy(shape, step, apexes, sag_model=sag_model, d_max=d_max,
+                               params=params)
+        note = (f"no chain of supports satisfies C(d) (gripper size {params.gripper:g} m, "
+                f"longest span {d_max:.3f} m for the sag limit); the greedy layout is returned")
+        return greedy._replace(warnings=[note, *greedy.warnings])
+    warnings = list(found.warnings)
+    if not found.converged:
+        warnings.append(
+            f"shape cost {found.cost:.3g} m^2 stays above the threshold "
+            f"{params.cost_threshold:g} m^2: it is the least any layout satisfying C(d) reaches "
+            f"(gripper size {params.gripper:g} m, longest span {d_max:.3f} m)"
+        )
+    reasons = support_reasons(shape, found.supports, apexes, d_max * (1.0 + _SPAN_SLACK))
+    return _Placement(found.supports, reasons, found.cost, list(found.history), found.converged,
+                      warnings)
+
+
+def _check_crossing(smooth: np.ndarray, step: float) -> None:
+    """Refuse a shape whose smoothed, resampled form crosses itself in a loop (not jitter).
+
+    The planner works on the resampled shape; its smoothing spline (at the drawing's own
+    noise level) removes the wobble of a hand-drawn stroke, so what still crosses itself over
+    more than :func:`jitter_loop` is a loop the cable would have to make.
+    """
+    crossing = find_self_intersection(smooth, jitter_loop(step, step * (len(smooth) - 1)))
+    if crossing is not None:
+        x, y = crossing.point
+        raise ShapeError(
+            f"shape: crosses itself near ({x:.4g}, {y:.4g}) m, between s = "
+            f"{crossing.i * step:.3f} m and s = {crossing.j * step:.3f} m along it (a loop; the "
+            "cable must not cross itself)")
 
 
 def _sag_split(sup: _Supports, a: int, b: int, extra: tuple[int, ...] = ()) -> list[int] | None:

@@ -21,6 +21,23 @@ MAX_POINTS = 1_000_000
 
 MIN_DISTINCT_POINTS = 3
 
+JITTER_STEPS = 4.0
+"""A loop no longer than this many sample steps is drawing jitter, not a loop in the cable.
+
+A hand-drawn stroke wobbles by about its own sampling; where the wobble doubles back, its
+polyline crosses itself over two or three samples. A loop the cable could really make spans
+many samples. The loaders judge with the drawing's median sample spacing; the planner judges
+again on its resampled, smoothed shape with its own step.
+"""
+
+JITTER_FRACTION = 0.05
+"""Jitter is local: a loop over more than this fraction of the whole curve is never jitter."""
+
+
+def jitter_loop(step: float, length: float) -> float:
+    """Longest loop that counts as jitter on a curve of ``length`` sampled every ``step``."""
+    return min(JITTER_STEPS * step, JITTER_FRACTION * length)
+
 
 class Crossing(NamedTuple):
     """Where a polyline crosses (or touches) itself.
@@ -111,15 +128,20 @@ def drop_repeats(points: np.ndarray) -> np.ndarray:
     return points[keep]
 
 
-def find_self_intersection(points: np.ndarray) -> Crossing | None:
+def find_self_intersection(points: np.ndarray, jitter_m: float = 0.0) -> Crossing | None:
     """Find a place where a planar polyline crosses or touches itself.
 
     Segments that share a vertex (``j == i + 1``) do not count. Touching and collinear overlap
     count as crossings. Segments are cut into short pieces whose midpoints go into a k-d tree,
     so only nearby pieces are tested: about O(N log N) instead of O(N^2).
 
+    A crossing that closes a loop no longer than ``jitter_m`` (the arc length from the start of
+    segment i to the end of segment j) is drawing jitter, not a loop in the cable, and is
+    skipped.
+
     Args:
         points: Polyline vertices; consecutive duplicates are skipped.  # (N, 2)
+        jitter_m: Longest loop that counts as jitter, in the points' units (0: none).
 
     Returns:
         The crossing with the smallest ``(i, j)`` (indices into ``points``), or None.
@@ -146,6 +168,9 @@ def find_self_intersection(points: np.ndarray) -> Crossing | None:
         return None
     i, j = pairs[:, 0], pairs[:, 1]
     hit = _segments_intersect(a[i], b[i], a[j], b[j])
+    if jitter_m > 0.0:
+        s = np.concatenate([[0.0], np.cumsum(length)])
+        hit &= s[j + 1] - s[i] > jitter_m
     if not np.any(hit):
         return None
     i, j = i[hit], j[hit]
@@ -223,7 +248,8 @@ def validate_curve(points: np.ndarray, source: str) -> np.ndarray:
 
     Checks, in order: an ``(N, 2)`` numeric array, at most :data:`MAX_POINTS` points, finite
     values, nonzero length, at least 3 distinct points, open (the ends differ) and no
-    self-intersection. Consecutive duplicates are dropped. Sample numbers in messages are the
+    self-intersection other than jitter loops (:data:`JITTER_STEPS` of the drawing's median
+    sample spacing). Consecutive duplicates are dropped. Sample numbers in messages are the
     1-based rows of ``points``; a crossing names the first sample of each crossing segment.
 
     Args:
@@ -265,7 +291,9 @@ def validate_curve(points: np.ndarray, source: str) -> np.ndarray:
         raise ShapeError(
             f"{source}: the shape is closed (it ends where it starts); it must be an open curve"
         )
-    crossing = find_self_intersection(raw)  # numbers the input's points, repeats included
+    seg = np.linalg.norm(np.diff(p, axis=0), axis=1)
+    jitter = jitter_loop(float(np.median(seg)), float(seg.sum()))
+    crossing = find_self_intersection(raw, jitter)  # numbers the input's points, repeats included
     if crossing is not None:
         x, y = crossing.point
         raise ShapeError(
