@@ -211,9 +211,8 @@ class Cell:
             self._control(arm, dt)
         t1 = time.perf_counter()
         fine = self._phase is not None and self._phase.update(self.model, self.data)
-        substeps = round(dt / self.model.opt.timestep)
-        for _ in range(substeps):
-            mujoco.mj_step(self.model, self.data)
+        # The physics substeps of one tick in one call (the torques are held over the tick).
+        mujoco.mj_step(self.model, self.data, nstep=round(dt / self.model.opt.timestep))
         t2 = time.perf_counter()
         self._check_divergence()
         self._sense()
