@@ -1,141 +1,119 @@
-"""Exports for line engineers: the fixture table (CSV) and a dimensioned board drawing (SVG/PDF)."""
+"""The Session panel's export: the line engineer's drawing and tables (:mod:`core.export`).
+
+Writes, for an export named ``stem``, ``stem.dxf`` (1:1, mm), ``stem.pdf`` (the same drawing
+tiled 1:1 over A4 pages), ``stem.svg`` (one 1:1 sheet), ``stem_bom.csv`` and
+``stem_fixtures.csv`` into the exports folder, the same content ``clipwright export`` writes.
+The session's cable and clip go into the drawing when given.
+
+The last export's contents are kept, so the downloads that follow a save are not rendered
+again (rendering the PDF takes seconds).
+"""
 
 from __future__ import annotations
 
-import csv
-import io
-import math
 import os
+import threading
 from pathlib import Path
 from typing import NamedTuple
 
-# Figures are built without pyplot: its global state is not safe in the server's worker threads.
-from matplotlib import rc_context
-from matplotlib.figure import Figure
-from matplotlib.patches import Rectangle
-
 from core.atomic import write_atomic
+from core.export.document import source_from_layout
+from core.export.dxf_writer import build_dxf, drawing_extent_mm
+from core.export.fixture_table import fixture_table_csv as table_csv
+from core.export.job import ExportJob, build_job
+from core.export.svg_sheet import svg_sheet
+from core.export.writer import export_contents
 from core.planning.layout import Layout
-from workbench.board import board_size_m
+from core.sim.cable import CableParams
+from core.sim.clip import ClipParams
 
-CSV_HEADER: tuple[str, ...] = ("id", "x_m", "y_m", "opening_deg", "reason")
+#: Colours of the fixtures by reason, as the workbench's scene draws them.
 REASON_COLOURS: dict[str, str] = {
     "curvature": "#d62728",
     "shape_error": "#1f77b4",
     "sag": "#2ca02c",
 }
-_MM = 1e3
+#: Paper the workbench's PDF is tiled over.
+PAPER = "A4"
+_SUFFIXES: dict[str, str] = {
+    "board.dxf": ".dxf", "board.pdf": ".pdf", "board.svg": ".svg", "bom.csv": "_bom.csv",
+    "fixtures.csv": "_fixtures.csv",
+}
 
 
 class ExportPaths(NamedTuple):
     """Files written by :func:`export_layout`."""
 
-    csv: Path
-    svg: Path
+    dxf: Path
     pdf: Path
+    svg: Path
+    bom: Path
+    fixtures: Path
 
 
-def opening_angle_deg(opening: tuple[float, float]) -> float:
-    """Angle of the opening direction u from the board's +x axis, in [deg] in (-180, 180]."""
-    return math.degrees(math.atan2(opening[1], opening[0]))
+class _Cached(NamedTuple):
+    layout: Layout
+    name: str
+    cable: CableParams | None
+    clip: ClipParams | None
+    files: dict[str, bytes]
 
 
-def fixture_table_csv(layout: Layout) -> str:
-    """The fixture table: id, x [m], y [m], opening angle [deg], reason; one row per fixture.
+_lock = threading.Lock()
+_last: list[_Cached] = []
 
-    x, y is where the clip holds the cable (:func:`core.sim.clip.entry_for_hold` gives its
-    mouth, out along the opening).
+
+def export_contents_for(layout: Layout, name: str | None = None,
+                        cable: CableParams | None = None,
+                        clip: ClipParams | None = None) -> dict[str, bytes]:
+    """Every file's bytes by its ``clipwright export`` name (plus ``board.svg``).
+
+    The last export of the same layout object, cable and clip is reused when ``name`` is None
+    or the same.
     """
-    out = io.StringIO()
-    writer = csv.writer(out, lineterminator="\n")
-    writer.writerow(CSV_HEADER)
-    for fx in layout.fixtures:
-        x, y = (float(v) for v in fx.position)
-        writer.writerow(
-            [fx.id, f"{x:.4f}", f"{y:.4f}", f"{opening_angle_deg(fx.opening):.1f}", fx.reason]
-        )
-    return out.getvalue()
+    with _lock:
+        if _last:
+            last = _last[0]
+            if (last.layout is layout and (last.cable, last.clip) == (cable, clip)
+                    and name in (None, last.name)):
+                return last.files
+    name = name or "layout"
+    job = build_job(source_from_layout(layout, name, cable, clip))
+    files, _ = export_contents(job, PAPER)
+    files = {**files, "board.svg": svg_sheet_for(job)}
+    with _lock:
+        _last[:] = [_Cached(layout, name, cable, clip, files)]
+    return files
 
 
-def board_drawing(layout: Layout, board_size: tuple[float, float] | None = None) -> Figure:
-    """A top view of the board in [mm]: outline, size, shape, fixtures, openings, ids, positions."""
-    board_size = board_size or board_size_m()
-    width_mm, height_mm = board_size[0] * _MM, board_size[1] * _MM
-    fig = Figure(figsize=(11.0, 7.5))
-    ax = fig.subplots()
-    ax.add_patch(Rectangle((0, 0), width_mm, height_mm, fill=False, lw=1.5, color="black"))
-    pts = layout.points * _MM
-    ax.plot(pts[:, 0], pts[:, 1], color="0.45", lw=1.2, label="desired shape")
-    arrow_mm = 25.0
-    for fx in layout.fixtures:
-        x, y = fx.position * _MM
-        colour = REASON_COLOURS[fx.reason]
-        ax.plot(x, y, "s", ms=8, mfc="white", mec=colour, mew=2)
-        ax.annotate(
-            "",
-            xy=(x + arrow_mm * fx.opening[0], y + arrow_mm * fx.opening[1]),
-            xytext=(x, y),
-            arrowprops={"arrowstyle": "-|>", "color": colour, "lw": 1.5},
-        )
-        # Label on the side opposite the opening, so arrow and text never overlap.
-        lx, ly = x - 18.0 * fx.opening[0], y - 18.0 * fx.opening[1]
-        ax.text(
-            lx,
-            ly,
-            f"{fx.id}\n({x:.0f}, {y:.0f})",
-            ha="center",
-            va="center",
-            fontsize=7,
-            color=colour,
-        )
-    for reason, colour in REASON_COLOURS.items():
-        ax.plot([], [], "s", mfc="white", mec=colour, mew=2, label=f"fixture: {reason}")
-    _dimension(ax, (0, -30), (width_mm, -30), f"{width_mm:.0f} mm")
-    _dimension(ax, (-30, 0), (-30, height_mm), f"{height_mm:.0f} mm", vertical=True)
-    ax.set_aspect("equal")
-    ax.set_xlim(-70, width_mm + 20)
-    ax.set_ylim(-70, height_mm + 20)
-    ax.set_xlabel("x [mm] (origin: lower-left board corner)")
-    ax.set_ylabel("y [mm]")
-    ax.set_title(
-        f"Clipwright board drawing: {len(layout.fixtures)} fixtures, "
-        f"shape length {layout.length * _MM:.0f} mm, J_s = {layout.shape_cost:.2e} m²"
-    )
-    ax.legend(loc="upper right", fontsize=8)
-    ax.grid(True, lw=0.3, alpha=0.5)
-    fig.tight_layout()
-    return fig
+def svg_sheet_for(job: ExportJob) -> bytes:
+    """The job's drawing as one 1:1 SVG sheet."""
+    return svg_sheet(build_dxf(job), drawing_extent_mm(job))
 
 
-def _dimension(ax, start, end, text: str, vertical: bool = False) -> None:
-    ax.annotate("", xy=end, xytext=start, arrowprops={"arrowstyle": "<|-|>", "lw": 0.8})
-    mid = ((start[0] + end[0]) / 2, (start[1] + end[1]) / 2)
-    ax.text(
-        mid[0],
-        mid[1],
-        text,
-        ha="center",
-        va="center",
-        rotation=90 if vertical else 0,
-        fontsize=8,
-        backgroundcolor="white",
-    )
+def fixture_table_csv(layout: Layout, cable: CableParams | None = None,
+                      clip: ClipParams | None = None) -> str:
+    """``fixtures.csv``: holders and fixtures with hold and mount points in [mm] (no drawing)."""
+    return table_csv(build_job(source_from_layout(layout, "layout", cable, clip)).placements)
 
 
 def drawing_bytes(layout: Layout, fmt: str) -> bytes:
-    """The board drawing rendered as ``svg`` or ``pdf`` bytes."""
-    buffer = io.BytesIO()
-    # SVG text stays text (searchable, editable in CAD tools) instead of glyph outlines.
-    with rc_context({"svg.fonttype": "none"}):
-        board_drawing(layout).savefig(buffer, format=fmt)
-    return buffer.getvalue()
+    """The board drawing as ``pdf`` (tiled 1:1), ``svg`` (one 1:1 sheet) or ``dxf`` bytes."""
+    files = export_contents_for(layout)
+    name = f"board.{fmt}"
+    if name not in files:
+        raise ValueError(f"drawing format must be pdf, svg or dxf, got {fmt!r}")
+    return files[name]
 
 
-def export_layout(layout: Layout, folder: str | os.PathLike, stem: str) -> ExportPaths:
-    """Write ``stem``.csv, ``stem``.svg and ``stem``.pdf atomically into ``folder``."""
+def export_layout(layout: Layout, folder: str | os.PathLike, stem: str,
+                  cable: CableParams | None = None,
+                  clip: ClipParams | None = None) -> ExportPaths:
+    """Write the drawing, the sheet and the tables for ``layout`` atomically into ``folder``."""
+    files = export_contents_for(layout, stem, cable, clip)
     root = Path(folder)
-    return ExportPaths(
-        csv=write_atomic(root / f"{stem}.csv", fixture_table_csv(layout)),
-        svg=write_atomic(root / f"{stem}.svg", drawing_bytes(layout, "svg")),
-        pdf=write_atomic(root / f"{stem}.pdf", drawing_bytes(layout, "pdf")),
-    )
+    written = {name: write_atomic(root / f"{stem}{suffix}", files[name])
+               for name, suffix in _SUFFIXES.items()}
+    return ExportPaths(written["board.dxf"], written["board.pdf"], written["board.svg"],
+                       written["bom.csv"], written["fixtures.csv"])
+
