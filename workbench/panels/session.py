@@ -44,7 +44,10 @@ class SessionPanel(Panel):
         self.timeline = gui.add_slider(
             "Timeline [frame]", min=0, max=1, step=1, initial_value=0, disabled=True
         )
-        self.export = gui.add_button("Export CSV + SVG + PDF")
+        # The line engineer's export (workbench.export -> core.export): a 1:1 DXF, the PDF tiled
+        # 1:1 on A4, a 1:1 SVG sheet, the BOM and the fixture table, in sessions/exports/.
+        self.export = gui.add_button("Export DXF + PDF + BOM", hint="1:1 board drawing, bill of "
+                                     "materials and fixture table in sessions/exports/")
         self.info = gui.add_markdown(f"Sessions folder: `{self._store.root}`")
 
         @self.save.on_click
