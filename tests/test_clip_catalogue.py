@@ -1,12 +1,13 @@
 """The clip catalogue: the bundled entries are the simulator's clips; errors name the field."""
 
 import json
+from types import SimpleNamespace
 
 import pytest
 
 from core.clips.catalogue import CATALOGUE_PATH, load_catalogue
-from core.clips.choice import choose_clip
-from core.errors import InputError
+from core.clips.choice import choose_clip, layout_clip
+from core.errors import InputError, SceneError
 from core.sim.clip import ClipParams
 from core.tasks.route_params import routing_clip
 
@@ -68,3 +69,15 @@ def test_bad_catalogue_is_refused_naming_the_file_and_field(tmp_path, mutate, me
     with pytest.raises(InputError, match=message) as error:
         load_catalogue(path)
     assert str(path) in str(error.value) and "\n" not in str(error.value)
+
+
+def test_the_simulator_builds_the_recorded_part(catalogue):
+    routing, deep = catalogue.parts
+    fixtures = [SimpleNamespace(clip=deep), SimpleNamespace(clip=deep)]
+    assert layout_clip(fixtures, routing_clip(), catalogue) == ClipParams()
+    assert layout_clip([SimpleNamespace(clip=None)], routing_clip(), catalogue) == routing_clip()
+    assert layout_clip([SimpleNamespace()], ClipParams(), catalogue) == ClipParams()
+    with pytest.raises(SceneError, match="different clip parts"):
+        layout_clip([SimpleNamespace(clip=deep), SimpleNamespace(clip=routing)], ClipParams())
+    with pytest.raises(InputError, match="unknown clip part 'X'"):
+        layout_clip([SimpleNamespace(clip="X")], ClipParams(), catalogue)

@@ -2,8 +2,11 @@
 
 from __future__ import annotations
 
-from core.clips.catalogue import Catalogue, ClipType
-from core.errors import InputError
+from collections.abc import Iterable
+
+from core.clips.catalogue import Catalogue, ClipType, load_catalogue
+from core.errors import InputError, SceneError
+from core.sim.clip import ClipParams
 from core.validate import positive
 
 _MM = 1e3
@@ -33,6 +36,28 @@ def choose_clip(catalogue: Catalogue, cable_diameter_m: float,
             return clip
     raise InputError(f"no clip in {catalogue.source} takes a {diameter * _MM:g} mm cable; "
                      f"{_offer(catalogue)}")
+
+
+def recorded_part(fixtures: Iterable[object]) -> str | None:
+    """The clip part the fixtures record (their ``clip``), None if none records one.
+
+    Raises:
+        SceneError: The fixtures record different parts: a cell is built with one clip type.
+    """
+    parts = sorted({part for f in fixtures if (part := getattr(f, "clip", None))})
+    if len(parts) > 1:
+        raise SceneError(f"the layout's fixtures record different clip parts {parts}; the "
+                         f"simulated cell is built with one clip type")
+    return parts[0] if parts else None
+
+
+def layout_clip(fixtures: Iterable[object], default: ClipParams,
+                catalogue: Catalogue | None = None) -> ClipParams:
+    """The simulator's clip for a layout: its recorded part's, else ``default``."""
+    part = recorded_part(fixtures)
+    if part is None:
+        return default
+    return (catalogue or load_catalogue()).get(part).params
 
 
 def _range(clip: ClipType) -> str:
