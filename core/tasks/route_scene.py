@@ -14,6 +14,7 @@ import math
 
 import numpy as np
 
+from core.clips.choice import layout_clip
 from core.planning.layout import Fixture, Layout
 from core.shape.curve import arc_length
 from core.sim.cable import CableParams
@@ -164,9 +165,10 @@ def build_route_scene(layout: Layout, params: RouteParams) -> tuple[Scene, Cable
     end = (assistive_end_fixture(layout),) if wants_end_fixture(layout, params) else ()
     with_assist = dataclasses.replace(layout, fixtures=(assistive_fixture(layout),
                                                         *layout.fixtures, *end))
-    probe = build_scene(with_assist, cable=None, clip=params.clip, check_reach=False)
+    clip = layout_clip(layout.fixtures, params.clip)  # the layout's clip part, if it records one
+    probe = build_scene(with_assist, cable=None, clip=clip, check_reach=False)
     points = initial_cable_points(layout, cable, probe.clips[0], params, probe.board)
-    scene = build_scene(with_assist, cable=cable, clip=params.clip, cable_points=points,
+    scene = build_scene(with_assist, cable=cable, clip=clip, cable_points=points,
                         timestep_s=params.cell.physics_dt_s, check_reach=False,
                         grasp_equalities=True)
     _damp_twist(scene)
