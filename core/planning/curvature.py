@@ -22,14 +22,13 @@ from scipy.interpolate import splev, splprep
 from scipy.ndimage import uniform_filter1d
 
 from core import validate
+from core.shape.noise import robust_sigma, vertex_noise
+
+__all__ = ["robust_sigma", "vertex_noise"]  # re-exported: the planner's noise estimates
 
 #: |ROC| reported for (nearly) straight samples, in [m]; JSON has no infinity.
 ROC_CAP_M = 100.0
 
-#: Gaussian consistency factor of the median absolute deviation.
-_MAD_TO_SIGMA = 1.4826
-#: Variance of the fourth difference of unit white noise (binomial coefficients 1 4 6 4 1).
-_D4_VARIANCE = 70.0
 #: Vertex noise below this fraction of the curve's extent is round-off, not noise.
 _EXACT_RELATIVE_NOISE = 1e-6
 
@@ -88,24 +87,6 @@ def derivative_curvature(d1: np.ndarray, d2: np.ndarray) -> np.ndarray:
     num = d1[:, 0] * d2[:, 1] - d1[:, 1] * d2[:, 0]
     speed3 = np.linalg.norm(d1, axis=1) ** 3
     return np.divide(num, speed3, out=np.zeros_like(num), where=speed3 > 0.0)
-
-
-def robust_sigma(values: np.ndarray) -> float:
-    """Standard deviation estimated from the median absolute deviation (ignores outliers)."""
-    if values.size == 0:
-        return 0.0
-    return float(_MAD_TO_SIGMA * np.median(np.abs(values - np.median(values))))
-
-
-def vertex_noise(points: np.ndarray) -> float:
-    """Noise level of uniformly sampled vertices, in their units.
-
-    The fourth difference annihilates cubic trends, so on a smooth curve it is dominated by the
-    sample noise; its robust deviation divided by sqrt(70) is that noise's sigma.
-    """
-    if points.shape[0] < 5:
-        return 0.0
-    return robust_sigma(np.diff(points, 4, axis=0).ravel()) / np.sqrt(_D4_VARIANCE)
 
 
 def spline_curvature(points: np.ndarray, step: float) -> tuple[np.ndarray, float, np.ndarray]:

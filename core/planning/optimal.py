@@ -5,12 +5,14 @@ The shape's two ends are supports; the others are chosen among the samples (the 
 lexicographic: first the fewest fixtures whose layout reaches J_s <= J_s*, then the least J_s
 among those; if no layout reaches J_s*, the least J_s of all (the caller warns).
 
-``best[k][j]`` is the least cost of reaching grid point j with k spans; one layer per fixture
-count, each an O(G W) minimum over the window. The first count whose end cost is within the
-threshold is the optimum. C(d) checks only consecutive supports; two non-consecutive ones can
-still come closer than the gripper size where the shape turns back on itself (a tight U-turn).
-Such a layout is repaired by excluding the later support of the closest pair and solving again;
-what cannot be repaired within :data:`MAX_REPAIRS` is reported.
+``best[k][j, o]`` is the least cost of reaching grid point j with k spans, the last from j - o;
+one layer per fixture count. The first count whose end cost is within the threshold is the optimum. C(d) also asks
+non-consecutive supports to keep the gripper size apart. The DP's state is the last support and
+the one before it, so a support too close to the one two back (at a sharp corner) is excluded
+exactly (:func:`clash_triples`). Supports further apart can still clash where the shape turns
+back on itself (a tight U-turn): such a layout is repaired by excluding the later support of
+the closest pair and solving again; what cannot be repaired within :data:`MAX_REPAIRS` is
+reported.
 """
 
 from __future__ import annotations
@@ -18,6 +20,7 @@ from __future__ import annotations
 from typing import NamedTuple
 
 import numpy as np
+from scipy.spatial import cKDTree
 
 from core.planning.bends import BendApex
 from core.planning.shape_cost import shape_cost
@@ -58,8 +61,9 @@ def optimal_supports(points: np.ndarray, step: float, min_gap_m: float, max_span
         threshold: J_s* in [m^2].
     """
     table = span_table(points, step, min_gap_m, max_span_m)
+    triples = clash_triples(table, points, min_gap_m)
     banned = np.zeros(table.grid.size, dtype=bool)
-    result = _solve(points, step, table, banned, threshold)
+    result = _solve(points, step, table, triples=triples, banned=banned, threshold=threshold)
     for _ in range(MAX_REPAIRS):
         if result.supports is None:
             break
@@ -68,7 +72,8 @@ def optimal_supports(points: np.ndarray, step: float, min_gap_m: float, max_span
             return result
         trial = banned.copy()
         trial[np.searchsorted(table.grid, clash)] = True
-        repaired = _solve(points, step, table, trial, threshold)
+        repaired = _solve(points, step, table, triples=triples, banned=trial,
+                          threshold=threshold)
         if repaired.supports is None:
             break
         banned, result = trial, repaired
@@ -83,23 +88,23 @@ def optimal_supports(points: np.ndarray, step: float, min_gap_m: float, max_span
     return result._replace(warnings=(*result.warnings, note))
 
 
-def _solve(points: np.ndarray, step: float, table: SpanTable, banned: np.ndarray,
-           threshold: float) -> OptimalSupports:
+def _solve(points: np.ndarray, step: float, table: SpanTable, *, triples: ClashTriples,
+           banned: np.ndarray, threshold: float) -> OptimalSupports:
     """Layered DP; stops at the first fixture count whose layout reaches ``threshold``."""
-    g, cost = table.grid.size, table.cost
-    best = np.full(g, np.inf)
-    best[0] = 0.0
-    back: list[np.ndarray] = []
+    g, w = table.grid.size, table.window
+    best = np.full((g, w + 1), np.inf)  # best[j, o]: at j, having come from j - o
+    best[0, 0] = 0.0
+    back: list[_Back] = []
     history: list[float] = []
     chosen: tuple[float, np.ndarray, int] | None = None
     for _ in range(g - 1):
-        best, arg = _layer(best, cost, banned)
-        back.append(arg)
+        best, record = _layer(best, table.cost, triples, banned)
+        back.append(record)
         if not np.isfinite(best).any():
             break
-        if not np.isfinite(best[-1]):
+        if not np.isfinite(best[-1]).any():
             continue
-        supports = _trace(back, table.grid)
+        supports = table.grid[_trace(back, best[-1], g)]
         exact = shape_cost(points, supports, step)
         history.append(exact)
         if chosen is None or exact < chosen[0]:
@@ -134,35 +139,91 @@ def support_reasons(points: np.ndarray, supports: np.ndarray, apexes: list[BendA
     return reasons
 
 
-def _layer(best: np.ndarray, cost: np.ndarray, banned: np.ndarray
-           ) -> tuple[np.ndarray, np.ndarray]:
-    """One more span: the least cost (G,) to reach each point and the offset (G,) it came by."""
-    g, window = cost.shape[0], cost.shape[1] - 1
-    new = np.full(g, np.inf)
-    arg = np.zeros(g, dtype=np.int64)
-    finite = np.flatnonzero(np.isfinite(best))
-    lo, hi = int(finite[0]), int(finite[-1])
-    for o in range(1, window + 1):
-        if lo + o >= g:
-            break
-        stop = min(hi, g - 1 - o) + 1
-        cand = best[lo:stop] + cost[lo:stop, o]
-        target = new[lo + o : stop + o]
-        better = cand < target
-        target[better] = cand[better]
-        arg[lo + o : stop + o][better] = o
+class _Back(NamedTuple):
+    """How one layer's states were reached: the predecessor's offset at each point."""
+
+    arg: np.ndarray  # (G,) offset o1 into j of the cheapest state at j
+    rows: np.ndarray  # (P,) points j whose transition by offset ``o2`` excluded some o1
+    o2: np.ndarray  # (P,)
+    rarg: np.ndarray  # (P,) the offset o1 used there instead
+
+
+def _layer(best: np.ndarray, cost: np.ndarray, triples: ClashTriples, banned: np.ndarray
+           ) -> tuple[np.ndarray, _Back]:
+    """One more span: ``new[k, o2]`` = least cost to reach k from k - o2 (inf if none)."""
+    g, width = cost.shape
+    arg = np.argmin(best, axis=1)
+    low = best[np.arange(g), arg]
+    new = np.full((g, width), np.inf)
+    j = np.arange(g)[:, None]
+    o2 = np.broadcast_to(np.arange(width)[None, :], (g, width))
+    k = j + o2
+    inside = (k < g) & np.isfinite(low)[:, None]
+    new[k[inside], o2[inside]] = low[:, None].repeat(width, axis=1)[inside] + cost[inside]
+    rows, ro2, rarg = triples.rows, triples.o2, np.zeros(0, dtype=np.int64)
+    if rows.size:
+        masked = np.where(triples.forbid, np.inf, best[rows])
+        rarg = np.argmin(masked, axis=1)
+        value = masked[np.arange(rows.size), rarg] + cost[rows, ro2]
+        new[rows + ro2, ro2] = value
     new[:-1][banned[:-1]] = np.inf
-    return new, arg
+    return new, _Back(arg, rows, ro2, rarg)
 
 
-def _trace(back: list[np.ndarray], grid: np.ndarray) -> np.ndarray:
-    """Sample indices of the supports reaching the last grid point after len(back) spans."""
-    j = grid.size - 1
-    path = [j]
-    for arg in reversed(back):
-        j -= int(arg[j])
+def _trace(back: list[_Back], last: np.ndarray, g: int) -> np.ndarray:
+    """Grid indices of the supports of the cheapest state at the last point, in order."""
+    k, o = g - 1, int(np.argmin(last))
+    path = [k]
+    for record in reversed(back):
+        j = k - o
+        hit = np.flatnonzero((record.rows == j) & (record.o2 == o))
+        o_prev = int(record.rarg[hit[0]]) if hit.size else int(record.arg[j])
         path.append(j)
-    return grid[np.array(path[::-1])]
+        k, o = j, o_prev
+    return np.array(path[::-1])
+
+
+class ClashTriples(NamedTuple):
+    """Transitions j -> j + o2 forbidden after arriving at j by offset o1 (grid indices).
+
+    Supports a = j - o1 and k = j + o2 are not consecutive, yet closer than the gripper size.
+
+    Attributes:
+        rows: Point j of each restricted transition.  # (P,)
+        o2: Its offset.  # (P,)
+        forbid: Which arrival offsets o1 are excluded for it.  # (P, W + 1)
+    """
+
+    rows: np.ndarray
+    o2: np.ndarray
+    forbid: np.ndarray
+
+
+def clash_triples(table: SpanTable, points: np.ndarray, min_gap_m: float) -> ClashTriples:
+    """Every pair of feasible consecutive spans whose outer supports are too close."""
+    g, w = table.grid.size, table.window
+    pts = points[table.grid]
+    pairs = cKDTree(pts).query_pairs(min_gap_m * (1.0 - 1e-12), output_type="ndarray")
+    empty = ClashTriples(np.zeros(0, int), np.zeros(0, int), np.zeros((0, w + 1), bool))
+    if pairs.size == 0:
+        return empty
+    a, k = pairs.min(axis=1), pairs.max(axis=1)
+    keep = (k - a >= 2) & (k - a <= 2 * w) & ~((a == 0) & (k == g - 1))
+    a, k = a[keep], k[keep]
+    d = np.arange(1, w + 1)[None, :]
+    j = a[:, None] + d
+    o2 = k[:, None] - j
+    ok = (o2 >= 1) & (o2 <= w)
+    o1 = np.broadcast_to(d, j.shape)
+    ok &= np.isfinite(table.cost[a[:, None].repeat(w, axis=1), o1])
+    ok[ok] &= np.isfinite(table.cost[j[ok], o2[ok]])
+    if not ok.any():
+        return empty
+    j, o1, o2 = j[ok], o1[ok], o2[ok]
+    keys, group = np.unique(j * (w + 1) + o2, return_inverse=True)
+    forbid = np.zeros((keys.size, w + 1), dtype=bool)
+    forbid[group, o1] = True
+    return ClashTriples(keys // (w + 1), keys % (w + 1), forbid)
 
 
 def _pair_gaps(points: np.ndarray, supports: np.ndarray) -> np.ndarray:

@@ -24,7 +24,7 @@ import numpy as np
 #: Longest desired segment of a span, in sag-limited spans (see the module docstring).
 ARC_FACTOR = 2.0
 #: Most grid points in one span window; sets the DP's resolution on very fine samplings.
-MAX_WINDOW = 128
+MAX_WINDOW = 256
 
 
 class SpanTable(NamedTuple):

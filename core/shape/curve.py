@@ -14,6 +14,7 @@ import numpy as np
 from scipy.spatial import cKDTree
 
 from core.errors import ShapeError
+from core.shape.noise import vertex_noise
 from core.validate import positive
 
 MAX_POINTS = 1_000_000
@@ -34,9 +35,14 @@ JITTER_FRACTION = 0.05
 """Jitter is local: a loop over more than this fraction of the whole curve is never jitter."""
 
 
-def jitter_loop(step: float, length: float) -> float:
-    """Longest loop that counts as jitter on a curve of ``length`` sampled every ``step``."""
-    return min(JITTER_STEPS * step, JITTER_FRACTION * length)
+def jitter_loop(step: float, length: float, noise: float = 0.0) -> float:
+    """Longest loop that counts as jitter on a curve of ``length`` sampled every ``step``.
+
+    A jitter loop's perimeter is a few steps, each as long as the spacing plus the wobble's
+    excursions to either side (``noise``, the vertices' sigma): JITTER_STEPS * (step + 2 noise),
+    and never more than JITTER_FRACTION of the curve.
+    """
+    return min(JITTER_STEPS * (step + 2.0 * noise), JITTER_FRACTION * length)
 
 
 class Crossing(NamedTuple):
@@ -169,8 +175,7 @@ def find_self_intersection(points: np.ndarray, jitter_m: float = 0.0) -> Crossin
     i, j = pairs[:, 0], pairs[:, 1]
     hit = _segments_intersect(a[i], b[i], a[j], b[j])
     if jitter_m > 0.0:
-        s = np.concatenate([[0.0], np.cumsum(length)])
-        hit &= s[j + 1] - s[i] > jitter_m
+        hit &= _loop_length(a, b, length, i, j) > jitter_m
     if not np.any(hit):
         return None
     i, j = i[hit], j[hit]
@@ -195,6 +200,23 @@ def _candidate_pairs(a: np.ndarray, b: np.ndarray, length: np.ndarray, piece: fl
     lo, hi = np.minimum(i, j), np.maximum(i, j)
     keep = hi - lo >= 2
     return np.column_stack([lo[keep], hi[keep]])
+
+
+def _loop_length(a: np.ndarray, b: np.ndarray, length: np.ndarray, i: np.ndarray,
+                 j: np.ndarray) -> np.ndarray:
+    """Arc length (P,) of the loop that segments i and j close, between their common point.
+
+    Parallel (collinear) pairs get the full length from the start of i to the end of j.
+    """
+    s = np.concatenate([[0.0], np.cumsum(length)])
+    r, q = b[i] - a[i], b[j] - a[j]
+    denom = r[:, 0] * q[:, 1] - r[:, 1] * q[:, 0]
+    w = a[j] - a[i]
+    safe = np.where(denom != 0.0, denom, 1.0)
+    t_i = np.where(denom != 0.0, (w[:, 0] * q[:, 1] - w[:, 1] * q[:, 0]) / safe, 0.0)
+    t_j = np.where(denom != 0.0, (w[:, 0] * r[:, 1] - w[:, 1] * r[:, 0]) / safe, 1.0)
+    start = s[i] + np.clip(t_i, 0.0, 1.0) * length[i]
+    return s[j] + np.clip(t_j, 0.0, 1.0) * length[j] - start
 
 
 def _cross(o: np.ndarray, p: np.ndarray, q: np.ndarray) -> np.ndarray:
@@ -292,7 +314,7 @@ def validate_curve(points: np.ndarray, source: str) -> np.ndarray:
             f"{source}: the shape is closed (it ends where it starts); it must be an open curve"
         )
     seg = np.linalg.norm(np.diff(p, axis=0), axis=1)
-    jitter = jitter_loop(float(np.median(seg)), float(seg.sum()))
+    jitter = jitter_loop(float(np.median(seg)), float(seg.sum()), vertex_noise(p))
     crossing = find_self_intersection(raw, jitter)  # numbers the input's points, repeats included
     if crossing is not None:
         x, y = crossing.point
