@@ -15,6 +15,7 @@ import io
 from collections.abc import Sequence
 
 import ezdxf
+import numpy as np
 from ezdxf import units
 from ezdxf.enums import TextEntityAlignment
 
@@ -37,6 +38,8 @@ SIZE_DIM_MM = 32.0
 #: Top of the title block below the board, in [mm].
 TITLE_TOP_MM = -44.0
 TITLE_LINE_MM = 6.0
+#: How far a clip's outline, arrow and label reach from its mount point, in [mm].
+_CLIP_REACH_MM = 30.0
 _MM = 1e3
 
 
@@ -144,4 +147,7 @@ def drawing_extent_mm(job: ExportJob) -> tuple[float, float, float, float]:
     lines = len(title_lines(job))
     bottom = TITLE_TOP_MM - TITLE_LINE_MM * (lines + 0.5)
     reach = ORDINATE_GAP_MM + 6.5 * DIM_TEXT_MM  # the ordinates' text beyond the edge
-    return (-SIZE_DIM_MM - 2 * DIM_TEXT_MM, bottom - 2.0, length + reach, width + reach)
+    drawn = np.vstack([job.layout.points, *(p.mount_xy_m for p in job.placements)]) * _MM
+    low, high = drawn.min(axis=0) - _CLIP_REACH_MM, drawn.max(axis=0) + _CLIP_REACH_MM
+    return (float(min(-SIZE_DIM_MM - 2 * DIM_TEXT_MM, low[0])), float(min(bottom - 2.0, low[1])),
+            float(max(length + reach, high[0])), float(max(width + reach, high[1])))
