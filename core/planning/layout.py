@@ -1,24 +1,28 @@
-"""The fixture layout: the planner's immutable result and its JSON form ``clipwright.layout/1``."""
+"""The fixture layout: the planner's immutable result and its JSON form ``clipwright.layout/1``.
+
+The JSON goes through the typed structs of :mod:`core.planning.layout_schema` both ways.
+"""
 
 from __future__ import annotations
 
-import json
-import math
 import os
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Literal
 
+import msgspec
 import numpy as np
 
 from core.atomic import write_atomic
-from core.errors import InputError
+from core.errors import ClipwrightError, InputError
+from core.planning import layout_schema as schema
+from core.planning.layout_schema import REASONS, SCHEMA
 from core.planning.params import PlanParams
 from core.validate import frozen_array
 
-SCHEMA = "clipwright.layout/1"
+__all__ = ["REASONS", "SCHEMA", "CurvatureProfile", "Fixture", "Layout", "clip_axis"]
+
 Reason = Literal["curvature", "shape_error", "sag"]
-REASONS: tuple[str, ...] = ("curvature", "shape_error", "sag")
 
 
 def clip_axis(opening: np.ndarray, direction: np.ndarray) -> np.ndarray:
@@ -42,6 +46,7 @@ class Fixture:
         arc_length: Arc length of the position along the shape, in [m].
         opening: Unit opening direction u in the board plane.  # (2,)
         reason: Why it was placed: ``curvature``, ``shape_error`` or ``sag``.
+        clip: Part number of the clip chosen for it from a catalogue, or None.
     """
 
     id: str
@@ -49,6 +54,7 @@ class Fixture:
     arc_length: float
     opening: np.ndarray
     reason: Reason
+    clip: str | None = None
 
     def __post_init__(self) -> None:
         object.__setattr__(self, "position", frozen_array(self.position))
@@ -58,15 +64,17 @@ class Fixture:
                 f"fixture {self.id}: reason must be one of {REASONS}, got {self.reason!r}"
             )
 
+    def to_doc(self) -> schema.FixtureDoc:
+        """The fixture's typed JSON form."""
+        return schema.FixtureDoc(
+            id=self.id, position=(float(self.position[0]), float(self.position[1])),
+            arc_length=float(self.arc_length),
+            opening=(float(self.opening[0]), float(self.opening[1])), reason=self.reason,
+            clip=self.clip)
+
     def to_dict(self) -> dict:
         """JSON form of the fixture."""
-        return {
-            "id": self.id,
-            "position": [float(v) for v in self.position],
-            "arc_length": float(self.arc_length),
-            "opening": [float(v) for v in self.opening],
-            "reason": self.reason,
-        }
+        return msgspec.to_builtins(self.to_doc())
 
 
 @dataclass(frozen=True)
@@ -154,81 +162,123 @@ class Layout:
         """Fixture positions in [m], shape (F, 2)."""
         return np.array([f.position for f in self.fixtures]).reshape(-1, 2)
 
+    def to_doc(self) -> schema.LayoutDoc:
+        """The typed ``clipwright.layout/1`` document (series rounded to 1 nm)."""
+        c = self.curvature
+        return schema.LayoutDoc(
+            shape=schema.ShapeDoc(points=[tuple(p) for p in self.points.round(9).tolist()],
+                                  length=float(self.length)),
+            params=schema.ParamsDoc(**self.params.to_dict()),
+            curvature=schema.CurvatureDoc(
+                arc_length=c.arc_length.round(9).tolist(), raw=c.raw.round(9).tolist(),
+                smoothed=c.smoothed.round(9).tolist(), extrema=list(c.extrema)),
+            fixtures=[f.to_doc() for f in self.fixtures],
+            shape_cost=float(self.shape_cost),
+            cost_history=list(self.cost_history),
+            converged=bool(self.converged),
+            max_span=float(self.max_span),
+            warnings=list(self.warnings),
+            timing=schema.TimingDoc(plan_s=float(self.plan_s)),
+        )
+
     def to_dict(self) -> dict:
-        """The ``clipwright.layout/1`` JSON document."""
-        return {
-            "schema": SCHEMA,
-            "shape": {"points": self.points.round(9).tolist(), "length": float(self.length)},
-            "params": self.params.to_dict(),
-            "curvature": {
-                "arc_length": self.curvature.arc_length.round(9).tolist(),
-                "raw": self.curvature.raw.round(9).tolist(),
-                "smoothed": self.curvature.smoothed.round(9).tolist(),
-                "extrema": list(self.curvature.extrema),
-            },
-            "fixtures": [f.to_dict() for f in self.fixtures],
-            "shape_cost": float(self.shape_cost),
-            "cost_history": list(self.cost_history),
-            "converged": bool(self.converged),
-            "max_span": float(self.max_span),
-            "warnings": list(self.warnings),
-            "timing": {"plan_s": float(self.plan_s)},
-        }
+        """The ``clipwright.layout/1`` JSON document as Python values."""
+        return msgspec.to_builtins(self.to_doc())
 
     def to_json(self) -> str:
-        """Serialise to JSON text."""
-        return json.dumps(self.to_dict(), indent=1, allow_nan=False)
+        """Serialise to JSON text, checked against the schema (a NaN is refused, not nulled)."""
+        data = msgspec.json.encode(self.to_doc())
+        _decode(data, "layout")  # the document must load back: never write one that cannot
+        return msgspec.json.format(data, indent=1).decode()
 
     def save(self, path: str | os.PathLike) -> Path:
         """Write the JSON atomically to ``path``."""
         return write_atomic(path, self.to_json())
 
     @classmethod
-    def from_dict(cls, data: dict) -> Layout:
-        """Rebuild a layout from its JSON document; raises InputError when malformed."""
-        if not isinstance(data, dict) or data.get("schema") != SCHEMA:
-            got = data.get("schema") if isinstance(data, dict) else type(data).__name__
-            raise InputError(f"not a layout document: schema must be {SCHEMA!r}, got {got!r}")
+    def from_dict(cls, data: object) -> Layout:
+        """Rebuild a layout from its JSON document; raises InputError naming the JSON path."""
         try:
-            curv = data["curvature"]
-            fixtures = tuple(
-                Fixture(
-                    id=str(f["id"]),
-                    position=np.asarray(f["position"], dtype=float),
-                    arc_length=float(f["arc_length"]),
-                    opening=np.asarray(f["opening"], dtype=float),
-                    reason=f["reason"],
-                )
-                for f in data["fixtures"]
-            )
-            return cls(
-                points=np.asarray(data["shape"]["points"], dtype=float),
-                length=float(data["shape"]["length"]),
-                params=PlanParams.from_dict(data["params"]),
-                curvature=CurvatureProfile(
-                    arc_length=np.asarray(curv["arc_length"], dtype=float),
-                    raw=np.asarray(curv["raw"], dtype=float),
-                    smoothed=np.asarray(curv["smoothed"], dtype=float),
-                    extrema=tuple(curv.get("extrema", ())),
-                ),
-                fixtures=fixtures,
-                shape_cost=float(data["shape_cost"]),
-                converged=bool(data["converged"]),
-                max_span=float(data["max_span"]),
-                warnings=tuple(data.get("warnings", ())),
-                plan_s=float(data.get("timing", {}).get("plan_s", math.nan)),
-                cost_history=tuple(data.get("cost_history", ())),
-            )
-        except (KeyError, TypeError, ValueError) as exc:
-            raise InputError(f"malformed layout document: {exc}") from exc
+            doc = msgspec.convert(data, schema.LayoutDoc)
+        except msgspec.ValidationError as exc:
+            raise _schema_error("layout", exc) from None
+        return cls.from_doc(doc)
+
+    @classmethod
+    def from_doc(cls, doc: schema.LayoutDoc) -> Layout:
+        """Rebuild a layout from its typed document, checking what types cannot say."""
+        n = len(doc.shape.points)
+        for name in ("arc_length", "raw", "smoothed"):
+            if len(getattr(doc.curvature, name)) != n:
+                raise InputError(
+                    f"malformed layout document: {len(getattr(doc.curvature, name))} values, "
+                    f"expected one per shape point ({n}) - at `$.curvature.{name}`")
+        if n < 3:
+            raise InputError(f"malformed layout document: {n} shape points, at least 3 are "
+                             "needed - at `$.shape.points`")
+        if any(i >= n for i in doc.curvature.extrema):
+            raise InputError("malformed layout document: an extremum is not a sample index - "
+                             "at `$.curvature.extrema`")
+        try:
+            params = PlanParams.from_dict(msgspec.to_builtins(doc.params))
+            fixtures = tuple(_fixture(f, k) for k, f in enumerate(doc.fixtures))
+        except ClipwrightError as exc:
+            raise InputError(f"malformed layout document: {exc}") from None
+        curv = doc.curvature
+        return cls(
+            points=np.array(doc.shape.points, dtype=float).reshape(-1, 2),
+            length=doc.shape.length,
+            params=params,
+            curvature=CurvatureProfile(np.array(curv.arc_length), np.array(curv.raw),
+                                       np.array(curv.smoothed), tuple(curv.extrema)),
+            fixtures=fixtures,
+            shape_cost=doc.shape_cost,
+            converged=doc.converged,
+            max_span=doc.max_span,
+            warnings=tuple(doc.warnings),
+            plan_s=doc.timing.plan_s,
+            cost_history=tuple(doc.cost_history),
+        )
 
     @classmethod
     def load(cls, path: str | os.PathLike) -> Layout:
         """Read a layout JSON file."""
         p = Path(path)
         try:
-            return cls.from_dict(json.loads(p.read_text()))
+            data = p.read_bytes()
         except FileNotFoundError:
             raise InputError(f"{p}: no such layout file") from None
-        except json.JSONDecodeError as exc:
-            raise InputError(f"{p}: not valid JSON ({exc})") from None
+        except OSError as exc:
+            raise InputError(f"{p}: cannot be read ({exc.strerror})") from None
+        try:
+            return cls.from_doc(_decode(data, str(p)))
+        except InputError as exc:
+            text = str(exc)
+            raise InputError(text if text.startswith(f"{p}:") else f"{p}: {text}") from None
+
+
+def _fixture(doc: schema.FixtureDoc, k: int) -> Fixture:
+    """A fixture from its document; its opening must be a direction."""
+    if float(np.hypot(*doc.opening)) < 1e-9:
+        raise InputError(f"fixture {doc.id}: opening must be non-zero - at `$.fixtures[{k}]`")
+    return Fixture(doc.id, np.array(doc.position), doc.arc_length, np.array(doc.opening),
+                   doc.reason, doc.clip)
+
+
+def _decode(data: bytes, where: str) -> schema.LayoutDoc:
+    """The typed document of JSON bytes; InputError naming ``where`` and the JSON path."""
+    try:
+        return msgspec.json.decode(data, type=schema.LayoutDoc)
+    except msgspec.ValidationError as exc:
+        raise _schema_error(where, exc) from None
+    except msgspec.DecodeError as exc:
+        raise InputError(f"{where}: not valid JSON ({exc})") from None
+    except RecursionError:
+        raise InputError(f"{where}: JSON nested too deeply to be a layout") from None
+
+
+def _schema_error(where: str, exc: msgspec.ValidationError) -> InputError:
+    text = str(exc)
+    if "`$.schema`" in text or "field `schema`" in text:
+        return InputError(f"{where}: not a layout document: schema must be {SCHEMA!r} ({text})")
+    return InputError(f"{where}: malformed layout document: {text}")
