@@ -12,7 +12,9 @@ from collections.abc import Sequence
 from core import cli
 
 #: Command modules of the workbench, after the core ones in ``clipwright --help``.
-WORKBENCH_COMMANDS: tuple[str, ...] = ("workbench.serve_command", "workbench.session_command")
+WORKBENCH_COMMANDS: tuple[str, ...] = (
+    "workbench.serve_command", "workbench.replay_command", "workbench.session_command"
+)
 
 
 def main(argv: Sequence[str] | None = None) -> int:

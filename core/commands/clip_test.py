@@ -7,9 +7,7 @@ import time
 from pathlib import Path
 
 from core import validate
-from core.experiments.clip_plot import plot_clip_test, plot_trial_peaks
-from core.experiments.clip_test import ClipTestConfig, run_clip_test
-from core.experiments.trials import TrialOutcome, run_trials
+from core.sweep.options import add_sweep_arguments
 
 NAME = "clip-test"
 HELP = (
@@ -27,7 +25,7 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--trials", type=int, default=None,
                         help="run this many robustness trials instead of the single test")
     parser.add_argument("--seed", type=int, default=0, help="seed of the trials [0]")
-    parser.add_argument("--jobs", type=int, default=1, help="worker processes for the trials [1]")
+    add_sweep_arguments(parser)
 
 
 def run(args: argparse.Namespace) -> int:
@@ -35,6 +33,9 @@ def run(args: argparse.Namespace) -> int:
     validate.at_least("--jobs", args.jobs, 1)
     if args.trials is not None:
         return _run_trials(args)
+    from core.experiments.clip_plot import plot_clip_test  # noqa: PLC0415  (heavy: run only)
+    from core.experiments.clip_test import ClipTestConfig, run_clip_test  # noqa: PLC0415
+
     config = ClipTestConfig()
     result = run_clip_test(config)
     print(f"{'strategy':<14}{'success':>8}{'seated':>7}{'stages':>7}{'peak N':>8}"
@@ -56,6 +57,9 @@ def run(args: argparse.Namespace) -> int:
 
 
 def _run_trials(args: argparse.Namespace) -> int:
+    from core.experiments.clip_plot import plot_trial_peaks  # noqa: PLC0415  (heavy: run only)
+    from core.experiments.trials import TrialOutcome, run_trials  # noqa: PLC0415
+
     validate.at_least("--trials", args.trials, 1)
 
     def progress(o: TrialOutcome) -> None:
@@ -65,7 +69,8 @@ def _run_trials(args: argparse.Namespace) -> int:
               flush=True)
 
     start = time.perf_counter()
-    result = run_trials(args.trials, args.seed, args.jobs, progress=progress)
+    result = run_trials(args.trials, args.seed, args.jobs, cluster=args.cluster, log=args.log,
+                        resume=args.resume, progress=progress)
     wall_s = time.perf_counter() - start
     print(f"{'strategy':<14}{'n':>4}{'success':>9}{'back wall':>10}"
           f"{'peak f_u N: min':>16}{'q25':>6}{'median':>7}{'q75':>6}{'max':>6}")
@@ -73,10 +78,13 @@ def _run_trials(args: argparse.Namespace) -> int:
         lo, q25, median, q75, hi = s.peak_quantiles_N()
         print(f"{strategy:<14}{s.n:>4}{s.success_rate:>9.0%}{s.back_wall_hits:>10}"
               f"{lo:>16.2f}{q25:>6.2f}{median:>7.2f}{q75:>6.2f}{hi:>6.2f}")
-    print(f"{args.trials} trials on {args.jobs} worker(s) in {wall_s:.0f} s wall "
-          f"({wall_s / args.trials:.1f} s per trial)")
+    for record in result.failed:
+        print(f"trial {record.index} failed: {record.error}")
+    where = args.cluster and f"the {args.cluster} Dask cluster" or f"{args.jobs} worker(s)"
+    print(f"{args.trials} trials ({len(result.failed)} failed) on {where} in {wall_s:.0f} s "
+          f"wall ({wall_s / args.trials:.1f} s per trial)")
     if args.out is not None:
         print(f"wrote {result.write_json(args.out)}")
-    if args.plot is not None:
+    if args.plot is not None and result.outcomes:
         print(f"wrote {plot_trial_peaks(result, args.plot)}")
     return 0

@@ -7,21 +7,22 @@ up to ``clip_error_rad``, uniform), a cable bending stiffness scale (log-uniform
 contacts govern it) and white noise of ``force_noise_N`` on the force the skill reads. Both
 strategies run from the same prepared start of that trial.
 
-Trials run in worker processes (:class:`concurrent.futures.ProcessPoolExecutor`); trial i always
-gets the i-th child of ``numpy.random.SeedSequence(seed)``, so the results depend on the seed
-only, not on the number of workers.
+Trials run as a sweep (:mod:`core.sweep`): in this process, in local worker processes or on a
+Dask cluster, gathered as each finishes, optionally logged to a JSON-lines file and resumed
+from it. Trial i always gets the i-th child of ``numpy.random.SeedSequence(seed)``, so the
+results depend on the seed only, not on where or in which order the trials ran. A trial that
+raises is counted as failed (reported apart from the statistics); the others go on.
 """
 
 from __future__ import annotations
 
 import dataclasses
+import functools
 import json
 import math
 import os
-from collections.abc import Callable, Iterable
-from concurrent.futures import ProcessPoolExecutor
+from collections.abc import Callable
 from dataclasses import dataclass, field
-from itertools import repeat
 from pathlib import Path
 
 import numpy as np
@@ -31,6 +32,7 @@ from core.atomic import write_atomic
 from core.errors import ParameterError
 from core.experiments.clip_test import ClipTestConfig, run_clip_test
 from core.experiments.strategies import STRATEGIES
+from core.sweep import SweepRecord, Trial, make_executor, run_sweep
 
 
 @dataclass(frozen=True)
@@ -82,6 +84,17 @@ class TrialSample:
     friction: float
     force_noise_N: float
     noise_seed: int
+
+    def perturbation(self) -> dict:
+        """The perturbation as JSON-able values (the trials JSON and the sweep log keep it)."""
+        values = dataclasses.asdict(self)
+        values["clip_error_m"] = list(self.clip_error_m)
+        return values
+
+    @classmethod
+    def from_perturbation(cls, values: dict) -> TrialSample:
+        """The sample :meth:`perturbation` describes."""
+        return cls(**{**values, "clip_error_m": tuple(values["clip_error_m"])})
 
     def config(self, base: ClipTestConfig) -> ClipTestConfig:
         """``base`` with this trial's perturbation applied."""
@@ -189,20 +202,54 @@ class StrategyStats:
 
 @dataclass(frozen=True)
 class TrialsResult:
-    """All trials: the samples, every outcome and the per-strategy statistics."""
+    """All trials: the samples, every outcome, the per-strategy statistics and each record.
+
+    Attributes:
+        seed: Seed of the whole set.
+        samples: Every trial's perturbation, in trial order.
+        outcomes: Both strategies' outcomes of every completed trial.
+        stats: Per-strategy statistics over the completed trials.
+        records: The sweep's record of each trial (status, error, attempts), in trial order.
+    """
 
     seed: int
     samples: tuple[TrialSample, ...]
     outcomes: tuple[TrialOutcome, ...]
     stats: dict[str, StrategyStats] = field(default_factory=dict)
+    records: tuple[SweepRecord, ...] = ()
+
+    @property
+    def failed(self) -> tuple[SweepRecord, ...]:
+        """The trials that raised or lost their worker too often."""
+        return tuple(r for r in self.records if not r.ok)
 
     def to_dict(self) -> dict:
-        """``{"trials": {strategy: {...}}, "seed": S}`` as the issue specifies."""
-        return {"trials": {k: v.to_dict() for k, v in self.stats.items()}, "seed": self.seed}
+        """``{"trials": {strategy: {...}}, "seed": S}`` plus each trial's perturbation.
+
+        ``per_trial`` lists, in trial order, ``index``, ``perturbation``, ``status``, ``error``
+        and each strategy's outcome; ``failed`` counts the trials without outcomes.
+        """
+        by_trial: dict[int, dict] = {}
+        for o in self.outcomes:
+            by_trial.setdefault(o.index, {})[o.strategy] = _outcome_dict(o)
+        status = {r.index: r for r in self.records}
+        per_trial = [{
+            "index": s.index,
+            "perturbation": s.perturbation(),
+            "status": status[s.index].status if s.index in status else "ok",
+            "error": status[s.index].error if s.index in status else None,
+            "outcomes": by_trial.get(s.index, {}),
+        } for s in self.samples]
+        return {"trials": {k: v.to_dict() for k, v in self.stats.items()}, "seed": self.seed,
+                "failed": len(self.failed), "per_trial": per_trial}
 
     def write_json(self, path: str | os.PathLike) -> Path:
         """Write :meth:`to_dict` as JSON, atomically; returns the path."""
         return write_atomic(path, json.dumps(self.to_dict()) + "\n")
+
+
+def _outcome_dict(o: TrialOutcome) -> dict:
+    return {k: v for k, v in dataclasses.asdict(o).items() if k not in ("index", "strategy")}
 
 
 def summarize(outcomes: tuple[TrialOutcome, ...]) -> dict[str, StrategyStats]:
@@ -221,44 +268,59 @@ def summarize(outcomes: tuple[TrialOutcome, ...]) -> dict[str, StrategyStats]:
     return stats
 
 
+def sweep_trials(samples: tuple[TrialSample, ...], seed: int) -> list[Trial]:
+    """The sweep's trials: key ``trial-<i>``, the set's seed, the sample's perturbation."""
+    return [Trial(s.index, f"trial-{s.index}", seed, s.perturbation()) for s in samples]
+
+
+def clip_trial(trial: Trial, base: ClipTestConfig | None = None) -> dict:
+    """The sweep's trial function: both strategies of one trial, as JSON-able outcomes."""
+    sample = TrialSample.from_perturbation(trial.perturbation)
+    return {"outcomes": [dataclasses.asdict(o) for o in run_trial(sample, base)]}
+
+
 def run_trials(
     n: int,
     seed: int,
     jobs: int = 1,
     *,
+    cluster: str | None = None,
+    log: str | os.PathLike | None = None,
+    resume: bool = False,
     ranges: TrialRanges | None = None,
     base: ClipTestConfig | None = None,
     progress: Callable[[TrialOutcome], None] | None = None,
 ) -> TrialsResult:
-    """Run ``n`` trials on ``jobs`` worker processes (1: in this process).
+    """Run ``n`` trials as a sweep (see the module docstring).
 
     Args:
         n: Number of trials.
         seed: Seed of the whole set.
-        jobs: Worker processes.
+        jobs: Local worker processes (1: this process), or the workers of ``cluster="local"``.
+        cluster: A Dask scheduler address (``tcp://HOST:8786``) or ``local``; None: local.
+        log: JSON-lines file each trial's record is appended to as it finishes.
+        resume: Skip the trials ``log`` already holds.
         ranges: Perturbation ranges.
         base: The unperturbed configuration.
         progress: Called with each outcome as it arrives.
     """
-    validate.at_least("jobs", jobs, 1)
     samples = sample_trials(n, seed, ranges)
-    base = base or ClipTestConfig()
-    if jobs == 1:
-        outcomes = _collect(map(run_trial, samples, repeat(base)), progress)
-    else:
-        with ProcessPoolExecutor(max_workers=jobs) as pool:
-            outcomes = _collect(pool.map(run_trial, samples, repeat(base)), progress)
-    ordered = tuple(sorted(outcomes, key=lambda o: (o.index, STRATEGIES.index(o.strategy))))
-    return TrialsResult(seed=seed, samples=samples, outcomes=ordered, stats=summarize(ordered))
+    fn = clip_trial if base is None else functools.partial(clip_trial, base=base)
 
-
-def _collect(
-    batches: Iterable[tuple[TrialOutcome, ...]], progress: Callable[[TrialOutcome], None] | None
-) -> list[TrialOutcome]:
-    outcomes = []
-    for batch in batches:
-        outcomes.extend(batch)
-        if progress is not None:
-            for outcome in batch:
+    def arrived(record: SweepRecord) -> None:
+        if progress is not None and record.ok:
+            for outcome in _outcomes(record):
                 progress(outcome)
-    return outcomes
+
+    with make_executor(jobs, cluster) as executor:
+        records = run_sweep(fn, sweep_trials(samples, seed), executor, log=log, resume=resume,
+                            progress=f"clip trials ({executor.description})",
+                            on_record=arrived)
+    outcomes = tuple(o for r in records if r.ok for o in _outcomes(r))
+    ordered = tuple(sorted(outcomes, key=lambda o: (o.index, STRATEGIES.index(o.strategy))))
+    return TrialsResult(seed=seed, samples=samples, outcomes=ordered, stats=summarize(ordered),
+                        records=records)
+
+
+def _outcomes(record: SweepRecord) -> tuple[TrialOutcome, ...]:
+    return tuple(TrialOutcome(**o) for o in record.outcome["outcomes"])
