@@ -1,5 +1,13 @@
 """Workbench benchmarks: layout update latency, and scene updates reaching a browser during a run.
 
+0. Playback (``updates_per_s``, the headline number): headless Chromium (software WebGL, coarse
+   arm meshes) opens the workbench while a run plays at 1x: a recorded run (the synthetic
+   run's recording, 30 frames per simulated second, replayed) and the synthetic run live. The
+   page itself counts the updates that reach it: once per animation frame it reads the
+   Execution panel's "frame i/N" readout and counts each new i. The readout travels in the
+   same atomic message batch as that frame's arm, cable and clip edits, so a new i on the
+   page means a whole scene update arrived and was applied. ``updates_per_s`` is the lower
+   of the two runs' counts per second of wall time.
 1. Latency: with the loop running, a planner parameter is changed (as a slider callback does)
    and the time until the new layout's scene edits have been sent is measured, for a 1 m shape.
 2. Streaming: headless Chromium (software WebGL) opens the workbench and the real simulated
@@ -11,7 +19,7 @@
    Done for the coarse (collision) and the full (visual) arm meshes. Needs Debian ``chromium``.
 
 Usage: ``python bench/workbench_bench.py [--json] [--repeats 40] [--seconds 5]
-[--arms collision visual] [--frame-rate 100] [--camera]``
+[--arms collision visual] [--frame-rate 100] [--camera] [--playback-only]``
 """
 
 from __future__ import annotations
@@ -30,7 +38,9 @@ from workbench.app import Workbench
 from workbench.clip_run import CLIP_FIXING_RUN, ClipRunConfig, clip_fixing_producer
 from workbench.headless_chromium import CHROMIUM_ARGS, chromium_executable
 from workbench.live_source import LiveSource
+from workbench.run_source import ReplaySource, frames_producer
 from workbench.state import Request
+from workbench.synthetic_run import synthetic_frames, synthetic_recording
 
 # Count distinct "frame i/N" readouts of the Execution panel, and animation frames, for a time.
 _COUNT_JS = """
@@ -126,6 +136,56 @@ def bench_simulator_alone(config: ClipRunConfig) -> dict:
     }
 
 
+def bench_playback(seconds: float, arms: str | None = "collision") -> dict:
+    """Scene updates per second that reach the browser while a recorded / synthetic run plays."""
+    from playwright.sync_api import sync_playwright
+
+    executable = chromium_executable()
+    if executable is None:
+        return {"error": "Debian chromium is not installed"}
+    rows = {}
+    with tempfile.TemporaryDirectory() as sessions:
+        wb = Workbench(port=0, sessions_dir=sessions, arm_detail=arms).start()
+        try:
+            wb.state.set_shape(one_metre_shape(), "drawn")
+            _wait_for(lambda: wb.state.layout is not None, 30.0)
+            layout = wb.state.layout
+            recording = synthetic_recording(layout)
+            with sync_playwright() as pw:
+                browser = pw.chromium.launch(executable_path=executable, args=list(CHROMIUM_ARGS))
+                page = browser.new_page(viewport={"width": 1280, "height": 800})
+                page.goto(f"http://127.0.0.1:{wb.port}/")
+                page.get_by_text("Execution", exact=True).first.wait_for(timeout=60_000)
+                page.wait_for_timeout(3000)  # first draw and shader compilation
+                for kind in ("recorded", "synthetic"):
+                    if kind == "recorded":
+                        wb.state.set_source(ReplaySource(recording, "recorded"))
+                    else:
+                        producer = frames_producer(lambda: synthetic_frames(layout))
+                        wb.state.set_source(LiveSource(producer, "synthetic"))
+                    wb.state.set_speed(1.0)
+                    wb.state.set_playing(True)
+                    page.wait_for_timeout(500)
+                    shown0, t0 = wb.frames_shown, time.perf_counter()
+                    counts = page.evaluate(_COUNT_JS, int(seconds * 1000))
+                    wall = time.perf_counter() - t0
+                    rows[kind] = {
+                        "run_frames_per_sim_s": 30.0,
+                        "server_frames_per_s": (wb.frames_shown - shown0) / wall,
+                        "browser_updates_per_s": counts["updates"] / wall,
+                        "browser_animation_frames_per_s": counts["animation_frames"] / wall,
+                    }
+                    wb.state.set_playing(False)
+                browser.close()
+        finally:
+            wb.stop()
+    return {
+        "arms": arms,
+        "updates_per_s": min(r["browser_updates_per_s"] for r in rows.values()),
+        **rows,
+    }
+
+
 def bench_streaming(seconds: float, arms: str, config: ClipRunConfig, camera: bool) -> dict:
     """Scene updates per second counted in the browser while the clip-fixing run streams."""
     from playwright.sync_api import sync_playwright
@@ -188,15 +248,22 @@ def main() -> None:
     )
     parser.add_argument("--frame-rate", type=float, default=100.0, help="run frames per sim s")
     parser.add_argument("--camera", action="store_true", help="overhead camera image on")
+    parser.add_argument(
+        "--playback-only", action="store_true", help="only the playback measurement (fast)"
+    )
     args = parser.parse_args()
     config = ClipRunConfig(frame_rate_hz=args.frame_rate)
-    result = {
-        # Other processes on the machine slow everything here: say how busy it was.
-        "load_average_1min_before": os.getloadavg()[0],
-        "latency": bench_latency(args.repeats),
-        "simulator_alone": bench_simulator_alone(config),
-        "streaming": [bench_streaming(args.seconds, a, config, args.camera) for a in args.arms],
-    }
+    # Other processes on the machine slow everything here: say how busy it was.
+    result = {"load_average_1min_before": os.getloadavg()[0]}
+    playback = bench_playback(args.seconds)
+    result["updates_per_s"] = playback.get("updates_per_s")
+    result["playback"] = playback
+    if not args.playback_only:
+        result["latency"] = bench_latency(args.repeats)
+        result["simulator_alone"] = bench_simulator_alone(config)
+        result["streaming"] = [
+            bench_streaming(args.seconds, a, config, args.camera) for a in args.arms
+        ]
     result["load_average_1min_after"] = os.getloadavg()[0]
     if args.json:
         print(json.dumps(result, indent=1))
@@ -205,6 +272,14 @@ def main() -> None:
         f"machine load (1 min average) {result['load_average_1min_before']:.1f} before, "
         f"{result['load_average_1min_after']:.1f} after, on {os.cpu_count()} cores"
     )
+    print("scene updates reaching the browser while a run plays at 1x (coarse arms)")
+    _print_rows({k: v for k, v in playback.items() if not isinstance(v, dict)})
+    for kind in ("recorded", "synthetic"):
+        if kind in playback:
+            print(f"  {kind} run")
+            _print_rows(playback[kind])
+    if args.playback_only:
+        return
     print("layout update latency (1 m shape, parameter change -> scene edits sent)")
     for key, value in result["latency"].items():
         print(

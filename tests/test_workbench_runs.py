@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import dataclasses
+import multiprocessing
 import os
 import time
 
@@ -138,9 +139,15 @@ def test_the_routing_run_streams_the_routers_cell_and_stops_on_request():
         assert frame.node == "setup" and frame.q_leader.shape == (9,)
         assert len(status.seated) == len(shown.fixtures)
         assert status.active == layout.fixtures[0].id and not status.contact
+        # The router's events reach the source as they happen (the run JSON's events).
+        _wait(lambda: source.events(), what="the first routing event")
+        assert source.events()[0]["kind"] == "setup" and source.events()[0]["time_s"] >= 0.0
+        source.set_paused(True)  # Stop while paused (the old race left the child alive)
     finally:
         source.close()
+        source.set_paused(True)
     assert source.join() and source.error is None  # a stop is not a fault
+    assert source.stopped and not multiprocessing.active_children()
 
 
 def test_the_motion_only_baseline_is_offered_with_its_own_graph():

@@ -18,7 +18,7 @@ from workbench.state import Change
 
 #: Height of the board view's camera above the board [m], and its small tilt toward -y [m]
 #: (a camera exactly along the up axis has no defined orbit).
-BOARD_VIEW_HEIGHT_M = 0.95
+BOARD_VIEW_HEIGHT_M = 0.7
 BOARD_VIEW_TILT_M = 0.02
 #: Where the follow camera sits relative to the leader's TCP, in the board frame [m].
 FOLLOW_OFFSET_M = np.array([0.0, -0.35, 0.35])

@@ -34,6 +34,8 @@ class Playback:
         self._last_tick = time.perf_counter()
         self._outcome_reported_for: RunSource | None = None
         self._seek_seen = -1
+        #: The playhead in simulated time [s] while playing (frames snap to it, it runs on).
+        self._play_t: float | None = None
 
     def reset(self, layout: Layout | None, clip: ClipParams) -> None:
         """A new run, or new fixtures on display: start the status trace again."""
@@ -49,6 +51,7 @@ class Playback:
     def rewind(self) -> None:
         """Another run is on display: nothing shown of it yet."""
         self.index, self.count = -1, 0
+        self._play_t = None
 
     def advance(self, snap: Snapshot) -> tuple[Frame | None, StatusSample | None, bool]:
         """Move playback on; returns (frame to show, its status, whether the frame moved)."""
@@ -81,11 +84,17 @@ class Playback:
             if snap.playing and source.finished:
                 self._state.set_playing(False)
         elif snap.playing:
-            index = _index_after(source, self.index, elapsed * snap.speed)
+            if self._play_t is None:
+                self._play_t = source.frame(max(self.index, 0)).t
+            self._play_t += elapsed * snap.speed
+            recording = source.recording()
+            index = recording.index_at(self._play_t) if recording is not None else self.index
             if index >= count - 1:
                 self._state.set_playing(False)
+            return int(np.clip(index, 0, count - 1))
         else:
             index = self.index
+        self._play_t = None  # not playing: the playhead restarts from the frame shown
         return int(np.clip(index, 0, count - 1))
 
     def _report_outcome(self, source: RunSource) -> None:
@@ -111,9 +120,3 @@ class Playback:
                 return
             self.trace.append(status)
 
-
-def _index_after(source: RunSource, index: int, dt_sim: float) -> int:
-    """The frame ``dt_sim`` simulated seconds after frame ``index``."""
-    frame = source.frame(max(index, 0))
-    recording = source.recording()
-    return recording.index_at(frame.t + dt_sim) if recording is not None else index

@@ -171,3 +171,39 @@ def _add_arms(server: viser.ViserServer, recording: RunRecording,
                               load_meshes=not collision, load_collision_meshes=collision,
                               collision_mesh_color_override=ARM_COLOUR)
     return arms
+
+
+def export_from_workbench(state: object, folder: Path, name: str, client_id: int | None) -> None:
+    """The Session panel's "Export replay HTML": the run on display to ``folder/<name>.html``.
+
+    The page is written on its own thread (it takes seconds); the tab that asked is told where
+    it went, or why not, through the state's notifications.
+    """
+    import threading  # noqa: PLC0415
+
+    from core.errors import ClipwrightError  # noqa: PLC0415
+    from workbench.session_store import validate_name  # noqa: PLC0415
+
+    title = "Export replay HTML"
+    source = state.snapshot().source
+    recording = None if source is None else source.recording()
+    try:
+        stem = validate_name(name)
+    except ClipwrightError as exc:
+        state.notify(title, str(exc), client_id=client_id)
+        return
+    if recording is None or len(recording) < 2:
+        state.notify(title, "no run on display to export: start or open one first",
+                     client_id=client_id)
+        return
+
+    def work() -> None:
+        try:
+            path = write_replay_html(recording, folder / f"{stem}.html")
+        except (ClipwrightError, OSError) as exc:
+            state.notify(title, f"could not write the page: {exc}", client_id=client_id)
+            return
+        state.notify(title, f"wrote `{path}` ({len(recording)} frames); it opens in any "
+                     "browser without a server", error=False, client_id=client_id)
+
+    threading.Thread(target=work, name="replay-html-export", daemon=True).start()

@@ -25,6 +25,8 @@ COLOUR_PREVIEW = (60, 60, 200)
 COLOUR_CABLE = (20, 20, 20)
 COLOUR_SEATED = (40, 170, 60)
 COLOUR_EMPTY = (200, 200, 200)
+POINT_SIZE_M = 0.008
+MANY_POINTS = 30
 
 
 def _rgb(hex_colour: str) -> tuple[int, int, int]:
@@ -79,8 +81,10 @@ class SceneView:
         self._points = self._preview = self._selected = None
         if len(points):
             xyz = np.column_stack([points, np.full(len(points), 2 * SHAPE_Z_M)])
+            # Many points (a loaded shape) are drawn small, so the spline between them shows.
+            size = POINT_SIZE_M if len(points) <= MANY_POINTS else POINT_SIZE_M / 3
             self._points = scene.add_point_cloud(
-                "/shape/points", xyz, colors=COLOUR_POINTS, point_size=0.008, point_shape="circle"
+                "/shape/points", xyz, colors=COLOUR_POINTS, point_size=size, point_shape="circle"
             )
         preview = shape_edit.spline_through(points)
         if len(preview) >= 2:
@@ -143,7 +147,7 @@ class SceneView:
             self._fixture_nodes.append(
                 scene.add_label(
                     f"/fixtures/labels/{fx.id}",
-                    f"{fx.id} {fx.reason}",
+                    fx.id,  # the reason is the clip's colour (legend in the Shape panel)
                     position=start + [0.0, 0.0, 0.02],
                     font_screen_scale=0.7,
                 )

@@ -41,6 +41,7 @@ class ExecutionPanel(Panel):
     ) -> None:
         self._run_names = run_names
         self._status_text = ""
+        self._readout_text = ""
         self._events_shown = -1
         self._image_version = 0
         self._plot = Throttle(PLOT_PERIOD_S)
@@ -68,6 +69,9 @@ class ExecutionPanel(Panel):
             hint="Top-down board view, follow the leader's hand, or see-through arms",
         )
         self.status = gui.add_markdown("No run.")
+        # The per-frame numbers: plain HTML, cheap for a software-rendered page to redraw at
+        # every frame (the Markdown above is parsed again at each change, so it changes rarely).
+        self.readout = gui.add_html("")
         empty = np.zeros(2)
         self.plot = gui.add_uplot(
             (np.array([0.0, 1.0]), empty, empty, empty, empty),
@@ -126,7 +130,7 @@ class ExecutionPanel(Panel):
         preset = PRESET_LABELS[CAMERA_PRESETS.index(snap.camera_preset)]
         if self.view.value != preset:
             self.view.value = preset
-        self._show_status(status_text(view))
+        self._show_status(*status_text(view))
         self._sync_log(view, changed)
         self._sync_image(view)
         if not self._plot.due(bool(changed & (Change.FRAME | Change.SOURCE))):
@@ -149,10 +153,13 @@ class ExecutionPanel(Panel):
         self._events_shown = len(events)
         self.log.content = event_log(events)
 
-    def _show_status(self, text: str) -> None:
+    def _show_status(self, text: str, readout: str) -> None:
         if text != self._status_text:
             self._status_text = text
             self.status.content = text
+        if readout != self._readout_text:
+            self._readout_text = readout
+            self.readout.content = readout
 
     def _sync_image(self, view: View) -> None:
         shown = view.snapshot.camera and view.image is not None
@@ -173,28 +180,33 @@ def on_user(handle, callback) -> None:
     handle.on_update(call)
 
 
-def status_text(view: View) -> str:
-    """Markdown: run, state, fixture k/N, node, times, the simulator's speed, clip and DLO."""
+def status_text(view: View) -> tuple[str, str]:
+    """The status as (Markdown, HTML).
+
+    The Markdown says the run, its state, fixture k/N, the node, the clip and the DLO status;
+    the HTML the frame, times, real-time factor and forces, which change at every frame.
+    """
     source = view.snapshot.source
     if source is None:
-        return "No run."
+        return "No run.", ""
     if view.frame is None:
         if source.stopped:
-            return f"{source.name}: **stopped** before its first frame."
-        return f"{source.name}: {source.phase or 'waiting for the first frame'}…"
+            return f"{source.name}: **stopped** before its first frame.", ""
+        return f"{source.name}: {source.phase or 'waiting for the first frame'}…", ""
     s = view.status
     lines = [
         f"{source.name} · **{run_state(view)}**",
-        f"{fixture_progress(view)}node **{view.frame.node}** · frame "
-        f"{view.frame_index + 1}/{view.frame_count}",
-        f"t = {view.frame.t:.2f} s simulated{_wall_and_rtf(source)}",
+        f"{fixture_progress(view)}node **{view.frame.node}**",
     ]
+    forces = ""
     if s is not None:
-        lines.append(
-            f"clip **{s.active or 'all seated'}** · T={int(s.tensity)} C={int(s.contact)} · "
-            f"f_u={s.f_u:.1f} N · |f|={s.f_norm:.1f} N"
-        )
-    return "\n\n".join(lines)
+        lines.append(f"clip **{s.active or 'all seated'}** · T={int(s.tensity)} C={int(s.contact)}")
+        forces = f" · f_u = {s.f_u:.1f} N · |f| = {s.f_norm:.1f} N"
+    readout = (
+        f"<small>frame {view.frame_index + 1}/{view.frame_count} · t = {view.frame.t:.2f} s "
+        f"simulated{_wall_and_rtf(source)}{forces}</small>"
+    )
+    return "\n\n".join(lines), readout
 
 
 def run_state(view: View) -> str:

@@ -214,16 +214,16 @@ class FixturesPanel(Panel):
 
 
 def roc_plot_options() -> dict:
-    """The ROC plot's options: numeric x axis (arc length s [m]), arcsinh y axis (ROC [m]).
+    """The ROC plot's options: numeric x axis (arc length s [m]), log y axis (|ROC| [m]).
 
-    The x scale is not a time scale (uPlot's default), so no clock labels; the arcsinh y axis
-    shows both 2 cm bends and the 100 m cap of straight runs.
+    The x scale is not a time scale (uPlot's default), so no clock labels; the log y axis shows
+    both 2 cm bends and the 100 m cap of straight runs.
     """
     return {
         "series": (
             uplot.Series(label="s [m]"),
-            uplot.Series(label="raw ROC [m]", stroke="#999999", width=1),
-            uplot.Series(label="smoothed ROC [m]", stroke="#1f77b4", width=2),
+            uplot.Series(label="raw |ROC| [m]", stroke="#999999", width=1),
+            uplot.Series(label="smoothed |ROC| [m]", stroke="#1f77b4", width=2),
             uplot.Series(
                 label="extrema",
                 stroke="#d62728",
@@ -231,27 +231,32 @@ def roc_plot_options() -> dict:
                 points=uplot.Series_Points(show=True, size=8, fill="#d62728"),
             ),
         ),
-        "title": "Radius of curvature (signed; ±100 m = straight)",
+        "title": "Radius of curvature (100 m: straight)",
         "aspect": 1.6,
         "scales": {
             "x": uplot.Scale(time=False, auto=True),
-            "y": uplot.Scale(auto=True, distr=4, asinh=0.01),
+            "y": uplot.Scale(auto=True, distr=3, log=10),
         },
-        "axes": (uplot.Axis(label="arc length s [m]"), uplot.Axis(label="ROC [m]")),
+        "axes": (uplot.Axis(label="arc length s [m]"), uplot.Axis(label="|ROC| [m], log")),
     }
 
 
 def roc_plot_data(layout: Layout | None) -> tuple[np.ndarray, ...]:
-    """(arc length, raw ROC, smoothed ROC, extrema markers) of ``layout``.
+    """(arc length, raw |ROC|, smoothed |ROC|, extrema markers) of ``layout``, in [m].
 
-    The markers are NaN (a gap) where there is no extremum. Without a layout, a zero line over
-    [0, 1] m, so the plot is never empty.
+    The markers are NaN (a gap) where there is no extremum. Without a layout, a line at 1 m
+    over [0, 1] m, so the plot is never empty.
     """
     if layout is None:
         s = np.array([0.0, 1.0])
-        return (s, np.zeros(2), np.zeros(2), np.full(2, np.nan))
+        return (s, np.ones(2), np.ones(2), np.full(2, np.nan))
     curv = layout.curvature
     marks = np.full(len(curv.arc_length), np.nan)
     extrema = list(curv.extrema)
     marks[extrema] = np.asarray(curv.smoothed)[extrema]
-    return (np.asarray(curv.arc_length), np.asarray(curv.raw), np.asarray(curv.smoothed), marks)
+    return (
+        np.asarray(curv.arc_length),
+        np.abs(curv.raw),
+        np.abs(curv.smoothed),
+        np.abs(marks),
+    )

@@ -48,6 +48,9 @@ class SessionPanel(Panel):
         # 1:1 on A4, a 1:1 SVG sheet, the BOM and the fixture table, in sessions/exports/.
         self.export = gui.add_button("Export DXF + PDF + BOM", hint="1:1 board drawing, bill of "
                                      "materials and fixture table in sessions/exports/")
+        self.export_replay = gui.add_button(
+            "Export replay HTML", hint="the run on display as one page that plays in any "
+            "browser, no server needed, in sessions/exports/")
         self.info = gui.add_markdown(f"Sessions folder: `{self._store.root}`")
 
         @self.save.on_click
@@ -79,6 +82,13 @@ class SessionPanel(Panel):
         @self.export.on_click
         def _(event: viser.GuiEvent) -> None:
             state.request(Request("export", event.client_id, self.name.value.strip()))
+
+        @self.export_replay.on_click
+        def _(event: viser.GuiEvent) -> None:
+            from workbench.replay_html import export_from_workbench  # noqa: PLC0415
+
+            export_from_workbench(state, self._store.root / "exports", self.name.value.strip(),
+                                  event.client_id)
 
     def refresh_names(self, selected: str | None = None) -> None:
         """Re-read the saved sessions (after a save)."""

@@ -29,6 +29,21 @@ HELP_MD = (
 )
 
 
+#: Arrow keys on a focused slider must move the slider only. viser 1.1's camera listens for
+#: arrow keys on ``document`` and skips only form fields, and a slider's thumb is a
+#: ``role="slider"`` div, so both moved. viser offers no setting for this; a listener on
+#: ``<body>`` (reached after React's own on its root, before the camera's on ``document``) stops
+#: the key there. It is installed by the one way viser 1.1 runs page code, an image's onerror.
+SLIDER_KEYS_GUARD = (
+    '<img src="data:," alt="" style="display:none" onerror="'
+    "if(!window.clipwrightSliderKeys){window.clipwrightSliderKeys=true;"
+    "document.body.addEventListener('keydown',function(e){var t=e.target;"
+    "if(e.key&&e.key.indexOf('Arrow')===0&&t&&t.getAttribute&&"
+    "t.getAttribute('role')==='slider'){e.stopPropagation();}});}"
+    '">'
+)
+
+
 def legend_md() -> str:
     """The scene's colours: the shape, the clips by reason and by state, the cable."""
     swatch = '<span style="color:{}">■</span> {}'
@@ -88,6 +103,7 @@ class ShapePanel(Panel):
         self.load_example = gui.add_button("Load example", disabled=not names)
         self.summary = gui.add_markdown("No shape yet: click on the board.")
         gui.add_markdown(legend_md())
+        gui.add_html(SLIDER_KEYS_GUARD)
         self._connect()
 
     def _connect(self) -> None:
