@@ -16,7 +16,7 @@ from core.shape.loaders import load_shape
 from core.sim.clip import add_clip
 from core.tasks.events import RouteEvent
 from core.tasks.recording import Recorder, RouteRecording
-from core.tasks.route_params import RouteParams, routing_clip
+from core.tasks.route_params import RouteFeatures, RouteParams, routing_clip
 from core.tasks.route_scene import (
     END_ID,
     assistive_end_fixture,
@@ -24,7 +24,8 @@ from core.tasks.route_scene import (
     cable_for,
     turned_toward,
 )
-from core.tasks.routing import MAX_CORNER_ANGLE_RAD, _nearest_free, corner_clearance, select_skill
+from core.tasks.routing import MAX_CORNER_ANGLE_RAD, corner_clearance, select_skill
+from core.tasks.routing.arm_planning import nearest_free
 from core.tasks.shape_error import shape_error
 from core.tasks.trajectory import PoseTrajectory, SpeedLimits
 from workbench.recording import Recording
@@ -154,11 +155,11 @@ class _BallChecker:
 
 def test_nearest_free_steps_out_of_a_collision_and_stays_near() -> None:
     lo, hi = -np.ones(7), np.ones(7)
-    q = _nearest_free(_BallChecker(), np.zeros(7), lo, hi)
+    q = nearest_free(_BallChecker(), np.zeros(7), lo, hi)
     assert 0.08 < np.linalg.norm(q) < 0.4
     assert np.all(np.abs(q) <= 0.2)  # found in the 0.2 rad ball, not farther out
     with pytest.raises(PlanningError, match="no free configuration"):
-        _nearest_free(_BallChecker(), np.zeros(7), -0.01 * np.ones(7), 0.01 * np.ones(7))
+        nearest_free(_BallChecker(), np.zeros(7), -0.01 * np.ones(7), 0.01 * np.ones(7))
 
 
 def test_event_validates_its_kind() -> None:
@@ -184,7 +185,7 @@ def test_end_fixture_sits_at_the_shape_end_opening_left_and_lengthens_the_cable(
     assert end.opening @ tangent == pytest.approx(0.0, abs=1e-12)
     assert tangent[0] * end.opening[1] - tangent[1] * end.opening[0] > 0.0  # the left normal
     with_end = cable_for(layout, RouteParams()).length_m
-    without = cable_for(layout, RouteParams(end_fixture=False)).length_m
+    without = cable_for(layout, RouteParams(features=RouteFeatures(end_fixture=False))).length_m
     assert with_end - without == pytest.approx(RouteParams().leader_distance_m, abs=0.026)
 
 
@@ -207,7 +208,7 @@ def test_no_end_fixture_within_a_gripper_of_the_last_fixture() -> None:
     arc = np.r_[0.0, np.cumsum(np.linalg.norm(np.diff(layout.points, axis=0), axis=1))]
     near = dataclasses.replace(layout, points=layout.points[arc <= last.arc_length + 0.05])
     assert cable_for(near, RouteParams()).length_m == cable_for(
-        near, RouteParams(end_fixture=False)).length_m
+        near, RouteParams(features=RouteFeatures(end_fixture=False))).length_m
 
 
 def test_tracker_region_drops_cable_beyond_the_board() -> None:

@@ -12,11 +12,10 @@ from core.planning.params import PlanParams
 from core.planning.planner import plan_fixtures
 from core.shape.curve import arc_length
 from core.shape.loaders import load_shape
-from core.skills.roles import ArmRoles
 from core.tasks.grasp import fingertip_depth_m
 from core.tasks.role_assignment import RoleChoice
 from core.tasks.route_params import RouteParams
-from core.tasks.routing import Router
+from core.tasks.routing import Router, exchange, fixing
 from core.tasks.trajectory import SpeedLimits
 
 
@@ -38,15 +37,15 @@ def handed_over() -> Router:
                                  length=float(arc[keep][-1]), fixtures=layout.fixtures[:1])
     params = RouteParams(speed=SpeedLimits(0.25, 0.8))
     router = Router(layout, params, record=False)
-    assert router.roles == ArmRoles()  # the demo's first fixture keeps the named roles
+    router.first = router.roles  # the arm nearer the first fixture's head side leads
     router.grasp_head()
-    router.held_before = _held_vertex(router, "leader")
-    goal = router._goal(0)
-    router._hand_over(goal, RoleChoice(ArmRoles().swapped, 1.0, 1.1, handover=True))
+    router.held_before = _held_vertex(router, router.first.leader)
+    goal = router.goal(0)
+    exchange.hand_over(router, goal, RoleChoice(router.first.swapped, 1.0, 1.1, handover=True))
     router.laid = router.cell.state().cable_vertices.copy()
-    router._pick_up_head(goal)
-    state = router.cell.state().arm("follower")
-    router.carry_turns = router._carry_turns(goal, state.T_board_tcp)
+    exchange.pick_up_head(router, goal)
+    state = router.cell.state().arm(router.first.follower)
+    router.carry_turns = exchange.carry_turns(router, goal, state.T_board_tcp)
     router.q_pick_up = state.q.copy()
     return router
 
@@ -54,20 +53,21 @@ def handed_over() -> Router:
 @pytest.mark.slow
 def test_the_other_arm_holds_the_head_after_a_handover(handed_over: Router) -> None:
     router = handed_over
-    assert router.roles == ArmRoles().swapped
-    assert router.grasp.holding(router.cell, "follower")
-    assert not router.grasp.holding(router.cell, "leader")
+    giver, taker = router.first.leader, router.first.follower
+    assert router.roles == router.first.swapped
+    assert router.grasp.holding(router.cell, taker)
+    assert not router.grasp.holding(router.cell, giver)
     # The new leader took the cable where the old one held it (within one 25 mm element) ...
-    assert abs(_held_vertex(router, "follower") - router.held_before) <= 1
+    assert abs(_held_vertex(router, taker) - router.held_before) <= 1
     kinds = [e.kind for e in router.events]
     assert "handover" in kinds
-    assert "perception_fallback" not in kinds  # the laid head was found by the camera
+    assert "perception_carried" not in kinds  # the laid head was found by the camera
 
 
 @pytest.mark.slow
 def test_the_pick_up_leaves_the_wrist_room_for_the_carry(handed_over: Router) -> None:
     router = handed_over
-    lo, hi = router.models["follower"].arm_limits[:, 6]
+    lo, hi = router.models[router.first.follower].arm_limits[:, 6]
     turns = np.array(router.carry_turns)
     q7_after = router.q_pick_up[6] + turns
     # Held, the grasp cannot turn half a turn: joint 7 must stay inside its range all the way.
@@ -80,12 +80,13 @@ def test_the_head_stays_where_it_was_laid_and_the_giver_parked(handed_over: Rout
     # The held point stayed where it was let go (laid straight out of the assistive fixture,
     # the stiff cable does not spring away; it may spring up: a short span is a cantilever) ...
     laid = router.laid[router.held_before]
-    assert np.linalg.norm(laid[:2] - router._laid_head[:2]) < 0.02
+    assert np.linalg.norm(laid[:2] - router.state.laid_head[:2]) < 0.02
     # ... and the giving arm is back at its park pose, high over its own side of the board.
     state = router.cell.state()
-    park = router.models["leader"].tcp_pose(np.r_[router.park_q["leader"], 0.0, 0.0])
-    assert np.linalg.norm(state.leader.tcp_position - park[:3, 3]) < 0.01
-    assert state.leader.tcp_position[2] > 0.2
+    giver = router.first.leader
+    park = router.models[giver].tcp_pose(np.r_[router.park_q[giver], 0.0, 0.0])
+    assert np.linalg.norm(state.arm(giver).tcp_position - park[:3, 3]) < 0.01
+    assert state.arm(giver).tcp_position[2] > 0.2
 
 
 @pytest.mark.slow
@@ -94,7 +95,7 @@ def test_fingertips_reach_below_the_tcp(handed_over: Router) -> None:
     # lower, which is why a TCP can come no lower than that above the board.
     depths = [fingertip_depth_m(handed_over.scene, arm) for arm in ("leader", "follower")]
     assert depths == pytest.approx([0.0095, 0.0095], abs=5e-4)
-    assert handed_over._on_board_z() == pytest.approx(0.0095 + 0.001, abs=5e-4)
+    assert handed_over.motion.on_board_z() == pytest.approx(0.0095 + 0.001, abs=5e-4)
 
 
 @pytest.fixture(scope="module")
@@ -112,8 +113,8 @@ def test_the_head_is_laid_straight_out_of_each_support_clear_of_other_clips(
     router = demo_router
     board, straight = router.scene.board, 0
     for index in range(len(router.clips)):
-        goal = router._goal(index)
-        point, along = router._lay_down_point(goal)
+        goal = router.goal(index)
+        point, along = exchange.lay_down_target(router, goal)
         previous = router.assist if index == 0 else router.clips[index - 1]
         axis = previous.axis_world[:2] / np.linalg.norm(previous.axis_world[:2])
         if abs(along @ axis) < 1.0 - 1e-9:  # no straight-out point fits: midway to psi_i
@@ -144,7 +145,7 @@ def test_the_seat_is_seen_in_s_t_only_behind_the_lips_at_the_entry_height(
     def sees(point: np.ndarray) -> bool:
         shape = point + s * along  # a straight S_t across the clip's middle plane
         monkeypatch.setattr(router, "perceive", lambda: shape)
-        return router._sees_seated(clip)
+        return fixing.sees_seated(router, clip)
 
     assert sees(clip.hold_world)  # in the seat, at the fixture point
     assert sees(clip.seat_world)  # snug behind the lips, 3.5 mm behind their line
@@ -158,8 +159,8 @@ def test_the_seat_is_seen_in_s_t_only_behind_the_lips_at_the_entry_height(
 @pytest.mark.slow
 def test_the_leader_walks_v_star_only_to_the_follower_grasp(demo_router: Router) -> None:
     router = demo_router
-    goal = router._goal(1)
-    until = router._expected_grasp_xy(goal)
+    goal = router.goal(1)
+    until = router.expected_grasp_xy(goal)
     shape = router.layout.points
     arc = arc_length(shape)
 
@@ -169,9 +170,9 @@ def test_the_leader_walks_v_star_only_to_the_follower_grasp(demo_router: Router)
 
     start = router._head_grasp_pose()
     s_until = arc[int(np.argmin(np.linalg.norm(shape - until, axis=1)))]
-    bounded = router._along_shape(start, goal.leader.x, router.z_entry, goal.line_xy,
-                                  until_xy=until)
-    free = router._along_shape(start, goal.leader.x, router.z_entry, goal.line_xy)
+    bounded = router.along_shape(start, goal.leader.x, router.z_entry, goal.leader.tangent,
+                                 until_xy=until)
+    free = router.along_shape(start, goal.leader.x, router.z_entry, goal.leader.tangent)
     assert walked(bounded) <= s_until + 1e-9 < walked(free)
     # Then straight to above x'_1 and down onto it.
     np.testing.assert_allclose(bounded[-1][:2, 3], goal.leader.x)

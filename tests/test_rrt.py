@@ -77,8 +77,8 @@ def test_leader_body_is_an_obstacle(cell):
 def test_path_around_the_leader_is_collision_free_at_fine_resolution(cell):
     q_leader = cell[1].solve(top_down_pose([0.35, 0.18, 0.1]), q_ref=READY).q
     checker = _checker(cell, 0.005, q_leader)
-    q_a = _follower_q(cell, [0.2, 0.25, 0.08])
-    q_b = _follower_q(cell, [0.5, 0.25, 0.08])
+    q_a = _follower_q(cell, [0.2, 0.28, 0.08])
+    q_b = _follower_q(cell, [0.5, 0.28, 0.08])
     assert checker.is_free(q_a) and checker.is_free(q_b)
     assert not checker.segment_free(q_a, q_b, FINE_STEP_RAD)  # the leader is in the way
     planner = JointPlanner(checker, cell[2].model.arm_limits)

@@ -11,10 +11,11 @@ from tqdm import tqdm
 
 from core.atomic import write_atomic
 from core.commands import plan
+from core.errors import ParameterError
 from core.planning.planner import plan_fixtures
 from core.planning.plot import render_layout_png
 from core.shape.loaders import load_shape
-from core.tasks.route_params import RouteParams
+from core.tasks.route_params import RouteFeatures, RouteParams
 from core.tasks.routing import Router
 
 NAME = "route"
@@ -33,15 +34,36 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
                         help="attempts per fixture before it is reported failed "
                              f"[{RouteParams().max_attempts}]")
     parser.add_argument("--no-perception", action="store_true",
-                        help="take S_t from the simulator instead of the overhead camera")
+                        help="take S_t from the simulator instead of the overhead camera "
+                             "(the JSON then counts oracle_reads)")
+    parser.add_argument("--seed", type=int, default=0,
+                        help="seed of every random choice, OMPL's sampling included [0]")
+    parser.add_argument("--paper", action="store_true",
+                        help="the paper's configuration: every addition beyond it off")
+    parser.add_argument("--without", action="append", default=[], metavar="NAME",
+                        choices=RouteFeatures.names(),
+                        help="turn one addition beyond the paper off (repeatable): "
+                             + ", ".join(RouteFeatures.names()))
+
+
+def route_params_from_args(args: argparse.Namespace) -> RouteParams:
+    """The router's options from the run's flags (attempts, perception, seed, features).
+
+    Raises:
+        ParameterError: A negative seed.
+    """
+    if args.seed < 0:
+        raise ParameterError(f"--seed must be an integer >= 0, got {args.seed}")
+    features = RouteFeatures.paper() if args.paper else RouteFeatures()
+    return RouteParams(max_attempts=args.attempts, use_perception=not args.no_perception,
+                       seed=args.seed, features=features.without(*args.without))
 
 
 def run(args: argparse.Namespace) -> int:
     """Plan, route with a progress bar on stderr, then write the JSON and the recording."""
     params = plan.params_from_args(args)
     layout = plan_fixtures(load_shape(args.shape, scale=params.scale), params)
-    route_params = RouteParams(max_attempts=args.attempts,
-                               use_perception=not args.no_perception)
+    route_params = route_params_from_args(args)
     with tqdm(total=len(layout.fixtures), unit="fixture", file=sys.stderr,
               desc=f"route {args.shape.name}") as bar:
         router = Router(layout, route_params, progress=bar, record=args.record is not None)
@@ -54,7 +76,7 @@ def run(args: argparse.Namespace) -> int:
     else:
         print(document)
     if args.record and result.recording is not None:
-        result.recording.save(args.record)
+        result.recording.save(args.record)  # stiffness_leader/_follower: K_c(t) per sample
     if args.plot:
         write_atomic(args.plot, render_layout_png(layout, routed_xy=result.cable_xy))
     clipped = sum(result.clipped)

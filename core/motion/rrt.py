@@ -13,9 +13,14 @@ between two robot arms" (through MoveIt). Here an OMPL planner of the RRT* famil
 
 Most moves are free in a straight line, so that segment is checked first and the sampling
 planner only runs when it collides. The planner stops once its best path is within
-``cost_ratio`` of the straight-line length (a lower bound of any path), ``improve_time_s`` after
-its first solution, or at the time budget; OMPL's simplifier then shortcuts the path, and every
-segment of the result is re-checked before it is returned.
+``cost_ratio`` of the straight-line length (a lower bound of any path), ``improve_checks``
+collision checks after its first solution, or when the plan has used ``max_checks`` collision
+checks; OMPL's simplifier then shortcuts the path (a fixed number of rounds), and every segment
+of the result is re-checked before it is returned.
+
+Budgets count collision checks, not wall seconds, and OMPL's sampling is seeded
+(:func:`seed_sampling`), so the same problem on the same seed gives the same path on any
+machine, however loaded.
 """
 
 from __future__ import annotations
@@ -42,14 +47,30 @@ _PLANNERS = {"aorrtc": og.AORRTC, "rrtstar": og.RRTstar}
 ou.setLogLevel(ou.LogLevel.LOG_WARN)
 
 
+def seed_sampling(seed: int) -> None:
+    """Seed OMPL's random numbers (every RNG made from now on) with ``seed`` >= 0.
+
+    OMPL rejects the seed 0, so ``seed + 1`` is passed. OMPL logs an error when its generator
+    has already been used, but the new seed still takes effect for the planners made after the
+    call; the log is silenced for the call.
+    """
+    validate.at_least("seed", seed, 0)
+    ou.setLogLevel(ou.LogLevel.LOG_NONE)
+    try:
+        ou.RNG.setSeed(seed + 1)
+    finally:
+        ou.setLogLevel(ou.LogLevel.LOG_WARN)
+
+
 @dataclass(frozen=True)
 class RrtParams:
     """Options of the joint-space planner.
 
     Attributes:
         algorithm: Sampling planner, ``aorrtc`` or ``rrtstar`` (see the module docstring).
-        time_budget_s: Longest time the whole plan may take before the planner gives up, in [s].
-        improve_time_s: How long the planner keeps improving after its first solution, in [s].
+        max_checks: Collision checks the whole plan may use before the planner gives up.
+        improve_checks: Collision checks the planner keeps improving for after its first
+            solution.
         cost_ratio: Stop once the path is at most this multiple of the straight distance.
         range_rad: Longest tree extension per step (Euclidean joint norm), in [rad].
         goal_bias: Probability of sampling the goal (``rrtstar`` only).
@@ -57,19 +78,19 @@ class RrtParams:
             norm), in [rad].
         verify_step_rad: Finer spacing (largest joint motion) at which the straight segment and
             the final path are checked, in [rad].
-        simplify_time_s: Time the path simplifier may take, in [s].
+        simplify_rounds: Rounds of OMPL's shortcutting and vertex reduction (0: none).
         limit_margin_rad: Distance kept from every joint limit, in [rad].
     """
 
     algorithm: Algorithm = "aorrtc"
-    time_budget_s: float = 1.0
-    improve_time_s: float = 0.02
+    max_checks: int = 40_000
+    improve_checks: int = 1_000
     cost_ratio: float = 1.5
     range_rad: float = 0.8
     goal_bias: float = 0.1
     step_rad: float = 0.02
     verify_step_rad: float = 0.005
-    simplify_time_s: float = 0.05
+    simplify_rounds: int = 4
     limit_margin_rad: float = math.radians(1.0)
 
     def __post_init__(self) -> None:
@@ -77,15 +98,15 @@ class RrtParams:
             raise ParameterError(
                 f"algorithm must be one of {sorted(_PLANNERS)}, got {self.algorithm!r}"
             )
-        validate.positive("time_budget_s", self.time_budget_s)
-        validate.non_negative("improve_time_s", self.improve_time_s)
+        validate.at_least("max_checks", self.max_checks, 1)
+        validate.at_least("improve_checks", self.improve_checks, 0)
         if validate.positive("cost_ratio", self.cost_ratio) < 1.0:
             raise ParameterError(f"cost_ratio must be >= 1, got {self.cost_ratio:g}")
         validate.positive("range_rad", self.range_rad)
         validate.in_range("goal_bias", self.goal_bias, 0.0, 1.0)
         validate.positive("step_rad", self.step_rad)
         validate.positive("verify_step_rad", self.verify_step_rad)
-        validate.non_negative("simplify_time_s", self.simplify_time_s)
+        validate.at_least("simplify_rounds", self.simplify_rounds, 0)
         validate.in_range("limit_margin_rad", self.limit_margin_rad, 0.0, 0.3)
 
 
@@ -151,6 +172,8 @@ class JointPlanner:
             bounds.setHigh(j, float(self.limits[1, j]))
         self.space.setBounds(bounds)
         self.si = ob.SpaceInformation(self.space)
+        #: Collision checks made by the sampling planner and the simplifier so far.
+        self.checks = 0
         self.si.setStateValidityChecker(self._valid)
         # OMPL's resolution is a fraction of the space's extent (its diagonal).
         self.si.setStateValidityCheckingResolution(
@@ -163,7 +186,7 @@ class JointPlanner:
 
         Raises:
             PlanningError: The start or goal is outside the limits or in collision, or the
-                sampling planner found no path within the time budget.
+                sampling planner found no path within ``max_checks`` collision checks.
         """
         t0 = time.perf_counter()
         q_start = self._check_end("start", q_start)
@@ -172,24 +195,27 @@ class JointPlanner:
             return JointPath(np.stack([q_start, q_goal]), "straight", time.perf_counter() - t0)
         # Planning checks states every step_rad; a path grazing an obstacle between two of them
         # fails the finer verification, and the search runs again while the budget lasts.
-        deadline = t0 + self.params.time_budget_s
+        budget = self.checks + self.params.max_checks
         while True:
-            path = self._sample(q_start, q_goal, deadline)
+            path = self._sample(q_start, q_goal, budget)
             raw = self._waypoints(path)
-            if self.params.simplify_time_s > 0.0:
-                og.PathSimplifier(self.si).simplify(path, self.params.simplify_time_s)
+            if self.params.simplify_rounds:
+                simplifier = og.PathSimplifier(self.si)
+                for _ in range(self.params.simplify_rounds):
+                    simplifier.reduceVertices(path)
+                    simplifier.partialShortcutPath(path)
             for candidate in (self._waypoints(path), raw):
                 if self._path_free(candidate):
                     return JointPath(candidate, self.params.algorithm, time.perf_counter() - t0)
-            if time.perf_counter() >= deadline:
+            if self.checks >= budget:
                 raise PlanningError(
-                    f"every {self.params.algorithm} path within {self.params.time_budget_s:g} s "
-                    f"collided between its checked states; lower step_rad "
+                    f"every {self.params.algorithm} path within {self.params.max_checks} "
+                    f"collision checks collided between its checked states; lower step_rad "
                     f"(now {self.params.step_rad:g} rad)"
                 )
 
     def _sample(
-        self, q_start: np.ndarray, q_goal: np.ndarray, deadline: float
+        self, q_start: np.ndarray, q_goal: np.ndarray, budget: int
     ) -> og.PathGeometric:
         p = self.params
         pdef = ob.ProblemDefinition(self.si)
@@ -203,20 +229,21 @@ class JointPlanner:
             planner.setGoalBias(p.goal_bias)
         planner.setProblemDefinition(pdef)
         planner.setup()
-        first_solution_s: list[float] = []
+        first_solution_at: list[int] = []
 
         def stop() -> bool:
-            now = time.perf_counter()
-            if now >= deadline:
+            if self.checks >= budget:
                 return True
-            if not first_solution_s and pdef.hasExactSolution():
-                first_solution_s.append(now)
-            return bool(first_solution_s) and now - first_solution_s[0] >= p.improve_time_s
+            if not first_solution_at and pdef.hasExactSolution():
+                first_solution_at.append(self.checks)
+            return bool(first_solution_at) and (
+                self.checks - first_solution_at[0] >= p.improve_checks)
 
         planner.solve(ob.PlannerTerminationCondition(stop))
         if not pdef.hasExactSolution():
             raise PlanningError(
-                f"{p.algorithm} found no collision-free joint path within {p.time_budget_s:g} s "
+                f"{p.algorithm} found no collision-free joint path within {p.max_checks} "
+                f"collision checks "
                 f"from {np.round(q_start, 3).tolist()} to {np.round(q_goal, 3).tolist()}"
             )
         return pdef.getSolutionPath()
@@ -246,6 +273,7 @@ class JointPlanner:
         return q
 
     def _valid(self, state: ob.State) -> bool:
+        self.checks += 1
         return self.checker.is_free(np.fromiter((state[j] for j in range(ARM_DOF)), float))
 
     def _state(self, q: np.ndarray) -> ob.State:

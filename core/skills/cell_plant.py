@@ -58,6 +58,9 @@ class CellPlantConfig:
         force_noise_N: Standard deviation of white noise added to the leader's force reading,
             in [N] per axis (0: the estimate as it is).
         seed: Seed of that noise.
+        adaptive: The compliant arms use the adaptive stiffness K_c(t) of the paper's
+            impedance law (eq. 9), starting where the cell's law stands, instead of
+            ``stiffness``; the x' softening then uses the stiffness applied last tick.
     """
 
     stiffness: tuple[float, ...] = (1000.0, 1000.0, 1000.0, 60.0, 60.0, 60.0)
@@ -65,6 +68,7 @@ class CellPlantConfig:
     tangent_stiffness_N_m: float = 150.0
     force_noise_N: float = 0.0
     seed: int = 0
+    adaptive: bool = False
 
     def __post_init__(self) -> None:
         for name in ("stiffness", "position_stiffness"):
@@ -108,14 +112,18 @@ def skill_to_cell_command(
         nominal target (pulled along x' toward the TCP unless under position control), twist
         (velocity, 0), wrench (force, 0).
     """
+    adaptive = config.adaptive and not position_control
     stiffness = np.asarray(config.position_stiffness if position_control else config.stiffness)
+    if adaptive:
+        stiffness = np.asarray(arm.stiffness)
     if command.hold:
-        return CellArmCommand(T_board_tcp=T_board_nominal, stiffness=stiffness)
+        return CellArmCommand(T_board_tcp=T_board_nominal, stiffness=stiffness,
+                              adaptive=adaptive)
     T = np.array(T_board_nominal, dtype=float)
     if not position_control:
         # With the target at x* + (1 - k_t / k) ((x - x*) . x') x', the spring k pulls along x'
         # with k_t ((x - x*) . x'): the stiffness along x' is k_t, the other axes keep k.
-        k = stiffness[:3].min()
+        k = max(float(stiffness[:3].min()), config.tangent_stiffness_N_m)
         along = float((arm.tcp_position - T[:3, 3]) @ tangent_board)
         T[:3, 3] += (1.0 - config.tangent_stiffness_N_m / k) * along * tangent_board
     return CellArmCommand(
@@ -123,6 +131,7 @@ def skill_to_cell_command(
         twist=np.r_[command.velocity_world, 0.0, 0.0, 0.0],
         wrench=np.r_[command.force_world_N, 0.0, 0.0, 0.0],
         stiffness=stiffness,
+        adaptive=adaptive,
     )
 
 

@@ -12,6 +12,7 @@ EventKind = Literal[
     "setup",
     "skill",
     "perception_fallback",
+    "perception_carried",
     "grasp_missed",
     "clip_error",
     "planning_failed",

@@ -1,4 +1,4 @@
-"""Options of a routing run (:class:`RouteParams`) and the routing cell's clip."""
+"""Options of a routing run (:class:`RouteParams`), its switches and the routing cell's clip."""
 
 from __future__ import annotations
 
@@ -7,6 +7,8 @@ import math
 from dataclasses import dataclass, field
 
 from core import validate
+from core.control.adaptive_stiffness import AdaptiveStiffnessParams
+from core.errors import ParameterError
 from core.motion.rrt import RrtParams
 from core.sim.cable import CableParams
 from core.sim.cell import CellConfig
@@ -23,6 +25,85 @@ from core.tasks.trajectory import SpeedLimits
 ROUTING_SEAT_DEPTH_M = 0.012
 #: Divergence bound of the cable's twist joints in the routing cell, in [rad/s].
 TWIST_MAX_SPEED_RAD_S = 500.0
+
+
+@dataclass(frozen=True)
+class RouteFeatures:
+    """Switches of the mechanisms this project adds to the paper's (all on by default).
+
+    Each is a general mechanism; turning one off gives the ablation without it, and
+    :meth:`paper` turns them all off (the paper's configuration).
+
+    Attributes:
+        handover: Roles per fixture by the least total reach, the cable handed over by laying
+            the head down (off: the first leader leads throughout).
+        end_fixture: Route the head through an assistive fixture ``AE`` at the shape's end,
+            which holds it after release (off: the head is laid at the shape's end).
+        turned_start: ``A0``'s axis turned toward the first fixture so the taut cable bends
+            little there (off: the shape's start tangent).
+        chord_approach: The mouth stands out by the near-corner clearance for a cable drawn
+            in from behind the clip, and the leader walks V* only to the follower's grasp,
+            then straight to ``x'_1`` (off: along V* all the way).
+        align_over: A grasped segment lying behind the mouth's line is carried over the clip
+            (off: moved across at the entry height).
+        relax: Relax rounds before clip fixing: the targets follow the TCPs in x, y and hold
+            the cable at the entry height.
+        seat_look: Push in also ends on S_t seen in the clip's seat, and after a clip Error a
+            cable S_t shows seated counts as clipped.
+        wrist_room: The leader's pick up leaves its wrist room for the turns of its carry.
+        clear_descent: A grasp's descent counts only if the fingers touch nothing but the
+            board; the pick up tries points further in along S_t.
+        leader_posture: The leader's elbow posture at a fixture is the IK solution that leaves
+            the follower the most collision-free goals.
+    """
+
+    handover: bool = True
+    end_fixture: bool = True
+    turned_start: bool = True
+    chord_approach: bool = True
+    align_over: bool = True
+    relax: bool = True
+    seat_look: bool = True
+    wrist_room: bool = True
+    clear_descent: bool = True
+    leader_posture: bool = True
+
+    @classmethod
+    def names(cls) -> tuple[str, ...]:
+        """The switches' names, in order."""
+        return tuple(f.name for f in dataclasses.fields(cls))
+
+    @classmethod
+    def paper(cls) -> RouteFeatures:
+        """Every addition off: the paper's configuration."""
+        return cls(**dict.fromkeys(cls.names(), False))
+
+    def without(self, *names: str) -> RouteFeatures:
+        """A copy with the switches ``names`` off.
+
+        Raises:
+            ParameterError: A name is not a switch.
+        """
+        unknown = sorted(set(names) - set(self.names()))
+        if unknown:
+            raise ParameterError(f"unknown feature(s) {unknown}; valid: {list(self.names())}")
+        return dataclasses.replace(self, **dict.fromkeys(names, False))
+
+    def enabled(self) -> tuple[str, ...]:
+        """The names of the switches that are on."""
+        return tuple(n for n in self.names() if getattr(self, n))
+
+
+#: Bounds of the routing cell's adaptive stiffness K_c(t) ([N/m] x3, [N m/rad] x3): the floor
+#: is the cell's fixed stiffness (the arms track the router's paths at least as stiffly as
+#: without adaptation), the ceiling three times it.
+ROUTING_K_MIN = (1000.0, 1000.0, 1000.0, 60.0, 60.0, 60.0)
+ROUTING_K_MAX = (3000.0, 3000.0, 3000.0, 180.0, 180.0, 180.0)
+
+
+def routing_stiffness() -> AdaptiveStiffnessParams:
+    """The adaptive stiffness law of the routing cell (Yang's law, :mod:`adaptive_stiffness`)."""
+    return AdaptiveStiffnessParams(k_min=ROUTING_K_MIN, k_max=ROUTING_K_MAX)
 
 
 def routing_clip() -> ClipParams:
@@ -44,7 +125,8 @@ class RouteParams:
         standoff_m: Gap between the cable's surface and the clip's lips before insertion.
         free_height_m: d(M_free, M_fixture): travel height above the clips' entries.
         climb_slope: Rise per horizontal travel of the leader on its way up to M_free.
-        max_tilt_rad: Largest follower tilt of eq. collision_plane.
+        max_tilt_rad: Largest follower tilt of eq. collision_plane (the orientation
+            optimisation of eqs. 7-8; 0 turns it off).
         head_grasp_m: Distance of the leader's first grasp past the assistive fixture.
         handover_reach_m: Where the giving arm lays the head down in a handover: its distance
             past the previous support, straight out along the support's axis.
@@ -61,10 +143,10 @@ class RouteParams:
         rrt: Joint planner options.
         cell: Control and physics rates of the cell.
         use_perception: S_t from the camera (True) or from the simulator's vertices.
-        end_fixture: Route the head through an assistive fixture ``AE`` at the shape's end
-            too, after the planned ones. The planner counts the shape's end as a support,
-            but a head laid there and let go springs straight along the last clip's axis
-            (126 mm from the shape's end in the demo, measured); ``AE`` holds it there.
+        adaptive_stiffness: The arms' Cartesian stiffness is the adaptive K_c(t) of the
+            paper's impedance law (eq. 9) during shape tracking and clip fixing; off: fixed.
+        features: The additions beyond the paper (:class:`RouteFeatures`).
+        seed: Seed of every random choice of the run (OMPL's sampling included).
     """
 
     cable: CableParams = field(default_factory=CableParams)
@@ -81,9 +163,7 @@ class RouteParams:
     standoff_m: float = 0.008
     free_height_m: float = 0.035
     climb_slope: float = 0.35
-    # 0: with eq. collision_plane's tilt (15 deg) the follower's far reach at the demo's first
-    # fixture needed joint 6 past its limit, and the impedance-driven arm stopped 2 cm short.
-    max_tilt_rad: float = 0.0
+    max_tilt_rad: float = math.radians(15.0)
     head_grasp_m: float = 0.04
     handover_reach_m: float = 0.14
     handover_gain_m: float = 0.05
@@ -95,15 +175,15 @@ class RouteParams:
     max_attempts: int = 3
     record_rate_hz: float = DEFAULT_RATE_HZ
     clearance_m: float = 0.004
-    # A longer simplification than the planner's default: the follower's raw paths wound
-    # (about 1 m of TCP travel to its grasp, measured).
-    rrt: RrtParams = field(default_factory=lambda: RrtParams(simplify_time_s=0.15))
+    rrt: RrtParams = field(default_factory=RrtParams)
     # The twist next to a held head spun at 52-76 rad/s in three runs (damped 1e-5 and 1e-4),
     # past the cell's 50 rad/s bound, with every vertex slow: 0.5 I w^2 ~ 1e-6 J, no blow-up.
     cell: CellConfig = field(default_factory=lambda: CellConfig(
-        twist_max_speed=TWIST_MAX_SPEED_RAD_S))
+        twist_max_speed=TWIST_MAX_SPEED_RAD_S, adaptive=routing_stiffness()))
     use_perception: bool = True
-    end_fixture: bool = True
+    adaptive_stiffness: bool = True
+    features: RouteFeatures = field(default_factory=RouteFeatures)
+    seed: int = 0
 
     def __post_init__(self) -> None:
         for name in ("leader_distance_m", "grasp_distance_m", "standoff_m", "free_height_m",
@@ -116,6 +196,14 @@ class RouteParams:
         validate.at_least("max_attempts", self.max_attempts, 1)
         validate.at_least("record_rate_hz", self.record_rate_hz, 30.0)
         validate.non_negative("clearance_m", self.clearance_m)
+        validate.at_least("seed", self.seed, 0)
+        if not isinstance(self.features, RouteFeatures):
+            raise ParameterError(f"features must be a RouteFeatures, got {self.features!r}")
+
+    @property
+    def end_fixture(self) -> bool:
+        """Whether the head is routed through the assistive end fixture ``AE``."""
+        return self.features.end_fixture
 
     def replace(self, **changes: object) -> RouteParams:
         """Return a copy with ``changes`` applied (validated again)."""

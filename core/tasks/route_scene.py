@@ -46,7 +46,7 @@ def cable_for(layout: Layout, params: RouteParams) -> CableParams:
     return params.cable.replace(length_m=n * segment, n_segments=n)
 
 
-def assistive_fixture(layout: Layout) -> Fixture:
+def assistive_fixture(layout: Layout, turned: bool = True) -> Fixture:
     """The fixture at the shape's start that holds the cable on M_fixture (paper's experiment).
 
     Its axis is the start's tangent, turned toward the first planned fixture as far as needed
@@ -66,7 +66,9 @@ def assistive_fixture(layout: Layout) -> Fixture:
     if not layout.fixtures:
         return Fixture(ASSIST_ID, p[0], 0.0, _opening_away(p[0], p[1] - p[0], None), "sag")
     toward = layout.fixtures[0].position
-    axis = turned_toward(p[1] - p[0], toward - p[0], MAX_ASSIST_BEND_RAD)
+    axis = p[1] - p[0]
+    if turned:  # RouteFeatures.turned_start
+        axis = turned_toward(axis, toward - p[0], MAX_ASSIST_BEND_RAD)
     return Fixture(ASSIST_ID, p[0], 0.0, _opening_away(p[0], axis, toward), "sag")
 
 
@@ -163,8 +165,8 @@ def build_route_scene(layout: Layout, params: RouteParams) -> tuple[Scene, Cable
     cable = cable_for(layout, params)
     check_layout_reachable(build_scene().board, layout)
     end = (assistive_end_fixture(layout),) if wants_end_fixture(layout, params) else ()
-    with_assist = dataclasses.replace(layout, fixtures=(assistive_fixture(layout),
-                                                        *layout.fixtures, *end))
+    start = assistive_fixture(layout, params.features.turned_start)
+    with_assist = dataclasses.replace(layout, fixtures=(start, *layout.fixtures, *end))
     clip = layout_clip(layout.fixtures, params.clip)  # the layout's clip part, if it records one
     probe = build_scene(with_assist, cable=None, clip=clip, check_reach=False)
     points = initial_cable_points(layout, cable, probe.clips[0], params, probe.board)

@@ -1,0 +1,106 @@
+"""Routing generated harness paths: one row per shape, with its failure class.
+
+A run succeeds when every planned fixture is clipped (the simulator's seat test) and the mean
+shape error is at most ``SHAPE_ERROR_LIMIT_M`` (this project's own target; the paper reports no
+such number). A failed run gets one class, from the events of its first fixture left empty:
+``unreachable`` (the layout or a pose out of an arm's reach), ``missed grasp``, ``clip error``
+(the skill's Error, or a cable that left a clip it was believed in), ``planning failure``,
+``diverged`` (the simulation), or ``shape error`` (all clipped, the mean over the limit).
+"""
+
+from __future__ import annotations
+
+import re
+import time
+
+import numpy as np
+
+from core.commands.route import ROUTE_GRIPPER_M
+from core.errors import ClipwrightError, ParameterError, SceneError
+from core.experiments.harness_paths import harness_path
+from core.planning.params import PlanParams
+from core.planning.planner import plan_fixtures
+from core.tasks.route_params import RouteParams
+from core.tasks.routing import RouteResult, route
+
+#: Largest mean shape error of a successful run, in [m] (this project's target).
+SHAPE_ERROR_LIMIT_M = 0.010
+_FAILURE_KINDS = {"grasp_missed": "missed grasp", "clip_error": "clip error",
+                  "planning_failed": "planning failure"}
+
+
+def parse_seeds(text: str) -> tuple[int, ...]:
+    """The seeds of ``A-B`` (inclusive) or ``A``.
+
+    Raises:
+        ParameterError: Not of that form, or B < A.
+    """
+    match = re.fullmatch(r"(\d+)(?:-(\d+))?", text.strip())
+    if match is None:
+        raise ParameterError(f"--seeds must be A-B or A with integers A <= B, got {text!r}")
+    first = int(match.group(1))
+    last = int(match.group(2) or first)
+    if last < first:
+        raise ParameterError(f"--seeds {text!r}: the last seed is below the first")
+    return tuple(range(first, last + 1))
+
+
+def failure_class(result: RouteResult) -> str:
+    """The class of a run's failure (module docstring); "" for a success."""
+    events = result.events
+    if any(e.kind == "simulation_diverged" for e in events):
+        return "diverged"
+    ids = [f"F{k + 1}" for k in range(result.fixtures)]
+    empty = [fid for fid, seated in zip(ids, result.clipped, strict=True) if not seated]
+    if not empty:
+        return "" if result.shape_error.mean_m <= SHAPE_ERROR_LIMIT_M else "shape error"
+    mine = [e for e in events if e.fixture == empty[0]]
+    if any(e.kind == "clipped" for e in mine):
+        return "clip error"  # believed clipped, out of the clip at the end
+    failures = [e for e in mine if e.kind in _FAILURE_KINDS]
+    if not failures:
+        return "planning failure"
+    last = failures[-1]
+    if last.kind == "planning_failed" and "reach" in last.detail:
+        return "unreachable"
+    return _FAILURE_KINDS[last.kind]
+
+
+def route_points(name: str, points: np.ndarray, params: RouteParams) -> dict:
+    """Plan ``points`` (N, 2) [m] with the route command's l_g, route it; the table's row."""
+    t0 = time.perf_counter()
+    try:
+        layout = plan_fixtures(points, PlanParams(gripper=ROUTE_GRIPPER_M))
+        result = route(layout, params, record=False)
+    except SceneError as exc:
+        return {"shape": name, "success": False, "failure": "unreachable", "error": str(exc),
+                "wall_time": time.perf_counter() - t0}
+    except ClipwrightError as exc:
+        return {"shape": name, "success": False, "failure": "planning failure",
+                "error": str(exc), "wall_time": time.perf_counter() - t0}
+    failure = failure_class(result)
+    return {
+        "shape": name, "fixtures": result.fixtures, "clipped": sum(result.clipped),
+        "success": failure == "", "failure": failure,
+        "shape_error_mean": result.shape_error.mean_m,
+        "shape_error_max": result.shape_error.max_m, "sim_time": result.sim_time_s,
+        "wall_time": result.wall_time_s, "perception": result.perception.to_dict(),
+    }
+
+
+def route_seed(seed: int, params: RouteParams) -> dict:
+    """:func:`route_points` on the generated harness path of ``seed``."""
+    return route_points(f"seed{seed}", harness_path(seed), params)
+
+
+def format_row(row: dict) -> str:
+    """One line of the suite's table."""
+    if "fixtures" not in row:
+        return f"{row['shape']:<12} {row['failure']}: {row.get('error', '')}"
+    return (f"{row['shape']:<12} {row['fixtures']:>4} {row['clipped']:>5} "
+            f"{row['shape_error_mean'] * 1e3:>8.1f} {row['shape_error_max'] * 1e3:>7.1f} "
+            f"{row['sim_time']:>6.1f} {row['wall_time']:>7.1f}  {row['failure'] or 'ok'}")
+
+
+TABLE_HEADER = (f"{'shape':<12} {'fix':>4} {'clip':>5} {'mean mm':>8} {'max mm':>7} "
+                f"{'sim s':>6} {'wall s':>7}  failure")

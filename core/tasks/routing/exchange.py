@@ -1,0 +1,152 @@
+"""Handing the cable over (an addition beyond the paper): lay the head down, pick it up.
+
+At each fixture the arms take the leader's and follower's roles by the least total reach
+(:func:`core.tasks.role_assignment.choose_roles`). When the roles change, the leader lays the
+head down on the board past the previous support and parks, and the new leader picks it up
+where S_t ends. One arm at a time works at the cable: a handover from hand to hand would bring
+both hands within a few centimetres on the short chord past the support, where the taking arm
+reaches across the giving one.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+from typing import TYPE_CHECKING
+
+import numpy as np
+
+from core.errors import PlanningError
+from core.motion.tracking_poses import LEADER_EULER_RAD, SurfacePose
+from core.tasks.handover import head_grasp_indices, lay_down_point
+from core.tasks.role_assignment import RoleChoice
+from core.tasks.routing.goal import FixtureGoal
+from core.tasks.routing.paths import continuous_yaw, unit, wrist_turns
+from core.tasks.routing.tracking import come_down, leader_path
+from core.tasks.trajectory import PoseTrajectory
+
+if TYPE_CHECKING:
+    from core.tasks.routing.router import Router
+
+#: Farthest S_t's head end may lie from where the head was laid down and still be believed,
+#: in [m]: a released cable springs back a little.
+LAID_HEAD_TOLERANCE_M = 0.06
+
+
+def lay_down_target(router: Router, goal: FixtureGoal) -> tuple[np.ndarray, np.ndarray]:
+    """Where the head is laid down and its direction (:func:`handover.lay_down_point`)."""
+    index = router.clips.index(goal.clip)
+    previous = router.assist if index == 0 else router.clips[index - 1]
+    others = np.array([c.entry_world[:2] for c in router.scene.clips if c is not previous])
+    return lay_down_point(goal.previous_xy, previous.axis_world[:2], goal.mouth[:2], others,
+                          board=router.scene.board, reach_m=router.params.handover_reach_m)
+
+
+def hand_over(router: Router, goal: FixtureGoal, choice: RoleChoice) -> None:
+    """The leader lays the head down past the previous support and parks; the roles swap.
+
+    The new leader then picks the head up (:func:`pick_up_head`). The S_t seen once the giver
+    has gone home is kept: it is what the pick up falls back on when an arm hides the head
+    later.
+    """
+    motion, planner = router.motion, router.planner
+    motion.node = "handover"
+    router.status("handover: lay down")
+    giver = router.state.roles.leader
+    if not motion.holding(giver):
+        # The head already lies on the board (a pick up missed): only the roles change.
+        router.state = dataclasses.replace(router.state, roles=choice.roles)
+        router.event("handover", f"{router.state.fixture}: the {choice.roles.leader} arm "
+                                 "leads (the head lies on the board)")
+        return
+    down_at, along = lay_down_target(router, goal)
+    here = router.cell.state().arm(giver).T_board_tcp
+    path = router.along_shape(here, down_at, motion.on_board_z(), along)
+    planner.check_reach(giver, path)
+    motion.move({giver: PoseTrajectory(path, router.params.speed)})
+    motion.open(giver)
+    laid = router.cell.state().arm(giver).tcp_position.copy()
+    motion.lift(giver, 0.0, to_height=motion.z_free_m)
+    router.state = dataclasses.replace(router.state, roles=choice.roles, laid_head=laid)
+    laid_mm = np.round(laid[:2] * 1e3).astype(int).tolist()
+    router.event("handover", f"{router.state.fixture}: the {giver} arm laid the head down at "
+                             f"{laid_mm} mm; the {choice.roles.leader} arm leads (total reach "
+                             f"{choice.reach_m:.2f} m against {choice.other_reach_m:.2f} m)")
+    try:
+        router.go_home(giver)
+    except PlanningError as exc:
+        router.event("planning_failed", f"{giver} home after the handover (stays above): {exc}")
+    # Looked at with the giver out of the way (parked, or at least lifted).
+    router.state = dataclasses.replace(router.state, laid_shape=router.perceive())
+
+
+def head_estimate(router: Router) -> np.ndarray:
+    """S_t (N, 3) [m] whose head end is believed to be the head that lies on the board.
+
+    A head end farther than ``LAID_HEAD_TOLERANCE_M`` from where the head was laid down is not
+    believed (an arm hides the head): the S_t seen right after the lay down is used instead,
+    and counted as a carried estimate.
+    """
+    observed = router.perceive()
+    laid = router.state.laid_head
+    if laid is None or router.state.laid_shape is None:
+        return observed
+    gap = float(np.linalg.norm(observed[-1, :2] - laid[:2]))
+    if gap <= LAID_HEAD_TOLERANCE_M:
+        return observed
+    router.perceiver.count_carried()
+    router.event("perception_carried", f"S_t's head end lies {gap * 1e3:.0f} mm from the laid "
+                                       "head: the S_t seen after the lay down is used")
+    return router.state.laid_shape
+
+
+def pick_up_head(router: Router, goal: FixtureGoal) -> None:
+    """The leader, empty-handed, picks the head up where S_t ends, as it was held.
+
+    The grasp point is S_t's point a margin from its head end, or further in if the head lies
+    off the board (:func:`handover.head_grasp_indices`; with ``clear_descent``, where the arm
+    cannot come down there, the points further in). The grasp height is the perceived one.
+    The wrist's turns of the carry to ``goal`` (:func:`carry_turns`) are passed to the planner.
+
+    Raises:
+        PlanningError: No path to above the head.
+        GraspMissed: The fingers closed on nothing.
+    """
+    motion = router.motion
+    motion.node = "grasp"
+    router.status("pick up the head")
+    leader = router.state.roles.leader
+    observed = head_estimate(router)
+    candidates = head_grasp_indices(observed, router.scene.board)
+    if not router.params.features.clear_descent:
+        candidates = candidates[:1]
+    errors = []
+    for k in candidates:
+        tangent = observed[k + 1, :2] - observed[k - 1, :2]
+        z = motion.grasp_z(observed[k, 2])
+        target = SurfacePose(observed[k, :2], z - router.z_entry, LEADER_EULER_RAD,
+                             unit(tangent), router.z_entry).T_board_tcp
+        approach = target.copy()
+        approach[2, 3] = motion.z_free_m
+        try:
+            come_down(router, "leader", approach, target, carry_turns(router, goal, target))
+            break
+        except PlanningError as exc:
+            errors.append(str(exc))
+    else:
+        raise PlanningError(f"no pick up of the head at {len(errors)} points: "
+                            + " | ".join(errors))
+    if not motion.close_gripper(leader, cable_z_m=float(observed[k, 2])):
+        router.let_go_missed(leader, "the head")
+    router.event("setup", f"{router.state.fixture}: the {leader} arm holds the head again")
+
+
+def carry_turns(router: Router, goal: FixtureGoal, T_grasp: np.ndarray) -> tuple[float, float]:
+    """The least and most the leader turns about its tool z from ``T_grasp`` to ``goal``.
+
+    The carry along V* (:func:`leader_path`) and the align turn to the clip's axis, relative to
+    the grasp pose (4, 4), in [rad].
+    """
+    carry = leader_path(router, goal, T_grasp)
+    aligned = SurfacePose(goal.leader.x, 0.0, LEADER_EULER_RAD, goal.axis_xy,
+                          router.z_entry).T_board_tcp
+    return wrist_turns(continuous_yaw(np.vstack([carry, aligned[None]])))

@@ -1,0 +1,203 @@
+"""Clip fixing on the routing cell: align the grasped segment, relax, the contact-aware skill.
+
+Both arms hold the cable either side of the clip. The segment between them is turned parallel
+to the clip in front of its mouth (``align_over``: carried over the clip when it lies behind
+the mouth's line), the arms relax onto the entry height (``relax``), then the clip-fixing skill
+(stretch, establish contact, push in; paper, "Clip Fixing Skill") runs on the cell through
+:class:`core.skills.cell_plant.CellPlant`, on the estimated wrench and, with ``seat_look``, on
+S_t seen in the clip's seat.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import math
+from typing import TYPE_CHECKING
+
+import numpy as np
+
+from core.motion.tracking_poses import LEADER_EULER_RAD, SurfacePose
+from core.sim.clip import ClipHandle
+from core.sim.scene import ARM_NAMES
+from core.skills.cell_plant import CellPlant
+from core.skills.clip_fixing import ClipFixingParams, start_clip_fixing
+from core.skills.runner import SkillRunner
+from core.skills.task import ClipTask
+from core.skills.triggers import ShapeInSeat
+from core.tasks.routing.goal import FixtureGoal
+from core.tasks.routing.paths import continuous_yaw, unit
+
+if TYPE_CHECKING:
+    from core.tasks.routing.router import Router
+
+#: How far the arms rise to carry the grasped segment over a clip, in [m]: the clip stands
+#: 4 mm above its entry; the rest is the cable's radius and sag.
+ALIGN_OVER_M = 0.03
+#: Rounds and duration of each relax before clip fixing, in [-] and [s].
+RELAX_ROUNDS = 5
+RELAX_S = 0.15
+#: Least depth behind a clip's lip line at which S_t counts as seated, in [m]: the camera's
+#: accuracy bound.
+SEEN_SEATED_MARGIN_M = 0.002
+#: How often S_t is perceived while the skill pushes in, for its seen-seat exit, in [s] of
+#: simulated time.
+SEAT_LOOK_S = 0.5
+
+
+def align(router: Router, goal: FixtureGoal) -> None:
+    """Turn the grasped segment parallel to the clip, in front of its mouth.
+
+    The distance between the grasps (the cable between them) is kept, split as it is now. A
+    grasp behind the mouth's line (the cable came in from behind the clip, at a bend) with
+    ``align_over`` crosses it over the clip: both arms rise ``ALIGN_OVER_M``, move, and come
+    down in front, as shape tracking moves at M_free and descends at a fixture; moved across at
+    the entry height, the taut segment sweeps into the clip and wraps behind it.
+    """
+    motion = router.motion
+    motion.node = "align"
+    router.status("align")
+    state = router.cell.state()
+    roles = router.state.roles
+    reaches = {a: float(np.linalg.norm(state.arm(a).tcp_position[:2] - goal.mouth[:2]))
+               for a in ARM_NAMES}
+    separation = float(np.linalg.norm(state.arm(roles.leader).tcp_position[:2]
+                                      - state.arm(roles.follower).tcp_position[:2]))
+    scale = separation / sum(reaches.values())
+    moves = {}
+    for arm, sign in ((roles.leader, 1.0), (roles.follower, -1.0)):
+        T = state.arm(arm).T_board_tcp
+        x = goal.mouth[:2] + sign * reaches[arm] * scale * goal.axis_xy
+        w = LEADER_EULER_RAD
+        if arm == roles.follower:
+            # Keep the follower's tilt about its finger axis.
+            tilt = math.asin(float(np.clip(-T[:3, 2] @ np.r_[unit(T[:2, 0]), 0.0], -1, 1)))
+            w = (math.pi, tilt, 0.0)
+        pose = SurfacePose(x, motion.entry_tcp_z(arm) - router.z_entry, w, goal.axis_xy,
+                           router.z_entry).T_board_tcp
+        moves[arm] = continuous_yaw(np.array([T, pose]))
+    u = goal.clip.opening_world[:2]
+    crosses = any(float((state.arm(a).tcp_position[:2] - goal.mouth[:2]) @ u) < 0.0
+                  for a in ARM_NAMES)
+    if not (crosses and router.params.features.align_over):
+        motion.move_together(moves)
+        return
+    over = {}
+    for arm, (start, end) in moves.items():
+        up, above = start.copy(), end.copy()
+        up[2, 3] = above[2, 3] = max(start[2, 3], end[2, 3]) + ALIGN_OVER_M
+        over[arm] = (up, above)
+    motion.move_together({a: np.array([moves[a][0], over[a][0]]) for a in moves})
+    motion.move_together({a: np.array(over[a]) for a in moves})
+    motion.move_together({a: np.array([over[a][1], moves[a][1]]) for a in moves})
+
+
+def relax(router: Router, goal: FixtureGoal) -> None:
+    """Let the grasped segment's pull take the arms along the board, back at the entry height.
+
+    The cable between the grasps pulls the arms, which the impedance spring yields to in z as
+    well; the skill's plant anchors its targets at the TCPs, so that sag would stay and the
+    cable would meet the clip below its mouth. The targets follow the TCPs in x, y (easing the
+    pull) and hold the held cable at the entry height, but never follow a TCP behind the
+    mouth's line along the opening, where the cable would lie against the back wall.
+    """
+    if not router.params.features.relax:
+        return
+    u = goal.clip.opening_world[:2]
+    for _ in range(RELAX_ROUNDS):
+        state = router.cell.state()
+        for arm in ARM_NAMES:
+            T = state.arm(arm).T_board_target.copy()
+            xy = state.arm(arm).tcp_position[:2]
+            behind = max(float((goal.mouth[:2] - xy) @ u), 0.0)
+            T[:2, 3] = xy + behind * u
+            T[2, 3] = router.motion.entry_tcp_z(arm)
+            router.motion.command(arm, T)
+        router.motion.idle(RELAX_S)
+
+
+def skill_params(router: Router, clip: ClipHandle) -> ClipFixingParams:
+    """The skill's parameters at ``clip``; with ``seat_look`` push in may end on S_t seen seated.
+
+    The seat test is :func:`sees_seated`'s, but the crossing must lie behind where a snugly
+    seated cable rests (the lip's and the cable's radius behind the lip line) by the camera's
+    accuracy, on two looks in a row: a cable still between the lips may slip out later.
+    """
+    if not router.params.features.seat_look:
+        return router.params.skill
+    p = clip.params
+    seen = ShapeInSeat(p.snug_depth_m + SEEN_SEATED_MARGIN_M, p.depth_m, p.slot_half_height_m)
+    looks = 1.5 * SEAT_LOOK_S / router.params.cell.control_dt_s
+    return router.params.skill.replace(seen_seat=seen, seen_seat_ticks=math.ceil(looks))
+
+
+def fix_clip(router: Router, goal: FixtureGoal) -> SkillRunner:
+    """The contact-aware clip-fixing skill on the cell, to its end; the finished runner.
+
+    The push needs the fine physics step at this clip; the stretch and push also pull on the
+    cable where it is seated in the assistive fixture and the clips already fixed. The fine step
+    stays on until the follower has let go (:func:`release_tension`).
+    """
+    router.status("clip fixing")
+    task = ClipTask.on_board(np.eye(4), goal.clip.entry_world, goal.clip.opening_world[:2],
+                             goal.axis_xy)
+    runner = start_clip_fixing(task, skill_params(router, goal.clip))
+    router.skill_runs.append(runner)
+    plant_config = dataclasses.replace(router.params.plant,
+                                       adaptive=router.params.adaptive_stiffness)
+    plant = CellPlant(router.cell, task, plant_config, roles=router.state.roles)
+    shape = router.perceive()
+    router.cell.fine_near(tuple(range(2 + router.clips.index(goal.clip))))
+    looked_s = router.cell.time_s
+    look = router.params.features.seat_look
+    try:
+        while not runner.done:
+            router.motion.node = runner.node
+            if look and runner.node == "push_in" and router.cell.time_s - looked_s >= SEAT_LOOK_S:
+                shape = router.perceive()
+                looked_s = router.cell.time_s
+            measurement = dataclasses.replace(plant.measure(), shape_world=shape)
+            plant.apply(runner.step(measurement))
+            router.sample(router.cell.state())
+    except BaseException:
+        router.cell.fine_near(None)
+        raise
+    router.motion.node = runner.node
+    return runner
+
+
+def release_tension(router: Router, follower: str) -> None:
+    """The follower opens and lifts clear of the cable, then the physics goes coarse again.
+
+    At the coarse step a seated cable leaves a routing clip at a lower pull than at the fine
+    step, and right after a clip fixing the stretched cable still loads the clips behind it, so
+    the switch waits until the follower has let go.
+    """
+    motion = router.motion
+    if router.cell.state().arm(follower).gripper.width_m < (
+            motion.grasp.params.open_width_m - 0.005):
+        motion.open(follower)
+    motion.lift(follower, 0.05)
+    router.cell.fine_near(None)
+
+
+def sees_seated(router: Router, clip: ClipHandle) -> bool:
+    """Whether the perceived S_t runs through ``clip``'s seat.
+
+    The seat test of :meth:`ClipHandle.state` on S_t: the cable's centre line crosses the
+    clip's middle plane behind the lips and inside the slot, which the camera's depth tells
+    from a cable lying on the clip or in front of its mouth; the crossing must lie
+    ``SEEN_SEATED_MARGIN_M`` behind the lip line, the camera's accuracy.
+    """
+    return clip.state(router.cell.model, router.cell.data, router.perceive(),
+                      behind_m=SEEN_SEATED_MARGIN_M) == "seated"
+
+
+def why(runner: SkillRunner) -> str:
+    """The skill's path and the edge into its last node, for an event line."""
+    transitions = runner.transitions
+    if not transitions:
+        return ""
+    path = " -> ".join([transitions[0].source, *(t.target for t in transitions)])
+    last = transitions[-1]
+    values = ", ".join(f"{k} {v:.3g}" for k, v in last.values.items())
+    return f": {path}; last edge at {last.t_s:.2f} s on {last.trigger} ({values})"

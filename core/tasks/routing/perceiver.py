@@ -1,0 +1,167 @@
+"""The perceiver: S_t from the overhead RGB-D camera, and what a run does when a look fails.
+
+The tracker (:class:`core.perception.cable_tracker.CableTracker`) segments the cable in the
+colour image and measures its height from the depth image. The leader's arm hides much of the
+cable it carries; with the paper's single-cable assumption the visible path is carried on to
+the head in the leader's fingers, whose position the arm's kinematics give
+(:func:`core.tasks.routing.paths.bridge_to`).
+
+When a look fails (the tracker raises PerceptionError, e.g. an arm hides the cable), the last
+estimate is carried forward: the cable has not moved except where the grasps moved it, so the
+last S_t is bridged again to the head's present position. Before any look has succeeded there
+is no estimate to carry; the estimate is then the kinematic one: the cable runs taut through
+the supports known to hold it (the assistive fixture, the clips believed fixed) to the head in
+the leader's fingers. Every look, failure and carried estimate is counted
+(:class:`PerceptionStats`). Without perception (``use_perception`` off) S_t is the simulator's
+vertices, and every such read is counted as an oracle read.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import math
+from dataclasses import dataclass
+
+import mujoco
+import numpy as np
+
+from core.errors import PerceptionError
+from core.perception.cable_tracker import CableTracker, TrackerParams
+from core.perception.rgbd import render_rgbd
+from core.sim.cell import Cell
+from core.sim.scene import CAMERA, CAMERA_SIZE_PX, Scene
+from core.tasks.routing.paths import bridge_to
+
+#: Margin inside the board's edges within which the camera's S_t is taken, in [m].
+BOARD_INSET_M = 0.012
+
+
+@dataclass(frozen=True)
+class PerceptionStats:
+    """What the run's perception did.
+
+    Attributes:
+        looks: Camera looks (renders and trackings).
+        failures: Looks whose tracking failed.
+        carried: Failed looks answered by the last estimate carried forward.
+        oracle_reads: Reads of the simulator's cable vertices as S_t (0 with perception on).
+    """
+
+    looks: int = 0
+    failures: int = 0
+    carried: int = 0
+    oracle_reads: int = 0
+
+    def to_dict(self) -> dict:
+        """The run JSON's ``perception`` object (the carried estimates are in the events)."""
+        return {"looks": self.looks, "failures": self.failures,
+                "oracle_reads": self.oracle_reads}
+
+
+def kinematic_estimate(supports: np.ndarray, head: np.ndarray | None,
+                       step_m: float) -> np.ndarray:
+    """The cable (N, 3) [m] taut through ``supports`` (K, 3) to ``head`` (3,), ``step_m`` apart."""
+    points = np.asarray(supports, dtype=float).reshape(-1, 3)
+    if head is not None:
+        points = np.vstack([points, np.asarray(head, dtype=float)[None]])
+    out = [points[:1]]
+    for a, b in zip(points[:-1], points[1:], strict=True):
+        n = max(1, math.ceil(float(np.linalg.norm(b - a)) / step_m))
+        out.append(a + (b - a) * (np.arange(1, n + 1)[:, None] / n))
+    return np.vstack(out)
+
+
+class Perceiver:
+    """S_t for the router: the camera's estimate, or the simulator's without perception.
+
+    Args:
+        cell: The routing cell (rendered by the camera).
+        scene: Its scene (the cable's colour, the board).
+        entry_height_m: Height of the clips' entry plane, the tracker's fallback height.
+        use_perception: Look with the camera; off: read the simulator's vertices.
+    """
+
+    def __init__(self, cell: Cell, scene: Scene, entry_height_m: float,
+                 use_perception: bool) -> None:
+        self.cell = cell
+        self.scene = scene
+        self.entry_height_m = entry_height_m
+        self.use_perception = use_perception
+        self.stats = PerceptionStats()
+        #: The last S_t, tail to head, board frame (N, 3) [m]; None before the first look.
+        self.shape: np.ndarray | None = None
+        self._renderer: mujoco.Renderer | None = None
+        self._tracker: CableTracker | None = None
+
+    def close(self) -> None:
+        """Free the renderer."""
+        if self._renderer is not None:
+            self._renderer.close()
+            self._renderer = None
+
+    def look(self, head: np.ndarray | None, holding: bool,
+             supports: np.ndarray) -> tuple[np.ndarray, str | None]:
+        """S_t now (N, 3) [m], and why the camera's look failed (None if it did not).
+
+        Args:
+            head: Where the head is known to be (3,) [m]: the leader's TCP while it holds the
+                cable, where it was laid down otherwise; None if unknown.
+            holding: The leader holds the head (S_t is bridged to it).
+            supports: The points known to hold the cable, tail to head (K >= 1, 3) [m]: the
+                kinematic estimate's polyline before the head.
+        """
+        if not self.use_perception:
+            self.stats = dataclasses.replace(self.stats,
+                                             oracle_reads=self.stats.oracle_reads + 1)
+            self.shape = np.array(self.cell.state().cable_vertices)
+            return self.shape, None
+        tracker = self._ensure_tracker()
+        self.stats = dataclasses.replace(self.stats, looks=self.stats.looks + 1)
+        try:
+            frame = render_rgbd(self._renderer, self.cell.data, CAMERA)
+            observation = tracker.observe(
+                frame.rgb, head_hint_board=None if head is None else head[:2],
+                region_board=self.board_region(), depth_m=frame.depth_m,
+            )
+            shape = observation.points_board[::-1]
+            failure = None
+        except PerceptionError as exc:
+            self.stats = dataclasses.replace(self.stats, failures=self.stats.failures + 1,
+                                             carried=self.stats.carried + 1)
+            failure = str(exc)
+            shape = self.shape
+            if shape is None:
+                shape = kinematic_estimate(supports, head, tracker.params.step_m)
+                failure = f"{failure}; the kinematic estimate through the supports is used"
+        if holding and head is not None:
+            shape = bridge_to(shape, head, tracker.params.step_m)
+        self.shape = np.array(shape)
+        return self.shape, failure
+
+    def count_carried(self) -> None:
+        """Count an estimate the router carried forward instead of a look it did not believe."""
+        self.stats = dataclasses.replace(self.stats, carried=self.stats.carried + 1)
+
+    def board_region(self) -> np.ndarray:
+        """The board's top, inset by ``BOARD_INSET_M``: where S_t is looked for (4, 2) [m].
+
+        The cable's reserve lies on the table beyond the board's edge; mapped to the clips'
+        entry plane it would land far from where it is, and chained to the piece on the board
+        it would pull the path's ordering off. The inset keeps the table just outside the
+        board, which appears inside the board's outline at the entry plane's height, out.
+        """
+        b, m = self.scene.board, BOARD_INSET_M
+        return np.array([[m, m], [b.length - m, m], [b.length - m, b.width - m],
+                         [m, b.width - m]])
+
+    def _ensure_tracker(self) -> CableTracker:
+        if self._tracker is None:
+            width, height = CAMERA_SIZE_PX
+            self._renderer = mujoco.Renderer(self.cell.model, height, width)
+            base = CableTracker.for_cable(self.cell.model, self.cell.data, CAMERA,
+                                          self.scene.cable)
+            params = dataclasses.replace(base.params, height_m=self.entry_height_m)
+            self._tracker = CableTracker(base.camera, TrackerParams(**{
+                f.name: getattr(params, f.name) for f in dataclasses.fields(TrackerParams)
+            }))
+        return self._tracker
