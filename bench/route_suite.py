@@ -3,9 +3,12 @@
 Shapes (board frame, in [m]; all start near the left edge heading along +x, where the
 assistive fixture and the cable's reserve are): corners, sines, S-curves, hooks and drawn
 strokes (splines through hand-placed knots, the routing demo among them). Each shape is
-planned with the route command's l_g and routed in its own process (``--jobs`` at a time).
+planned with the route command's l_g and routed as one trial of a sweep (:mod:`core.sweep`):
+``--jobs`` local processes or a Dask cluster (``--cluster tcp://HOST:8786`` or ``local``),
+each row logged as it finishes (``--log rows.jsonl``) and skipped by ``--resume``.
 
-Usage: ``python bench/route_suite.py [--jobs 2] [--only NAME ...] [--no-perception] [--json]``.
+Usage: ``python bench/route_suite.py [--jobs 2] [--cluster ADDRESS] [--log FILE] [--resume]
+[--only NAME ...] [--no-perception] [--json]``.
 """
 
 from __future__ import annotations
@@ -16,7 +19,6 @@ import math
 import sys
 import time
 from collections import Counter
-from concurrent.futures import ProcessPoolExecutor, as_completed
 
 import numpy as np
 from scipy.interpolate import CubicSpline
@@ -25,6 +27,8 @@ from core.commands.route import ROUTE_GRIPPER_M
 from core.errors import ClipwrightError
 from core.planning.params import PlanParams
 from core.planning.planner import plan_fixtures
+from core.sweep import SweepRecord, Trial, make_executor, run_sweep
+from core.sweep.options import add_sweep_arguments
 from core.tasks.route_params import RouteParams
 from core.tasks.routing import route
 
@@ -69,12 +73,27 @@ SHAPES: dict[str, np.ndarray] = {
 }
 
 
-def run_shape(name: str, use_perception: bool) -> dict:
-    """Plan and route one shape; a row of the table."""
+def suite_shapes(only: list[str] | None = None) -> dict[str, np.ndarray]:
+    """The suite's shapes by name (board frame, [m]); ``only`` picks some, in that order."""
+    return {name: SHAPES[name] for name in (only or SHAPES)}
+
+
+def shape_trials(shapes: dict[str, np.ndarray], use_perception: bool) -> list[Trial]:
+    """One sweep trial per shape; the perturbation carries the shape's points."""
+    return [Trial(i, name, 0, {"shape": name, "points": points.tolist(),
+                               "use_perception": use_perception})
+            for i, (name, points) in enumerate(shapes.items())]
+
+
+def run_shape(trial: Trial) -> dict:
+    """Plan and route one shape; a row of the table (a routing failure is a row too)."""
+    name = trial.perturbation["shape"]
+    points = np.asarray(trial.perturbation["points"], dtype=float)
     t0 = time.perf_counter()
     try:
-        layout = plan_fixtures(SHAPES[name], PlanParams(gripper=ROUTE_GRIPPER_M))
-        result = route(layout, RouteParams(use_perception=use_perception), record=False)
+        layout = plan_fixtures(points, PlanParams(gripper=ROUTE_GRIPPER_M))
+        result = route(layout, RouteParams(use_perception=trial.perturbation["use_perception"]),
+                       record=False)
     except ClipwrightError as exc:
         return {"shape": name, "success": False, "error": str(exc),
                 "wall_time": time.perf_counter() - t0}
@@ -89,24 +108,31 @@ def run_shape(name: str, use_perception: bool) -> dict:
     }
 
 
+def _row(record: SweepRecord) -> dict:
+    if record.ok:
+        return record.outcome
+    return {"shape": record.key, "success": False, "error": record.error}
+
+
 def main() -> None:
     """Run the suite and print a table (or JSON)."""
     parser = argparse.ArgumentParser(description=__doc__)
-    parser.add_argument("--jobs", type=int, default=2)
+    add_sweep_arguments(parser, default_jobs=2)
     parser.add_argument("--only", nargs="*", choices=sorted(SHAPES))
     parser.add_argument("--no-perception", action="store_true")
     parser.add_argument("--json", action="store_true")
     args = parser.parse_args()
-    names = args.only or list(SHAPES)
-    rows_by_name = {}
-    with ProcessPoolExecutor(max_workers=args.jobs) as pool:
-        futures = {pool.submit(run_shape, name, not args.no_perception): name for name in names}
-        for future in as_completed(futures):
-            row = future.result()
-            rows_by_name[row["shape"]] = row
-            # Each row as it lands (a run takes minutes), the table or JSON at the end.
-            print(json.dumps(row), file=sys.stderr, flush=True)
-    rows = [rows_by_name[name] for name in names]
+    trials = shape_trials(suite_shapes(args.only), not args.no_perception)
+    try:
+        with make_executor(args.jobs, args.cluster) as executor:
+            records = run_sweep(
+                run_shape, trials, executor, log=args.log, resume=args.resume,
+                progress=f"route suite ({executor.description})",
+                # Each row as it lands (a run takes minutes), the table or JSON at the end.
+                on_record=lambda r: print(json.dumps(_row(r)), file=sys.stderr, flush=True))
+    except ClipwrightError as exc:
+        sys.exit(f"route_suite: error: {exc}")
+    rows = [_row(r) for r in records]
     ok = sum(r["success"] for r in rows)
     summary = {"shapes": len(rows), "success_rate": ok / len(rows)}
     if args.json:

@@ -6,7 +6,9 @@ import os
 import shutil
 import subprocess
 import sys
+import time
 from pathlib import Path
+from types import SimpleNamespace
 
 import pytest
 
@@ -14,6 +16,7 @@ from core.errors import ClipwrightError
 from core.recording.rerun_writer import write_rrd
 from core.tasks.events import RouteEvent
 from workbench.cli import main
+from workbench.replay_html import export_from_workbench
 
 sys.path.insert(0, str(Path(__file__).parent))
 from test_recording import _context, _recorded  # noqa: E402
@@ -77,3 +80,34 @@ def test_replay_writes_one_self_contained_html_file(tmp_path) -> None:
     html = (tmp_path / "run.html").read_text()
     assert "window.__VISER_EMBED_DATA__=" in html
     assert "http://" not in html.split("__VISER_EMBED_DATA__")[1][:200]
+
+
+class _FakeState:
+    """The two things the Session panel's export uses: the run on display and notifications."""
+
+    def __init__(self, recording) -> None:
+        self.source = None if recording is None else SimpleNamespace(recording=lambda: recording)
+        self.notices: list[tuple[str, str, bool]] = []
+
+    def snapshot(self):
+        return SimpleNamespace(source=self.source)
+
+    def notify(self, title, body, error=True, client_id=None) -> None:
+        self.notices.append((title, body, error))
+
+
+@pytest.mark.slow
+def test_the_session_panel_export_writes_the_page_and_tells_the_tab(tmp_path) -> None:
+    state = _FakeState(_recorded(_context()))
+    export_from_workbench(state, tmp_path / "exports", "demo", client_id=1)
+    deadline = time.monotonic() + 60
+    while not state.notices and time.monotonic() < deadline:
+        time.sleep(0.05)
+    title, body, error = state.notices[0]
+    assert not error and "demo.html" in body
+    assert (tmp_path / "exports" / "demo.html").stat().st_size > 100_000
+    empty = _FakeState(None)
+    export_from_workbench(empty, tmp_path, "demo", client_id=1)
+    assert empty.notices[0][2] and "no run on display" in empty.notices[0][1]
+    export_from_workbench(state, tmp_path, "../evil", client_id=1)
+    assert state.notices[-1][2]
