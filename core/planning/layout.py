@@ -213,8 +213,8 @@ class Layout:
                 raise InputError(
                     f"malformed layout document: {len(getattr(doc.curvature, name))} values, "
                     f"expected one per shape point ({n}) - at `$.curvature.{name}`")
-        if n < 3:
-            raise InputError(f"malformed layout document: {n} shape points, at least 3 are "
+        if n < 2:
+            raise InputError(f"malformed layout document: {n} shape points, at least 2 are "
                              "needed - at `$.shape.points`")
         if any(i >= n for i in doc.curvature.extrema):
             raise InputError("malformed layout document: an extremum is not a sample index - "

@@ -6,13 +6,13 @@ lexicographic: first the fewest fixtures whose layout reaches J_s <= J_s*, then 
 among those; if no layout reaches J_s*, the least J_s of all (the caller warns).
 
 ``best[k][j, o]`` is the least cost of reaching grid point j with k spans, the last from j - o;
-one layer per fixture count. The first count whose end cost is within the threshold is the optimum. C(d) also asks
-non-consecutive supports to keep the gripper size apart. The DP's state is the last support and
-the one before it, so a support too close to the one two back (at a sharp corner) is excluded
-exactly (:func:`clash_triples`). Supports further apart can still clash where the shape turns
-back on itself (a tight U-turn): such a layout is repaired by excluding the later support of
-the closest pair and solving again; what cannot be repaired within :data:`MAX_REPAIRS` is
-reported.
+one layer per fixture count. The first count whose end cost is within the threshold is the
+optimum. C(d) also asks non-consecutive supports to keep the gripper size apart. The DP's state
+is the last support and the one before it, so a support too close to the one two back (at a
+sharp corner) is excluded exactly (:func:`clash_triples`). Supports further apart can still
+clash where the shape turns back on itself (a tight U-turn): such a layout is repaired by
+excluding the later support of the closest pair and solving again; what cannot be repaired
+within :data:`MAX_REPAIRS` is reported.
 """
 
 from __future__ import annotations

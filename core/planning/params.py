@@ -182,7 +182,11 @@ class PlanParams:
 
     @classmethod
     def from_dict(cls, data: dict) -> PlanParams:
-        """Inverse of :meth:`to_dict`; unknown keys are an error, missing ones take defaults."""
+        """Inverse of :meth:`to_dict`; unknown keys are an error, missing ones take defaults.
+
+        A document without ``method`` was written before the optimal method existed, so it
+        was planned by (and replans with) ``greedy``.
+        """
         if not isinstance(data, dict):
             raise ParameterError(f"plan parameters must be an object, got {type(data).__name__}")
         names = {f.name for f in dataclasses.fields(cls)}
@@ -191,7 +195,7 @@ class PlanParams:
             raise ParameterError(
                 f"unknown plan parameters {unknown}; valid: {sorted(names)}"
             )
-        kwargs = dict(data)
+        kwargs = {"method": "greedy", **data}
         if kwargs.get("sag_table") is not None:
             table = kwargs["sag_table"]
             if not isinstance(table, (list, tuple)) or not all(
