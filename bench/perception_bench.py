@@ -19,7 +19,13 @@ depth_m=...)``): ``depth fps`` from the median wall time, ``d mean``/``d max`` t
 errors as ``mean``/``max``, and ``z mean``/``z max`` the centre-line height's absolute error
 (:func:`core.perception.rig.height_error`), all points including bridges.
 
-Usage: python bench/perception_bench.py [--frames N] [--json]
+``--size WxH`` renders and tracks at a smaller image of the same field of view, and
+``--no-shadows`` without shadows and reflections (:func:`core.perception.rgbd.look_renderer`),
+to find the cheapest look that keeps the 2 mm accuracy; ``render ms`` is the median wall time
+of one colour + depth render. ``--only`` picks scenarios.
+
+Usage: python bench/perception_bench.py [--frames N] [--size 640x480] [--no-shadows]
+[--only NAME ...] [--json]
 """
 
 from __future__ import annotations
@@ -93,10 +99,15 @@ def median_s(fn: Callable[[], object], frames: int) -> tuple[float, float]:
     return statistics.median(wall), statistics.median(cpu)
 
 
-def run_scenario(name: str, frames: int) -> dict:
+def run_scenario(
+    name: str, frames: int, size_px: tuple[int, int] | None = None, shadows: bool = True
+) -> dict:
     """Render one scenario, time the tracker on it and compare with the cable's vertices."""
     with SCENARIOS[name]() as rig:
+        if size_px is not None or not shadows:
+            rig.set_image_size(size_px or rig.size_px, shadows=shadows)
         rgb, depth = rig.render_rgbd()
+        t_render, _ = median_s(rig.render_rgbd, max(3, frames // 20))
         truth = rig.vertices_board()
         hidden = rig.hidden_fraction()
         tracker = rig.tracker()
@@ -116,6 +127,9 @@ def run_scenario(name: str, frames: int) -> dict:
     )
     return {
         "scenario": name,
+        "size_px": list(rgb.shape[1::-1]),
+        "shadows": shadows,
+        "render_ms": 1e3 * t_render,
         "hidden": hidden,
         "coverage": obs.coverage,
         "pieces": obs.pieces,
@@ -142,23 +156,32 @@ def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__)
     parser.add_argument("--frames", type=int, default=200, help="timed frames per scenario")
     parser.add_argument("--json", action="store_true", help="print JSON rows instead of a table")
+    parser.add_argument("--size", default=None, help="image size WxH in [px] (default 640x480)")
+    parser.add_argument("--only", nargs="+", choices=sorted(SCENARIOS), help="scenarios to run")
+    parser.add_argument("--no-shadows", action="store_true",
+                        help="render without shadows and reflections (a cheap look)")
     args = parser.parse_args()
-    rows = [run_scenario(name, args.frames) for name in SCENARIOS]
+    size = None if args.size is None else tuple(int(v) for v in args.size.lower().split("x"))
+    rows = [run_scenario(name, args.frames, size, not args.no_shadows)
+            for name in args.only or SCENARIOS]
     load = os.getloadavg()[0]
     if args.json:
         print(json.dumps({"load_average_1min": load, "cpus": os.cpu_count(), "rows": rows},
                          indent=1))
         return
-    print(f"load average {load:.2f} on {os.cpu_count()} CPUs; 640x480, {args.frames} frames")
+    w, h = rows[0]["size_px"]
+    print(f"load average {load:.2f} on {os.cpu_count()} CPUs; {w}x{h}, {args.frames} frames, "
+          f"shadows {'off' if args.no_shadows else 'on'}")
     print(
-        f"{'scenario':<13} {'hidden':>6} {'cover':>6} {'pcs':>3} {'seg fps':>8} "
+        f"{'scenario':<13} {'render ms':>9} {'hidden':>6} {'cover':>6} {'pcs':>3} {'seg fps':>8} "
         f"{'order fps':>9} {'full fps':>8} {'full cpu':>8} {'mean':>6} {'max':>6} "
         f"{'seen max':>8} {'head':>5} {'tail':>5} {'depth fps':>9} {'d mean':>6} {'d max':>6} "
         f"{'z mean':>6} {'z max':>6}"
     )
     for r in rows:
         print(
-            f"{r['scenario']:<13} {r['hidden']:>6.1%} {r['coverage']:>6.1%} {r['pieces']:>3} "
+            f"{r['scenario']:<13} {r['render_ms']:>9.1f} {r['hidden']:>6.1%} "
+            f"{r['coverage']:>6.1%} {r['pieces']:>3} "
             f"{r['seg_fps']:>8.0f} {r['order_fps']:>9.0f} {r['full_fps']:>8.0f} "
             f"{r['full_cpu_fps']:>8.0f} "
             f"{r['mean_mm']:>6.2f} {r['max_mm']:>6.1f} {r['seen_max_mm']:>8.2f} "

@@ -194,6 +194,8 @@ class CableTracker:
         camera: str,
         cable: CableHandle,
         params: TrackerParams | None = None,
+        *,
+        size_px: tuple[int, int] | None = None,
     ) -> CableTracker:
         """A tracker for a simulated cable seen by a named camera of the scene.
 
@@ -207,6 +209,9 @@ class CableTracker:
             camera: Name of the camera (the work cell's is ``overhead``).
             cable: The cable's handle.
             params: Base options; defaults if None.
+            size_px: Image size (width, height) the camera renders at, in [px]; None: the
+                camera's own resolution. A smaller image of the same field of view is a
+                cheaper look.
         """
         params = params or TrackerParams()
         rgba = tuple(float(c) for c in model.flex_rgba[cable.flex_id(model)])
@@ -214,7 +219,7 @@ class CableTracker:
         segment = dataclasses.replace(params.segment, hue_deg=hue)
         radius = cable.params.radius_m
         params = dataclasses.replace(params, segment=segment, height_m=radius, radius_m=radius)
-        return cls(PinholeCamera.from_mujoco(model, data, camera), params)
+        return cls(PinholeCamera.from_mujoco(model, data, camera, size_px=size_px), params)
 
     def segment(self, rgb: np.ndarray) -> np.ndarray:
         """The cable mask of an image, (H, W) uint8, 255 = cable (see :func:`segment_cable`)."""

@@ -15,6 +15,24 @@ import mujoco
 import numpy as np
 
 
+def look_renderer(
+    model: mujoco.MjModel, size_px: tuple[int, int], *, shadows: bool = False
+) -> mujoco.Renderer:
+    """A renderer for perception looks: ``size_px`` (width, height) [px], shadows optional.
+
+    Shadows and reflections cost most of a frame under software GL: the light's shadow map is
+    a render of the whole scene at ``model.vis.quality.shadowsize`` (4096 px square in the
+    work cell) before every image. The tracker segments the cable by hue, which shadows on the
+    grey board do not change, so a look needs neither (``bench/perception_bench.py
+    --no-shadows`` measures the accuracy and the cost).
+    """
+    width, height = (int(v) for v in size_px)
+    renderer = mujoco.Renderer(model, height, width)
+    renderer.scene.flags[mujoco.mjtRndFlag.mjRND_SHADOW] = shadows
+    renderer.scene.flags[mujoco.mjtRndFlag.mjRND_REFLECTION] = shadows
+    return renderer
+
+
 class RgbdImage(NamedTuple):
     """One RGB-D frame.
 

@@ -18,7 +18,7 @@ import numpy as np
 from core.errors import ParameterError
 from core.perception.cable_tracker import CableTracker, TrackerParams
 from core.perception.camera import PinholeCamera
-from core.perception.rgbd import RgbdImage, render_rgbd
+from core.perception.rgbd import RgbdImage, look_renderer, render_rgbd
 from core.sim import scene
 from core.sim.cable import CableHandle, CableParams, add_cable, configure_cable_options
 
@@ -99,8 +99,26 @@ class CableRig:
         self.model = model
         self.data = data
         self.cable = cable
-        width, height = scene.CAMERA_SIZE_PX
+        #: Image size (width, height) in [px] the rig renders and its trackers expect.
+        self.size_px: tuple[int, int] = scene.CAMERA_SIZE_PX
+        width, height = self.size_px
         self._renderer = mujoco.Renderer(model, height, width)
+
+    def set_image_size(self, size_px: tuple[int, int], *, shadows: bool = True) -> None:
+        """Render (and track) at ``size_px`` (width, height) [px], at most the camera's own.
+
+        The field of view stays the camera's; fewer pixels cover it (for the resolution that
+        still keeps the tracker's accuracy, see ``bench/perception_bench.py --size``). Without
+        ``shadows`` the renderer is :func:`core.perception.rgbd.look_renderer`'s cheap one.
+        """
+        width, height = (int(v) for v in size_px)
+        full_w, full_h = scene.CAMERA_SIZE_PX
+        if not (0 < width <= full_w and 0 < height <= full_h):
+            raise ParameterError(f"image size {size_px} must be within the camera's "
+                                 f"{scene.CAMERA_SIZE_PX} px")
+        self._renderer.close()
+        self.size_px = (width, height)
+        self._renderer = look_renderer(self.model, self.size_px, shadows=shadows)
 
     @classmethod
     def board_only(
@@ -180,11 +198,13 @@ class CableRig:
 
     def camera(self) -> PinholeCamera:
         """The overhead camera's pinhole model."""
-        return PinholeCamera.from_mujoco(self.model, self.data, scene.CAMERA)
+        return PinholeCamera.from_mujoco(self.model, self.data, scene.CAMERA,
+                                         size_px=self.size_px)
 
     def tracker(self, params: TrackerParams | None = None) -> CableTracker:
         """A tracker for this rig's cable and overhead camera (:meth:`CableTracker.for_cable`)."""
-        return CableTracker.for_cable(self.model, self.data, scene.CAMERA, self.cable, params)
+        return CableTracker.for_cable(self.model, self.data, scene.CAMERA, self.cable, params,
+                                      size_px=self.size_px)
 
     def render(self) -> np.ndarray:
         """The overhead camera's RGB image, (H, W, 3) uint8."""
