@@ -65,3 +65,29 @@ def test_estimate_tracks_true_contact_wrench_when_pressing_the_board(bare_scene)
     assert true[:, 2].mean() > 3.0  # the board pushes up on the fingers
     rms = np.sqrt(np.mean(np.sum((est - true) ** 2, axis=1)))
     assert rms < 0.5
+
+
+@pytest.mark.slow
+def test_estimate_stays_within_0p5_N_rms_while_the_arm_sweeps(bare_scene):
+    """The observer's dynamic terms (M_dot qd, C^T qd) hold while the arm moves fast.
+
+    A known force on the hand while the TCP sweeps 6 cm at 1 Hz (up to 0.38 m/s): the estimate
+    must follow the true wrench within 0.5 N RMS. A controller or observer fed stale or
+    mismatched dynamics terms (a tick late, another state's M) fails this.
+    """
+    cell = Cell(bare_scene)
+    home = cell.state().leader.T_board_tcp.copy()
+    cell.apply_wrench("leader", KNOWN)
+    err = []
+    for k in range(800):
+        t = k * cell.config.control_dt_s
+        T = home.copy()
+        T[0, 3] += 0.06 * np.sin(2.0 * np.pi * t)
+        cell.set_command("leader", ArmCommand(T_board_tcp=T, twist=np.zeros(6)))
+        s = cell.step().leader
+        if t >= 0.15:
+            err.append(s.wrench_estimate[:3] - s.wrench_true[:3])
+    speed = np.linalg.norm(cell.state().leader.dq)
+    rms = np.sqrt(np.mean(np.sum(np.array(err) ** 2, axis=1)))
+    assert speed > 0.1  # the arm was moving
+    assert rms < 0.5
