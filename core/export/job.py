@@ -92,7 +92,7 @@ def _default_clip(source: ExportSource, catalogue: Catalogue) -> ClipType:
 def cable_type(cable: CableParams) -> str:
     """The cable's type in words: round, its diameter, mass per length and stiffness EI."""
     return (f"round cable {cable.diameter_m * 1e3:.1f} mm, {cable.linear_density_kg_m * 1e3:.0f}"
-            f" g/m, EI {cable.bending_stiffness_Nm2:.1e} N m^2")
+            f" g/m, EI {cable.bending_stiffness_Nm2:.1e} N m²")
 
 
 def cable_part(cable: CableParams) -> str:

@@ -1,7 +1,7 @@
 """``board.pdf``: the DXF drawing itself, printed 1:1 over A4 or A3 pages.
 
-The DXF document is rendered once by ezdxf's matplotlib frontend into an axes that spans each
-page's drawing area exactly, its limits in drawing millimetres: a figure of ``mm / 25.4``
+The DXF document is rendered by ezdxf's matplotlib frontend, tile by tile, into an axes that
+spans the page's drawing area exactly, its limits in drawing millimetres: a figure of ``mm / 25.4``
 inches and an axes of the area's size make one drawing millimetre one printed millimetre. Every
 page then shows its tile (:mod:`core.export.tiles`) with crop marks at the area's corners, the
 page's place in the grid and a 100 mm scale bar to check the print with a ruler. Page 1 is the
@@ -11,7 +11,9 @@ cover: the title block, the page map (not to scale) and how to print and assembl
 from __future__ import annotations
 
 import io
+from collections.abc import Callable
 
+from ezdxf import bbox
 from ezdxf.addons.drawing import Frontend, RenderContext
 from ezdxf.addons.drawing.config import BackgroundPolicy, Configuration
 from ezdxf.addons.drawing.matplotlib import MatplotlibBackend
@@ -34,22 +36,37 @@ _FONT_PT = 7.0
 
 
 def pdf_bytes(doc, job: ExportJob, grid: TileGrid) -> bytes:
-    """The cover and every tile of ``doc`` (the board's ezdxf document) as one PDF."""
+    """The cover and every tile of ``doc`` (the board's ezdxf document) as one PDF.
+
+    Each tile renders only the entities whose bounding box meets its window, so a page holds
+    its own part of the drawing, not all of it clipped.
+    """
+    boxes = {e.dxf.handle: bbox.extents([e], fast=True) for e in doc.modelspace()}
     buffer = io.BytesIO()
     with PdfPages(buffer, metadata={"Title": f"Clipwright board drawing: {job.name}",
                                     "Creator": "clipwright export"}) as pdf:
         pdf.savefig(_cover(job, grid))
-        figure, axes = _tile_figure(doc, grid)
         for row in range(grid.rows):
             for column in range(grid.columns):
-                x0, y0, x1, y1 = grid.window_mm(row, column)
-                axes.set_xlim(x0, x1)
-                axes.set_ylim(y0, y1)
-                marks = _page_furniture(figure, job, grid, row, column)
+                window = grid.window_mm(row, column)
+                figure = _figure(grid)
+                w, h = grid.page_mm
+                aw, ah = grid.area_mm
+                axes = figure.add_axes((MARGIN_MM / w, BOTTOM_MARGIN_MM / h, aw / w, ah / h))
+                draw_document(doc, axes, lambda e, at=window: _meets(boxes.get(e.dxf.handle), at))
+                axes.set_xlim(window[0], window[2])
+                axes.set_ylim(window[1], window[3])
+                _page_furniture(figure, job, grid, row, column)
                 pdf.savefig(figure)
-                for artist in marks:
-                    artist.remove()
     return buffer.getvalue()
+
+
+def _meets(box, window: tuple[float, float, float, float]) -> bool:
+    """Whether an entity's bounding box (None or empty: unknown, kept) meets ``window``."""
+    if box is None or not box.has_data:
+        return True
+    x0, y0, x1, y1 = window
+    return box.extmin.x <= x1 and box.extmax.x >= x0 and box.extmin.y <= y1 and box.extmax.y >= y0
 
 
 def _figure(grid: TileGrid):
@@ -57,21 +74,15 @@ def _figure(grid: TileGrid):
     return Figure(figsize=(w / _INCH_MM, h / _INCH_MM))
 
 
-def _tile_figure(doc, grid: TileGrid):
-    """A page-sized figure whose axes is the drawing area, with the whole drawing in it."""
-    figure = _figure(grid)
-    w, h = grid.page_mm
-    aw, ah = grid.area_mm
-    axes = figure.add_axes((MARGIN_MM / w, BOTTOM_MARGIN_MM / h, aw / w, ah / h))
-    draw_document(doc, axes)
-    return figure, axes
+def draw_document(doc, axes, keep: Callable[[object], bool] | None = None) -> None:
+    """Render ``doc``'s model space (the entities ``keep`` accepts) into ``axes``, black on white.
 
-
-def draw_document(doc, axes) -> None:
-    """Render ``doc``'s model space into ``axes`` (black on white), its limits left to set."""
+    The axes' limits are left for the caller to set.
+    """
     config = Configuration(background_policy=BackgroundPolicy.WHITE, min_lineweight=0.18)
     backend = MatplotlibBackend(axes, adjust_figure=False)
-    Frontend(RenderContext(doc), backend, config=config).draw_layout(doc.modelspace())
+    Frontend(RenderContext(doc), backend, config=config).draw_layout(doc.modelspace(),
+                                                                     filter_func=keep)
     axes.set_aspect("auto")
     axes.set_axis_off()
 

@@ -8,7 +8,7 @@ from core.export.job import ExportJob, cable_type
 _PARAMS: tuple[tuple[str, str, str], ...] = (
     ("step", "step", "m"), ("window", "window", ""), ("passes", "passes", ""),
     ("gripper", "l_g", "m"), ("sag_limit", "J_d", "m"),
-    ("cost_threshold", "J_s*", "m^2"),
+    ("cost_threshold", "J_s*", "m²"),
 )
 
 
@@ -36,7 +36,7 @@ def title_lines(job: ExportJob) -> tuple[tuple[str, str], ...]:
         ("Cut length", f"{job.cut_length_m * 1e3:.0f} mm (shape {layout.length * 1e3:.0f} mm "
                        f"+ head and tail)"),
         ("Clips", f"{fixtures} clips + {len(holders)} holders ({', '.join(holders)}): {parts}"),
-        ("J_s", f"{layout.shape_cost:.3g} m^2 ({status})"),
+        ("J_s", f"{layout.shape_cost:.3g} m² ({status})"),
         ("Planner", f"{planner_method(job)}: {shown}"),
         ("Symbol", "cross = mount point, arrow = opening u, dash = cable held"),
     )
