@@ -17,7 +17,7 @@ from core.experiments.clip_test import (
     cable_depth_m,
     run_strategy,
 )
-from core.experiments.strategies import Strategy, make_strategy
+from core.experiments.strategies import STRATEGIES, Strategy, make_strategy
 from core.experiments.trials import TrialOutcome, TrialRanges, sample_trials, summarize
 from core.skills import (
     CONTACT_AWARE,
@@ -260,3 +260,44 @@ def test_the_seat_check_carries_the_cable_over_the_lips(trial_setups, index):
     run = run_strategy(setup, CONTACT_AWARE, config)
     assert run.success and run.seated and run.contact_stages == 1
     assert not run.back_wall_contact
+
+
+# ---- trials as a sweep (the trial itself replaced by a cheap stand-in) ----------------------
+
+def _fake_trial(sample, base=None):
+    """A stand-in for both strategies, determined by the perturbation alone."""
+    peak = 5.0 + 10.0 * sample.stiffness_scale
+    if sample.index == 2:
+        raise RuntimeError("simulated crash in trial 2")
+    return tuple(TrialOutcome(sample.index, s, s == CONTACT_AWARE, True, s == MOTION_ONLY,
+                              peak + k, 0.0, "success") for k, s in enumerate(STRATEGIES))
+
+
+def test_trials_cli_keeps_each_perturbation_logs_failures_and_resumes(tmp_path, monkeypatch,
+                                                                      capsys):
+    monkeypatch.setattr("core.experiments.trials.run_trial", _fake_trial)
+    log, out = tmp_path / "t.jsonl", tmp_path / "t.json"
+    argv = ["clip-test", "--trials", "4", "--seed", "3", "--log", str(log), "--out", str(out)]
+    assert main(argv) == 0
+    doc = json.loads(out.read_text())
+    samples = sample_trials(4, 3)
+    assert [t["perturbation"]["stiffness_scale"] for t in doc["per_trial"]] == [
+        s.stiffness_scale for s in samples]
+    assert doc["per_trial"][1]["perturbation"]["clip_error_m"] == list(samples[1].clip_error_m)
+    assert doc["failed"] == 1 and doc["per_trial"][2]["status"] == "failed"
+    assert "simulated crash in trial 2" in doc["per_trial"][2]["error"]
+    assert doc["trials"][CONTACT_AWARE]["n"] == 3  # statistics over the completed trials
+    assert doc["trials"][CONTACT_AWARE]["peak_force"] == [
+        5.0 + 10.0 * samples[i].stiffness_scale for i in (0, 1, 3)]
+    lines = log.read_text().splitlines()
+    assert len(lines) == 4 and all(json.loads(line)["seed"] == 3 for line in lines)
+    assert "trial 2 failed" in capsys.readouterr().out
+    monkeypatch.setattr("core.experiments.trials.run_trial", _explode)  # nothing may run again
+    assert main([*argv, "--resume"]) == 0
+    assert json.loads(out.read_text())["trials"] == doc["trials"]
+    assert main(argv) == 2  # the log holds results: refused without --resume
+    assert "pass --resume" in capsys.readouterr().err
+
+
+def _explode(sample, base=None):
+    raise AssertionError(f"trial {sample.index} ran again after --resume")
