@@ -5,11 +5,14 @@ from types import SimpleNamespace
 
 import pytest
 
+from core.cli import main
 from core.clips.catalogue import CATALOGUE_PATH, load_catalogue
 from core.clips.choice import choose_clip, layout_clip
 from core.errors import InputError, SceneError
+from core.planning.layout import Layout
 from core.sim.clip import ClipParams
-from core.tasks.route_params import routing_clip
+from core.tasks.route_params import RouteParams, routing_clip
+from core.tasks.route_scene import build_route_scene
 
 
 @pytest.fixture(scope="module")
@@ -81,3 +84,27 @@ def test_the_simulator_builds_the_recorded_part(catalogue):
         layout_clip([SimpleNamespace(clip=deep), SimpleNamespace(clip=routing)], ClipParams())
     with pytest.raises(InputError, match="unknown clip part 'X'"):
         layout_clip([SimpleNamespace(clip="X")], ClipParams(), catalogue)
+
+
+def test_plan_records_the_chosen_part_per_fixture(tmp_path, capsys):
+    default, named = tmp_path / "default.json", tmp_path / "named.json"
+    shape = "assets/shapes/route_demo.csv"
+    assert main(["plan", shape, "--out", str(default)]) == 0
+    assert main(["plan", shape, "--out", str(named), "--clip", "CW-SC20-4"]) == 0
+    assert {f.clip for f in Layout.load(default).fixtures} == {"CW-RC12-4"}  # by 4 mm
+    assert {f.clip for f in Layout.load(named).fixtures} == {"CW-SC20-4"}
+    assert "clip CW-SC20-4" in capsys.readouterr().out
+    assert main(["plan", shape, "--cable-diameter", "0.008", "--out", str(tmp_path / "x")]) == 2
+    err = capsys.readouterr().err
+    assert err.count("\n") == 1 and "takes a 8 mm cable" in err
+    assert not (tmp_path / "x").exists()
+
+
+@pytest.mark.slow
+def test_the_routing_cell_builds_the_recorded_clip(tmp_path):
+    path = tmp_path / "named.json"
+    assert main(["plan", "assets/shapes/route_demo.csv", "--gripper", "0.13", "--out",
+                 str(path), "--clip", "CW-SC20-4"]) == 0
+    scene, _ = build_route_scene(Layout.load(path), RouteParams())
+    assert len(scene.clips) == len(Layout.load(path).fixtures) + 2  # A0 and AE too
+    assert {c.params for c in scene.clips} == {ClipParams()}  # the 2 cm clip, not routing_clip

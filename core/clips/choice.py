@@ -2,10 +2,12 @@
 
 from __future__ import annotations
 
+import dataclasses
 from collections.abc import Iterable
 
 from core.clips.catalogue import Catalogue, ClipType, load_catalogue
 from core.errors import InputError, SceneError
+from core.planning.layout import Layout
 from core.sim.clip import ClipParams
 from core.validate import positive
 
@@ -36,6 +38,12 @@ def choose_clip(catalogue: Catalogue, cable_diameter_m: float,
             return clip
     raise InputError(f"no clip in {catalogue.source} takes a {diameter * _MM:g} mm cable; "
                      f"{_offer(catalogue)}")
+
+
+def with_clip(layout: Layout, part: str) -> Layout:
+    """``layout`` with every fixture recording clip ``part``."""
+    fixtures = tuple(dataclasses.replace(f, clip=part) for f in layout.fixtures)
+    return dataclasses.replace(layout, fixtures=fixtures)
 
 
 def recorded_part(fixtures: Iterable[object]) -> str | None:

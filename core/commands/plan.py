@@ -42,6 +42,12 @@ def add_arguments(parser: argparse.ArgumentParser,
                         help="desired shape: .csv .json .svg .png .jpg .dxf")
     parser.add_argument("--layer", help="DXF layer of the path [CABLE when it has one, else "
                                         "the first open polyline or spline]")
+    parser.add_argument("--clip", metavar="PART",
+                        help="clip part from assets/clips/catalogue.json for every fixture [the "
+                             "first that takes --cable-diameter]")
+    parser.add_argument("--cable-diameter", type=float, default=None,
+                        help="cable diameter in m, for the clip's choice [0.004, the simulated "
+                             "cable]")
     parser.add_argument("--out", type=Path, help=out_help)
     parser.add_argument("--plot", type=Path, help="write the layout and ROC figure (PNG) here")
     parser.add_argument("--method", choices=METHODS, default=_DEFAULTS.method,
@@ -92,15 +98,27 @@ def load_planned_shape(args: argparse.Namespace, params: PlanParams) -> np.ndarr
                       layer=getattr(args, "layer", None))
 
 
+def clip_from_args(args: argparse.Namespace):
+    """The catalogue's clip type for ``--clip`` / ``--cable-diameter`` (raises InputError)."""
+    from core.clips.catalogue import load_catalogue  # noqa: PLC0415
+    from core.clips.choice import choose_clip  # noqa: PLC0415
+    from core.sim.cable import CableParams  # noqa: PLC0415
+
+    diameter = CableParams().diameter_m if args.cable_diameter is None else args.cable_diameter
+    return choose_clip(load_catalogue(), diameter, args.clip)
+
+
 def run(args: argparse.Namespace) -> int:
     """Plan, then write the outputs only once everything has succeeded."""
     from core.atomic import write_atomic  # noqa: PLC0415  (heavy modules load only to run)
+    from core.clips.choice import with_clip  # noqa: PLC0415
     from core.planning.planner import plan_fixtures  # noqa: PLC0415
 
     params = params_from_args(args)
+    clip = clip_from_args(args)
     points = load_planned_shape(args, params)
     check_shape_bounds(points, params.step, str(args.shape))
-    layout = plan_fixtures(points, params)
+    layout = with_clip(plan_fixtures(points, params), clip.part)
     png = None
     if args.plot:
         from core.planning.plot import render_layout_png  # noqa: PLC0415  (matplotlib)
@@ -114,7 +132,7 @@ def run(args: argparse.Namespace) -> int:
     status = "converged" if layout.converged else "not converged"
     print(f"{args.shape}: {layout.length:.3f} m, {len(layout.fixtures)} fixtures ({reasons}); "
           f"J_s = {layout.shape_cost:.3g} m^2 ({status}); longest span {layout.max_span:.3f} m; "
-          f"method {params.method}; planned in {layout.plan_s * 1e3:.1f} ms")
+          f"method {params.method}; clip {clip.part}; planned in {layout.plan_s * 1e3:.1f} ms")
     for warning in layout.warnings:
         print(f"warning: {warning}", file=sys.stderr)
     return 0

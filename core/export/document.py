@@ -1,10 +1,10 @@
 """What an export reads: a layout document or a saved workbench session, type-checked.
 
 ``clipwright export`` takes either a ``clipwright.layout/1`` document or a saved
-``clipwright.session/2`` (or ``/1``) document that holds one. Both are decoded through msgspec
-structs first, so a value of the wrong type is refused with one line that names the field
-(``$.fixtures[2].position[0]``); the layout is then rebuilt by
-:meth:`core.planning.layout.Layout.from_dict`.
+``clipwright.session/2`` (or ``/1``) document that holds one. The layout is decoded by
+:meth:`core.planning.layout.Layout.load` / ``from_dict`` (strict msgspec structs) and the
+session's cable and clip through msgspec, so a value of the wrong type is refused with one line
+that names the file and the field (``$.fixtures[2].position[0]``, ``$.layout.shape_cost``).
 
 The cable is the session's; a bare layout gets the simulator's default cable with the
 planner's density and stiffness (the cable it was planned for).
@@ -16,7 +16,7 @@ import dataclasses
 import os
 from dataclasses import dataclass
 from pathlib import Path
-from typing import Any, Literal
+from typing import Any
 
 import msgspec
 
@@ -29,47 +29,13 @@ from core.sim.clip import ClipParams
 SESSION_SCHEMAS: tuple[str, ...] = ("clipwright.session/2", "clipwright.session/1")
 
 
-class _Shape(msgspec.Struct, frozen=True):
-    points: list[tuple[float, float]]
-    length: float
-
-
-class _Fixture(msgspec.Struct, frozen=True):
-    id: str
-    position: tuple[float, float]
-    arc_length: float
-    opening: tuple[float, float]
-    reason: Literal["curvature", "shape_error", "sag"]
-    clip: str | None = None
-
-
-class _Curvature(msgspec.Struct, frozen=True):
-    arc_length: list[float]
-    raw: list[float]
-    smoothed: list[float]
-    extrema: list[int] = []
-
-
-class _Layout(msgspec.Struct, frozen=True):
-    schema: str
-    shape: _Shape
-    params: dict[str, Any]
-    curvature: _Curvature
-    fixtures: list[_Fixture]
-    shape_cost: float
-    converged: bool
-    max_span: float
-    warnings: list[str] = []
-    cost_history: list[float] = []
-
-
 class _SessionShape(msgspec.Struct, frozen=True):
     source: str = "drawn"
 
 
 class _Session(msgspec.Struct, frozen=True):
     schema: str
-    layout: _Layout | None = None
+    layout: dict[str, Any] | None = None
     cable: dict[str, Any] = {}
     clip: dict[str, Any] = {}
     shape: _SessionShape = _SessionShape()
@@ -83,14 +49,12 @@ class ExportSource:
         layout: The planned layout.
         cable: The cable to be routed (its diameter and cut length go on the drawing).
         name: The session's or file's name, for the title block.
-        clip_parts: The clip part recorded for each fixture, by fixture id (None: not recorded).
         session_clip: The session's clip, if the document is a session that names one.
     """
 
     layout: Layout
     cable: CableParams
     name: str
-    clip_parts: dict[str, str | None]
     session_clip: ClipParams | None = None
 
 
@@ -104,25 +68,28 @@ def read_export_source(path: str | os.PathLike) -> ExportSource:
     except OSError as exc:
         raise InputError(f"{p}: cannot be read ({exc.strerror})") from None
     try:
-        schema = msgspec.json.decode(data, type=dict[str, Any]).get("schema")
-        if schema in SESSION_SCHEMAS:
+        head = msgspec.json.decode(data, type=dict[str, Any])
+        if head.get("schema") in SESSION_SCHEMAS:
             return _from_session(msgspec.json.decode(data, type=_Session), p)
-        if schema != LAYOUT_SCHEMA:
-            raise InputError(f"{p}: `$.schema` must be {LAYOUT_SCHEMA!r} or a session schema "
-                             f"{SESSION_SCHEMAS}, got {schema!r}")
-        doc = msgspec.json.decode(data, type=_Layout)
     except msgspec.DecodeError as exc:
         raise InputError(f"{p}: {exc}") from None
-    layout = _layout(doc, data, p, "$")
-    cable = _planned_cable(CableParams(), layout)
-    return ExportSource(layout, cable, p.stem, {f.id: f.clip for f in doc.fixtures})
+    except RecursionError:
+        raise InputError(f"{p}: JSON nested too deeply to be a layout or session") from None
+    if head.get("schema") != LAYOUT_SCHEMA:
+        raise InputError(f"{p}: `$.schema` must be {LAYOUT_SCHEMA!r} or a session schema "
+                         f"{SESSION_SCHEMAS}, got {head.get('schema')!r}")
+    layout = Layout.load(p)  # strict: wrong types are refused naming the JSON path
+    return ExportSource(layout, _planned_cable(CableParams(), layout), p.stem)
 
 
 def _from_session(doc: _Session, p: Path) -> ExportSource:
     if doc.layout is None:
         raise InputError(f"{p}: `$.layout` is null: the session has no planned layout to export")
-    raw = msgspec.json.decode(p.read_bytes(), type=dict[str, Any])["layout"]
-    layout = _layout(doc.layout, msgspec.json.encode(raw), p, "$.layout")
+    try:
+        layout = Layout.from_dict(doc.layout)
+    except InputError as exc:
+        text = str(exc).removeprefix("layout: ").replace("`$", "`$.layout")
+        raise InputError(f"{p}: {text}") from None
     if doc.schema == SESSION_SCHEMAS[0] and doc.cable:
         cable = _convert(doc.cable, CableParams, p, "$.cable")
     else:  # /1 kept only the radius of today's cable fields
@@ -131,18 +98,7 @@ def _from_session(doc: _Session, p: Path) -> ExportSource:
     clip = None
     if doc.schema == SESSION_SCHEMAS[0] and doc.clip:
         clip = _convert(doc.clip, ClipParams, p, "$.clip")
-    return ExportSource(layout, cable, p.stem,
-                        {f.id: f.clip for f in doc.layout.fixtures}, clip)
-
-
-def _layout(doc: _Layout, data: bytes, p: Path, where: str) -> Layout:
-    if doc.schema != LAYOUT_SCHEMA:
-        raise InputError(f"{p}: `{where}.schema` must be {LAYOUT_SCHEMA!r}, got {doc.schema!r}")
-    raw = msgspec.json.decode(data, type=dict[str, Any])
-    try:
-        return Layout.from_dict(raw)
-    except InputError as exc:
-        raise InputError(f"{p}: `{where}`: {exc}") from None
+    return ExportSource(layout, cable, p.stem, clip)
 
 
 def _convert(values: dict[str, Any], kind: type, p: Path, where: str):
@@ -171,5 +127,4 @@ def source_from_layout(layout: Layout, name: str, cable: CableParams | None = No
     Without ``cable``, the simulator's default cable with the planner's density and stiffness.
     """
     cable = cable if cable is not None else _planned_cable(CableParams(), layout)
-    parts = {f.id: getattr(f, "clip", None) for f in layout.fixtures}
-    return ExportSource(layout, cable, name, parts, clip)
+    return ExportSource(layout, cable, name, clip)

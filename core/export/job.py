@@ -65,8 +65,7 @@ def build_job(source: ExportSource, catalogue: Catalogue | None = None,
     catalogue = catalogue or load_catalogue()
     layout = source.layout
     default = _default_clip(source, catalogue)
-    clips = {f.id: catalogue.get(source.clip_parts[f.id]) if source.clip_parts.get(f.id)
-             else default for f in layout.fixtures}
+    clips = {f.id: catalogue.get(f.clip) if f.clip else default for f in layout.fixtures}
     holder = clips[layout.fixtures[0].id] if layout.fixtures else default
     route = RouteParams(cable=source.cable, clip=holder.params)
     board = BoardParams()
