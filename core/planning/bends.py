@@ -20,7 +20,8 @@ from __future__ import annotations
 from typing import NamedTuple
 
 import numpy as np
-from scipy.signal import find_peaks, peak_widths
+
+from core.planning.peaks import find_peaks, half_widths
 
 NOISE_FACTOR = 4.0
 RELATIVE_PROMINENCE = 0.3
@@ -74,17 +75,11 @@ def find_bend_apexes(
     apexes: list[BendApex] = []
     for sign in (1.0, -1.0):
         signal = sign * kappa_smoothed
-        peaks, props = find_peaks(signal, height=0.0, prominence=NOISE_FACTOR * noise_sigma)
-        if peaks.size == 0:
+        found = find_peaks(signal, height=0.0, prominence=NOISE_FACTOR * noise_sigma)
+        if found.index.size == 0:
             continue
-        heights = props["peak_heights"]
-        prominences = props["prominences"]
-        _, _, left, right = peak_widths(
-            signal,
-            peaks,
-            rel_height=0.5,
-            prominence_data=(prominences, props["left_bases"], props["right_bases"]),
-        )
+        peaks, heights, prominences = found.index, found.height, found.prominence
+        left, right = half_widths(signal, found, rel_height=0.5)
         cumulative = np.concatenate([[0.0], np.cumsum(signal) * step])
         rows = zip(peaks, heights, prominences, left, right, strict=True)
         for peak, height, prom, lo, hi in rows:

@@ -25,7 +25,6 @@ import numpy as np
 from core.errors import ClipwrightError, ShapeError
 from core.shape.curve import MAX_POINTS, validate_curve
 from core.shape.dxf import load_dxf
-from core.shape.raster import load_raster
 from core.shape.svg import load_svg
 from core.validate import positive
 
@@ -134,6 +133,13 @@ def _json_error(raw: list, source: str) -> ShapeError:
                 shown = json.dumps(value)[:40]
                 return ShapeError(f"{source}: point {k} has a non-numeric value {shown}")
     return ShapeError(f"{source}: points must be [x, y] pairs of numbers")
+
+
+def load_raster(data: bytes, source: str, scale: float) -> np.ndarray:
+    """A PNG/JPEG drawing (:func:`core.shape.raster.load_raster`; OpenCV loads only here)."""
+    from core.shape import raster  # noqa: PLC0415  (keeps CSV/JSON/SVG planning light)
+
+    return raster.load_raster(data, source, scale)
 
 
 _LOADERS: dict[str, Callable[[bytes, str, float], np.ndarray]] = {
