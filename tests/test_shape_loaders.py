@@ -227,7 +227,7 @@ def test_svg_first_element_in_document_order_outside_defs(tmp_path):
 @pytest.mark.parametrize(
     ("content", "problems"),
     [
-        (svg('<rect width="10" height="10"/>'), ["no <path> or <polyline>"]),
+        (svg('<rect width="10" height="10"/>'), ["no visible <path>, <polyline> or <line>"]),
         (svg('<path d="M 0 0 L 10 10 M 50 50 L 60 80"/>'), ["2 subpaths", "single stroke"]),
         (svg('<path d="M 0 0 L 100 0 L 100 100 Z"/>'), ["closed"]),
         (svg('<path d="M 0 0 L 10 # 5"/>'), ["invalid path data"]),

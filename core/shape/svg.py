@@ -1,10 +1,20 @@
-"""SVG shape input: the first ``<path>`` or ``<polyline>`` of a drawing as a board curve.
+"""SVG shape input: the first visible ``<path>``, ``<polyline>`` or ``<line>`` as a board curve.
 
-Path commands M L H V C S Q T A Z are read in absolute and relative form; curves and arcs are
-sampled at most :data:`SAMPLE_SPACING_M` apart on the board. ``transform`` attributes of the
-element and its ancestors are applied. User units are multiplied by ``scale`` and y is flipped
-(SVG y points down): with a ``viewBox`` (or numeric ``width``/``height``) the canvas's
-bottom-left corner becomes the board origin, otherwise ``(x, y) -> (x * scale, -y * scale)``.
+Drawings are read as drawing programs write them:
+
+- ``<use>`` referencing one of those elements (``href`` or ``xlink:href``) draws it at the
+  ``use``'s place (its ``x``/``y`` and ``transform``);
+- elements with ``display="none"`` (hiding their whole subtree) or ``visibility="hidden"``
+  (inherited, unless a descendant sets it ``visible``), as attributes or in ``style``, are
+  skipped, and so is reusable content (``<defs>``, ``<symbol>``, ...) except through ``<use>``;
+- ``transform`` attributes of the element and its ancestors are applied;
+- units: where the root's ``width`` and ``height`` carry absolute units (mm, cm, in, pt, pc, px
+  at 96 per inch) they give the metres per user unit, with the ``viewBox``; otherwise user units
+  are multiplied by ``scale``. An explicit ``scale`` (``--scale``) overrides the units.
+
+y is flipped (SVG y points down): with a ``viewBox`` (or numeric ``width``/``height``) the
+canvas's bottom-left corner becomes the board origin, otherwise ``(x, y) -> (x s, -y s)``.
+Path data is parsed by :mod:`core.shape.svg_path`.
 """
 
 from __future__ import annotations
@@ -12,10 +22,18 @@ from __future__ import annotations
 import math
 import re
 import xml.etree.ElementTree as ET
+from typing import NamedTuple
 
 import numpy as np
 
 from core.errors import ShapeError
+from core.shape.svg_path import (
+    MAX_CURVE_SAMPLES,
+    NUMBER,
+    numbers,
+    path_points,
+    polyline_points,
+)
 
 SAMPLE_SPACING_M = 0.0005
 """Largest spacing of samples along SVG curves and arcs on the board, in [m]."""
@@ -23,29 +41,35 @@ SAMPLE_SPACING_M = 0.0005
 MAX_DEPTH = 100
 """Deepest element nesting read (drawing programs nest a few groups)."""
 
-_MIN_CURVE_SAMPLES = 8
-_MAX_CURVE_SAMPLES = 4096
+MAX_ELEMENTS = 100_000
+"""Most elements a drawing may have."""
+
+_DRAWN = frozenset({"path", "polyline", "line"})
 # Subtrees that define reusable content rather than drawing it.
 _NON_RENDERED = frozenset({"defs", "clipPath", "mask", "marker", "pattern", "symbol", "metadata"})
-_NUMBER = r"[-+]?(?:\d+\.?\d*|\.\d+)(?:[eE][-+]?\d+)?"
-_PATH_TOKEN = re.compile(rf"\s*,?\s*([MmLlHhVvCcSsQqTtAaZz]|{_NUMBER})")
-_NUMBER_TOKEN = re.compile(rf"\s*,?\s*({_NUMBER})")
-_FLAG_TOKEN = re.compile(r"\s*,?\s*([01])")
+_NUMBER = NUMBER
 _TRANSFORM = re.compile(r"\s*,?\s*(matrix|translate|scale|rotate|skewX|skewY)\s*\(([^)]*)\)")
 _LENGTH = re.compile(rf"\s*({_NUMBER})\s*(mm|cm|in|pt|pc|px)\s*")
 _UNIT_M = {"mm": 1e-3, "cm": 1e-2, "in": 0.0254, "pt": 0.0254 / 72, "pc": 0.0254 / 6,
            "px": 0.0254 / 96}
-_ARITY = {"M": 2, "L": 2, "H": 1, "V": 1, "C": 6, "S": 4, "Q": 4, "T": 2, "A": 7, "Z": 0}
+_HREFS = ("href", "{http://www.w3.org/1999/xlink}href")
 
 
-def _local(tag: str) -> str:
-    """Tag name without its XML namespace."""
-    return tag.rsplit("}", 1)[-1]
+class _Found(NamedTuple):
+    """A drawn element and the transform from its user space to the root's."""
+
+    element: ET.Element
+    transform: np.ndarray  # (3, 3)
+
+
+def _local(tag: object) -> str:
+    """Tag name without its XML namespace ("" for comments and processing instructions)."""
+    return tag.rsplit("}", 1)[-1] if isinstance(tag, str) else ""
 
 
 def load_svg(data: bytes, source: str, scale: float, *, scale_override: bool = True
              ) -> np.ndarray:
-    """Read the first path or polyline of an SVG document.
+    """Read the first visible path, polyline or line of an SVG document.
 
     Args:
         data: The SVG document.
@@ -59,7 +83,8 @@ def load_svg(data: bytes, source: str, scale: float, *, scale_override: bool = T
         The curve in [m], board frame (not yet validated).  # (N, 2)
 
     Raises:
-        ShapeError: Malformed XML or path data, no path or polyline, several subpaths.
+        ShapeError: Malformed XML or path data, no drawn element, several subpaths, too many
+            or too deeply nested elements.
     """
     try:
         root = ET.fromstring(data)
@@ -67,20 +92,17 @@ def load_svg(data: bytes, source: str, scale: float, *, scale_override: bool = T
         raise ShapeError(f"{source}: not valid SVG ({exc})") from None
     if _local(root.tag) != "svg":
         raise ShapeError(f"{source}: the root element is <{_local(root.tag)}>, not <svg>")
-    found = _first_shape(root, np.eye(3), source)
+    count = sum(1 for _ in root.iter())
+    if count > MAX_ELEMENTS:
+        raise ShapeError(f"{source}: has {count} elements; at most {MAX_ELEMENTS} are read")
+    ids = {e.get("id"): e for e in root.iter() if e.get("id")}
+    found = _first_shape(root, np.eye(3), _Walk(source, ids, hidden=False))
     if found is None:
-        raise ShapeError(f"{source}: no <path> or <polyline> element found")
-    element, transform = found
-    magnification = math.sqrt(abs(np.linalg.det(transform[:2, :2]))) or 1.0
-    spacing = SAMPLE_SPACING_M / (scale * magnification)  # in user units
-    if _local(element.tag) == "polyline":
-        points = _polyline_points(element.get("points", ""), source)
-    else:
-        points = _path_points(element.get("d", ""), source, spacing)
-    points = points @ transform[:2, :2].T + transform[:2, 2]
+        raise ShapeError(f"{source}: no visible <path>, <polyline> or <line> element found")
     canvas = _canvas(root)
     if not scale_override:
         scale = _unit_size_m(root, canvas) or scale
+    points = _element_points(found, source, scale)
     if canvas is None:
         return np.column_stack([points[:, 0] * scale, -points[:, 1] * scale])
     min_x, min_y, _, height = canvas
@@ -88,24 +110,87 @@ def load_svg(data: bytes, source: str, scale: float, *, scale_override: bool = T
     return np.column_stack([x, (min_y + height - points[:, 1]) * scale])
 
 
-def _first_shape(
-    node: ET.Element, transform: np.ndarray, source: str, depth: int = 1
-) -> tuple[ET.Element, np.ndarray] | None:
-    """Depth-first search, in document order, for the first path or polyline and its transform."""
-    if depth > MAX_DEPTH:
-        raise ShapeError(f"{source}: elements nested more than {MAX_DEPTH} deep; at most "
+def _element_points(found: _Found, source: str, scale: float) -> np.ndarray:
+    """The element's vertices in the root's user units."""
+    element, transform = found
+    magnification = math.sqrt(abs(np.linalg.det(transform[:2, :2]))) or 1.0
+    spacing = SAMPLE_SPACING_M / (scale * magnification)  # in user units
+    tag = _local(element.tag)
+    if tag == "polyline":
+        points = polyline_points(element.get("points", ""), source)
+    elif tag == "line":
+        values = [element.get(k, "0") for k in ("x1", "y1", "x2", "y2")]
+        ends = np.array(numbers(" ".join(values), source, "line coordinates")).reshape(2, 2)
+        # Sampled like a curve: a straight run is a shape too, and needs 3 distinct points.
+        count = max(2, min(MAX_CURVE_SAMPLES, math.ceil(np.linalg.norm(ends[1] - ends[0])
+                                                         / spacing)))
+        points = ends[0] + np.linspace(0.0, 1.0, count + 1)[:, None] * (ends[1] - ends[0])
+    else:
+        points = path_points(element.get("d", ""), source, spacing)
+    return points @ transform[:2, :2].T + transform[:2, 2]
+
+
+class _Walk(NamedTuple):
+    """What the search carries down the tree."""
+
+    source: str
+    ids: dict[str, ET.Element]
+    hidden: bool  # visibility inherited from the ancestors
+    depth: int = 1
+    uses: int = 0  # <use> indirections followed on this branch
+
+
+def _presentation(element: ET.Element, name: str) -> str | None:
+    """A presentation attribute, from ``style`` (which wins) or the attribute itself."""
+    for item in element.get("style", "").split(";"):
+        key, _, value = item.partition(":")
+        if key.strip() == name:
+            return value.strip()
+    value = element.get(name)
+    return value.strip() if value is not None else None
+
+
+def _first_shape(node: ET.Element, transform: np.ndarray, walk: _Walk) -> _Found | None:
+    """Depth-first search, in document order, for the first visible drawn element."""
+    if walk.depth > MAX_DEPTH:
+        raise ShapeError(f"{walk.source}: elements nested more than {MAX_DEPTH} deep; at most "
                          f"{MAX_DEPTH} levels are read")
     for child in node:
-        tag = _local(child.tag) if isinstance(child.tag, str) else ""
-        if tag in _NON_RENDERED:
-            continue
-        local = transform @ _parse_transform(child.get("transform", ""), source)
-        if tag in ("path", "polyline"):
-            return child, local
-        found = _first_shape(child, local, source, depth + 1)
+        found = _visit(child, transform, walk)
         if found is not None:
             return found
     return None
+
+
+def _visit(child: ET.Element, transform: np.ndarray, walk: _Walk) -> _Found | None:
+    """The first visible drawn element at or under ``child``."""
+    tag = _local(child.tag)
+    if tag in _NON_RENDERED or _presentation(child, "display") == "none":
+        return None
+    visibility = _presentation(child, "visibility")
+    hidden = walk.hidden if visibility in (None, "inherit") else visibility != "visible"
+    local = transform @ _parse_transform(child.get("transform", ""), walk.source)
+    if tag in _DRAWN:
+        return None if hidden else _Found(child, local)
+    inner = walk._replace(hidden=hidden, depth=walk.depth + 1)
+    if tag == "use":
+        return _visit_use(child, local, inner)
+    return _first_shape(child, local, inner)
+
+
+def _visit_use(use: ET.Element, transform: np.ndarray, walk: _Walk) -> _Found | None:
+    """What a ``<use>`` draws: its referenced element, moved by the use's x and y."""
+    href = next((use.get(k) for k in _HREFS if use.get(k)), "")
+    target = walk.ids.get(href[1:]) if href.startswith("#") else None
+    if target is None or walk.uses >= MAX_DEPTH:
+        return None
+    shift = np.eye(3)
+    shift[:2, 2] = numbers(f"{use.get('x', '0')} {use.get('y', '0')}", walk.source, "use x/y")
+    if _local(target.tag) in _NON_RENDERED:  # <use> of a <symbol>: its content
+        return _first_shape(target, transform @ shift, walk._replace(uses=walk.uses + 1))
+    holder = ET.Element("g")
+    holder.append(target)
+    return _first_shape(holder, transform @ shift, walk._replace(uses=walk.uses + 1))
 
 
 def _canvas(root: ET.Element) -> tuple[float, float, float, float] | None:
@@ -187,196 +272,3 @@ def _transform_matrix(name: str, args: list[float], error: str) -> np.ndarray:
     else:
         raise ShapeError(error)
     return m
-
-
-def _polyline_points(text: str, source: str) -> np.ndarray:
-    """The vertices of a ``points`` attribute."""
-    values = _numbers(text, source, "polyline points")
-    if len(values) % 2:
-        raise ShapeError(f"{source}: polyline points has an odd number of coordinates")
-    return np.asarray(values, dtype=float).reshape(-1, 2)
-
-
-def _numbers(text: str, source: str, what: str) -> list[float]:
-    """All numbers of a comma/space-separated list, rejecting anything else."""
-    values, pos = [], 0
-    while pos < len(text):
-        match = _NUMBER_TOKEN.match(text, pos)
-        if match is None:
-            if text[pos:].strip(" \t\r\n,") == "":
-                break
-            raise ShapeError(f"{source}: invalid {what} near {text[pos : pos + 12]!r}")
-        values.append(float(match.group(1)))
-        pos = match.end()
-    return values
-
-
-class _PathReader:
-    """Reads SVG path data into one list of points per subpath, in user units."""
-
-    def __init__(self, text: str, source: str, spacing: float) -> None:
-        self.text, self.source, self.spacing = text, source, spacing
-        self.pos = 0
-        self.subpaths: list[list[np.ndarray]] = []
-        self.current = np.zeros(2)
-        self.start = np.zeros(2)
-        self.last_ctrl: np.ndarray | None = None  # reflected by S (cubic) and T (quadratic)
-        self.last_cmd = ""
-
-    def error(self, problem: str) -> ShapeError:
-        """A ShapeError naming the position in the path data."""
-        near = self.text[self.pos : self.pos + 12]
-        return ShapeError(f"{self.source}: invalid path data near {near!r}: {problem}")
-
-    def read(self) -> list[np.ndarray]:
-        """Parse everything; returns the subpaths that draw something."""
-        cmd = ""
-        while True:
-            match = _PATH_TOKEN.match(self.text, self.pos)
-            if match is None:
-                if self.text[self.pos :].strip(" \t\r\n,") == "":
-                    break
-                raise self.error("unexpected character")
-            token = match.group(1)
-            if token.isalpha():
-                if not self.subpaths and token not in "Mm":
-                    raise self.error("path data must start with a moveto (M)")
-                cmd = token
-                self.pos = match.end()
-            elif not cmd:
-                raise self.error("a number where a command was expected")
-            elif cmd in "Zz":
-                raise self.error("numbers after Z")
-            self._command(cmd)
-            if cmd in "Mm":  # further coordinate pairs after M are implicit L
-                cmd = "l" if cmd == "m" else "L"
-            if cmd in "Zz":
-                cmd = ""
-        return [np.array(s) for s in self.subpaths if len(s) > 1]
-
-    def _args(self, cmd: str) -> list[float]:
-        upper = cmd.upper()
-        values = []
-        for k in range(_ARITY[upper]):
-            pattern = _FLAG_TOKEN if upper == "A" and k in (3, 4) else _NUMBER_TOKEN
-            match = pattern.match(self.text, self.pos)
-            if match is None:
-                raise self.error(f"command {cmd!r} needs {_ARITY[upper]} numbers")
-            values.append(float(match.group(1)))
-            self.pos = match.end()
-        return values
-
-    def _command(self, cmd: str) -> None:
-        upper, relative = cmd.upper(), cmd.islower()
-        args = self._args(cmd)
-        base = self.current if relative else np.zeros(2)
-        if upper == "M":
-            self.current = base + args
-            self.start = self.current.copy()
-            self.subpaths.append([self.current.copy()])
-        elif upper == "Z":
-            self._line_to(self.start)
-        elif upper in "LHV":
-            if upper == "L":
-                target = base + args
-            elif upper == "H":
-                target = np.array([base[0] + args[0], self.current[1]])
-            else:
-                target = np.array([self.current[0], base[1] + args[0]])
-            self._line_to(target)
-        elif upper in "CS":
-            if upper == "C":
-                c1, c2, end = base + args[0:2], base + args[2:4], base + args[4:6]
-            else:
-                c1 = self._reflected("CcSs")
-                c2, end = base + args[0:2], base + args[2:4]
-            self._curve_to(np.array([self.current, c1, c2, end]))
-            self.last_ctrl = c2
-        elif upper in "QT":
-            if upper == "Q":
-                c1, end = base + args[0:2], base + args[2:4]
-            else:
-                c1 = self._reflected("QqTt")
-                end = base + args[0:2]
-            self._curve_to(np.array([self.current, c1, end]))
-            self.last_ctrl = c1
-        else:
-            self._arc_to(args[:3], bool(args[3]), bool(args[4]), base + args[5:7])
-        if upper not in "CSQT":
-            self.last_ctrl = None
-        self.last_cmd = cmd
-
-    def _reflected(self, family: str) -> np.ndarray:
-        """The first control point of S/T: the previous one mirrored through the current point."""
-        if self.last_ctrl is not None and self.last_cmd and self.last_cmd in family:
-            return 2.0 * self.current - self.last_ctrl
-        return self.current.copy()
-
-    def _emit(self, points: np.ndarray) -> None:
-        if not self.subpaths or self.last_cmd in ("Z", "z"):
-            # Drawing after Z (or without M) starts a new subpath at the current point.
-            self.subpaths.append([self.current.copy()])
-        self.subpaths[-1].extend(points)
-        self.current = np.array(points[-1], dtype=float)
-
-    def _line_to(self, target: np.ndarray) -> None:
-        self._emit([np.asarray(target, dtype=float)])
-
-    def _samples(self, length: float) -> np.ndarray:
-        n = int(np.clip(math.ceil(length / self.spacing), _MIN_CURVE_SAMPLES, _MAX_CURVE_SAMPLES))
-        return np.linspace(0.0, 1.0, n + 1)[1:, None]
-
-    def _curve_to(self, ctrl: np.ndarray) -> None:
-        """Sample a quadratic (3 controls) or cubic (4 controls) Bezier curve."""
-        t = self._samples(float(np.linalg.norm(np.diff(ctrl, axis=0), axis=1).sum()))
-        degree = len(ctrl) - 1
-        coeff = [math.comb(degree, k) * t**k * (1.0 - t) ** (degree - k) for k in range(degree + 1)]
-        self._emit(list(sum(c * p for c, p in zip(coeff, ctrl, strict=True))))
-
-    def _arc_to(self, ellipse: list[float], large: bool, sweep: bool, end: np.ndarray) -> None:
-        """Sample an elliptical arc (SVG 1.1 implementation notes F.6.5 and F.6.6).
-
-        Args:
-            ellipse: ``[rx, ry, x-axis rotation in degrees]`` of the arc's ellipse.
-            large: The large-arc flag.
-            sweep: The sweep flag (positive angle direction).
-            end: The arc's end point.
-        """
-        p0 = self.current
-        rx, ry, phi_deg = abs(ellipse[0]), abs(ellipse[1]), ellipse[2]
-        if rx == 0.0 or ry == 0.0 or np.array_equal(p0, end):
-            self._line_to(end)
-            return
-        phi = math.radians(phi_deg % 360.0)
-        cphi, sphi = math.cos(phi), math.sin(phi)
-        dx, dy = (p0 - end) / 2.0
-        x1, y1 = cphi * dx + sphi * dy, -sphi * dx + cphi * dy
-        grow = x1**2 / rx**2 + y1**2 / ry**2
-        if grow > 1.0:  # radii too small to reach: scale them up just enough
-            rx, ry = rx * math.sqrt(grow), ry * math.sqrt(grow)
-        num = rx**2 * ry**2 - rx**2 * y1**2 - ry**2 * x1**2
-        den = rx**2 * y1**2 + ry**2 * x1**2
-        k = math.sqrt(max(num, 0.0) / den) * (-1.0 if large == sweep else 1.0)
-        cx1, cy1 = k * rx * y1 / ry, -k * ry * x1 / rx
-        centre = np.array([cphi * cx1 - sphi * cy1, sphi * cx1 + cphi * cy1]) + (p0 + end) / 2.0
-        theta = math.atan2((y1 - cy1) / ry, (x1 - cx1) / rx)
-        delta = math.atan2((-y1 - cy1) / ry, (-x1 - cx1) / rx) - theta
-        if sweep and delta < 0.0:
-            delta += 2.0 * math.pi
-        elif not sweep and delta > 0.0:
-            delta -= 2.0 * math.pi
-        t = theta + delta * self._samples(abs(delta) * max(rx, ry))[:, 0]
-        x, y = rx * np.cos(t), ry * np.sin(t)
-        pts = np.column_stack([cphi * x - sphi * y, sphi * x + cphi * y]) + centre
-        pts[-1] = end
-        self._emit(list(pts))
-
-
-def _path_points(text: str, source: str, spacing: float) -> np.ndarray:
-    """The vertices of a ``d`` attribute; exactly one drawing subpath is allowed."""
-    subpaths = _PathReader(text, source, spacing).read()
-    if not subpaths:
-        raise ShapeError(f"{source}: the path draws nothing")
-    if len(subpaths) > 1:
-        raise ShapeError(f"{source}: the path has {len(subpaths)} subpaths; draw a single stroke")
-    return subpaths[0]
