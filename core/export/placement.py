@@ -72,8 +72,8 @@ def place(fixture: Fixture, clip: ClipType, reason: str | None = None) -> Placem
                      reason or fixture.reason)
 
 
-def board_placements(layout: Layout, clips: dict[str, ClipType],
-                     holder_clip: ClipType, with_end: bool) -> tuple[Placement, ...]:
+def board_placements(layout: Layout, clips: dict[str, ClipType], holder_clip: ClipType,
+                     with_end: bool, turned_start: bool = True) -> tuple[Placement, ...]:
     """Every placement in the order of the shape: ``A0``, the fixtures, then ``AE``.
 
     Args:
@@ -81,8 +81,10 @@ def board_placements(layout: Layout, clips: dict[str, ClipType],
         clips: The clip type of each fixture, by id.
         holder_clip: The clip type of the holders.
         with_end: Whether the cell has the end holder ``AE``.
+        turned_start: Whether ``A0``'s axis is turned toward F1, as the cell's
+            (``RouteFeatures.turned_start``).
     """
-    start = place(assistive_fixture(layout), holder_clip, HOLDER_REASON)
+    start = place(assistive_fixture(layout, turned_start), holder_clip, HOLDER_REASON)
     middle = tuple(place(f, clips[f.id]) for f in layout.fixtures)
     end = (place(assistive_end_fixture(layout), holder_clip, HOLDER_REASON),) if with_end else ()
     return (start, *middle, *end)
