@@ -105,14 +105,14 @@ def _span_costs(pts: np.ndarray, weight: np.ndarray, starts: np.ndarray, offset:
     |r_b x r_k| / |r_b| where p_k projects inside the chord, else that to the nearer end.
     """
     inner = starts[:, None] + np.arange(1, offset)[None, :]  # (S, offset - 1)
-    a = pts[starts][:, None, :]
-    ab = pts[starts + offset][:, None, :] - a  # (S, 1, 2)
-    rel = pts[inner] - a  # (S, k, 2)
-    len2 = np.sum(ab * ab, axis=2)  # (S, 1)
-    proj = np.sum(rel * ab, axis=2)  # (S, k)
-    cross = rel[..., 0] * ab[..., 1] - rel[..., 1] * ab[..., 0]
-    line = np.abs(cross) / np.sqrt(np.where(len2 > 0.0, len2, 1.0))
-    to_start = np.linalg.norm(rel, axis=2)
-    to_end = np.linalg.norm(rel - ab, axis=2)
-    dist = np.where(proj < 0.0, to_start, np.where(proj > len2, to_end, line))
-    return np.sum(dist * weight[inner], axis=1)
+    a = pts[starts]
+    ab = pts[starts + offset] - a  # (S, 2)
+    rx = pts[inner, 0] - a[:, :1]  # (S, k)
+    ry = pts[inner, 1] - a[:, 1:]
+    len2 = np.sum(ab * ab, axis=1)[:, None]  # (S, 1)
+    proj = rx * ab[:, :1] + ry * ab[:, 1:]
+    r2 = rx * rx + ry * ry
+    cross = rx * ab[:, 1:] - ry * ab[:, :1]
+    line2 = cross * cross / np.where(len2 > 0.0, len2, 1.0)
+    dist2 = np.where(proj < 0.0, r2, np.where(proj > len2, r2 - 2.0 * proj + len2, line2))
+    return np.sum(np.sqrt(np.maximum(dist2, 0.0)) * weight[inner], axis=1)
