@@ -235,3 +235,25 @@ def test_contact_phase_rejects_steps_that_do_not_nest():
         ContactPhase(cable, [], fine_step_s=3e-4, coarse_step_s=1e-3)
     with pytest.raises(ParameterError, match="exit_m"):
         ContactPhase(cable, [], enter_m=0.02, exit_m=0.01)
+
+
+@pytest.mark.slow
+@pytest.mark.timeout(900)  # about 20 s of CPU; minutes of wall time on a loaded machine
+def test_seeded_clip_trials_succeed_without_a_back_wall_hit_and_an_honest_estimate():
+    """Fidelity pin for speed work: a seeded robustness trial of the contact-aware skill.
+
+    ``bench/clip_trials_bench.py`` and ``clipwright clip-test --trials 50`` give the full rate
+    (the project's bar: 95 % or more, no back-wall hit); this one trial fails as soon as a
+    change to the physics, the control rate or the observer breaks a typical trial. The
+    estimator's RMS error against the true contact force stays within 0.5 N.
+    """
+    from core.experiments.clip_test import ClipTestConfig, run_clip_test
+    from core.experiments.strategies import CONTACT_AWARE
+    from core.experiments.trials import sample_trials
+
+    for sample in sample_trials(1, seed=0):
+        (run,) = run_clip_test(sample.config(ClipTestConfig()), strategies=(CONTACT_AWARE,)).runs
+        assert run.success and run.seated, (sample.index, run.final_node)
+        assert not run.back_wall_contact, sample.index
+        assert run.contact_stages == 1, sample.index
+        assert run.estimator_rms_N < 0.5, sample.index
