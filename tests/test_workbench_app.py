@@ -158,3 +158,24 @@ def test_a_run_on_its_own_cell_shows_its_fixtures_until_the_plan_changes(bench):
     bench.state.set_params(window=11)
     bench.settle()
     assert bench.shown_layout is bench.state.layout and bench.state.source is not None
+
+
+def test_serve_replay_opens_a_recording_and_refuses_a_bad_one(tmp_path):
+    from core.errors import SessionError
+    from core.planning.planner import plan_fixtures
+    from workbench.synthetic_run import synthetic_recording
+
+    recording = synthetic_recording(plan_fixtures(SINE))
+    path = tmp_path / "run.npz"
+    recording.save(path)
+    wb = Workbench(port=0, sessions_dir=tmp_path, arm_detail=None, replay=path)
+    try:
+        wb.settle()
+        source = wb.state.source
+        assert source is not None and source.count() == len(recording) and not source.live
+        assert wb.playback.index == 0 and "recorded, paused" in wb.execution_panel.status.content
+    finally:
+        wb.stop()
+    (tmp_path / "bad.npz").write_bytes(b"not an npz")
+    with pytest.raises(SessionError):
+        Workbench(port=0, sessions_dir=tmp_path, arm_detail=None, replay=tmp_path / "bad.npz")

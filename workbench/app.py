@@ -80,6 +80,8 @@ class Workbench:
         route_run: RouteRunConfig | None = None,
         replay: str | os.PathLike | None = None,
     ) -> None:
+        # Read first: a bad recording is an error before any server is started.
+        recording = None if replay is None else Recording.load(replay)
         # Only the page's own origin connects (off loopback, with self.access.token).
         self.server, self.access = security.guarded_server(host, port, label="Clipwright")
         self.state = WorkbenchState()
@@ -124,8 +126,8 @@ class Workbench:
         self.notice_log: deque[Notice] = deque(maxlen=100)
         if session is not None:
             self.apply_session(load_session_file(session))
-        if replay is not None:
-            self.state.set_source(ReplaySource(Recording.load(replay), os.fspath(replay)))
+        if recording is not None:
+            self.state.set_source(ReplaySource(recording, os.path.basename(replay)))
 
     # --- lifecycle -------------------------------------------------------------------------
 

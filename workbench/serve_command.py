@@ -17,6 +17,9 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--port", type=int, default=8080, help="port to ask for (a busy one moves)")
     parser.add_argument("--session", default=None, help="session JSON file to start with")
     parser.add_argument("--sessions-dir", default="sessions", help="folder of saved sessions")
+    parser.add_argument(
+        "--replay", default=None, help="recording npz to replay (clipwright route --record)"
+    )
 
 
 def run(args: argparse.Namespace) -> int:
@@ -40,7 +43,11 @@ def run(args: argparse.Namespace) -> int:
             flush=True,
         )
     bench = Workbench(
-        host=args.host, port=args.port, sessions_dir=args.sessions_dir, session=args.session
+        host=args.host,
+        port=args.port,
+        sessions_dir=args.sessions_dir,
+        session=args.session,
+        replay=args.replay,
     )
     print(f"Clipwright workbench: open {bench.url} in a browser (Ctrl+C stops it)", flush=True)
     try:

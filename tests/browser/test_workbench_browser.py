@@ -7,6 +7,7 @@ import json
 import numpy as np
 import pytest
 
+from core.planning.params import BOUNDS
 from workbench.clip_run import CLIP_FIXING_RUN
 from workbench.panels.fixtures import SLIDERS
 from workbench.run_source import ReplaySource
@@ -24,7 +25,7 @@ SINE = np.column_stack(
 def _click(page, x: float, y: float) -> None:
     """A single click, spaced from the previous one so the viewer never sees a double click."""
     page.mouse.click(x, y)
-    page.wait_for_timeout(350)
+    page.wait_for_timeout(800)
 
 
 def _canvas_centre(page) -> tuple[float, float]:
@@ -79,18 +80,20 @@ def test_slider_and_half_gripper_update_the_fixtures(workbench, open_page, wait_
     version = state.layout_version
     slider = _slider(page, "gripper")
     slider.focus()
-    slider.press("Home")  # the slider's minimum, 10 mm
-    wait_until(lambda: state.params.gripper == pytest.approx(0.010), what="the new gripper size")
+    slider.press("Home")  # the slider's minimum: the planner's least gripper size
+    least = BOUNDS["gripper"].lo
+    wait_until(lambda: state.params.gripper == pytest.approx(least), what="the new gripper size")
     wait_until(lambda: state.layout_version > version and state.layout is not before, what="replan")
     after = state.layout
-    assert after.params.gripper == pytest.approx(0.010)
+    assert after.params.gripper == pytest.approx(least)
     assert len(after.fixtures) >= len(before.fixtures)
     page.get_by_text(f"{len(after.fixtures)} fixtures", exact=False).first.wait_for(timeout=5_000)
 
     page.get_by_role("checkbox").first.click()
     wait_until(lambda: state.half_gripper, what="the 0.5 l_g option")
     wait_until(
-        lambda: state.layout is not None and state.layout.params.gripper == pytest.approx(0.005),
+        lambda: state.layout is not None
+        and state.layout.params.gripper == pytest.approx(least / 2),
         what="a layout planned with half the gripper",
     )
     page.get_by_role("checkbox").first.click()
@@ -163,7 +166,10 @@ def test_save_a_session_and_load_it_back(workbench, open_page, wait_until):
     wait_until(saved.exists, what="the saved session file")
     document = json.loads(saved.read_text())
     assert document["schema"] == "clipwright.session/2"
-    assert document["recording"] == "browser_run.npz"
+    # The recording is written under a new name each save, then the document naming it.
+    assert document["recording"].startswith("browser_run") and document["recording"].endswith(
+        ".npz"
+    )
     frames = state.source.count()
 
     page.get_by_role("button", name="Clear shape").click()

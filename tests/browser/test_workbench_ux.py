@@ -157,12 +157,15 @@ def test_stop_ends_the_child_process_and_says_stopped(workbench, open_page, wait
     page = open_page()
     workbench.execution_panel.source.value = CLIP_FIXING_RUN
     page.get_by_role("button", name="Start run").click()
+    # Stopped while its child still builds the cell (the child does not read its pipe then).
     wait_until(
-        lambda: workbench.state.source is not None and workbench.state.source.count() > 0,
-        timeout_s=20.0,
-        what="the simulated run's first frame",
+        lambda: (
+            workbench.state.source is not None and workbench.state.source.name == CLIP_FIXING_RUN
+        ),
+        what="the simulated run",
     )
     source = workbench.state.source
+    page.get_by_text("building the cell", exact=False).first.wait_for(timeout=20_000)
     page.get_by_role("button", name="Stop run").click()
     page.get_by_text("stopped", exact=True).first.wait_for(timeout=10_000)
     wait_until(lambda: source.finished, what="the run's end")
@@ -179,7 +182,7 @@ def test_open_a_recording_and_replay_it(workbench, open_page, wait_until, tmp_pa
     page.locator("input[type=file]").nth(1).set_input_files(str(path))
     page.get_by_text(f"frame 1/{len(recording)}").first.wait_for(timeout=10_000)
     assert "recorded, paused" in _text(page)
-    page.get_by_role("button", name="Play").click()
+    page.get_by_role("button", name="Play", exact=True).click()
     wait_until(lambda: workbench.state.play_index > 10, what="playback moving on")
 
 
