@@ -52,6 +52,7 @@ def test_replay_writes_a_rerun_file_with_arms_cable_plots_and_node_logs(tmp_path
     assert "/arms/leader/joints - data columns: [Transform3D:child_frame" in text  # named frames
 
 
+@pytest.mark.slow
 def test_an_old_recording_without_context_still_gives_a_rerun_file(tmp_path) -> None:
     pytest.importorskip("rerun")
     path = write_rrd(_recorded(), tmp_path / "old.rrd")

@@ -21,6 +21,8 @@ from core import validate
 from core.errors import InputError
 from core.sweep.trial import SweepRecord, Trial, TrialFunction, run_guarded
 
+#: Address schemes of a Dask scheduler.
+_SCHEMES = ("tcp://", "tls://", "ws://", "wss://", "inproc://")
 #: Seconds to wait for a Dask scheduler to answer before giving up.
 CONNECT_TIMEOUT_S = 20.0
 
@@ -107,6 +109,9 @@ class DaskExecutor(Executor):
     """
 
     def __init__(self, address: str, jobs: int = 1) -> None:
+        if address != "local" and not address.startswith(_SCHEMES):
+            raise InputError(f"--cluster must be 'local' or a scheduler address such as "
+                             f"tcp://HOST:8786, got {address!r}")
         try:
             from distributed import Client, LocalCluster  # noqa: PLC0415  (only for clusters)
         except ImportError as exc:
@@ -119,9 +124,6 @@ class DaskExecutor(Executor):
             self.description = f"a local Dask cluster of {jobs} worker(s)"
             self._client = Client(self._cluster)
             return
-        if not address.startswith(("tcp://", "tls://", "ws://", "wss://", "inproc://")):
-            raise InputError(f"--cluster must be 'local' or a scheduler address such as "
-                             f"tcp://HOST:8786, got {address!r}")
         try:
             self._client = Client(address, timeout=CONNECT_TIMEOUT_S)
         except (OSError, TimeoutError) as exc:
