@@ -32,7 +32,7 @@ SEATED_RGB = (40, 170, 60)
 EMPTY_RGB = (200, 200, 200)
 
 
-def _rerun():  # noqa: ANN202  (the module, imported only here)
+def _rerun():  # noqa: ANN202  (returns the rerun module, imported only here)
     try:
         import rerun  # noqa: PLC0415
         from rerun.urdf import UrdfTree  # noqa: F401, PLC0415
@@ -83,7 +83,7 @@ def write_rrd(recording: RunRecording, path: str | os.PathLike) -> Path:
     return target
 
 
-def _log_arm_model(rr, rec, recording: RunRecording, arm: str) -> list:  # noqa: ANN001
+def _log_arm_model(rr, rec, recording: RunRecording, arm: str) -> list:
     """Log one arm's URDF and base; returns its moving joints (7 arm joints, 2 fingers)."""
     from rerun.urdf import UrdfTree  # noqa: PLC0415
 
@@ -105,7 +105,7 @@ def _base_pose(recording: RunRecording, arm: str) -> np.ndarray:
     return BoardParams().base_pose(arm)
 
 
-def _log_cell(rr, rec, recording: RunRecording) -> None:  # noqa: ANN001
+def _log_cell(rr, rec, recording: RunRecording) -> None:
     """The static cell: board, clips (as boxes at their mouths) and the desired shape."""
     context = recording.context
     size = context.board_size_m if context is not None else np.array(
@@ -129,7 +129,7 @@ def _log_cell(rr, rec, recording: RunRecording) -> None:  # noqa: ANN001
                 static=True)
 
 
-def _log_scalars(rr, rec, recording: RunRecording, i: int) -> None:  # noqa: ANN001
+def _log_scalars(rr, rec, recording: RunRecording, i: int) -> None:
     for arm in ARMS:
         for kind in ("wrench", "wrench_true", "stiffness"):
             values = getattr(recording, f"{kind}_{arm}" if kind != "wrench" else f"wrench_{arm}")
