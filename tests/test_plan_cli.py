@@ -142,3 +142,33 @@ def test_unknown_method_is_a_usage_error(capsys):
         main(["plan", f"{SHAPES}/polyline.csv", "--method", "best"])
     assert exc.value.code == 2
     assert "invalid choice: 'best'" in capsys.readouterr().err
+
+
+def _modules_after(code: str) -> set[str]:
+    """The modules a fresh interpreter has loaded after running ``code``."""
+    import subprocess  # noqa: PLC0415
+    import sys  # noqa: PLC0415
+
+    script = f"import sys\n{code}\nprint(' '.join(sorted(sys.modules)))"
+    out = subprocess.run([sys.executable, "-c", script], capture_output=True, text=True,
+                         check=True, timeout=120)
+    return set(out.stdout.splitlines()[-1].split())
+
+
+HEAVY = {"scipy", "matplotlib", "cv2", "skimage", "mujoco", "viser", "pinocchio", "ompl"}
+
+
+def test_help_imports_no_command_module():
+    loaded = _modules_after(
+        "from workbench.cli import main\ntry:\n    main(['--help'])\nexcept SystemExit:\n    pass")
+    assert not {m.split(".")[0] for m in loaded} & (HEAVY | {"numpy"})
+    assert not any(m.startswith("core.commands.") for m in loaded)
+
+
+def test_plan_on_a_csv_imports_only_the_planning_modules(tmp_path):
+    shape = tmp_path / "s.csv"
+    shape.write_text("x,y\n0,0\n0.2,0\n0.3,0.1\n0.3,0.3\n")
+    loaded = _modules_after(f"from workbench.cli import main\nmain(['plan', r'{shape}'])")
+    tops = {m.split(".")[0] for m in loaded}
+    assert not tops & (HEAVY - {"scipy"})
+    assert "scipy.signal" not in loaded and "core.commands.route" not in loaded
