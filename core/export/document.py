@@ -29,16 +29,11 @@ from core.sim.clip import ClipParams
 SESSION_SCHEMAS: tuple[str, ...] = ("clipwright.session/2", "clipwright.session/1")
 
 
-class _SessionShape(msgspec.Struct, frozen=True):
-    source: str = "drawn"
-
-
 class _Session(msgspec.Struct, frozen=True):
     schema: str
     layout: dict[str, Any] | None = None
     cable: dict[str, Any] = {}
     clip: dict[str, Any] = {}
-    shape: _SessionShape = _SessionShape()
 
 
 @dataclass(frozen=True)
