@@ -119,8 +119,9 @@ class Workbench:
         self._last_internal_error = ""
         self._stop = threading.Event()
         self._thread: threading.Thread | None = None
-        #: perf_counter() when a new layout, a new frame, had last reached the scene (benches).
+        #: perf_counter() when a new layout, shape, frame had last reached the scene (benches).
         self.layout_shown_at = 0.0
+        self.shape_shown_at = 0.0
         self.frames_shown = 0
         #: The latest notifications shown (for logs and tests).
         self.notice_log: deque[Notice] = deque(maxlen=100)
@@ -240,6 +241,8 @@ class Workbench:
             self._draw(view, changed)
             for panel in self._panels:
                 panel.sync(view, changed)
+        if changed & Change.SHAPE:
+            self.shape_shown_at = time.perf_counter()
         if changed & Change.LAYOUT:
             self.layout_shown_at = time.perf_counter()
         if changed & Change.FRAME:

@@ -28,7 +28,7 @@ PRESET_LABELS = ("top-down board", "follow the leader", "arms faded")
 
 #: Least wall time between two plot redraws, in [s]: redrawing 600 samples per frame is what a
 #: software-rendered browser can least afford while a run streams.
-PLOT_PERIOD_S = 0.2
+PLOT_PERIOD_S = 0.5
 
 
 class ExecutionPanel(Panel):

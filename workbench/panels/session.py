@@ -14,7 +14,7 @@ from workbench.session_store import SessionStore
 from workbench.state import Change, Request, WorkbenchState
 
 #: Least wall time between two timeline updates while a run streams, in [s].
-TIMELINE_PERIOD_S = 0.2
+TIMELINE_PERIOD_S = 0.5
 
 
 class SessionPanel(Panel):
