@@ -103,6 +103,6 @@ class ArmsDisplay:
         for display in self._displays.values():
             for mesh in display._meshes:  # noqa: SLF001 (ViserUrdf exposes no per-mesh API)
                 if hasattr(mesh, "opacity"):
-                    mesh.opacity = FADED_OPACITY if faded else 1.0
+                    mesh.opacity = FADED_OPACITY if faded else None  # None: opaque
                 else:
                     mesh.visible = not faded

@@ -20,6 +20,7 @@ from workbench.live_source import LiveSource
 from workbench.panels.fixtures import SLIDERS
 from workbench.panels.shape import example_names
 from workbench.request_handler import SYNTHETIC_RUN
+from workbench.robots import FADED_OPACITY
 from workbench.synthetic_run import synthetic_frames, synthetic_recording
 
 pytestmark = pytest.mark.browser
@@ -184,6 +185,24 @@ def test_open_a_recording_and_replay_it(workbench, open_page, wait_until, tmp_pa
     assert "recorded, paused" in _text(page)
     page.get_by_role("button", name="Play", exact=True).click()
     wait_until(lambda: workbench.state.play_index > 10, what="playback moving on")
+    # Camera presets: follow the leader's hand, see-through arms, back to the board view.
+    client = workbench.server.get_clients()[max(workbench.server.get_clients())]
+    tcp = workbench.arms.tcp_position("leader")
+    workbench.state.set_camera_preset("follow")
+    wait_until(lambda: np.allclose(client.camera.look_at, tcp, atol=0.01), what="the follow camera")
+    workbench.state.set_camera_preset("faded")
+    wait_until(
+        lambda: all(
+            m.opacity == FADED_OPACITY for d in workbench.arms._displays.values() for m in d._meshes
+        ),
+        what="faded arms",
+    )
+    workbench.state.set_camera_preset("board")
+    wait_until(
+        lambda: np.allclose(client.camera.look_at, workbench.cameras.board_view()[1], atol=0.01),
+        what="the board view",
+    )
+    assert all(m.opacity is None for d in workbench.arms._displays.values() for m in d._meshes)
 
 
 def test_insert_undo_redo_clear_and_keys(workbench, open_page, wait_until):
