@@ -43,22 +43,29 @@ def local_maxima(x: np.ndarray) -> np.ndarray:
     return (starts[peak] + ends[peak]) // 2
 
 
-def _nearest_higher(x: np.ndarray, peaks: np.ndarray, side: int) -> np.ndarray:
-    """For each peak, the nearest index on ``side`` (-1 left, +1 right) with a higher value.
+def _nearest_higher(x: np.ndarray, peak: int, side: int) -> int:
+    """The nearest index on ``side`` (-1 left, +1 right) of ``peak`` with a higher value.
 
-    -1 (left) or len(x) (right) where there is none; a stack pass over the signal, O(N).
+    -1 (left) or len(x) (right) where there is none. The search widens fourfold from 32
+    samples, so a noise peak costs a few short scans and a dominant one O(N).
     """
-    n = x.size
-    order = range(n) if side < 0 else range(n - 1, -1, -1)
-    out = np.full(n, -1 if side < 0 else n, dtype=np.int64)
-    stack: list[int] = []
-    for i in order:
-        while stack and x[stack[-1]] <= x[i]:
-            stack.pop()
-        if stack:
-            out[i] = stack[-1]
-        stack.append(i)
-    return out[peaks]
+    n, level, width = x.size, x[peak], 32
+    while True:
+        if side < 0:
+            lo = max(0, peak - width)
+            hit = np.flatnonzero(x[lo:peak] > level)
+            if hit.size:
+                return lo + int(hit[-1])
+            if lo == 0:
+                return -1
+        else:
+            hi = min(n, peak + 1 + width)
+            hit = np.flatnonzero(x[peak + 1 : hi] > level)
+            if hit.size:
+                return peak + 1 + int(hit[0])
+            if hi == n:
+                return n
+        width *= 4
 
 
 def find_peaks(x: np.ndarray, height: float, prominence: float) -> Peaks:
@@ -66,11 +73,10 @@ def find_peaks(x: np.ndarray, height: float, prominence: float) -> Peaks:
     x = np.asarray(x, dtype=float)
     peaks = local_maxima(x)
     peaks = peaks[x[peaks] >= height]
-    left_stop = _nearest_higher(x, peaks, -1)
-    right_stop = _nearest_higher(x, peaks, +1)
     left_base = np.empty(peaks.size, dtype=np.int64)
     right_base = np.empty(peaks.size, dtype=np.int64)
-    for k, (p, lo, hi) in enumerate(zip(peaks, left_stop, right_stop, strict=True)):
+    for k, p in enumerate(int(i) for i in peaks):
+        lo, hi = _nearest_higher(x, p, -1), _nearest_higher(x, p, +1)
         left = x[lo + 1 : p + 1][::-1]  # from the peak leftwards
         left_base[k] = p - int(np.argmin(left))
         right = x[p:hi]
