@@ -210,12 +210,15 @@ def clash_triples(table: SpanTable, points: np.ndarray, min_gap_m: float) -> Cla
     a, k = pairs.min(axis=1), pairs.max(axis=1)
     keep = (k - a >= 2) & (k - a <= 2 * w) & ~((a == 0) & (k == g - 1))
     a, k = a[keep], k[keep]
-    d = np.arange(1, w + 1)[None, :]
+    usable = np.flatnonzero(np.isfinite(table.cost).any(axis=0))  # offsets any span can take
+    if usable.size == 0:
+        return empty
+    d = np.arange(int(usable[0]), int(usable[-1]) + 1)[None, :]
     j = a[:, None] + d
     o2 = k[:, None] - j
     ok = (o2 >= 1) & (o2 <= w)
     o1 = np.broadcast_to(d, j.shape)
-    ok &= np.isfinite(table.cost[a[:, None].repeat(w, axis=1), o1])
+    ok[ok] &= np.isfinite(table.cost[np.broadcast_to(a[:, None], j.shape)[ok], o1[ok]])
     ok[ok] &= np.isfinite(table.cost[j[ok], o2[ok]])
     if not ok.any():
         return empty
