@@ -6,9 +6,13 @@ strokes (splines through hand-placed knots, the routing demo among them). Each s
 planned with the route command's l_g and routed as one trial of a sweep (:mod:`core.sweep`):
 ``--jobs`` local processes or a Dask cluster (``--cluster tcp://HOST:8786`` or ``local``),
 each row logged as it finishes (``--log rows.jsonl``) and skipped by ``--resume``.
+``--seeds A-B`` routes the generated harness paths of those seeds instead
+(:mod:`core.experiments.harness_paths`, each routed with its own seed); every row carries its
+failure class (:mod:`core.experiments.harness_routes`). ``--paper`` and ``--without NAME`` set
+the router's additions beyond the paper, for ablations.
 
 Usage: ``python bench/route_suite.py [--jobs 2] [--cluster ADDRESS] [--log FILE] [--resume]
-[--only NAME ...] [--no-perception] [--json]``.
+[--only NAME ... | --seeds A-B] [--paper] [--without NAME ...] [--no-perception] [--json]``.
 """
 
 from __future__ import annotations
@@ -17,20 +21,16 @@ import argparse
 import json
 import math
 import sys
-import time
-from collections import Counter
 
 import numpy as np
 from scipy.interpolate import CubicSpline
 
-from core.commands.route import ROUTE_GRIPPER_M
 from core.errors import ClipwrightError
-from core.planning.params import PlanParams
-from core.planning.planner import plan_fixtures
+from core.experiments.harness_paths import harness_path
+from core.experiments.harness_routes import TABLE_HEADER, format_row, parse_seeds, route_points
 from core.sweep import SweepRecord, Trial, make_executor, run_sweep
 from core.sweep.options import add_sweep_arguments
-from core.tasks.route_params import RouteParams
-from core.tasks.routing import route
+from core.tasks.route_params import RouteFeatures, RouteParams
 
 SAMPLES = 600
 
@@ -78,34 +78,29 @@ def suite_shapes(only: list[str] | None = None) -> dict[str, np.ndarray]:
     return {name: SHAPES[name] for name in (only or SHAPES)}
 
 
-def shape_trials(shapes: dict[str, np.ndarray], use_perception: bool) -> list[Trial]:
-    """One sweep trial per shape; the perturbation carries the shape's points."""
-    return [Trial(i, name, 0, {"shape": name, "points": points.tolist(),
-                               "use_perception": use_perception})
+def seed_shapes(seeds: tuple[int, ...]) -> dict[str, np.ndarray]:
+    """The generated harness paths of ``seeds``, named ``seed<S>``."""
+    return {f"seed{s}": harness_path(s) for s in seeds}
+
+
+def shape_trials(shapes: dict[str, np.ndarray], use_perception: bool,
+                 features: RouteFeatures | None = None,
+                 seeds: tuple[int, ...] | None = None) -> list[Trial]:
+    """One sweep trial per shape; the perturbation carries the shape's points and options."""
+    features = features or RouteFeatures()
+    return [Trial(i, name, 0 if seeds is None else seeds[i],
+                  {"shape": name, "points": points.tolist(), "use_perception": use_perception,
+                   "features": list(features.enabled())})
             for i, (name, points) in enumerate(shapes.items())]
 
 
 def run_shape(trial: Trial) -> dict:
     """Plan and route one shape; a row of the table (a routing failure is a row too)."""
-    name = trial.perturbation["shape"]
-    points = np.asarray(trial.perturbation["points"], dtype=float)
-    t0 = time.perf_counter()
-    try:
-        layout = plan_fixtures(points, PlanParams(gripper=ROUTE_GRIPPER_M))
-        result = route(layout, RouteParams(use_perception=trial.perturbation["use_perception"]),
-                       record=False)
-    except ClipwrightError as exc:
-        return {"shape": name, "success": False, "error": str(exc),
-                "wall_time": time.perf_counter() - t0}
-    return {
-        "shape": name, "fixtures": result.fixtures, "clipped": sum(result.clipped),
-        "success": result.success, "shape_error_mean": result.shape_error.mean_m,
-        "shape_error_max": result.shape_error.max_m, "sim_time": result.sim_time_s,
-        "wall_time": result.wall_time_s,
-        "failures": [e.detail for e in result.events
-                     if e.kind in ("fixture_failed", "simulation_diverged")],
-        "events": dict(Counter(e.kind for e in result.events if e.kind != "skill")),
-    }
+    p = trial.perturbation
+    on = set(p.get("features", RouteFeatures().enabled()))
+    features = RouteFeatures(**{n: n in on for n in RouteFeatures.names()})
+    params = RouteParams(use_perception=p["use_perception"], seed=trial.seed, features=features)
+    return route_points(p["shape"], np.asarray(p["points"], dtype=float), params)
 
 
 def _row(record: SweepRecord) -> dict:
@@ -119,10 +114,20 @@ def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__)
     add_sweep_arguments(parser, default_jobs=2)
     parser.add_argument("--only", nargs="*", choices=sorted(SHAPES))
+    parser.add_argument("--seeds", help="route the generated harness paths of seeds A-B")
+    parser.add_argument("--paper", action="store_true", help="every addition off")
+    parser.add_argument("--without", action="append", default=[],
+                        choices=RouteFeatures.names(), help="one addition off (repeatable)")
     parser.add_argument("--no-perception", action="store_true")
     parser.add_argument("--json", action="store_true")
     args = parser.parse_args()
-    trials = shape_trials(suite_shapes(args.only), not args.no_perception)
+    features = (RouteFeatures.paper() if args.paper else RouteFeatures()).without(*args.without)
+    try:
+        seeds = parse_seeds(args.seeds) if args.seeds else None
+        shapes = seed_shapes(seeds) if seeds else suite_shapes(args.only)
+    except ClipwrightError as exc:
+        sys.exit(f"route_suite: error: {exc}")
+    trials = shape_trials(shapes, not args.no_perception, features, seeds)
     try:
         with make_executor(args.jobs, args.cluster) as executor:
             records = run_sweep(
@@ -138,15 +143,9 @@ def main() -> None:
     if args.json:
         print(json.dumps({"summary": summary, "rows": rows}, indent=1))
         return
-    print(f"{'shape':<12} {'fix':>4} {'clip':>5} {'ok':>4} {'mean mm':>8} {'max mm':>7} "
-          f"{'sim s':>6} {'wall s':>7}")
+    print(TABLE_HEADER)
     for r in rows:
-        if "fixtures" not in r:
-            print(f"{r['shape']:<12} error: {r['error']}")
-            continue
-        print(f"{r['shape']:<12} {r['fixtures']:>4} {r['clipped']:>5} {str(r['success']):>4} "
-              f"{r['shape_error_mean'] * 1e3:>8.1f} {r['shape_error_max'] * 1e3:>7.1f} "
-              f"{r['sim_time']:>6.1f} {r['wall_time']:>7.1f}")
+        print(format_row({"failure": "error", **r}))
     print(f"success {ok}/{len(rows)} = {summary['success_rate']:.0%}")
 
 
