@@ -1,0 +1,54 @@
+"""The routing suite's rows: seed ranges and the failure class of a run."""
+
+from __future__ import annotations
+
+import pytest
+
+from core.errors import ParameterError
+from core.experiments.harness_routes import failure_class, format_row, parse_seeds
+from core.tasks.events import RouteEvent
+from core.tasks.routing import RouteResult
+from core.tasks.shape_error import ShapeErrorResult
+
+
+def _result(clipped: tuple[bool, ...], mean_m: float, events: list[RouteEvent]) -> RouteResult:
+    return RouteResult(fixtures=len(clipped), clipped=clipped, success=all(clipped),
+                       shape_error=ShapeErrorResult(mean_m, 2 * mean_m), sim_time_s=1.0,
+                       wall_time_s=1.0, events=tuple(events))
+
+
+def _event(kind: str, fixture: str | None, detail: str = "") -> RouteEvent:
+    return RouteEvent(0.0, kind, fixture, 1, detail)
+
+
+def test_seed_ranges() -> None:
+    assert parse_seeds("1000-1003") == (1000, 1001, 1002, 1003)
+    assert parse_seeds("7") == (7,)
+    for bad in ("3-1", "a-b", "-2", "1-"):
+        with pytest.raises(ParameterError):
+            parse_seeds(bad)
+
+
+@pytest.mark.parametrize(("clipped", "mean_m", "events", "expected"), [
+    ((True, True), 0.004, [], ""),
+    ((True, True), 0.013, [], "shape error"),
+    ((True, False), 0.004, [_event("grasp_missed", "F2")], "missed grasp"),
+    ((True, False), 0.004, [_event("grasp_missed", "F2"), _event("clip_error", "F2")],
+     "clip error"),
+    ((False,), 0.004, [_event("planning_failed", "F1", "the leader cannot reach the TCP pose")],
+     "unreachable"),
+    ((False,), 0.004, [_event("planning_failed", "F1", "no joint path to any of 3 IK goals")],
+     "planning failure"),
+    ((False, True), 0.004, [_event("clipped", "F1")], "clip error"),
+    ((True,), 0.004, [_event("simulation_diverged", "F1")], "diverged"),
+])
+def test_failure_class(clipped, mean_m, events, expected) -> None:
+    assert failure_class(_result(clipped, mean_m, events)) == expected
+
+
+def test_a_row_names_its_failure() -> None:
+    row = {"shape": "seed3", "fixtures": 2, "clipped": 2, "shape_error_mean": 0.0129,
+           "shape_error_max": 0.0368, "sim_time": 69.5, "wall_time": 947.3,
+           "failure": "shape error"}
+    assert format_row(row).split()[-2:] == ["shape", "error"]
+    assert format_row({**row, "failure": ""}).endswith("ok")
