@@ -21,8 +21,8 @@ LAY_DOWN_EDGE_M = 0.03
 LAY_DOWN_CLEARANCE_M = 0.07
 #: Farthest the pick up's grasp moves in from the head end to a point on the board, in [m].
 #: Past a support whose cable leaves it at an angle to its axis, the laid head springs back
-#: to that line: drawn_wave's head sprang 9 cm over the board's edge after F2, and 6 cm
-#: left every pick up off the board (the fingers closed 26 mm above the hanging cable).
+#: toward that line, possibly over the board's edge, where fingers closing at the board's
+#: height miss the hanging cable; the pick up then moves in along S_t to a point on the board.
 PICK_UP_INSET_M = 0.12
 #: Spacing of the further pick-up points tried when one cannot be reached, in [m].
 PICK_UP_STEP_M = 0.02
@@ -43,8 +43,8 @@ def lay_down_point(
     """Where the head is laid down (2,) and the cable's direction there (2,), in [m].
 
     Straight out of the previous support along its axis, toward the next clip's side: laid at
-    an angle to it, the stiff cable stored the bend around the clip and sprang back by 8-20 cm
-    when let go (measured at the demo's F3: the pick up then missed). The distance is the
+    an angle to it, the stiff cable stores the bend around the clip and springs back when let
+    go, away from where the pick up looks for it. The distance is the
     longest of ``reach_m`` and shorter ones (down to half) that keeps the head
     ``LAY_DOWN_EDGE_M`` inside the board and ``LAY_DOWN_CLEARANCE_M`` from the other clips;
     if none does, it is laid midway toward ``goal_xy``.

@@ -18,10 +18,9 @@ from core.skills.clip_fixing import ClipFixingParams
 from core.tasks.recording import DEFAULT_RATE_HZ
 from core.tasks.trajectory import SpeedLimits
 
-#: Seat depth of the routing cell's clips, in [m]. In the clip experiment's 20 mm seat the
-#: cable rested by the lips or on the back wall (4 or 17 mm deep at the demo's clips, measured)
-#: and crossed it at its own angle, up to 54 deg across the 12 mm wide clip: the clip held
-#: neither the cable's place nor its direction.
+#: Seat depth of the routing cell's clips, in [m]. In the clip experiment's deeper seat a
+#: cable can rest anywhere between the lips and the back wall and cross the narrow clip at a
+#: steep angle: the clip would hold neither the cable's place nor its direction.
 ROUTING_SEAT_DEPTH_M = 0.012
 #: Divergence bound of the cable's twist joints in the routing cell, in [rad/s].
 TWIST_MAX_SPEED_RAD_S = 500.0

@@ -50,17 +50,15 @@ def assistive_fixture(layout: Layout, turned: bool = True) -> Fixture:
     """The fixture at the shape's start that holds the cable on M_fixture (paper's experiment).
 
     Its axis is the start's tangent, turned toward the first planned fixture as far as needed
-    for the taut cable to bend at most ``MAX_ASSIST_BEND_RAD`` there: stretched for F1's clip
-    fixing, the cable runs straight from ``A0`` to F1. In sine_two it bent 60 degrees at the
-    clip's edge; the 25 mm element across the 12 mm clip then levered out through the lips (the
-    cable at the lip line 6 s into the stretch, measured), on every run. With its axis on the
-    chord F1 clipped. sine_low's 35 degrees held in three suite runs.
+    for the taut cable to bend at most ``MAX_ASSIST_BEND_RAD`` there (``turned``, the
+    ``RouteFeatures.turned_start`` switch): stretched for F1's clip fixing, the cable runs
+    straight from ``A0`` to F1, and a sharp bend at the clip's edge lets a cable element longer
+    than the clip lever out through the lips.
 
     Its opening is the axis's normal on the side away from the first planned fixture (the left
     normal if there is none): the cable is pulled toward that fixture, which loads the back
-    wall. Opening toward it, ``A0`` let the leader pull the cable out through its mouth on the
-    way to F1 (sine_two, measured: 9 cm in front of the mouth at F1's clip fixing). Its
-    ``reason`` is ``sag``: it supports the cable.
+    wall; opening toward it, the leader's pull on the way to F1 would draw the cable out
+    through the mouth. Its ``reason`` is ``sag``: it supports the cable.
     """
     p = layout.points
     if not layout.fixtures:
@@ -90,9 +88,9 @@ def assistive_end_fixture(layout: Layout) -> Fixture:
     """The fixture at the shape's end that holds the head after release (``end_fixture``).
 
     Its opening is the end's left normal; its ``reason`` is ``sag``: it supports the cable.
-    Opening away from the last planned fixture instead (the rule of :func:`assistive_fixture`)
-    turned the demo's ``AE`` toward the board's near edge, where the follower's pose at its
-    mouth was out of reach (0.698 m of the board's 0.7 m, measured): ``AE`` was given up.
+    The rule of :func:`assistive_fixture` (away from the last planned fixture) is not used:
+    near a board edge it can turn the mouth toward the edge, where the follower's pose in
+    front of it is out of reach.
     """
     p = layout.points
     t = (p[-1] - p[-2]) / np.linalg.norm(p[-1] - p[-2])
