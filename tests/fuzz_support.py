@@ -2,10 +2,8 @@
 
 A loader given hostile input must return a value or raise a :class:`ClipwrightError`, and do
 so within a budget. The budget counts work, not only wall time: every Python and C function
-call made while the loader runs is counted through :func:`sys.setprofile`, and a run that
-passes its count is stopped there (the profile hook raises :class:`WorkExceeded` into it), so
-a runaway loop fails the same way on a fast and a slow machine. Wall time is a backstop for
-work that hides in one C call.
+call made while the loader runs is counted (:mod:`cProfile`, a deterministic count that fails
+the same way on a fast and a slow machine); a wall-time alarm stops a runaway meanwhile.
 
 ``make test`` runs each fuzz test with a few dozen derandomized examples (a few seconds);
 ``pytest tests/test_fuzz_*.py --hypothesis-profile=fuzz`` runs thousands with fresh random
@@ -14,12 +12,13 @@ seeds (the ``fuzz`` profile is registered in ``tests/conftest.py``).
 
 from __future__ import annotations
 
+import cProfile
 import math
-import sys
+import signal
 import time
 from collections.abc import Callable
 
-from hypothesis import HealthCheck, settings
+from hypothesis import HealthCheck, Phase, settings
 from hypothesis import strategies as st
 
 from core.errors import ClipwrightError
@@ -31,7 +30,7 @@ LONG_PROFILE = "fuzz"
 
 
 class WorkExceeded(BaseException):  # noqa: N818 (not an error of the code under test)
-    """Raised into the code under test when it passes its call budget (never caught by it)."""
+    """Raised into the code under test when its time is up (a BaseException: never caught)."""
 
 
 def fuzz_settings(examples: int = CI_EXAMPLES) -> settings:
@@ -43,6 +42,7 @@ def fuzz_settings(examples: int = CI_EXAMPLES) -> settings:
         derandomize=True,
         deadline=None,
         database=None,
+        phases=[Phase.explicit, Phase.generate],  # no shrinking: a failure shows what was made
         suppress_health_check=[HealthCheck.too_slow, HealthCheck.data_too_large],
     )
 
@@ -50,34 +50,38 @@ def fuzz_settings(examples: int = CI_EXAMPLES) -> settings:
 def run_within(fn: Callable[[], object], calls: int, seconds: float = 5.0) -> object:
     """``fn()``'s value, or the ClipwrightError it raised, checked against the budget.
 
+    Work is counted by :mod:`cProfile` (every Python and C function call); a run still going
+    after ``seconds`` is stopped by a SIGALRM (pytest-timeout's own alarm is put back after).
+
     Raises:
         AssertionError: ``fn`` raised something else, made more than ``calls`` function calls,
             or took more than ``seconds``.
     """
-    count = 0
+    profiler = cProfile.Profile()
 
-    def profile(frame: object, event: str, arg: object) -> None:
-        nonlocal count
-        if event in {"call", "c_call"}:
-            count += 1
-            if count > calls:
-                raise WorkExceeded
+    def stop(signum: int, frame: object) -> None:
+        raise WorkExceeded
 
     start = time.perf_counter()
-    previous = sys.getprofile()
-    sys.setprofile(profile)
+    previous = signal.signal(signal.SIGALRM, stop)
+    outer_s, _ = signal.setitimer(signal.ITIMER_REAL, seconds)
+    profiler.enable()
     try:
         result: object = fn()
     except WorkExceeded:
-        raise AssertionError(f"more than {calls} calls of work") from None
+        raise AssertionError(f"still running after {seconds} s") from None
     except ClipwrightError as exc:
         result = exc
     except Exception as exc:
         raise AssertionError(f"not a ClipwrightError: {type(exc).__name__}: {exc}"[:400]) from exc
     finally:
-        sys.setprofile(previous)
-    elapsed = time.perf_counter() - start
-    assert elapsed < seconds, f"took {elapsed:.1f} s (budget {seconds} s, {count} calls)"
+        profiler.disable()
+        signal.setitimer(signal.ITIMER_REAL, 0)
+        signal.signal(signal.SIGALRM, previous)
+        if outer_s > 0:
+            signal.setitimer(signal.ITIMER_REAL, max(outer_s - (time.perf_counter() - start), 1e-3))
+    count = sum(entry.callcount for entry in profiler.getstats())
+    assert count <= calls, f"{count} function calls of work (budget {calls})"
     return result
 
 

@@ -3,9 +3,8 @@
 The same hostile variants as the session fuzz (:mod:`fuzz_documents`) of a planned layout's
 JSON go through :meth:`Layout.load`, the reader of ``clipwright plan --out`` files. It must
 return a layout or raise a ClipwrightError, within its work budget; and the layout it returns
-must give back every replaced value as it was given. The second property fails today:
-``Layout.from_dict`` coerces (``bool("false")`` is true, ``float("0.5")`` is accepted); inside
-sessions the typed schema (:mod:`workbench.session_schema`) refuses these first.
+must give back every replaced value as it was given (at ca00614 ``Layout.from_dict`` read
+``"converged": "false"`` as true; the typed :mod:`core.planning.layout_schema` refuses it).
 """
 
 from __future__ import annotations
@@ -14,7 +13,6 @@ import tempfile
 from pathlib import Path
 
 import numpy as np
-import pytest
 from fuzz_documents import check_faithful, mutations
 from fuzz_support import fuzz_settings, run_within
 from hypothesis import given
@@ -46,7 +44,6 @@ def test_a_hostile_layout_loads_or_is_refused_within_budget(mutation):
     _load(mutation)
 
 
-@pytest.mark.xfail(reason="Layout.from_dict coerces types (converged 'false' -> True): H15")
 @fuzz_settings()
 @given(mutations(BASE))
 def test_a_layout_that_loads_is_what_was_given(mutation):

@@ -30,6 +30,7 @@ import numpy as np
 from core.atomic import write_atomic
 from core.errors import ClipwrightError, SessionError
 from core.planning.layout import Layout
+from core.planning.layout_schema import LayoutDoc
 from core.planning.params import PlanParams
 from core.sim.cable import CableParams
 from core.sim.clip import ClipParams
@@ -172,7 +173,7 @@ class Session:
     def _from_doc(
         cls, doc: schema.SessionDocV2 | schema.SessionDocV1, recording: Recording | None
     ) -> Session:
-        params = PlanParams(**schema.set_fields(doc.params))
+        params = PlanParams.from_dict(msgspec.to_builtins(doc.params))
         if isinstance(doc, schema.SessionDocV1):
             cable = cable_for_plan(CableParams(**_renamed(doc.cable, V1_CABLE_KEYS)), params)
             clip = ClipParams(**_renamed(doc.clip, V1_CLIP_KEYS))
@@ -224,14 +225,15 @@ def _renamed(doc: schema.Doc, keys: dict[str, str]) -> dict[str, object]:
     return {keys[name]: value for name, value in schema.set_fields(doc).items()}
 
 
-def _layout(doc: schema.LayoutDoc | None, where: str) -> Layout | None:
-    """The layout of a checked layout struct (the planner's own constructor checks the rest)."""
+def _layout(doc: LayoutDoc | None, where: str) -> Layout | None:
+    """The layout of a typed layout struct (the planner's own checks of what types cannot say)."""
     if doc is None:
         return None
     try:
-        return Layout.from_dict(msgspec.to_builtins(doc))
+        return Layout.from_doc(doc)
     except ClipwrightError as exc:
-        raise SessionError(f"{exc} - at `$.{where}`") from None
+        text = str(exc).replace("at `$.", f"at `$.{where}.")
+        raise SessionError(text if f"`$.{where}" in text else f"{text} - at `$.{where}`") from None
 
 
 class SessionStore:
