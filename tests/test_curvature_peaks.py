@@ -1,4 +1,4 @@
-"""core.planning.peaks gives exactly scipy.signal's peaks, prominences and half widths."""
+"""core.planning.peaks and the moving average give exactly what scipy.signal and ndimage give."""
 
 import numpy as np
 import pytest
@@ -41,3 +41,16 @@ def test_matches_scipy_on_smoothed_noise(seed):
 
 def test_flat_top_counts_once_at_its_middle():
     assert local_maxima(np.array([0.0, 1.0, 2.0, 2.0, 2.0, 2.0, 1.0, 0.0])).tolist() == [3]
+
+
+@pytest.mark.parametrize("window", [1, 2, 3, 4, 9, 10, 51, 501])
+def test_moving_average_matches_scipy_uniform_filter(window):
+    from scipy.ndimage import uniform_filter1d  # noqa: PLC0415
+
+    from core.planning.curvature import moving_average  # noqa: PLC0415
+
+    x = np.random.default_rng(window).standard_normal(700)
+    expect = x
+    for _ in range(3):
+        expect = uniform_filter1d(expect, size=window, mode="nearest")
+    np.testing.assert_allclose(moving_average(x, window, 3), expect, atol=1e-12)

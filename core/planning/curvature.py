@@ -19,7 +19,6 @@ from typing import NamedTuple
 
 import numpy as np
 from scipy.interpolate import splev, splprep
-from scipy.ndimage import uniform_filter1d
 
 from core import validate
 from core.shape.noise import robust_sigma, vertex_noise
@@ -118,8 +117,20 @@ def moving_average(values: np.ndarray, window: int, passes: int) -> np.ndarray:
     validate.at_least("passes", passes, 0)
     out = np.asarray(values, dtype=float)
     for _ in range(passes if window > 1 else 0):
-        out = uniform_filter1d(out, size=window, mode="nearest")
+        out = _box_filter(out, window)
     return out
+
+
+def _box_filter(values: np.ndarray, window: int) -> np.ndarray:
+    """Mean over ``window`` samples, the ends held (scipy.ndimage.uniform_filter1d, "nearest").
+
+    The window of sample i is ``[i - window // 2, i - window // 2 + window)``; numpy's
+    cumulative sum does it without importing scipy.ndimage.
+    """
+    left = window // 2
+    padded = np.pad(values, (left, window - 1 - left), mode="edge")
+    total = np.concatenate([[0.0], np.cumsum(padded)])
+    return (total[window:] - total[:-window]) / window
 
 
 def curvature_profile(points: np.ndarray, step: float, window: int, passes: int) -> CurvatureResult:
