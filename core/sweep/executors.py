@@ -137,8 +137,8 @@ class DaskExecutor(Executor):
         from distributed import as_completed as dask_completed  # noqa: PLC0415
 
         futures = {
-            self._client.submit(run_guarded, fn, trial, pure=False, key=f"{trial.key}-{id(fn)}"
-                                f"-{trial.index}-{next(_SUBMISSIONS)}"): trial
+            self._client.submit(run_guarded, fn, trial, pure=False,
+                                key=f"trial-{trial.key}-{next(_SUBMISSIONS)}"): trial
             for trial in trials
         }
         for future in dask_completed(futures):
