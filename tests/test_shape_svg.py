@@ -118,3 +118,14 @@ def test_cli_plans_the_inkscape_file_at_its_size(tmp_path, capsys):
     assert main(["plan", str(path)]) == 0
     shown = float(capsys.readouterr().out.split(": ")[1].split(" m,")[0])
     assert shown == pytest.approx(0.1 + 250 * 0.2 / 755.906, abs=0.002)  # not 3.78 times that
+
+
+@pytest.mark.slow
+def test_a_path_of_too_many_curves_is_refused_before_sampling():
+    import time  # noqa: PLC0415
+
+    d = "M0 0 " + " ".join("c 1000 0 1000 1000 0 1000" for _ in range(80_000))
+    start = time.perf_counter()
+    with pytest.raises(ShapeError, match="more than 1000000 points"):
+        load(svg(f'<path d="{d}"/>'))
+    assert time.perf_counter() - start < 20.0

@@ -14,6 +14,8 @@ import numpy as np
 
 from core.errors import ShapeError
 
+MAX_PATH_POINTS = 1_000_000
+"""Most points the curves of one path may be sampled to (a shape's point limit)."""
 MIN_CURVE_SAMPLES = 8
 MAX_CURVE_SAMPLES = 4096
 NUMBER = r"[-+]?(?:\d+\.?\d*|\.\d+)(?:[eE][-+]?\d+)?"
@@ -56,6 +58,7 @@ class _PathReader:
         self.start = np.zeros(2)
         self.last_ctrl: np.ndarray | None = None  # reflected by S (cubic) and T (quadratic)
         self.last_cmd = ""
+        self.emitted = 0
 
     def error(self, problem: str) -> ShapeError:
         """A ShapeError naming the position in the path data."""
@@ -161,6 +164,10 @@ class _PathReader:
 
     def _samples(self, length: float) -> np.ndarray:
         n = int(np.clip(math.ceil(length / self.spacing), MIN_CURVE_SAMPLES, MAX_CURVE_SAMPLES))
+        self.emitted += n
+        if self.emitted > MAX_PATH_POINTS:  # checked before the points are made
+            raise ShapeError(f"{self.source}: the path samples to more than {MAX_PATH_POINTS} "
+                             "points; a shape may have at most that many")
         return np.linspace(0.0, 1.0, n + 1)[1:, None]
 
     def _curve_to(self, ctrl: np.ndarray) -> None:
