@@ -94,3 +94,57 @@ def test_twist_speed_has_its_own_divergence_bound():
     others = np.setdiff1d(np.arange(scene.model.nv), twist)
     np.testing.assert_array_equal(relaxed[others], 50.0)
     np.testing.assert_array_equal(Cell(scene, CellConfig()).speed_bound, 50.0)
+
+
+def _loop_true_wrench(cell, arm):
+    """The true contact wrench as mj_contactForce gives it, contact by contact (reference)."""
+    import mujoco
+
+    m, d = cell.model, cell.data
+    h = cell.scene.arms[arm]
+    hand = np.isin(m.geom_bodyid, h.hand_bodies)
+    origin = d.xpos[h.flange_body]
+    total, local = np.zeros(6), np.zeros(6)
+    for i in range(d.ncon):
+        g1, g2 = d.contact[i].geom
+        mine1, mine2 = g1 >= 0 and hand[g1], g2 >= 0 and hand[g2]
+        if mine1 == mine2:
+            continue
+        mujoco.mj_contactForce(m, d, i, local)
+        frame = d.contact[i].frame.reshape(3, 3).T
+        sign = 1.0 if mine2 else -1.0
+        f = sign * frame @ local[:3]
+        total[:3] += f
+        total[3:] += sign * frame @ local[3:] + np.cross(d.contact[i].pos - origin, f)
+    return total
+
+
+def test_contact_wrenches_are_read_as_mj_contact_force_gives_them(clip_scene):
+    """Known answer: the vectorised efc_force read equals mj_contactForce for every contact."""
+    import mujoco
+
+    from core.sim.contact import contact_wrenches_local
+
+    cell = Cell(clip_scene)
+    cell.run(0.02)  # the cable settles onto the board: many flex contacts
+    d = cell.data
+    assert d.ncon > 10
+    expected = np.zeros((d.ncon, 6))
+    for i in range(d.ncon):
+        mujoco.mj_contactForce(cell.model, d, i, expected[i])
+    got = contact_wrenches_local(cell.model, d, np.arange(d.ncon))
+    np.testing.assert_allclose(got, expected, atol=1e-12)
+    assert np.abs(expected[:, 0]).max() > 0.0
+
+
+@pytest.mark.slow
+def test_true_wrench_of_fingers_pressing_the_board_matches_the_contact_by_contact_sum():
+    cell = Cell(build_scene())
+    T = cell.state().leader.T_board_tcp.copy()
+    T[2, 3] = 0.0  # the fingertips press into the board
+    cell.set_command("leader", ArmCommand(T_board_tcp=T, stiffness=[800.0] * 3 + [60.0] * 3))
+    state = cell.run(0.8)
+    assert state.leader.wrench_true[2] > 3.0
+    np.testing.assert_allclose(state.leader.wrench_true, _loop_true_wrench(cell, "leader"),
+                               atol=1e-9)
+    np.testing.assert_allclose(state.follower.wrench_true, np.zeros(6), atol=1e-12)

@@ -27,7 +27,7 @@ from core.control.wrench_estimator import EstimatorParams, WrenchEstimator
 from core.errors import ParameterError, SimulationDiverged
 from core.sim.cell_state import ArmCommand, ArmState, CellState, ClipStatus
 from core.sim.clip_seats import ClipSeats
-from core.sim.contact import ContactPhase
+from core.sim.contact import ContactPhase, contact_wrenches_local
 from core.sim.reach import ReachParams, solve_top_down
 from core.sim.scene import ARM_NAMES, ArmHandle, Scene
 
@@ -311,19 +311,20 @@ class Cell:
         origin = d.xpos[h.flange_body]
         total = np.zeros(6)
         if d.ncon:
-            local = np.zeros(6)
             geoms = d.contact.geom[: d.ncon]  # (ncon, 2), -1 for a flex side
             mine = self._hand_geoms[h.name][geoms] & (geoms >= 0)
             # Skip contacts not touching this hand, and the fingers touching each other.
-            for i in np.flatnonzero(mine[:, 0] != mine[:, 1]):
-                c = d.contact[i]
-                mujoco.mj_contactForce(m, d, i, local)
-                frame = c.frame.reshape(3, 3).T
+            hits = np.flatnonzero(mine[:, 0] != mine[:, 1])
+            if hits.size:
+                local = contact_wrenches_local(m, d, hits)  # (K, 6)
+                frames = d.contact.frame[hits].reshape(-1, 3, 3)  # rows: contact axes, world
                 # The contact force acts on object 2 along +normal; object 1 the opposite.
-                sign = 1.0 if mine[i, 1] else -1.0
-                f = sign * frame @ local[:3]
-                total[:3] += f
-                total[3:] += sign * frame @ local[3:] + _cross(c.pos - origin, f)
+                sign = np.where(mine[hits, 1], 1.0, -1.0)[:, None]
+                f = sign * np.einsum("kij,ki->kj", frames, local[:, :3])  # (K, 3)
+                tq = sign * np.einsum("kij,ki->kj", frames, local[:, 3:])
+                lever = d.contact.pos[hits] - origin
+                total[:3] = f.sum(axis=0)
+                total[3:] = tq.sum(axis=0) + np.cross(lever, f).sum(axis=0)
         if d.xfrc_applied[arm.hand_bodies].any():
             for body in h.hand_bodies:
                 f, tq = d.xfrc_applied[body, :3], d.xfrc_applied[body, 3:]

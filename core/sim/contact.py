@@ -130,6 +130,34 @@ class ContactPhase:
         model.geom_solref[self._geom_ids, 0] = 2.0 * dt
 
 
+def contact_wrenches_local(
+    model: mujoco.MjModel, data: mujoco.MjData, indices: np.ndarray
+) -> np.ndarray:
+    """The contact-frame wrenches (K, 6) of contacts ``indices``, as ``mj_contactForce`` gives.
+
+    With elliptic cones (the work cell's) the constraint forces are already in the contact
+    frame (normal, two tangents, then torsion and rolling up to the contact's ``dim``), so they
+    are read in one pass over ``efc_force``; pyramidal cones go through ``mj_contactForce``.
+    A contact without constraint rows (``efc_address`` -1) carries no force.
+    """
+    indices = np.asarray(indices, dtype=int)
+    out = np.zeros((indices.size, 6))
+    if not indices.size:
+        return out
+    if model.opt.cone != mujoco.mjtCone.mjCONE_ELLIPTIC:
+        for row, i in enumerate(indices):
+            mujoco.mj_contactForce(model, data, int(i), out[row])
+        return out
+    adr = data.contact.efc_address[indices]
+    dim = data.contact.dim[indices]
+    for k in range(6):
+        has = (dim > k) & (adr >= 0)
+        if not has.any():
+            break
+        out[has, k] = data.efc_force[adr[has] + k]
+    return out
+
+
 def contact_force_on_flex(
     model: mujoco.MjModel, data: mujoco.MjData, flex_id: int, geom_ids: np.ndarray
 ) -> np.ndarray:
@@ -137,20 +165,20 @@ def contact_force_on_flex(
 
     MuJoCo's force/torque site sensor does not see flex contacts; this reads the contacts.
     """
-    total = np.zeros(3)
-    wrench = np.zeros(6)
-    geoms = {int(g) for g in geom_ids}
-    for i in range(data.ncon):
-        contact = data.contact[i]
-        if contact.flex[0] == flex_id and contact.geom[1] in geoms:
-            cable_is_first = True
-        elif contact.flex[1] == flex_id and contact.geom[0] in geoms:
-            cable_is_first = False
-        else:
-            continue
-        mujoco.mj_contactForce(model, data, i, wrench)
-        # contact.frame rows are the contact axes in the world frame (normal first, pointing
-        # from object 1 to object 2); the force pushes object 2 along it, object 1 against it.
-        force = contact.frame.reshape(3, 3).T @ wrench[:3]
-        total += -force if cable_is_first else force
-    return total
+    if not data.ncon:
+        return np.zeros(3)
+    con = data.contact
+    flex, geom = con.flex[: data.ncon], con.geom[: data.ncon]  # (ncon, 2) each
+    ids = np.asarray(geom_ids, dtype=int)
+    cable_first = (flex[:, 0] == flex_id) & np.isin(geom[:, 1], ids)
+    cable_second = (flex[:, 1] == flex_id) & np.isin(geom[:, 0], ids) & ~cable_first
+    hits = np.flatnonzero(cable_first | cable_second)
+    if not hits.size:
+        return np.zeros(3)
+    local = contact_wrenches_local(model, data, hits)[:, :3]
+    # contact.frame rows are the contact axes in the world frame (normal first, pointing
+    # from object 1 to object 2); the force pushes object 2 along it, object 1 against it.
+    frames = con.frame[hits].reshape(-1, 3, 3)
+    force = np.einsum("kij,ki->kj", frames, local)  # frame^T @ local per contact
+    sign = np.where(cable_first[hits], -1.0, 1.0)
+    return (sign[:, None] * force).sum(axis=0)
