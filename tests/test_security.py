@@ -164,3 +164,32 @@ def test_an_upload_that_lies_about_its_size_is_refused_at_the_part_that_passes(u
     assert len(uploads.refused) == 1 and "more than" in uploads.refused[0]
     assert uploads.limit.passed_bytes == MB // 2 and not uploads.uploaded
     assert "liar" not in uploads.server.gui._current_file_upload_states
+
+
+@pytest.mark.slow
+def test_the_workbench_serves_through_the_guard_and_the_upload_limit(tmp_path):
+    from workbench.app import Workbench
+    from workbench.panels.shape import MAX_UPLOAD_BYTES
+
+    bench = Workbench(port=0, sessions_dir=tmp_path, arm_detail=None).start()
+    try:
+        port = bench.port
+        assert bench.access.token is None and bench.url == f"http://localhost:{port}"
+        with pytest.raises(InvalidStatus):
+            _connect(port, "http://evil.example")
+        with _connect(port, f"http://127.0.0.1:{port}") as ws:
+            ws.send(msgspec.msgpack.encode(CAMERA))
+            ws.send(msgspec.msgpack.encode({
+                "type": "FileTransferStartUpload",
+                "source_component_uuid": bench.shape_panel.upload._impl.uuid,
+                "transfer_uuid": "big", "filename": "big.csv", "mime_type": "text/csv",
+                "part_count": 500, "size_bytes": MAX_UPLOAD_BYTES + 1,
+            }))
+            deadline = time.monotonic() + 10
+            while time.monotonic() < deadline and not any(
+                    n.title == "Upload refused" for n in bench.notice_log):
+                time.sleep(0.05)
+        refused = [n for n in bench.notice_log if n.title == "Upload refused"]
+        assert len(refused) == 1 and "big.csv" in refused[0].body
+    finally:
+        bench.stop()
