@@ -99,6 +99,10 @@ def test_kill_9_before_every_step_of_a_save_leaves_the_old_or_the_new_session(tm
         killed = os.WIFSIGNALED(status) and os.WTERMSIG(status) == signal.SIGKILL
         assert killed == (n <= steps)
         seen.add(_assert_old_or_new(store, old, new))
+        store.save("s", old)  # the next save clears what the killed one left
+        assert sorted(p.name for p in store.root.iterdir()) == sorted(
+            ["s.json", *(p.name for p in store.recordings_of("s"))])
+        assert len(store.recordings_of("s")) == 1
     assert seen == {"old", "new"}
 
 

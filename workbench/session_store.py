@@ -27,7 +27,7 @@ from pathlib import Path
 import msgspec
 import numpy as np
 
-from core.atomic import write_atomic
+from core.atomic import TEMP_MARK, write_atomic
 from core.errors import ClipwrightError, SessionError
 from core.planning.layout import Layout
 from core.planning.layout_schema import LayoutDoc
@@ -273,8 +273,9 @@ class SessionStore:
     def save(self, name: str, session: Session) -> Path:
         """Write session ``name`` without ever losing the previous one; returns the JSON path.
 
-        Order: encode and check the document; write the recording under a new name; write
-        the document that names it; remove the session's other recordings.
+        Order: encode and check the document; remove what an earlier, killed save of ``name``
+        left; write the recording under a new name; write the document that names it; remove
+        the session's other recordings.
         """
         target = self.json_path(name)
         recording_file = None
@@ -282,6 +283,7 @@ class SessionStore:
             recording_file = f"{name}.{secrets.token_hex(8)}.npz"
         document = session.to_json(recording_file)
         with self._lock:
+            self._remove_leftovers(name)
             if recording_file is not None:
                 session.recording.save(self.root / recording_file)
             try:
@@ -294,6 +296,12 @@ class SessionStore:
                 if old.name != recording_file:
                     old.unlink(missing_ok=True)
         return target
+
+    def _remove_leftovers(self, name: str) -> None:
+        """Remove temporary files of ``name`` that a killed save left (never listed or read)."""
+        if self.root.is_dir():
+            for leftover in self.root.glob(f".{name}.*{TEMP_MARK}.*"):
+                leftover.unlink(missing_ok=True)
 
     def load(self, name: str) -> Session:
         """Read session ``name`` from this store."""
