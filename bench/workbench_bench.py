@@ -136,8 +136,14 @@ def bench_simulator_alone(config: ClipRunConfig) -> dict:
     }
 
 
-def bench_playback(seconds: float, arms: str | None = "collision") -> dict:
-    """Scene updates per second that reach the browser while a recorded / synthetic run plays."""
+def bench_playback(
+    seconds: float, arms: str | None = "collision", fixed_dpr: float | None = None
+) -> dict:
+    """Scene updates per second that reach the browser while a recorded / synthetic run plays.
+
+    ``fixed_dpr`` opens the page with viser's ``?fixedDpr=`` (canvas pixels per CSS pixel);
+    None keeps viser's own adaptive resolution.
+    """
     from playwright.sync_api import sync_playwright
 
     executable = chromium_executable()
@@ -154,7 +160,8 @@ def bench_playback(seconds: float, arms: str | None = "collision") -> dict:
             with sync_playwright() as pw:
                 browser = pw.chromium.launch(executable_path=executable, args=list(CHROMIUM_ARGS))
                 page = browser.new_page(viewport={"width": 1280, "height": 800})
-                page.goto(f"http://127.0.0.1:{wb.port}/")
+                query = "" if fixed_dpr is None else f"?fixedDpr={fixed_dpr:g}"
+                page.goto(f"http://127.0.0.1:{wb.port}/{query}")
                 page.get_by_text("Execution", exact=True).first.wait_for(timeout=60_000)
                 page.wait_for_timeout(3000)  # first draw and shader compilation
                 for kind in ("recorded", "synthetic"):
@@ -181,6 +188,7 @@ def bench_playback(seconds: float, arms: str | None = "collision") -> dict:
             wb.stop()
     return {
         "arms": arms,
+        "fixed_dpr": fixed_dpr,
         "updates_per_s": min(r["browser_updates_per_s"] for r in rows.values()),
         **rows,
     }
@@ -251,11 +259,17 @@ def main() -> None:
     parser.add_argument(
         "--playback-only", action="store_true", help="only the playback measurement (fast)"
     )
+    parser.add_argument(
+        "--dpr",
+        type=float,
+        default=None,
+        help="open the page with viser's ?fixedDpr= (default: adaptive)",
+    )
     args = parser.parse_args()
     config = ClipRunConfig(frame_rate_hz=args.frame_rate)
     # Other processes on the machine slow everything here: say how busy it was.
     result = {"load_average_1min_before": os.getloadavg()[0]}
-    playback = bench_playback(args.seconds)
+    playback = bench_playback(args.seconds, fixed_dpr=args.dpr)
     result["updates_per_s"] = playback.get("updates_per_s")
     result["playback"] = playback
     if not args.playback_only:

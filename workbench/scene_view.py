@@ -19,6 +19,7 @@ from workbench.recording import Frame
 
 SHAPE_Z_M = 0.001  # draw the shape just above the board so it never z-fights with it
 ARROW_M = 0.03
+LABEL_BEYOND_TIP_M = 0.012
 COLOUR_POINTS = (30, 30, 30)
 COLOUR_SELECTED = (255, 140, 0)
 COLOUR_PREVIEW = (60, 60, 200)
@@ -143,13 +144,16 @@ class SceneView:
             head_length=0.008,
         )
         self._fixture_nodes = [self._clips, arrows]
-        for fx, start in zip(layout.fixtures, starts, strict=True):
+        # Short ids (the reason is the clip's colour, see the Shape panel's legend) beyond the
+        # arrow tips: each label stands out on its own clip's open side, away from the cable
+        # and from its neighbours' labels.
+        for fx, end in zip(layout.fixtures, ends, strict=True):
             self._fixture_nodes.append(
                 scene.add_label(
                     f"/fixtures/labels/{fx.id}",
-                    fx.id,  # the reason is the clip's colour (legend in the Shape panel)
-                    position=start + [0.0, 0.0, 0.02],
-                    font_screen_scale=0.7,
+                    fx.id,
+                    position=end + LABEL_BEYOND_TIP_M * np.array([*fx.opening, 0.0]),
+                    font_screen_scale=0.8,
                 )
             )
 

@@ -203,8 +203,9 @@ def status_text(view: View) -> tuple[str, str]:
         lines.append(f"clip **{s.active or 'all seated'}** · T={int(s.tensity)} C={int(s.contact)}")
         forces = f" · f_u = {s.f_u:.1f} N · |f| = {s.f_norm:.1f} N"
     readout = (
-        f"<small>frame {view.frame_index + 1}/{view.frame_count} · t = {view.frame.t:.2f} s "
-        f"simulated{_wall_and_rtf(source)}{forces}</small>"
+        '<div style="padding: 0 0.75em; font-size: 0.85em">'
+        f"frame {view.frame_index + 1}/{view.frame_count} · t = {view.frame.t:.2f} s "
+        f"simulated{_wall_and_rtf(source)}{forces}</div>"
     )
     return "\n\n".join(lines), readout
 
