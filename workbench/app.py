@@ -25,6 +25,7 @@ from workbench.board import board_centre
 from workbench.camera_presets import CameraPresets
 from workbench.clip_run import CLIP_FIXING_RUN, MOTION_ONLY_RUN, ClipRunConfig
 from workbench.jobs import Finished, Job, Jobs
+from workbench.notices import readable, show
 from workbench.panels.base import PLOT_WINDOW, View
 from workbench.panels.execution import ExecutionPanel
 from workbench.panels.fixtures import FixturesPanel
@@ -319,7 +320,7 @@ class Workbench:
             self._guarded_call(job.title, job.client_id, job.apply, done.result)
             return
         if job.slot == "plan":
-            message = _readable(done.error)
+            message = readable(done.error)
             previous = self.state.plan_error
             self.state.set_layout(None, message)
             if message != previous:  # the same failure again (another slider step) is known
@@ -384,7 +385,7 @@ class Workbench:
     def _notify_error(self, title: str, exc: BaseException, client_id: int | None) -> None:
         if not isinstance(exc, ClipwrightError):
             traceback.print_exception(exc, file=sys.stderr)
-        self.state.notify(title, _readable(exc), client_id=client_id)
+        self.state.notify(title, readable(exc), client_id=client_id)
 
     def _report_internal(self, exc: BaseException) -> None:
         """A fault of the loop itself: printed and shown once, not again while it repeats."""
@@ -396,25 +397,6 @@ class Workbench:
         self.state.notify("Workbench fault (the server keeps running)", message)
 
     def _flush_notices(self) -> None:
-        clients = self.server.get_clients()
         for notice in self.state.take_notices():
             self.notice_log.append(notice)
-            targets = (
-                clients.values() if notice.client_id is None else [clients.get(notice.client_id)]
-            )
-            for client in targets:
-                if client is None:
-                    continue
-                client.add_notification(
-                    notice.title,
-                    notice.body,
-                    color="red" if notice.error else "green",
-                    auto_close_seconds=None if notice.error else 4.0,
-                )
-
-
-def _readable(exc: BaseException) -> str:
-    """A ClipwrightError's own message; any other error named by its type (it is a bug)."""
-    if isinstance(exc, ClipwrightError):
-        return str(exc)
-    return f"unexpected {type(exc).__name__}: {exc} (details in the server log)"
+            show(self.server, notice)
