@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import os
+import re
 import shutil
 import subprocess
 import sys
@@ -34,6 +35,11 @@ def _rrd_text(path: Path) -> str:
                           text=True, env=env, timeout=60, check=True).stdout
 
 
+def _rows(text: str, entity: str) -> int:
+    """Rows logged to ``entity``, summed over its chunks in ``rerun rrd print``'s summary."""
+    return sum(int(n) for n in re.findall(rf"with (\d+) rows \([^)]*\) - {entity} -", text))
+
+
 @pytest.mark.slow
 def test_replay_writes_a_rerun_file_with_arms_cable_plots_and_node_logs(tmp_path) -> None:
     pytest.importorskip("rerun")
@@ -48,7 +54,8 @@ def test_replay_writes_a_rerun_file_with_arms_cable_plots_and_node_logs(tmp_path
                    "/log/node", "/log/events"):
         assert entity in text, entity
     # One text log per node (stretch, then push_in) and one per event.
-    assert text.count("- /log/node -") == 2 and text.count("- /log/events -") == 1
+    assert _rows(text, "/log/node") == 2 and _rows(text, "/log/events") == 1
+    assert _rows(text, "/plots/status/T") == 50 and _rows(text, "/cable") == 50
     assert "/arms/leader/joints - data columns: [Transform3D:child_frame" in text  # named frames
 
 

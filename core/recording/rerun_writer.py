@@ -56,17 +56,18 @@ def write_rrd(recording: RunRecording, path: str | os.PathLike) -> Path:
     rec.log("/", rr.ViewCoordinates.RIGHT_HAND_Z_UP, static=True)
     joints = {arm: _log_arm_model(rr, rec, recording, arm) for arm in ARMS}
     _log_cell(rr, rec, recording)
+    times = [rr.TimeColumn("sim_time", duration=np.asarray(recording.t, dtype=float))]
+    for arm in ARMS:
+        q = getattr(recording, f"q_{arm}")
+        for k, joint in enumerate(joints[arm]):
+            rec.send_columns(f"arms/{arm}/joints", indexes=times,
+                             columns=joint.compute_transform_columns(q[:, k], clamp=False))
+    _log_scalars(rr, rec, recording, times)
     previous_node = None
     for i, t in enumerate(recording.t):
         rec.set_time("sim_time", duration=float(t))
-        for arm in ARMS:
-            q = getattr(recording, f"q_{arm}")[i]
-            for joint, value in zip(joints[arm], (*q[:7], q[7], q[8]), strict=True):
-                rec.log(f"arms/{arm}/joints", joint.compute_transform(float(value),
-                                                                       clamp=False))
         rec.log("cable", rr.LineStrips3D([recording.cable_board[i]], radii=0.002,
                                          colors=[(20, 20, 20)]))
-        _log_scalars(rr, rec, recording, i)
         if recording.clip_seated is not None and recording.context is not None:
             rec.log("clips", rr.Boxes3D.from_fields(colors=[
                 SEATED_RGB if s else EMPTY_RGB for s in recording.clip_seated[i]]))
@@ -129,17 +130,22 @@ def _log_cell(rr, rec, recording: RunRecording) -> None:
                 static=True)
 
 
-def _log_scalars(rr, rec, recording: RunRecording, i: int) -> None:
+def _log_scalars(rr, rec, recording: RunRecording, times: list) -> None:
+    """Every scalar series as one column each (wrenches, stiffness, the status' inputs)."""
+    def series(path: str, values: np.ndarray) -> None:
+        rec.send_columns(path, indexes=times, columns=rr.Scalars.columns(
+            scalars=np.asarray(values, dtype=float)))
+
     for arm in ARMS:
         for kind in ("wrench", "wrench_true", "stiffness"):
-            values = getattr(recording, f"{kind}_{arm}" if kind != "wrench" else f"wrench_{arm}")
+            values = getattr(recording, f"{kind}_{arm}")
             if values is None:
                 continue
-            for axis, value in zip(AXES, values[i], strict=True):
-                rec.log(f"plots/{arm}/{kind}/{axis}", rr.Scalars(float(value)))
+            for k, axis in enumerate(AXES):
+                series(f"plots/{arm}/{kind}/{axis}", values[:, k])
     # The DLO status' T and C as the skills read them: |f| at the follower and at the leader.
-    rec.log("plots/status/T", rr.Scalars(float(np.linalg.norm(recording.wrench_follower[i, :3]))))
-    rec.log("plots/status/C", rr.Scalars(float(np.linalg.norm(recording.wrench_leader[i, :3]))))
+    series("plots/status/T", np.linalg.norm(recording.wrench_follower[:, :3], axis=1))
+    series("plots/status/C", np.linalg.norm(recording.wrench_leader[:, :3], axis=1))
 
 
 def _quat_xyzw(R: np.ndarray) -> list[float]:
