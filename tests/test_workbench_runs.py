@@ -84,7 +84,7 @@ def test_a_simulator_fault_is_a_notification_and_the_server_goes_on(tmp_path):
         assert "did not close on the cable" in notice.body
         assert "SceneError" in notice.body
         wb.state.set_shape(np.array([[0.1, 0.2], [0.3, 0.25], [0.5, 0.2]]), "drawn")
-        wb.tick()
+        wb.settle()  # planning runs on the worker; settle ticks until it is shown
         assert wb.state.layout is not None  # still serving
     finally:
         wb.stop()
