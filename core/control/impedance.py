@@ -149,7 +149,10 @@ class CartesianImpedance:
         g = self.gains
         tau_posture = g.nullspace_stiffness * (self.q_posture - q) - g.nullspace_damping * dq
         # One Cholesky solve gives M^-1 J^T (7, 6) and M^-1 tau_posture (7,).
-        X = spd_solve(dyn.M, np.column_stack([J.T, tau_posture]))
+        rhs = np.empty((ARM_DOF, 7))
+        rhs[:, :6] = J.T
+        rhs[:, 6] = tau_posture
+        X = spd_solve(dyn.M, rhs)
         lam = spd_inverse(J @ X[:, :6] + _EPS_I6)
         e = pose_error(dyn.T_board_tcp, target.T_board_tcp)
         e_dot = J @ dq - target.twist

@@ -21,6 +21,12 @@ def spd_solve(A: np.ndarray, B: np.ndarray) -> np.ndarray:
     return x
 
 
+_EYES = {n: np.eye(n) for n in range(1, 10)}  # dposv copies its B: never written
+for _eye in _EYES.values():
+    _eye.setflags(write=False)
+
+
 def spd_inverse(A: np.ndarray) -> np.ndarray:
     """``A^-1`` (n, n) of a symmetric positive definite ``A`` (n, n)."""
-    return spd_solve(A, np.eye(A.shape[0]))
+    n = A.shape[0]
+    return spd_solve(A, _EYES[n] if n in _EYES else np.eye(n))
