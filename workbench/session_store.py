@@ -34,7 +34,6 @@ from core.planning.layout_schema import LayoutDoc
 from core.planning.params import PlanParams
 from core.sim.cable import CableParams
 from core.sim.clip import ClipParams
-from core.tasks.route_params import routing_clip
 from workbench import session_schema as schema
 from workbench.recording import Recording
 from workbench.session_file import checked_path, read_regular_file
@@ -52,6 +51,13 @@ V1_CLIP_KEYS = {
 NAME_PATTERN = re.compile(r"^[A-Za-z0-9_-]{1,64}$")
 #: A recording a document may name: its session's name, a random part, ``.npz``; no path.
 RECORDING_PATTERN = re.compile(r"^[A-Za-z0-9_-]{1,64}(\.[0-9a-f]{8,64})?\.npz$")
+
+
+def routing_clip() -> ClipParams:
+    """The routing clip, a new session's clip (imported late: the routing package is heavy)."""
+    from core.tasks.route_params import routing_clip as clip  # noqa: PLC0415
+
+    return clip()
 
 
 def validate_name(name: str) -> str:
