@@ -171,3 +171,20 @@ def test_jobs_supersede_waiting_work_and_drop_stale_results():
         assert ran == [1, 4] and applied == [4]
     finally:
         jobs.close()
+
+
+def test_an_invalid_combination_of_valid_values_is_a_planning_failure_for_its_tab(bench):
+    """0.5 l_g of the least gripper is below the planner's bound: reported, then recovered."""
+    from core.planning.params import BOUNDS
+
+    bench.state.set_shape(SINE, "drawn")
+    bench.state.set_params(TAB, gripper=BOUNDS["gripper"].lo)
+    bench.settle()
+    bench.state.set_half_gripper(True, TAB)
+    bench.settle()
+    errors = _errors(bench)
+    assert [(n.title, n.client_id) for n in errors] == [("Planning failed", TAB)]
+    assert "gripper" in errors[0].body and bench.state.layout is None
+    bench.state.set_half_gripper(False, TAB)
+    bench.settle()
+    assert bench.state.layout is not None and len(_errors(bench)) == 1

@@ -303,13 +303,16 @@ class Workbench:
     def _submit_plan(self, snap: Snapshot, changed: Change) -> None:
         """Replan on the worker; the newest shape and parameters supersede any older plan."""
         client = snap.shape_client if changed & Change.SHAPE else snap.params_client
-        points, params = snap.control_points, snap.planner_params
 
         def work() -> Layout | None:
             from core.planning.planner import plan_fixtures  # noqa: PLC0415 (heavy; first use)
 
-            curve = shape_edit.spline_through(points)
-            return plan_fixtures(curve, params) if len(curve) >= 3 else None
+            curve = shape_edit.spline_through(snap.control_points)
+            if len(curve) < 3:
+                return None
+            # Inside the job: an invalid combination (0.5 l_g of the least gripper) is a
+            # planning error for the tab, not a fault of the loop.
+            return plan_fixtures(curve, snap.planner_params)
 
         self.jobs.submit(Job("plan", "Planning", work, self.state.set_layout, client))
 

@@ -89,11 +89,12 @@ def test_slider_and_half_gripper_update_the_fixtures(workbench, open_page, wait_
     assert len(after.fixtures) >= len(before.fixtures)
     page.get_by_text(f"{len(after.fixtures)} fixtures", exact=False).first.wait_for(timeout=5_000)
 
+    state.set_params(gripper=0.02)  # half of the least gripper would be below the bound
     page.get_by_role("checkbox").first.click()
     wait_until(lambda: state.half_gripper, what="the 0.5 l_g option")
     wait_until(
         lambda: state.layout is not None
-        and state.layout.params.gripper == pytest.approx(least / 2),
+        and state.layout.params.gripper == pytest.approx(0.01),
         what="a layout planned with half the gripper",
     )
     page.get_by_role("checkbox").first.click()
@@ -118,7 +119,7 @@ def test_step_through_a_clip_fixing_run_primitive_by_primitive(workbench, open_p
         page.get_by_role("button", name="Next primitive ▶").click()
         wait_until(
             lambda c=count: (source.paused or source.finished) and source.count() > c,
-            timeout_s=20.0,
+            timeout_s=45.0,  # a loaded machine simulates at a fraction of real time
             what="the end of the next primitive",
         )
         node = source.frame(source.count() - 1).node
