@@ -18,10 +18,13 @@ from workbench.state import Change
 
 #: Height of the board view's camera above the board [m], and its small tilt toward -y [m]
 #: (a camera exactly along the up axis has no defined orbit).
-BOARD_VIEW_HEIGHT_M = 0.7
-BOARD_VIEW_TILT_M = 0.02
+BOARD_VIEW_HEIGHT_M = 1.35
+BOARD_VIEW_TILT_M = 0.05
+#: Vertical field of view of every tab's camera [rad]: narrow, so the board view can stand high
+#: above the arms (a camera at arm height looks through them) and still fill the page.
+FOV_RAD = np.radians(35.0)
 #: Where the follow camera sits relative to the leader's TCP, in the board frame [m].
-FOLLOW_OFFSET_M = np.array([0.0, -0.35, 0.35])
+FOLLOW_OFFSET_M = np.array([0.0, -0.6, 0.6])
 
 
 class CameraPresets:
@@ -32,6 +35,7 @@ class CameraPresets:
         self._centre = np.asarray(centre, dtype=float)
         position, look_at = self.board_view()
         server.initial_camera.up = (0.0, 0.0, 1.0)
+        server.initial_camera.fov = float(FOV_RAD)
         server.initial_camera.look_at = tuple(look_at)
         server.initial_camera.position = tuple(position)
 
