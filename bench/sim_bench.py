@@ -15,7 +15,9 @@ whole cell (arms, cable, clips and their contacts) under each step.
 controlled stepping alternate in chunks of ``CHUNK_TICKS`` ticks within one run: each bare chunk
 starts from a copy of the controlled state and steps as many physics steps as the controlled
 chunk after it, so a shared machine's load slows both alike and the overhead ratio
-``rtf_bare / rtf`` stays meaningful. The load average is reported with the numbers.
+``rtf_bare / rtf`` stays meaningful. The load average is reported with the numbers, and the
+``*_cpu`` fields give the same factors from this process's CPU time instead of wall time (what
+the run would reach with a core to itself).
 
 Usage: ``python bench/sim_bench.py [--seconds 2] [--control-dt 0.001] [--json]``.
 """
@@ -67,17 +69,18 @@ def _command(cell: Cell, homes: dict[str, np.ndarray], k: int) -> None:
         cell.set_command(arm, ArmCommand(T_board_tcp=target))
 
 
-def _bare_chunk(cell: Cell, bare: mujoco.MjData, ticks: int) -> tuple[float, float]:
+def _bare_chunk(cell: Cell, bare: mujoco.MjData, ticks: int) -> tuple[float, float, float]:
     """Step a copy of the cell's state ``ticks`` control periods by mj_step alone.
 
     The physics step is the one the cell's contact phase chose for the state. Returns the wall
-    time and the simulated time, in [s].
+    time, this process's CPU time and the simulated time, in [s].
     """
     mujoco.mj_copyData(bare, cell.model, cell.data)
     steps = ticks * round(cell.config.control_dt_s / cell.model.opt.timestep)
-    wall = time.perf_counter()
+    wall, cpu = time.perf_counter(), time.process_time()
     mujoco.mj_step(cell.model, bare, nstep=steps)
-    return time.perf_counter() - wall, steps * cell.model.opt.timestep
+    return (time.perf_counter() - wall, time.process_time() - cpu,
+            steps * cell.model.opt.timestep)
 
 
 def _run(cell: Cell, seconds: float) -> dict[str, float]:
@@ -88,22 +91,27 @@ def _run(cell: Cell, seconds: float) -> dict[str, float]:
     before = dict(vars(cell.timings))
     bare = mujoco.MjData(cell.model)
     ticks = round(seconds / dt)
-    wall = bare_wall = bare_sim = 0.0
+    wall = cpu = bare_wall = bare_cpu = bare_sim = 0.0
     for start in range(0, ticks, CHUNK_TICKS):
         chunk = range(start, min(ticks, start + CHUNK_TICKS))
-        dt_wall, dt_sim = _bare_chunk(cell, bare, len(chunk))
+        dt_wall, dt_cpu, dt_sim = _bare_chunk(cell, bare, len(chunk))
         bare_wall += dt_wall
+        bare_cpu += dt_cpu
         bare_sim += dt_sim
-        t0 = time.perf_counter()
+        t0, c0 = time.perf_counter(), time.process_time()
         for k in chunk:
             if k % every == 0:
                 _command(cell, homes, k)
             cell.step()
         wall += time.perf_counter() - t0
+        cpu += time.process_time() - c0
     spent = {k: vars(cell.timings)[k] - before[k] for k in before}
     return {
         "rtf": seconds / wall,
         "rtf_bare": bare_sim / bare_wall,
+        # The same from this process's CPU time: what a core to itself would give.
+        "rtf_cpu": seconds / cpu,
+        "rtf_bare_cpu": bare_sim / bare_cpu,
         "physics_s": spent["physics_s"],
         "control_s": spent["control_s"],
         "sensing_s": spent["sensing_s"],
@@ -142,17 +150,21 @@ def main() -> None:
             "rtf_bare": round(free["rtf_bare"], 3), "rtf_bare_clip": round(clip["rtf_bare"], 3),
             "overhead": round(free["rtf_bare"] / free["rtf"], 3),
             "overhead_clip": round(clip["rtf_bare"] / clip["rtf"], 3),
+            "rtf_cpu": round(free["rtf_cpu"], 3), "rtf_clip_cpu": round(clip["rtf_cpu"], 3),
+            "rtf_bare_cpu": round(free["rtf_bare_cpu"], 3),
+            "rtf_bare_clip_cpu": round(clip["rtf_bare_cpu"], 3),
             "physics_s": round(free["physics_s"], 3), "control_s": round(free["control_s"], 3),
             "sensing_s": round(free["sensing_s"], 3),
             "control_dt_s": args.control_dt, "seconds": args.seconds,
             "loadavg_before": [round(v, 2) for v in load_before], "loadavg": load,
         }))
         return
-    print(f"{'phase':<14}{'RTF':>7}{'bare':>7}{'ratio':>7}{'physics s':>11}{'control s':>11}"
-          f"{'sensing s':>11}{'fine step':>11}")
+    print(f"{'phase':<14}{'RTF':>7}{'bare':>7}{'ratio':>7}{'cpu RTF':>8}{'bare':>7}"
+          f"{'physics s':>11}{'control s':>11}{'sensing s':>11}{'fine step':>11}")
     for name, row in (("free motion", free), ("clip contact", clip)):
         print(f"{name:<14}{row['rtf']:>7.2f}{row['rtf_bare']:>7.2f}"
-              f"{row['rtf_bare'] / row['rtf']:>7.2f}{row['physics_s']:>11.3f}"
+              f"{row['rtf_bare'] / row['rtf']:>7.2f}{row['rtf_cpu']:>8.2f}"
+              f"{row['rtf_bare_cpu']:>7.2f}{row['physics_s']:>11.3f}"
               f"{row['control_s']:>11.3f}{row['sensing_s']:>11.3f}{row['fine_share']:>10.0%}")
     print(f"({args.seconds:g} s simulated per phase, {1 / args.control_dt:g} Hz control, 2 arms, "
           f"{cable.n_segments}-segment cable, {len(CLIP_XS)} clips; os.getloadavg() = "
