@@ -53,6 +53,7 @@ HOSTILE = [
     (("extra",), 1, r"unknown field `extra`"),
     (("recording",), "../elsewhere/x.npz", r"not a recording file name"),
     (("schema",), "clipwright.session/9", r"schema must be 'clipwright.session/2'"),
+    (("partial_run",), True, r"a partial run needs its recording - at `\$.partial_run`"),
 ]
 
 

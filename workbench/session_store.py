@@ -189,6 +189,8 @@ class Session:
             # A document without clip settings gets a new session's clip.
             clip = routing_clip() if not _given(doc.clip) else ClipParams(**_given(doc.clip))
             run_layout, partial = _layout(doc.run_layout, "run_layout"), doc.partial_run
+            if partial and doc.recording is None:
+                raise SessionError("a partial run needs its recording - at `$.partial_run`")
         return cls(
             shape=np.array(doc.shape.points, dtype=float).reshape(-1, 2),
             shape_source=doc.shape.source,
@@ -199,7 +201,7 @@ class Session:
             clip=clip,
             recording=recording,
             run_layout=run_layout,
-            partial_run=partial and recording is not None,
+            partial_run=partial,
         )
 
 
