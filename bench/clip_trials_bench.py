@@ -34,6 +34,7 @@ def bench(trials: int, seed: int, jobs: int) -> dict:
         "wall_s": wall,
         "cpu_s": cpu,
         "wall_per_trial_s": wall / trials,
+        "cpu_per_trial_s": cpu / trials,
         "trials_per_s": trials / wall,
         "success_rate": {k: s.success_rate for k, s in result.stats.items()},
     }
@@ -49,7 +50,8 @@ def main() -> None:
     args = parser.parse_args()
     rows = [bench(args.trials, args.seed, jobs) for jobs in args.jobs]
     if args.json:
-        print(json.dumps({"cpus": os.cpu_count(), "rows": rows}, indent=1))
+        print(json.dumps({"cpus": os.cpu_count(), "loadavg": os.getloadavg(), "rows": rows},
+                         indent=1))
         return
     print(f"{'jobs':>4} {'trials':>6} {'wall s':>7} {'cpu s':>7} {'s/trial':>8} {'trials/s':>9}")
     for r in rows:
