@@ -69,6 +69,7 @@ def test_a_foreign_origin_is_refused_at_the_handshake(loopback, origin, host):
     assert info.value.response.status_code == 403
 
 
+@pytest.mark.slow
 def test_off_loopback_every_request_needs_the_token():
     server, policy = guarded_server("0.0.0.0", 0, verbose=False)
     try:

@@ -75,6 +75,7 @@ def _kill_at_call(n: int):
     return calls
 
 
+@pytest.mark.slow
 def test_kill_9_before_every_step_of_a_save_leaves_the_old_or_the_new_session(tmp_path, versions):
     old, new = versions
     probe = SessionStore(tmp_path / "probe")
