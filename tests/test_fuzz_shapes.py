@@ -155,7 +155,6 @@ def test_a_hostile_svg_is_read_and_planned_or_refused_within_budget(data, scale)
     _read_and_plan(data, "shape.svg", scale)
 
 
-@pytest.mark.xfail(reason=SVG_FINDINGS, strict=True)
 def test_a_back_and_forth_shape_reaching_1e300_is_refused_in_one_line():
     _read_and_plan(b"0,0\n0,1\n0,0\n0,1e300\n", "shape.csv", 0.001)
 

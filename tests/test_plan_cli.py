@@ -123,6 +123,7 @@ def test_layout_plot_draws_a_routed_cable_in_red():
         ("tiny.svg", '<svg xmlns="http://www.w3.org/2000/svg"><polyline points="0,0 1,0 1,1"/>'
          "</svg>", ["--scale", "1e-5"], "at least 0.001 m is needed"),
         ("long.csv", "x,y\n0,0\n90,0\n90,90\n", ["--step", "1e-4"], "at most 200000"),
+        ("back_and_forth.csv", "0,0\n0,1\n0,0\n0,1e300\n", [], "within +-100 m, got 1e+300"),
     ],
 )
 def test_hostile_shapes_exit_2_with_one_line(  # noqa: PLR0917

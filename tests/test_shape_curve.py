@@ -304,3 +304,26 @@ def test_plane_crossings_of_a_zigzag_are_interpolated_in_order():
     assert plane_crossings(zigzag + [1.0, 0.0, 0.0], axis=0).shape == (0, 3)
     with pytest.raises(ShapeError, match="axis"):
         plane_crossings(zigzag, axis=3)
+
+
+@pytest.mark.parametrize("unit", [1e-300, 1.0, 1e150, 1e300])
+def test_validate_curve_judges_crossings_at_any_magnitude(unit):
+    # The same X and the same back-and-forth at every scale: found, named, never an overflow.
+    with pytest.raises(ShapeError, match=r"crosses itself .* between samples 1 and 3"):
+        validate_curve(np.array([[0, 0], [2, 2], [2, 0], [0, 2]]) * unit, "x.csv")
+    with pytest.raises(ShapeError, match="crosses itself"):
+        validate_curve(np.array([[0, 0], [0, 1e-3], [0, 0], [0, 1]]) * unit, "b.csv")
+    open_v = np.array([[0.0, 0.0], [1.0, 1.0], [2.0, 0.0]]) * unit
+    np.testing.assert_array_equal(validate_curve(open_v, "v.csv"), open_v)
+
+
+def test_validate_curve_runs_the_callers_check_before_the_curve_checks():
+    seen = []
+
+    def refuse(points, source):
+        seen.append(points.shape)
+        raise ShapeError(f"{source}: refused by the caller")
+
+    with pytest.raises(ShapeError, match="refused by the caller"):  # a crossing, not reached
+        validate_curve([[0, 0], [2, 2], [2, 0], [0, 2]], "c.csv", check=refuse)
+    assert seen == [(4, 2)]

@@ -91,11 +91,18 @@ def params_from_args(args: argparse.Namespace) -> PlanParams:
 
 
 def load_planned_shape(args: argparse.Namespace, params: PlanParams) -> np.ndarray:
-    """The shape of ``args.shape`` in [m]: ``--scale`` given explicitly overrides SVG units."""
+    """The shape of ``args.shape`` in [m]: ``--scale`` given explicitly overrides SVG units.
+
+    The planner's bounds (coordinates, extent, samples at ``params.step``) are checked as soon
+    as the points are read, before the shape checks whose work grows with them.
+    """
     from core.shape.loaders import load_shape  # noqa: PLC0415
 
+    def bounds(points: np.ndarray, source: str) -> None:
+        check_shape_bounds(points, params.step, source)
+
     return load_shape(args.shape, scale=params.scale, scale_override=args.scale is not None,
-                      layer=getattr(args, "layer", None))
+                      layer=getattr(args, "layer", None), check=bounds)
 
 
 def clip_from_args(args: argparse.Namespace):
@@ -117,7 +124,6 @@ def run(args: argparse.Namespace) -> int:
     params = params_from_args(args)
     clip = clip_from_args(args)
     points = load_planned_shape(args, params)
-    check_shape_bounds(points, params.step, str(args.shape))
     layout = with_clip(plan_fixtures(points, params), clip.part)
     png = None
     if args.plot:

@@ -8,6 +8,7 @@ the pipeline can rely on a finite, simple (non-crossing) curve of positive lengt
 from __future__ import annotations
 
 import math
+from collections.abc import Callable
 from typing import NamedTuple
 
 import numpy as np
@@ -265,18 +266,28 @@ def _distinct_up_to_3(p: np.ndarray) -> int:
     return 3 if np.any(other & np.any(p != second, axis=1)) else 2
 
 
-def validate_curve(points: np.ndarray, source: str) -> np.ndarray:
+def _magnitude(p: np.ndarray) -> float:
+    """Largest absolute coordinate of finite points (1 for all zeros): a unit that keeps them <= 1."""
+    top = float(np.abs(p).max(initial=0.0))
+    return top if top > 0.0 else 1.0
+
+
+def validate_curve(points: np.ndarray, source: str,
+                   check: Callable[[np.ndarray, str], None] | None = None) -> np.ndarray:
     """Check that points form a usable open shape and return them cleaned.
 
     Checks, in order: an ``(N, 2)`` numeric array, at most :data:`MAX_POINTS` points, finite
-    values, nonzero length, at least 3 distinct points, open (the ends differ) and no
-    self-intersection other than jitter loops (:data:`JITTER_STEPS` of the drawing's median
+    values, the caller's ``check``, nonzero length, at least 3 distinct points, open (the ends
+    differ) and no self-intersection other than jitter loops (:data:`JITTER_STEPS` of the drawing's median
     sample spacing). Consecutive duplicates are dropped. Sample numbers in messages are the
     1-based rows of ``points``; a crossing names the first sample of each crossing segment.
 
     Args:
         points: Shape vertices in [m], board frame.  # (N, 2)
         source: What the points came from (usually the file name), used in messages.
+        check: The caller's own bounds (e.g. the planner's coordinate range and sample count),
+            run on the finite ``(N, 2)`` points before any work that grows with them; it
+            raises :class:`ShapeError` to refuse.
 
     Returns:
         A new float array without consecutive duplicates.  # (M, 2)
@@ -298,6 +309,8 @@ def validate_curve(points: np.ndarray, source: str) -> np.ndarray:
         raise ShapeError(
             f"{source}: point {k + 1} ({p[k, 0]:g}, {p[k, 1]:g}) is not finite (NaN or inf)"
         )
+    if check is not None:
+        check(p, source)
     raw, p = p, drop_repeats(p)
     if len(p) == 0:
         raise ShapeError(f"{source}: has no points; a shape needs at least {MIN_DISTINCT_POINTS}")
@@ -313,11 +326,15 @@ def validate_curve(points: np.ndarray, source: str) -> np.ndarray:
         raise ShapeError(
             f"{source}: the shape is closed (it ends where it starts); it must be an open curve"
         )
-    seg = np.linalg.norm(np.diff(p, axis=0), axis=1)
-    jitter = jitter_loop(float(np.median(seg)), float(seg.sum()), vertex_noise(p))
-    crossing = find_self_intersection(raw, jitter)  # numbers the input's points, repeats included
+    # The crossing test is scale-free: judged on the points divided by their largest
+    # coordinate, lengths and the k-d tree's distances cannot overflow however far out they are.
+    unit = _magnitude(p)
+    seg = np.linalg.norm(np.diff(p / unit, axis=0), axis=1)
+    jitter = jitter_loop(float(np.median(seg)), float(seg.sum()), vertex_noise(p / unit))
+    # Numbers the input's points, repeats included.
+    crossing = find_self_intersection(raw / unit, jitter)
     if crossing is not None:
-        x, y = crossing.point
+        x, y = crossing.point * unit
         raise ShapeError(
             f"{source}: the shape crosses itself near ({x:.4g}, {y:.4g}) m between samples "
             f"{crossing.i + 1} and {crossing.j + 1}"

@@ -175,7 +175,8 @@ def _check_size(name: str, size: int, loader: Callable) -> None:
 
 
 def load_shape_bytes(data: bytes, filename: str, scale: float = 0.001,
-                     scale_override: bool = False, layer: str | None = None) -> np.ndarray:
+                     scale_override: bool = False, layer: str | None = None,
+                     check: Callable[[np.ndarray, str], None] | None = None) -> np.ndarray:
     """Read a shape from the bytes of a file (an upload); the extension picks the format.
 
     Args:
@@ -186,6 +187,8 @@ def load_shape_bytes(data: bytes, filename: str, scale: float = 0.001,
             with the ``viewBox`` give the size of a user unit (without it, they win).
         layer: For DXF: the path's layer (default ``CABLE`` when it has one, see
             :mod:`core.shape.dxf`).
+        check: The caller's bounds on the points in [m], run before the curve checks (see
+            :func:`core.shape.curve.validate_curve`).
 
     Returns:
         The validated shape in [m], board frame, without consecutive duplicates.  # (N, 2)
@@ -211,11 +214,12 @@ def load_shape_bytes(data: bytes, filename: str, scale: float = 0.001,
     except Exception as exc:  # noqa: BLE001  (malformed input must end in one line, exit 2)
         raise ShapeError(f"{filename}: cannot be read as a shape ({type(exc).__name__}: "
                          f"{str(exc)[:120]})") from None
-    return validate_curve(points, filename)
+    return validate_curve(points, filename, check)
 
 
 def load_shape(path: str | os.PathLike, scale: float = 0.001,
-               scale_override: bool = False, layer: str | None = None) -> np.ndarray:
+               scale_override: bool = False, layer: str | None = None,
+               check: Callable[[np.ndarray, str], None] | None = None) -> np.ndarray:
     """Read a shape file; the extension picks the format (see the module docstring).
 
     Args:
@@ -223,6 +227,7 @@ def load_shape(path: str | os.PathLike, scale: float = 0.001,
         scale: SVG user unit or image pixel size on the board, in [m]; unused for CSV/JSON.
         scale_override: See :func:`load_shape_bytes`.
         layer: See :func:`load_shape_bytes`.
+        check: See :func:`load_shape_bytes`.
 
     Returns:
         The validated shape in [m], board frame, without consecutive duplicates.  # (N, 2)
@@ -249,4 +254,4 @@ def load_shape(path: str | os.PathLike, scale: float = 0.001,
         data = file.read_bytes()
     except OSError as exc:
         raise ShapeError(f"{name}: cannot be read ({exc.strerror})") from None
-    return load_shape_bytes(data, name, scale, scale_override, layer)
+    return load_shape_bytes(data, name, scale, scale_override, layer, check)
