@@ -267,9 +267,27 @@ def _distinct_up_to_3(p: np.ndarray) -> int:
 
 
 def _magnitude(p: np.ndarray) -> float:
-    """Largest absolute coordinate of finite points (1 for all zeros): a unit that keeps them <= 1."""
+    """Largest absolute coordinate of finite points (1 if all are 0): a unit keeping them <= 1."""
     top = float(np.abs(p).max(initial=0.0))
     return top if top > 0.0 else 1.0
+
+
+def _refuse_crossing(raw: np.ndarray, p: np.ndarray, source: str) -> None:
+    """Raise ShapeError if ``raw`` (input rows; ``p`` without repeats) crosses itself.
+
+    The test is scale-free: judged on the points divided by their largest coordinate, lengths
+    and the k-d tree's distances cannot overflow however far out the points lie.
+    """
+    unit = _magnitude(p)
+    seg = np.linalg.norm(np.diff(p / unit, axis=0), axis=1)
+    jitter = jitter_loop(float(np.median(seg)), float(seg.sum()), vertex_noise(p / unit))
+    crossing = find_self_intersection(raw / unit, jitter)  # numbers the input's rows
+    if crossing is not None:
+        x, y = crossing.point * unit
+        raise ShapeError(
+            f"{source}: the shape crosses itself near ({x:.4g}, {y:.4g}) m between samples "
+            f"{crossing.i + 1} and {crossing.j + 1}"
+        )
 
 
 def validate_curve(points: np.ndarray, source: str,
@@ -278,9 +296,10 @@ def validate_curve(points: np.ndarray, source: str,
 
     Checks, in order: an ``(N, 2)`` numeric array, at most :data:`MAX_POINTS` points, finite
     values, the caller's ``check``, nonzero length, at least 3 distinct points, open (the ends
-    differ) and no self-intersection other than jitter loops (:data:`JITTER_STEPS` of the drawing's median
-    sample spacing). Consecutive duplicates are dropped. Sample numbers in messages are the
-    1-based rows of ``points``; a crossing names the first sample of each crossing segment.
+    differ) and no self-intersection other than jitter loops (:data:`JITTER_STEPS` of the
+    drawing's median sample spacing). Consecutive duplicates are dropped. Sample numbers in
+    messages are the 1-based rows of ``points``; a crossing names the first sample of each
+    crossing segment.
 
     Args:
         points: Shape vertices in [m], board frame.  # (N, 2)
@@ -326,17 +345,5 @@ def validate_curve(points: np.ndarray, source: str,
         raise ShapeError(
             f"{source}: the shape is closed (it ends where it starts); it must be an open curve"
         )
-    # The crossing test is scale-free: judged on the points divided by their largest
-    # coordinate, lengths and the k-d tree's distances cannot overflow however far out they are.
-    unit = _magnitude(p)
-    seg = np.linalg.norm(np.diff(p / unit, axis=0), axis=1)
-    jitter = jitter_loop(float(np.median(seg)), float(seg.sum()), vertex_noise(p / unit))
-    # Numbers the input's points, repeats included.
-    crossing = find_self_intersection(raw / unit, jitter)
-    if crossing is not None:
-        x, y = crossing.point * unit
-        raise ShapeError(
-            f"{source}: the shape crosses itself near ({x:.4g}, {y:.4g}) m between samples "
-            f"{crossing.i + 1} and {crossing.j + 1}"
-        )
+    _refuse_crossing(raw, p, source)
     return p

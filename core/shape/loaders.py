@@ -175,7 +175,7 @@ def _check_size(name: str, size: int, loader: Callable) -> None:
 
 
 def load_shape_bytes(data: bytes, filename: str, scale: float = 0.001,
-                     scale_override: bool = False, layer: str | None = None,
+                     scale_override: bool = False, layer: str | None = None, *,
                      check: Callable[[np.ndarray, str], None] | None = None) -> np.ndarray:
     """Read a shape from the bytes of a file (an upload); the extension picks the format.
 
@@ -218,7 +218,7 @@ def load_shape_bytes(data: bytes, filename: str, scale: float = 0.001,
 
 
 def load_shape(path: str | os.PathLike, scale: float = 0.001,
-               scale_override: bool = False, layer: str | None = None,
+               scale_override: bool = False, layer: str | None = None, *,
                check: Callable[[np.ndarray, str], None] | None = None) -> np.ndarray:
     """Read a shape file; the extension picks the format (see the module docstring).
 
@@ -254,4 +254,4 @@ def load_shape(path: str | os.PathLike, scale: float = 0.001,
         data = file.read_bytes()
     except OSError as exc:
         raise ShapeError(f"{name}: cannot be read ({exc.strerror})") from None
-    return load_shape_bytes(data, name, scale, scale_override, layer, check)
+    return load_shape_bytes(data, name, scale, scale_override, layer, check=check)
