@@ -246,17 +246,20 @@ class EqualityGrasp(GraspModel):
 
     def hold_wrench(self, model: mujoco.MjModel, data: mujoco.MjData, arm: str) -> np.ndarray:
         """The equality's force on the hand (at the anchor) moved to the flange, board axes."""
-        if not self._eq:
+        # Called every tick for both arms: an arm that holds nothing returns at once, and only
+        # the equality rows (MuJoCo puts them first, ``data.ne`` of them) are searched.
+        if not self._eq or not data.eq_active[self._eq[arm]]:
             return np.zeros(6)
         eq = self._eq[arm]
-        rows = np.flatnonzero((data.efc_type == mujoco.mjtConstraint.mjCNSTR_EQUALITY)
-                              & (data.efc_id == eq))
+        rows = np.flatnonzero(data.efc_id[: data.ne] == eq)
         if rows.size != 3:
             return np.zeros(6)
         # The rows are the world components of (anchor 1 - anchor 2): their force acts on body 1
         # (the hand) at anchor 1.
-        f = data.efc_force[rows].copy()
+        f = data.efc_force[rows]
         hand = self._hand[arm]
         anchor = data.xpos[hand] + data.xmat[hand].reshape(3, 3) @ model.eq_data[eq, :3]
-        lever = anchor - data.xpos[self._flange[arm]]
-        return np.r_[f, np.cross(lever, f)]
+        lx, ly, lz = anchor - data.xpos[self._flange[arm]]
+        fx, fy, fz = f
+        # lever x f by hand: np.cross costs ~20 us on 3-vectors.
+        return np.array([fx, fy, fz, ly * fz - lz * fy, lz * fx - lx * fz, lx * fy - ly * fx])
