@@ -108,3 +108,26 @@ def test_the_routing_cell_builds_the_recorded_clip(tmp_path):
     scene, _ = build_route_scene(Layout.load(path), RouteParams())
     assert len(scene.clips) == len(Layout.load(path).fixtures) + 2  # A0 and AE too
     assert {c.params for c in scene.clips} == {ClipParams()}  # the 2 cm clip, not routing_clip
+
+
+def test_the_catalogues_plain_sim_numbers_are_the_simulators_clip_fields():
+    import dataclasses  # noqa: PLC0415
+
+    from core.clips.catalogue import SimClip  # noqa: PLC0415
+    from core.clips.choice import DEFAULT_CABLE_DIAMETER_M  # noqa: PLC0415
+    from core.sim.cable import CableParams  # noqa: PLC0415
+
+    assert SimClip.__struct_fields__ == tuple(f.name for f in dataclasses.fields(ClipParams))
+    assert DEFAULT_CABLE_DIAMETER_M == CableParams().diameter_m
+
+
+def test_reading_the_catalogue_without_the_simulator_check_keeps_the_parts(tmp_path):
+    # The size mismatch is only found against the simulated clip; the plain read keeps the
+    # part and builds the ClipParams only when asked.
+    path = _write(tmp_path, lambda d: d["clips"][0].update(hold_depth_mm=7.0))
+    plain = load_catalogue(path, check_simulated=False)
+    assert plain.parts == load_catalogue(check_simulated=False).parts
+    assert "params" not in vars(plain.clips[1])
+    assert plain.clips[1].params == ClipParams()
+    with pytest.raises(InputError, match="hold_depth_mm"):
+        load_catalogue(path)

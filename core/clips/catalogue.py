@@ -3,9 +3,13 @@
 ``assets/clips/catalogue.json`` (schema ``clipwright.clips/1``) lists the clip types in order of
 preference. Each entry gives the part number, the cable diameters it takes, the seat and base
 sizes and the hold depth in [mm] (the drawing's units), and the simulator's
-:class:`core.sim.clip.ClipParams` field by field in SI units. The sizes are checked against
-what the simulator builds from those parameters, so the drawing and the simulated clip are
-the same part.
+:class:`core.sim.clip.ClipParams` field by field in SI units, kept here as plain numbers
+(:class:`SimClip`) so that reading the catalogue does not load the simulator. Where a clip is
+simulated, :attr:`ClipType.params` builds the ClipParams (:mod:`core.clips.sim_clip`, imported
+on first use). With ``check_simulated`` (the default) :func:`load_catalogue` also checks the
+sizes against what the simulator builds from those parameters, so the drawing and the
+simulated clip are the same part; ``clipwright plan``, which records only a part number,
+reads the catalogue without that check.
 
 A clip's *mount point* is the middle of its mouth: the origin of the simulator's clip frame.
 The cable is held :attr:`ClipType.hold_depth_m` behind it, against the opening direction u;
@@ -14,15 +18,18 @@ the base stands behind the mouth (:meth:`ClipType.base_extent_u_m`).
 
 from __future__ import annotations
 
-import dataclasses
+import functools
 import os
 from dataclasses import dataclass
 from pathlib import Path
+from typing import TYPE_CHECKING
 
 import msgspec
 
 from core.errors import InputError
-from core.sim.clip import ClipParams
+
+if TYPE_CHECKING:
+    from core.sim.clip import ClipParams
 
 SCHEMA = "clipwright.clips/1"
 #: The bundled catalogue.
@@ -30,10 +37,28 @@ CATALOGUE_PATH = Path(__file__).resolve().parents[2] / "assets" / "clips" / "cat
 _MM = 1e-3
 #: Largest mismatch between a catalogue size and the simulated clip's, in [m].
 _SIZE_TOLERANCE_M = 1e-5
-_SIM_FIELDS: tuple[str, ...] = tuple(f.name for f in dataclasses.fields(ClipParams))
-#: ``sim``: every ClipParams field, required, a number.
-_Sim = msgspec.defstruct("_Sim", [(name, float) for name in _SIM_FIELDS], frozen=True,
-                         forbid_unknown_fields=True)
+
+
+class SimClip(msgspec.Struct, frozen=True, forbid_unknown_fields=True):
+    """``sim``: every :class:`core.sim.clip.ClipParams` field, required, a number (SI units).
+
+    The same names as ClipParams' fields (a test checks they match); their meaning and
+    validation are ClipParams'.
+    """
+
+    depth_m: float
+    entry_gap_m: float
+    jaw_stiffness_N_m: float
+    retention_N: float
+    platform_height_m: float
+    friction: float
+    cable_diameter_m: float
+    width_m: float
+    lip_radius_m: float
+    seat_clearance_m: float
+    jaw_mass_kg: float
+    jaw_damping_ratio: float
+    contact_timeconst_s: float
 
 
 class _Range(msgspec.Struct, frozen=True, forbid_unknown_fields=True):
@@ -61,7 +86,7 @@ class _Entry(msgspec.Struct, frozen=True, forbid_unknown_fields=True):
     seat_mm: _Seat
     base_mm: _Base
     hold_depth_mm: float
-    sim: _Sim  # type: ignore[valid-type]
+    sim: SimClip
 
 
 class _Document(msgspec.Struct, frozen=True, forbid_unknown_fields=True):
@@ -83,7 +108,7 @@ class ClipType:
         seat_m: Seat (depth along -u, width along the cable, height), in [m].
         base_m: Base (length along u, width along the cable, height), in [m].
         hold_depth_m: How far behind the mount point the cable is held, in [m].
-        params: The simulator's clip.
+        sim: The simulator's clip parameters as plain numbers; :attr:`params` builds them.
     """
 
     part: str
@@ -94,7 +119,14 @@ class ClipType:
     seat_m: tuple[float, float, float]
     base_m: tuple[float, float, float]
     hold_depth_m: float
-    params: ClipParams
+    sim: SimClip
+
+    @functools.cached_property
+    def params(self) -> ClipParams:
+        """The simulator's clip (imports the simulator's clip module on first use)."""
+        from core.clips.sim_clip import clip_params  # noqa: PLC0415  (MuJoCo: only to simulate)
+
+        return clip_params(self.sim)
 
     def takes(self, diameter_m: float) -> bool:
         """Whether a cable of ``diameter_m`` [m] fits this clip."""
@@ -130,8 +162,16 @@ class Catalogue:
                          f"{', '.join(self.parts)}")
 
 
-def load_catalogue(path: str | os.PathLike = CATALOGUE_PATH) -> Catalogue:
-    """Read and check a clip catalogue; every error is one line naming the file and field."""
+def load_catalogue(path: str | os.PathLike = CATALOGUE_PATH,
+                   check_simulated: bool = True) -> Catalogue:
+    """Read and check a clip catalogue; every error is one line naming the file and field.
+
+    Args:
+        path: The catalogue file.
+        check_simulated: Also build every entry's simulator clip and check the stated sizes
+            against it (imports the simulator); without it, types, part numbers and the
+            diameter range are checked.
+    """
     p = Path(path)
     try:
         doc = msgspec.json.decode(p.read_bytes(), type=_Document)
@@ -143,7 +183,8 @@ def load_catalogue(path: str | os.PathLike = CATALOGUE_PATH) -> Catalogue:
         raise InputError(f"{p}: schema must be {SCHEMA!r}, got {doc.schema!r}")
     if not doc.clips:
         raise InputError(f"{p}: `$.clips` lists no clip types")
-    clips = tuple(_clip_type(entry, f"{p}: `$.clips[{k}]") for k, entry in enumerate(doc.clips))
+    clips = tuple(_clip_type(entry, f"{p}: `$.clips[{k}]", check_simulated)
+                  for k, entry in enumerate(doc.clips))
     parts = [c.part for c in clips]
     duplicates = sorted({part for part in parts if parts.count(part) > 1})
     if duplicates:
@@ -151,13 +192,9 @@ def load_catalogue(path: str | os.PathLike = CATALOGUE_PATH) -> Catalogue:
     return Catalogue(clips, str(p))
 
 
-def _clip_type(entry: _Entry, where: str) -> ClipType:
+def _clip_type(entry: _Entry, where: str, check_simulated: bool) -> ClipType:
     if not entry.part.strip():
         raise InputError(f"{where}.part`: the part number is empty")
-    try:
-        params = ClipParams(**msgspec.structs.asdict(entry.sim))
-    except InputError as exc:
-        raise InputError(f"{where}.sim`: {exc}") from None
     d = entry.cable_diameter_mm
     clip = ClipType(
         part=entry.part, name=entry.name, description=entry.description,
@@ -166,9 +203,22 @@ def _clip_type(entry: _Entry, where: str) -> ClipType:
                 entry.seat_mm.height * _MM),
         base_m=(entry.base_mm.length * _MM, entry.base_mm.width * _MM,
                 entry.base_mm.height * _MM),
-        hold_depth_m=entry.hold_depth_mm * _MM, params=params,
+        hold_depth_m=entry.hold_depth_mm * _MM, sim=entry.sim,
     )
-    _check_sizes(clip, where)
+    sim = entry.sim
+    low, high = clip.cable_diameter_min_m, clip.cable_diameter_max_m
+    seat = sim.cable_diameter_m + sim.seat_clearance_m  # ClipParams.seat_height_m
+    if not sim.entry_gap_m < low <= high <= seat:
+        raise InputError(
+            f"{where}.cable_diameter_mm`: [{low / _MM:g}, {high / _MM:g}] mm must lie above the "
+            f"mouth's {sim.entry_gap_m / _MM:g} mm gap and within the {seat / _MM:g} mm "
+            f"seat, min <= max")
+    if check_simulated:
+        try:
+            clip.params  # noqa: B018  (builds and validates the simulator's clip)
+        except InputError as exc:
+            raise InputError(f"{where}.sim`: {exc}") from None
+        _check_sizes(clip, where)
     return clip
 
 
@@ -194,13 +244,6 @@ def _check_sizes(clip: ClipType, where: str) -> None:
         if abs(stated[key] - built) > _SIZE_TOLERANCE_M:
             raise InputError(f"{where}.{key}`: {stated[key] / _MM:g} mm, but the simulated clip "
                              f"(`sim`) is {built / _MM:g} mm")
-    p = clip.params
-    low, high = clip.cable_diameter_min_m, clip.cable_diameter_max_m
-    if not p.entry_gap_m < low <= high <= p.seat_height_m:
-        raise InputError(
-            f"{where}.cable_diameter_mm`: [{low / _MM:g}, {high / _MM:g}] mm must lie above the "
-            f"mouth's {p.entry_gap_m / _MM:g} mm gap and within the {p.seat_height_m / _MM:g} mm "
-            f"seat, min <= max")
 
 
 def custom_clip(params: ClipParams, part: str = "CUSTOM") -> ClipType:
@@ -219,4 +262,10 @@ def custom_clip(params: ClipParams, part: str = "CUSTOM") -> ClipType:
         seat_m=(params.depth_m, params.width_m, params.seat_height_m),
         base_m=(params.depth_m + 2 * wall, 2 * params.outer_half_width_m,
                 params.platform_height_m),
-        hold_depth_m=params.hold_depth_m, params=params)
+        hold_depth_m=params.hold_depth_m, sim=_sim_numbers(params))
+
+
+def _sim_numbers(params: ClipParams) -> SimClip:
+    from core.clips.sim_clip import sim_numbers  # noqa: PLC0415  (the caller has ClipParams)
+
+    return sim_numbers(params)

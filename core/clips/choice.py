@@ -4,14 +4,20 @@ from __future__ import annotations
 
 import dataclasses
 from collections.abc import Iterable
+from typing import TYPE_CHECKING
 
 from core.clips.catalogue import Catalogue, ClipType, load_catalogue
 from core.errors import InputError, SceneError
 from core.planning.layout import Layout
-from core.sim.clip import ClipParams
 from core.validate import positive
 
+if TYPE_CHECKING:
+    from core.sim.clip import ClipParams
+
 _MM = 1e3
+DEFAULT_CABLE_DIAMETER_M = 0.004
+"""The simulated cable's diameter (:class:`core.sim.cable.CableParams`' default; a test checks
+they agree): the clip is chosen for it when the user names no diameter."""
 
 
 def choose_clip(catalogue: Catalogue, cable_diameter_m: float,

@@ -108,11 +108,12 @@ def load_planned_shape(args: argparse.Namespace, params: PlanParams) -> np.ndarr
 def clip_from_args(args: argparse.Namespace):
     """The catalogue's clip type for ``--clip`` / ``--cable-diameter`` (raises InputError)."""
     from core.clips.catalogue import load_catalogue  # noqa: PLC0415
-    from core.clips.choice import choose_clip  # noqa: PLC0415
-    from core.sim.cable import CableParams  # noqa: PLC0415
+    from core.clips.choice import DEFAULT_CABLE_DIAMETER_M, choose_clip  # noqa: PLC0415
 
-    diameter = CableParams().diameter_m if args.cable_diameter is None else args.cable_diameter
-    return choose_clip(load_catalogue(), diameter, args.clip)
+    diameter = DEFAULT_CABLE_DIAMETER_M if args.cable_diameter is None else args.cable_diameter
+    # The layout records only the part number, so the simulator (MuJoCo) is not loaded to
+    # check the catalogue's sizes against the simulated clip; commands that simulate do.
+    return choose_clip(load_catalogue(check_simulated=False), diameter, args.clip)
 
 
 def run(args: argparse.Namespace) -> int:
