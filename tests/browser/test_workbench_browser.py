@@ -174,6 +174,7 @@ def test_save_a_session_and_load_it_back(workbench, open_page, wait_until):
     frames = state.source.count()
 
     page.get_by_role("button", name="Clear shape").click()
+    page.get_by_role("button", name="Clear", exact=True).click()  # the confirmation
     wait_until(lambda: len(state.control_points) == 0, what="the cleared shape")
     page.get_by_role("button", name="Load session").click()
     wait_until(lambda: len(state.control_points) == len(SINE), what="the loaded shape")

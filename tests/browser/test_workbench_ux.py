@@ -202,7 +202,13 @@ def test_open_a_recording_and_replay_it(workbench, open_page, wait_until, tmp_pa
         lambda: np.allclose(client.camera.look_at, workbench.cameras.board_view()[1], atol=0.01),
         what="the board view",
     )
-    assert all(m.opacity is None for d in workbench.arms._displays.values() for m in d._meshes)
+    # (The faded preset already looks from the board view: wait for the arms, not the camera.)
+    wait_until(
+        lambda: all(
+            m.opacity is None for d in workbench.arms._displays.values() for m in d._meshes
+        ),
+        what="opaque arms again",
+    )
 
 
 def test_insert_undo_redo_clear_and_keys(workbench, open_page, wait_until):
@@ -222,7 +228,7 @@ def test_insert_undo_redo_clear_and_keys(workbench, open_page, wait_until):
     page.get_by_role("button", name="Clear shape").click()
     page.get_by_text("Clear the shape?").first.wait_for(timeout=5_000)
     page.get_by_role("button", name="Cancel").click()
-    page.wait_for_timeout(300)
+    page.get_by_text("Clear the shape?").first.wait_for(state="hidden", timeout=5_000)
     assert len(state.control_points) == 3
     page.get_by_role("button", name="Clear shape").click()
     page.get_by_role("button", name="Clear", exact=True).click()
