@@ -140,7 +140,7 @@ def test_the_routing_run_streams_the_routers_cell_and_stops_on_request():
         assert len(status.seated) == len(shown.fixtures)
         assert status.active == layout.fixtures[0].id and not status.contact
         # The router's events reach the source as they happen (the run JSON's events).
-        _wait(lambda: source.events(), what="the first routing event")
+        _wait(source.events, what="the first routing event")
         assert source.events()[0]["kind"] == "setup" and source.events()[0]["time_s"] >= 0.0
         source.set_paused(True)  # Stop while paused (the old race left the child alive)
     finally:
