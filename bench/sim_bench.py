@@ -3,7 +3,7 @@
 Two phases, each timed separately (wall time split into physics, control and sensing):
 
 - free motion: the cable rests on the board far from the clips, both arms sweep their TCPs
-  above the board under impedance control (coarse 1 ms physics step);
+  above the board under impedance control (the coarse physics step, by default the control period);
 - clip contact: the cable lies against the four clips' mouths, where the contact phase
   switches to the fine 0.25 ms step, while the arms sweep the same way.
 
@@ -19,7 +19,8 @@ chunk after it, so a shared machine's load slows both alike and the overhead rat
 ``*_cpu`` fields give the same factors from this process's CPU time instead of wall time (what
 the run would reach with a core to itself).
 
-Usage: ``python bench/sim_bench.py [--seconds 2] [--control-dt 0.001] [--json]``.
+Usage: ``python bench/sim_bench.py [--seconds 2] [--control-dt 0.001] [--physics-dt DT]
+[--fine-dt 0.00025] [--json]`` (the free-motion physics step defaults to the control period).
 """
 
 from __future__ import annotations
@@ -126,6 +127,10 @@ def main() -> None:
     parser.add_argument("--seconds", type=float, default=2.0, help="simulated time per phase")
     parser.add_argument("--control-dt", type=float, default=CellConfig.control_dt_s,
                         help="control period in [s] (the physics steps divide it)")
+    parser.add_argument("--physics-dt", type=float, default=None,
+                        help="physics step in free motion in [s] (default: the control period)")
+    parser.add_argument("--fine-dt", type=float, default=CellConfig.fine_dt_s,
+                        help="physics step near the clips in [s]")
     parser.add_argument("--json", action="store_true", help="print the JSON summary only")
     args = parser.parse_args()
 
@@ -139,7 +144,9 @@ def main() -> None:
     clip_points = np.array([[-0.15, y_clip, entry_z], [0.85, y_clip, entry_z]])
     scene_clip = build_scene(layout, cable=cable, cable_points=clip_points)
 
-    config = CellConfig(control_dt_s=args.control_dt)
+    physics_dt = args.control_dt if args.physics_dt is None else args.physics_dt
+    config = CellConfig(control_dt_s=args.control_dt, physics_dt_s=physics_dt,
+                        fine_dt_s=args.fine_dt)
     load_before = os.getloadavg()
     free = _run(Cell(scene_free, config), args.seconds)
     clip = _run(Cell(scene_clip, config), args.seconds)
@@ -155,7 +162,8 @@ def main() -> None:
             "rtf_bare_clip_cpu": round(clip["rtf_bare_cpu"], 3),
             "physics_s": round(free["physics_s"], 3), "control_s": round(free["control_s"], 3),
             "sensing_s": round(free["sensing_s"], 3),
-            "control_dt_s": args.control_dt, "seconds": args.seconds,
+            "control_dt_s": args.control_dt, "physics_dt_s": physics_dt,
+            "fine_dt_s": args.fine_dt, "seconds": args.seconds,
             "loadavg_before": [round(v, 2) for v in load_before], "loadavg": load,
         }))
         return

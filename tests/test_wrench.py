@@ -49,15 +49,20 @@ def test_noisy_torques_low_pass_filtered_stay_within_0p2_N(bare_scene):
     assert samples.std(axis=0).max() > 1e-4  # the noise is really there
 
 
+#: The 1 kHz default, and a 2 ms control tick with a 2 ms physics step (the coarse-step lever).
+RATES = [CellConfig(), CellConfig(control_dt_s=2e-3, physics_dt_s=2e-3)]
+
+
 @pytest.mark.slow
-def test_estimate_tracks_true_contact_wrench_when_pressing_the_board(bare_scene):
-    cell = Cell(bare_scene)
+@pytest.mark.parametrize("config", RATES, ids=["1ms", "2ms"])
+def test_estimate_tracks_true_contact_wrench_when_pressing_the_board(bare_scene, config):
+    cell = Cell(bare_scene, config)
     T = cell.state().leader.T_board_tcp.copy()
     T[2, 3] = 0.0  # fingertips reach ~9 mm below the TCP: they press into the board
     cell.set_command("leader", ArmCommand(T_board_tcp=T, stiffness=[800.0] * 3 + [60.0] * 3))
     cell.run(1.5)
     est, true = [], []
-    for _ in range(300):
+    for _ in range(round(0.3 / config.control_dt_s)):
         s = cell.step().leader
         est.append(s.wrench_estimate[:3])
         true.append(s.wrench_true[:3])
@@ -68,18 +73,19 @@ def test_estimate_tracks_true_contact_wrench_when_pressing_the_board(bare_scene)
 
 
 @pytest.mark.slow
-def test_estimate_stays_within_0p5_N_rms_while_the_arm_sweeps(bare_scene):
+@pytest.mark.parametrize("config", RATES, ids=["1ms", "2ms"])
+def test_estimate_stays_within_0p5_N_rms_while_the_arm_sweeps(bare_scene, config):
     """The observer's dynamic terms (M_dot qd, C^T qd) hold while the arm moves fast.
 
     A known force on the hand while the TCP sweeps 6 cm at 1 Hz (up to 0.38 m/s): the estimate
     must follow the true wrench within 0.5 N RMS. A controller or observer fed stale or
     mismatched dynamics terms (a tick late, another state's M) fails this.
     """
-    cell = Cell(bare_scene)
+    cell = Cell(bare_scene, config)
     home = cell.state().leader.T_board_tcp.copy()
     cell.apply_wrench("leader", KNOWN)
     err = []
-    for k in range(800):
+    for k in range(round(0.8 / config.control_dt_s)):
         t = k * cell.config.control_dt_s
         T = home.copy()
         T[0, 3] += 0.06 * np.sin(2.0 * np.pi * t)

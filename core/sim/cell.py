@@ -161,6 +161,12 @@ class Cell:
         }
         self._bad_qacc = 0
         self._seats = ClipSeats(scene.clips)
+        # The cable's vertices in flexvert_xpos, looked up once (a name lookup per tick costs).
+        self._vertex_rows = slice(0, 0)
+        if scene.cable is not None:
+            fid = scene.cable.flex_id(self.model)
+            start = int(self.model.flex_vertadr[fid])
+            self._vertex_rows = slice(start, start + int(self.model.flex_vertnum[fid]))
         self._reset_warnings = np.array([int(w) for w in _RESET_WARNINGS])
         #: Divergence bound per dof, in [rad/s] or [m/s].
         self._speed_bound = np.full(self.model.nv, self.config.max_speed)
@@ -380,8 +386,7 @@ class Cell:
                 stiffness=arm.stiffness,
                 gripper=arm.gripper.state,
             )
-        cable = self.scene.cable
-        vertices = cable.vertex_positions(self.model, d) if cable is not None else np.zeros((0, 3))
+        vertices = d.flexvert_xpos[self._vertex_rows]  # a view: CellState copies it
         states = self._seats.states(vertices) if len(vertices) else ("empty",) * len(
             self.scene.clips)
         clips = tuple(ClipStatus(c.name, st) for c, st in zip(self.scene.clips, states,
