@@ -141,14 +141,6 @@ def svg_files(draw) -> bytes:
     return f'<svg xmlns="http://www.w3.org/2000/svg" {size}>{body}</svg>'.encode()
 
 
-#: What the SVG fuzz still finds in the shape readers (core.shape, H15), each pinned below.
-SVG_FINDINGS = (
-    "validate_curve overflows (ValueError from cKDTree) on coordinates near 1e300 before any "
-    "bound is checked; an SVG path of 20k cubics takes > 5 s to read, 80k > 60 s"
-)
-
-
-@pytest.mark.xfail(reason=SVG_FINDINGS, strict=False)
 @fuzz_settings()
 @given(svg_files(), SCALES)
 def test_a_hostile_svg_is_read_and_planned_or_refused_within_budget(data, scale):
@@ -160,7 +152,6 @@ def test_a_back_and_forth_shape_reaching_1e300_is_refused_in_one_line():
 
 
 @pytest.mark.slow
-@pytest.mark.xfail(reason=SVG_FINDINGS, strict=True)
 def test_an_svg_path_of_80000_cubics_is_read_or_refused_within_budget():
     path = "M 0 0" + " c 1,2 3,4 5,-1" * 80_000
     _read_and_plan(f'<svg><path d="{path}"/></svg>'.encode(), "shape.svg", 0.001)

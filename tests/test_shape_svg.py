@@ -124,8 +124,68 @@ def test_cli_plans_the_inkscape_file_at_its_size(tmp_path, capsys):
 def test_a_path_of_too_many_curves_is_refused_before_sampling():
     import time  # noqa: PLC0415
 
-    d = "M0 0 " + " ".join("c 1000 0 1000 1000 0 1000" for _ in range(80_000))
-    start = time.perf_counter()
+    d = "M0 0 " + " ".join("c 1000 0 1000 1000 0 1000" for _ in range(40_000))
+    start = time.perf_counter()  # within the command bound, but 40k curves of 4096 samples
     with pytest.raises(ShapeError, match="more than 1000000 points"):
         load(svg(f'<path d="{d}"/>'))
     assert time.perf_counter() - start < 20.0
+
+
+def _calls(fn) -> int:
+    """Function calls (Python and C) made by ``fn()``: a deterministic measure of its work."""
+    import cProfile  # noqa: PLC0415
+    import pstats  # noqa: PLC0415
+
+    profile = cProfile.Profile()
+    try:
+        profile.runcall(fn)
+    except ShapeError:
+        pass
+    return pstats.Stats(profile).total_calls
+
+
+def test_a_path_over_the_command_bound_is_refused_naming_it():
+    from core.shape.svg_path import MAX_PATH_SEGMENTS, path_points  # noqa: PLC0415
+
+    explicit = "M0 0" + " l1 0" * MAX_PATH_SEGMENTS  # one more than the bound, with the M
+    with pytest.raises(ShapeError, match=f"at most {MAX_PATH_SEGMENTS}$") as info:
+        path_points(explicit, "p.svg", 1.0)
+    assert "\n" not in str(info.value)
+    assert _calls(lambda: path_points(explicit, "p.svg", 1.0)) < 1000  # before parsing
+    implicit = "M0 0 l" + " 1 0" * MAX_PATH_SEGMENTS
+    with pytest.raises(ShapeError, match=f"more than {MAX_PATH_SEGMENTS} commands"):
+        path_points(implicit, "p.svg", 1.0)
+
+
+def test_reading_a_path_is_linear_in_its_commands():
+    from core.shape.svg_path import path_points  # noqa: PLC0415
+
+    def work(n):
+        return _calls(lambda: path_points("M0 0" + " c 1,2 3,4 5,-1 q 1 1 2 0" * n, "p", 0.5))
+
+    small, large = work(500), work(5000)
+    assert large < 10.5 * small  # ten times the commands, ten times the work (not more)
+    assert large / 10_000 < 60  # and a few dozen calls per command, none per sample
+
+
+def test_curves_are_sampled_on_their_bernstein_polynomials():
+    from core.shape.svg_path import MIN_CURVE_SAMPLES, path_points  # noqa: PLC0415
+
+    # Cubic, then S reflecting its last control (1, 1) through (1, 0) to (1, -1), then a
+    # quadratic and T reflecting (2.5, 1) through (3, 0) to (3.5, -1). Spacing 10: fewest samples.
+    pts = path_points("M0 0 C 0 1 1 1 1 0 S 2 -1 2 0 Q 2.5 1 3 0 T 4 0", "p", 10.0)
+    n = MIN_CURVE_SAMPLES
+    t = np.arange(1, n + 1)[:, None] / n
+
+    def cubic(a, b, c, d):
+        a, b, c, d = map(np.array, (a, b, c, d))
+        return (1 - t) ** 3 * a + 3 * (1 - t) ** 2 * t * b + 3 * (1 - t) * t**2 * c + t**3 * d
+
+    def quad(a, b, c):
+        a, b, c = map(np.array, (a, b, c))
+        return (1 - t) ** 2 * a + 2 * (1 - t) * t * b + t**2 * c
+
+    expected = np.vstack([[[0, 0]], cubic((0, 0), (0, 1), (1, 1), (1, 0)),
+                          cubic((1, 0), (1, -1), (2, -1), (2, 0)), quad((2, 0), (2.5, 1), (3, 0)),
+                          quad((3, 0), (3.5, -1), (4, 0))])
+    np.testing.assert_allclose(pts, expected, atol=1e-12)
