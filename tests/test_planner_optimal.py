@@ -205,3 +205,58 @@ def test_a_figure_eight_is_rejected_with_its_location(jitter):
         plan_fixtures(validate_curve(pts, "eight.csv"), OPTIMAL)
     x, y = (float(v) for v in re.search(r"near \(([^,]+), ([^)]+)\)", str(info.value)).groups())
     assert abs(x) < 0.01 and abs(y) < 0.01  # the figure eight crosses at the origin
+
+
+def _zigzag(rows: int) -> np.ndarray:
+    i = np.arange(rows)
+    return resample(np.c_[0.01 * i, 0.005 * (i % 2)], 0.005)
+
+
+def _counted_layers(monkeypatch) -> list[int]:
+    """Patch the DP's layer to record the cells each one computes (band rows x window)."""
+    from core.planning import optimal  # noqa: PLC0415
+
+    cells: list[int] = []
+    layer = optimal._layer
+
+    def counted(band, cost, triples, banned):
+        cells.append(band.best.size)
+        return layer(band, cost, triples, banned)
+
+    monkeypatch.setattr(optimal, "_layer", counted)
+    return cells
+
+
+def test_the_dp_work_is_bounded_by_grid_times_window_squared(monkeypatch):
+    from core.planning import optimal  # noqa: PLC0415
+    from core.planning.span_table import span_table  # noqa: PLC0415
+
+    points = _zigzag(600)  # J_s* out of reach: every support count is explored
+    table = span_table(points, 0.005, 0.08, 0.25)
+    unit = table.grid.size * (table.window + 1) ** 2
+    cells = _counted_layers(monkeypatch)
+    full = optimal_supports(points, 0.005, 0.08, 0.25, 1e-9)
+    needed = sum(cells) / unit
+    assert full.complete and not full.warnings and needed <= optimal.WORK_FACTOR
+    monkeypatch.setattr(optimal, "WORK_FACTOR", needed / 2)
+    cells.clear()
+    found = optimal_supports(points, 0.005, 0.08, 0.25, 1e-9)
+    assert sum(cells) <= unit * needed / 2 + table.grid.size * (table.window + 1)
+    assert not found.complete and "work bound" in found.warnings[0]
+    assert found.supports[0] == 0 and found.supports[-1] == points.shape[0] - 1
+    chords = np.linalg.norm(np.diff(points[found.supports], axis=0), axis=1)
+    assert chords.min() >= 0.08 and chords.max() <= 0.25 * (1 + 1e-9)
+    assert found.cost == pytest.approx(shape_cost(points, found.supports, step=0.005))
+    assert found.cost >= full.cost
+
+
+def test_a_truncated_search_is_said_in_the_layout(monkeypatch):
+    from core.planning import optimal  # noqa: PLC0415
+
+    monkeypatch.setattr(optimal, "WORK_FACTOR", 0.05)
+    points = _zigzag(600)
+    layout = plan_fixtures(points, OPTIMAL.replace(cost_threshold=1e-9))
+    greedy = plan_fixtures(points, GREEDY.replace(cost_threshold=1e-9))
+    assert any("work bound" in w and "not proven optimal" in w for w in layout.warnings)
+    assert not any("least any layout" in w for w in layout.warnings)
+    assert layout.shape_cost <= greedy.shape_cost  # never worse than the greedy fallback

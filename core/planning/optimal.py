@@ -28,6 +28,10 @@ from core.planning.span_table import SpanTable, span_table
 
 #: Re-solves allowed for non-consecutive supports closer than the gripper size.
 MAX_REPAIRS = 20
+#: Relative J_s difference below which two support counts tie (the DP sums in another order).
+_TIE = 1e-9
+#: Work bound of one solve, in DP cells per grid point per window^2 (see :func:`_solve`).
+WORK_FACTOR = 1.0
 
 
 class OptimalSupports(NamedTuple):
@@ -39,7 +43,10 @@ class OptimalSupports(NamedTuple):
         converged: Whether ``cost`` is within the threshold.
         history: Least J_s with each fixture count from the fewest feasible up to the chosen
             one, in [m^2].
-        warnings: Gripper conflicts between non-consecutive supports that remain.
+        warnings: Gripper conflicts between non-consecutive supports that remain, and the
+            work bound's note when it stopped the search.
+        complete: False when the work bound stopped the search before every support count
+            was explored (the layout is then the best of those explored, not proven optimal).
     """
 
     supports: np.ndarray | None
@@ -47,6 +54,7 @@ class OptimalSupports(NamedTuple):
     converged: bool
     history: tuple[float, ...]
     warnings: tuple[str, ...]
+    complete: bool = True
 
 
 def optimal_supports(points: np.ndarray, step: float, min_gap_m: float, max_span_m: float,
@@ -90,31 +98,69 @@ def optimal_supports(points: np.ndarray, step: float, min_gap_m: float, max_span
 
 def _solve(points: np.ndarray, step: float, table: SpanTable, *, triples: ClashTriples,
            banned: np.ndarray, threshold: float) -> OptimalSupports:
-    """Layered DP; stops at the first fixture count whose layout reaches ``threshold``."""
-    g, w = table.grid.size, table.window
-    best = np.full((g, w + 1), np.inf)  # best[j, o]: at j, having come from j - o
-    best[0, 0] = 0.0
+    """Layered DP; stops at the first fixture count whose layout reaches ``threshold``.
+
+    Each layer holds only the band of grid points some chain of that many spans reaches, and
+    the counts are compared on the table's costs (the supports are traced and scored on every
+    sample only for a count that reaches the threshold, and for the result). The work, in DP
+    cells, is bounded by :data:`WORK_FACTOR` ``* G * (W + 1)^2``; a search that would need
+    more stops with the best layout of the counts it has explored, and says so.
+    """
+    g, width = table.grid.size, table.window + 1
+    budget, work = WORK_FACTOR * g * width * width, 0
+    band = _Band(0, np.full((1, width), np.inf))
+    band.best[0, 0] = 0.0
     back: list[_Back] = []
     history: list[float] = []
-    chosen: tuple[float, np.ndarray, int] | None = None
-    for _ in range(g - 1):
-        best, record = _layer(best, table.cost, triples, banned)
+    chosen: tuple[float, int, np.ndarray] | None = None  # (table cost, layers, end row)
+    while work <= budget:
+        band, record = _layer(band, table.cost, triples, banned)
+        work += band.best.size + record.rows.size * width
         back.append(record)
-        if not np.isfinite(best).any():
+        if band.best.shape[0] == 0:
             break
-        if not np.isfinite(best[-1]).any():
+        if band.lo + band.best.shape[0] < g:
             continue
-        supports = table.grid[_trace(back, best[-1], g)]
-        exact = shape_cost(points, supports, step)
-        history.append(exact)
-        if chosen is None or exact < chosen[0]:
-            chosen = (exact, supports, len(history))
-        if exact <= threshold:
-            return OptimalSupports(supports, exact, True, tuple(history), ())
+        end_row = band.best[-1]
+        value = float(end_row.min())
+        if not np.isfinite(value):
+            continue
+        history.append(value)
+        if chosen is None or value < chosen[0] * (1.0 - _TIE):  # fewer fixtures win ties
+            chosen = (value, len(back), end_row.copy())
+        if value <= threshold:
+            supports = table.grid[_trace(back, end_row, g)]
+            exact = shape_cost(points, supports, step)
+            if exact <= threshold:
+                return OptimalSupports(supports, exact, True, (*history[:-1], exact), ())
+    else:
+        return _truncated(points, step, table, back, history=history, chosen=chosen)
     if chosen is None:
         return OptimalSupports(None, np.inf, False, (), ())
-    exact, supports, count = chosen
-    return OptimalSupports(supports, exact, False, tuple(history[:count]), ())
+    return _scored(points, step, table, back, history=history, chosen=chosen)
+
+
+def _scored(points: np.ndarray, step: float, table: SpanTable, back: list[_Back], *,
+            history: list[float], chosen: tuple[float, int, np.ndarray]) -> OptimalSupports:
+    """The chosen count's supports, scored on every sample; history up to that count."""
+    value, layers, end_row = chosen
+    supports = table.grid[_trace(back[:layers], end_row, table.grid.size)]
+    exact = shape_cost(points, supports, step)
+    count = history.index(value) + 1
+    return OptimalSupports(supports, exact, False, (*history[: count - 1], exact), ())
+
+
+def _truncated(points: np.ndarray, step: float, table: SpanTable, back: list[_Back], *,
+               history: list[float], chosen: tuple[float, int, np.ndarray] | None
+               ) -> OptimalSupports:
+    """The best layout of the counts explored when the work bound stopped the search."""
+    note = (f"the optimal search stopped at its work bound ({WORK_FACTOR:g} x grid x window^2 "
+            f"DP cells) after {len(back)} support counts without reaching the threshold; the "
+            "layout is the best of those counts, not proven optimal")
+    if chosen is None:
+        return OptimalSupports(None, np.inf, False, (), (note,), complete=False)
+    scored = _scored(points, step, table, back, history=history, chosen=chosen)
+    return scored._replace(warnings=(note,), complete=False)
 
 
 def support_reasons(points: np.ndarray, supports: np.ndarray, apexes: list[BendApex],
@@ -142,32 +188,56 @@ def support_reasons(points: np.ndarray, supports: np.ndarray, apexes: list[BendA
 class _Back(NamedTuple):
     """How one layer's states were reached: the predecessor's offset at each point."""
 
-    arg: np.ndarray  # (G,) offset o1 into j of the cheapest state at j
+    lo: int  # first grid point of the layer's band
+    arg: np.ndarray  # (R,) offset o1 into lo + r of the cheapest state there
     rows: np.ndarray  # (P,) points j whose transition by offset ``o2`` excluded some o1
     o2: np.ndarray  # (P,)
     rarg: np.ndarray  # (P,) the offset o1 used there instead
 
 
-def _layer(best: np.ndarray, cost: np.ndarray, triples: ClashTriples, banned: np.ndarray
-           ) -> tuple[np.ndarray, _Back]:
-    """One more span: ``new[k, o2]`` = least cost to reach k from k - o2 (inf if none)."""
+class _Band(NamedTuple):
+    """One DP layer's finite states: ``best[r, o]`` is the state at grid point ``lo + r``."""
+
+    lo: int
+    best: np.ndarray  # (R, W + 1)
+
+
+def _layer(band: _Band, cost: np.ndarray, triples: ClashTriples, banned: np.ndarray
+           ) -> tuple[_Band, _Back]:
+    """One more span: ``new[k, o2]`` = least cost to reach k from k - o2 (inf if none).
+
+    Only the band of reached points is computed: its cost is O(R * W), not O(G * W).
+    """
     g, width = cost.shape
-    arg = np.argmin(best, axis=1)
-    low = best[np.arange(g), arg]
-    new = np.full((g, width), np.inf)
-    j = np.arange(g)[:, None]
-    o2 = np.broadcast_to(np.arange(width)[None, :], (g, width))
-    k = j + o2
-    inside = (k < g) & np.isfinite(low)[:, None]
-    new[k[inside], o2[inside]] = low[:, None].repeat(width, axis=1)[inside] + cost[inside]
-    rows, ro2, rarg = triples.rows, triples.o2, np.zeros(0, dtype=np.int64)
+    lo, best = band.lo, band.best
+    rows_here = best.shape[0]
+    arg_band = np.argmin(best, axis=1)
+    low = best[np.arange(rows_here), arg_band]
+    new_lo = lo + 1
+    new_rows = max(0, min(g, lo + rows_here + width - 1) - new_lo)
+    new = np.full((new_rows, width), np.inf)
+    o2 = np.broadcast_to(np.arange(width)[None, :], (rows_here, width))
+    k = np.arange(lo, lo + rows_here)[:, None] + o2
+    inside = (k < g) & (o2 > 0) & np.isfinite(low)[:, None]
+    new[k[inside] - new_lo, o2[inside]] = (low[:, None] + cost[lo:lo + rows_here])[inside]
+    here = (triples.rows >= lo) & (triples.rows < lo + rows_here)
+    rows, ro2, rarg = triples.rows[here], triples.o2[here], np.zeros(0, dtype=np.int64)
     if rows.size:
-        masked = np.where(triples.forbid, np.inf, best[rows])
+        masked = np.where(triples.forbid[here], np.inf, best[rows - lo])
         rarg = np.argmin(masked, axis=1)
         value = masked[np.arange(rows.size), rarg] + cost[rows, ro2]
-        new[rows + ro2, ro2] = value
-    new[:-1][banned[:-1]] = np.inf
-    return new, _Back(arg, rows, ro2, rarg)
+        fits = rows + ro2 < g
+        new[rows[fits] + ro2[fits] - new_lo, ro2[fits]] = value[fits]
+    ban = banned[new_lo:new_lo + new_rows].copy()
+    if new_rows and new_lo + new_rows == g:
+        ban[-1] = False  # the end is never banned
+    new[ban] = np.inf
+    finite = np.flatnonzero(np.isfinite(new).any(axis=1))
+    record = _Back(lo, arg_band, rows, ro2, rarg)
+    if finite.size == 0:
+        return _Band(new_lo, new[:0]), record
+    first, last = int(finite[0]), int(finite[-1])
+    return _Band(new_lo + first, new[first:last + 1]), record
 
 
 def _trace(back: list[_Back], last: np.ndarray, g: int) -> np.ndarray:
@@ -177,7 +247,7 @@ def _trace(back: list[_Back], last: np.ndarray, g: int) -> np.ndarray:
     for record in reversed(back):
         j = k - o
         hit = np.flatnonzero((record.rows == j) & (record.o2 == o))
-        o_prev = int(record.rarg[hit[0]]) if hit.size else int(record.arg[j])
+        o_prev = int(record.rarg[hit[0]]) if hit.size else int(record.arg[j - record.lo])
         path.append(j)
         k, o = j, o_prev
     return np.array(path[::-1])

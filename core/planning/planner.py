@@ -183,18 +183,37 @@ def _place_optimal(shape: np.ndarray, step: float, apexes: list[BendApex], *,
         greedy = _place_greedy(shape, step, apexes, sag_model=sag_model, d_max=d_max,
                                params=params)
         note = (f"no chain of supports satisfies C(d) (gripper size {params.gripper:g} m, "
-                f"longest span {d_max:.3f} m for the sag limit); the greedy layout is returned")
+                f"longest span {d_max:.3f} m for the sag limit); the greedy layout is returned"
+                if found.complete else f"{found.warnings[0]}; none reached the end, so the "
+                "greedy layout is returned")
         return greedy._replace(warnings=[note, *greedy.warnings])
     warnings = list(found.warnings)
-    if not found.converged:
+    if not found.converged and found.complete:
         warnings.append(
             f"shape cost {found.cost:.3g} m^2 stays above the threshold "
             f"{params.cost_threshold:g} m^2: it is the least any layout satisfying C(d) reaches "
             f"(gripper size {params.gripper:g} m, longest span {d_max:.3f} m)"
         )
     reasons = support_reasons(shape, found.supports, apexes, d_max * (1.0 + _SPAN_SLACK))
-    return _Placement(found.supports, reasons, found.cost, list(found.history), found.converged,
-                      warnings)
+    placed = _Placement(found.supports, reasons, found.cost, list(found.history),
+                        found.converged, warnings)
+    if found.complete:
+        return placed
+    # The work bound stopped the search: the paper's greedy layout is the fallback wherever
+    # it is better by the same objective (fewest fixtures reaching J_s*, then the least J_s).
+    greedy = _place_greedy(shape, step, apexes, sag_model=sag_model, d_max=d_max, params=params)
+    if _rank(greedy) < _rank(placed):
+        return greedy._replace(warnings=[*warnings, "the greedy layout is better than the best "
+                                         "the bounded search found and is returned",
+                                         *greedy.warnings])
+    return placed
+
+
+def _rank(placed: _Placement) -> tuple[int, int, float]:
+    """The optimal method's objective as a sort key: converged, then fixtures, then J_s."""
+    if placed.converged:
+        return (0, len(placed.supports), placed.cost)
+    return (1, 0, placed.cost)
 
 
 def _check_crossing(smooth: np.ndarray, step: float) -> None:
