@@ -135,7 +135,7 @@ def _add_board(scene: viser.SceneApi, recording: RunRecording) -> None:
                    section_size=0.1, position=(0.0, 0.0, thickness / 2 + 1e-4))
     if context is not None and len(context.shape_board) > 1:
         xyz = np.column_stack([context.shape_board, np.full(len(context.shape_board), 1e-3)])
-        scene.add_line_segments("/board/shape", np.stack([xyz[:-1], xyz[1:]], axis=1),
+        scene.add_line_segments("/desired_shape", np.stack([xyz[:-1], xyz[1:]], axis=1),
                                 colors=COLOUR_SHAPE, thickness=0.002)
 
 
