@@ -10,11 +10,12 @@ from pathlib import Path
 from tqdm import tqdm
 
 from core.atomic import write_atomic
+from core.clips.choice import with_clip
 from core.commands import plan
 from core.errors import ParameterError
+from core.planning.layout import Layout
 from core.planning.planner import plan_fixtures
 from core.planning.plot import render_layout_png
-from core.shape.loaders import load_shape
 from core.tasks.route_params import RouteFeatures, RouteParams
 from core.tasks.routing import Router
 
@@ -30,6 +31,8 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     # Both wrists work between two neighbouring fixtures: they need more room than one gripper.
     parser.set_defaults(gripper=ROUTE_GRIPPER_M)
     parser.add_argument("--record", type=Path, help="write the run (npz, >= 30 Hz) here")
+    parser.add_argument("--rerun", type=Path, metavar="RUN.rrd",
+                        help="also write the run for the Rerun viewer (extra clipwright[rerun])")
     parser.add_argument("--attempts", type=int, default=RouteParams().max_attempts,
                         help="attempts per fixture before it is reported failed "
                              f"[{RouteParams().max_attempts}]")
@@ -59,14 +62,26 @@ def route_params_from_args(args: argparse.Namespace) -> RouteParams:
                        seed=args.seed, features=features.without(*args.without))
 
 
+def layout_from_args(args: argparse.Namespace) -> Layout:
+    """The layout to route, planned exactly as ``clipwright plan`` would with the same flags.
+
+    The shape is read with plan's rules (an explicit ``--scale`` overrides SVG units,
+    ``--layer`` picks the DXF path, bounds checked before the work), and every fixture records
+    the catalogue's clip for ``--clip`` / ``--cable-diameter``, which the cell then builds.
+    """
+    params = plan.params_from_args(args)
+    clip = plan.clip_from_args(args)
+    return with_clip(plan_fixtures(plan.load_planned_shape(args, params), params), clip.part)
+
+
 def run(args: argparse.Namespace) -> int:
     """Plan, route with a progress bar on stderr, then write the JSON and the recording."""
-    params = plan.params_from_args(args)
-    layout = plan_fixtures(load_shape(args.shape, scale=params.scale), params)
+    layout = layout_from_args(args)
     route_params = route_params_from_args(args)
     with tqdm(total=len(layout.fixtures), unit="fixture", file=sys.stderr,
               desc=f"route {args.shape.name}") as bar:
-        router = Router(layout, route_params, progress=bar, record=args.record is not None)
+        record = args.record is not None or args.rerun is not None
+        router = Router(layout, route_params, progress=bar, record=record)
         bar.total = len(router.route_fixtures)  # with the end fixture, if the router adds it
         bar.refresh()
         result = router.run()
@@ -77,6 +92,10 @@ def run(args: argparse.Namespace) -> int:
         print(document)
     if args.record and result.recording is not None:
         result.recording.save(args.record)  # stiffness_leader/_follower: K_c(t) per sample
+    if args.rerun and result.recording is not None:
+        from core.recording.rerun_writer import write_rrd  # noqa: PLC0415  (optional extra)
+
+        write_rrd(result.recording, args.rerun)
     if args.plot:
         write_atomic(args.plot, render_layout_png(layout, routed_xy=result.cable_xy))
     clipped = sum(result.clipped)

@@ -27,6 +27,7 @@ from core.errors import ParameterError, PlanningError, SimulationDiverged
 from core.motion.rrt import seed_sampling
 from core.motion.tracking_poses import LEADER_EULER_RAD, SurfacePose, TrackingParams
 from core.planning.layout import Layout
+from core.recording.context import RecordingContext
 from core.sim.cell_state import CellState
 from core.sim.scene import ARM_NAMES
 from core.skills.roles import ArmRoles
@@ -115,7 +116,10 @@ class Router:
         homes[first.roles.leader] = (*self._head_pose[:2, 3], self.tracking.free_height_m)
         self.cell = RoutingCell(self.scene, dataclasses.replace(p.cell, home_tcp=homes),
                                 self.grasp)
-        self.recorder = Recorder(p.record_rate_hz) if record else None
+        # The cell's constant geometry (bases, board, clips, S*) goes with the run, so a replay
+        # or another tool can draw it without rebuilding the scene.
+        self.recorder = (Recorder(p.record_rate_hz, context=RecordingContext.from_scene(self.scene))
+                         if record else None)
         self.events: list[RouteEvent] = []
         #: Every clip-fixing run, in order: their transitions and traces.
         self.skill_runs: list = []
@@ -177,7 +181,8 @@ class Router:
             success=finished and all(clipped),
             shape_error=shape_error(truth.cable_vertices[:, :2], self.layout.points),
             sim_time_s=truth.time_s, wall_time_s=wall_s, events=tuple(self.events),
-            recording=self.recorder.recording() if self.recorder is not None else None,
+            recording=(self.recorder.recording(events=self.events)
+                       if self.recorder is not None else None),
             cable_xy=np.array(truth.cable_vertices[:, :2]),
             perception=self.perceiver.stats, believed_clipped=believed,
             seed=self.params.seed, features=self.params.features.enabled())

@@ -1,0 +1,48 @@
+"""``clipwright route`` plans its layout exactly as ``clipwright plan`` does with the same flags."""
+
+import argparse
+
+import numpy as np
+import pytest
+
+from core.commands import route
+from core.errors import InputError
+
+# A 200 mm wide page whose viewBox is in px (as Inkscape writes it): 1 user unit = 0.2 mm.
+SVG = """<svg xmlns="http://www.w3.org/2000/svg" width="200mm" height="100mm"
+ viewBox="0 0 1000 500"><path d="M 100 400 C 300 100 600 100 900 400"/></svg>"""
+
+
+def _args(*argv: str) -> argparse.Namespace:
+    parser = argparse.ArgumentParser()
+    route.add_arguments(parser)
+    return parser.parse_args(list(argv))
+
+
+def _extent_m(layout) -> float:
+    points = np.asarray(layout.points)
+    return float(np.ptp(points[:, 0]))
+
+
+def test_route_reads_svg_units_and_the_explicit_scale_override(tmp_path):
+    shape = tmp_path / "page.svg"
+    shape.write_text(SVG)
+    by_units = route.layout_from_args(_args(str(shape)))
+    assert _extent_m(by_units) == pytest.approx(0.8 * 0.2, rel=0.02)  # 800 px of 1000 = 160 mm
+    overridden = route.layout_from_args(_args(str(shape), "--scale", "0.0005"))
+    assert _extent_m(overridden) == pytest.approx(800 * 0.0005, rel=0.02)
+
+
+def test_route_records_the_named_clip_part_in_every_fixture(tmp_path):
+    shape = tmp_path / "page.svg"
+    shape.write_text(SVG)
+    layout = route.layout_from_args(_args(str(shape), "--scale", "0.001", "--clip", "CW-SC20-4"))
+    assert layout.fixtures
+    assert {f.clip for f in layout.fixtures} == {"CW-SC20-4"}
+
+
+def test_route_refuses_an_unknown_clip_part(tmp_path):
+    shape = tmp_path / "page.svg"
+    shape.write_text(SVG)
+    with pytest.raises(InputError):
+        route.layout_from_args(_args(str(shape), "--clip", "NO-SUCH-PART"))
