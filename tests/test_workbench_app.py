@@ -81,7 +81,7 @@ def test_run_export_and_save_through_requests(bench, tmp_path):
     bench.state.request(Request("export", None, "after_run"))
     bench.state.request(Request("save", None, "no good"))
     bench.settle()
-    # Export is done on the loop, the save on the worker: the order of their notices may vary.
+    # Export and save are separate worker jobs: the order of their notices may vary.
     titles = _titles(bench)[1:]
     assert sorted(t for t in titles if "stopped" not in t) == [
         "Exported", "Save failed", "Session saved"

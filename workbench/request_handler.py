@@ -1,9 +1,10 @@
 """What the loop does with each queued :class:`~workbench.state.Request`.
 
 Parsing an upload, reading an example, a session or a recording, and writing a session are
-jobs (:mod:`workbench.jobs`, slot ``input``; a newer one supersedes an older one): the work runs
-on the worker thread and returns a function the loop then applies, so the shared state is only
-written from the loop. Starting and stopping a run and exporting are quick and stay on the loop.
+jobs (:mod:`workbench.jobs`, slot ``input``; a newer one supersedes an older one), and so is
+rendering the board drawing (slot ``export``: seconds of DXF and PDF work): the work runs on the
+worker thread and returns a function the loop then applies, so the shared state is only written
+from the loop. Starting and stopping a run are quick and stay on the loop.
 Every failure is reported once, to the tab that asked, by the loop (:mod:`workbench.app`).
 """
 
@@ -19,7 +20,7 @@ from core.errors import PlanningError, SessionError
 from core.planning.layout import Layout
 from workbench import shape_edit
 from workbench.clip_run import RUN_STRATEGIES, ClipRunConfig, clip_fixing_producer
-from workbench.export import drawing_bytes, export_layout, fixture_table_csv
+from workbench.export import export_layout
 from workbench.jobs import Job
 from workbench.live_source import LiveSource
 from workbench.panels.shape import EXAMPLES_DIR
@@ -42,6 +43,7 @@ JOB_TITLES = {
     "load": "Load session",
     "save": "Save session",
     "open_recording": "Open recording",
+    "export": "Export",
 }
 
 
@@ -57,10 +59,10 @@ class RequestHandler:
         if request.kind in JOB_TITLES:
             work = getattr(self, f"_{request.kind}")(request)
             title = JOB_TITLES[request.kind]
-            self._bench.jobs.submit(Job("input", title, work, _call, request.client_id))
+            slot = "export" if request.kind == "export" else "input"
+            self._bench.jobs.submit(Job(slot, title, work, _call, request.client_id))
             return
         {
-            "export": self._export,
             "start_run": self._start_run,
             "stop_run": self._stop_run,
         }[request.kind](request)
@@ -146,24 +148,33 @@ class RequestHandler:
 
         return work
 
-    # --- quick requests, on the loop --------------------------------------------------------
-
-    def _export(self, request: Request) -> None:
+    def _export(self, request: Request) -> Callable[[], Callable[[], None]]:
         layout = self.state.layout
         if layout is None:
             raise PlanningError("nothing to export: there is no layout yet")
         stem = validate_name(request.name or "layout")
-        paths = export_layout(layout, self._bench.store.root / "exports", stem)
-        client = (
-            self._bench.server.get_clients().get(request.client_id)
-            if request.client_id is not None
-            else None
-        )
-        if client is not None:
-            client.send_file_download(f"{stem}.csv", fixture_table_csv(layout).encode())
-            client.send_file_download(f"{stem}.svg", drawing_bytes(layout, "svg"))
-            client.send_file_download(f"{stem}.pdf", drawing_bytes(layout, "pdf"))
-        self.state.notify("Exported", ", ".join(p.name for p in paths), False, request.client_id)
+        snap = self.state.snapshot()  # the session's cable and clip, as the cell would build
+        folder = self._bench.store.root / "exports"
+
+        def work() -> Callable[[], None]:
+            paths = export_layout(layout, folder, stem, cable=snap.cable, clip=snap.clip)
+            # The downloads are the files just written (the export's last render is reused).
+            downloads = tuple((p.name, p.read_bytes()) for p in (paths.fixtures, paths.svg,
+                                                                  paths.pdf))
+
+            def apply() -> None:
+                clients = self._bench.server.get_clients()
+                client = clients.get(request.client_id) if request.client_id is not None else None
+                for name, content in downloads if client is not None else ():
+                    client.send_file_download(name, content)
+                names = ", ".join(p.name for p in paths)
+                self.state.notify("Exported", names, False, request.client_id)
+
+            return apply
+
+        return work
+
+    # --- quick requests, on the loop --------------------------------------------------------
 
     def _start_run(self, request: Request) -> None:
         producer = self._producer(request.name, self.state.snapshot())
