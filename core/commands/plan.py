@@ -17,7 +17,7 @@ if TYPE_CHECKING:
     import numpy as np
 
 NAME = "plan"
-HELP = "Plan clip fixtures for a desired cable shape (CSV, JSON, SVG or image)."
+HELP = "Plan clip fixtures for a desired cable shape (CSV, JSON, SVG, DXF or image)."
 
 _DEFAULTS = PlanParams()
 
@@ -54,8 +54,9 @@ def add_arguments(parser: argparse.ArgumentParser,
                         help="support placement: optimal (dynamic programming) or greedy (the "
                              f"paper's Algorithm 1) [{_DEFAULTS.method}]")
     parser.add_argument("--scale", type=float, default=None,
-                        help="metres per pixel (images) or per SVG user unit; for an SVG with "
-                             "absolute width/height units it overrides them "
+                        help="metres per pixel (images), per SVG user unit or per unit of a DXF "
+                             "without $INSUNITS; for an SVG with absolute width/height units "
+                             "it overrides them "
                              f"[{_DEFAULTS.scale}; {BOUNDS['scale'].text()}]")
     _option(parser, "--step", "step", float, "arc-length resampling step in m")
     _option(parser, "--window", "window", int, "moving-average window in samples")
