@@ -46,3 +46,10 @@ def test_route_refuses_an_unknown_clip_part(tmp_path):
     shape.write_text(SVG)
     with pytest.raises(InputError):
         route.layout_from_args(_args(str(shape), "--clip", "NO-SUCH-PART"))
+
+
+def test_route_help_states_the_gripper_default_route_plans_with(capsys):
+    parser = argparse.ArgumentParser()
+    route.add_arguments(parser)
+    assert parser.parse_args(["x.csv"]).gripper == route.ROUTE_GRIPPER_M
+    assert f"[{route.ROUTE_GRIPPER_M};" in " ".join(parser.format_help().split())

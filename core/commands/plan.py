@@ -23,20 +23,23 @@ _DEFAULTS = PlanParams()
 
 
 def _option(parser: argparse.ArgumentParser, flag: str, field: str, kind: type,
-            meaning: str) -> None:
+            meaning: str, *, defaults: PlanParams = _DEFAULTS) -> None:
     """One bounded planner option; its help states the default and the valid range."""
-    default = getattr(_DEFAULTS, field)
+    default = getattr(defaults, field)
     parser.add_argument(flag, type=kind, default=default,
                         help=f"{meaning} [{default}; {BOUNDS[field].text()}]")
 
 
 def add_arguments(parser: argparse.ArgumentParser,
-                  out_help: str = "write the layout JSON here") -> None:
+                  out_help: str = "write the layout JSON here",
+                  defaults: PlanParams = _DEFAULTS) -> None:
     """Register the plan options (SI units; defaults for a 1 m USB cable).
 
     Args:
         parser: The subcommand's parser.
         out_help: What ``--out`` writes (commands built on ``plan`` write other documents).
+        defaults: The planner defaults that the options and their help state (``route``
+            plans with a larger gripper size).
     """
     parser.add_argument("shape", type=Path,
                         help="desired shape: .csv .json .svg .png .jpg .dxf")
@@ -61,7 +64,8 @@ def add_arguments(parser: argparse.ArgumentParser,
     _option(parser, "--step", "step", float, "arc-length resampling step in m")
     _option(parser, "--window", "window", int, "moving-average window in samples")
     _option(parser, "--passes", "passes", int, "moving-average passes")
-    _option(parser, "--gripper", "gripper", float, "gripper size l_g: minimum fixture spacing, m")
+    _option(parser, "--gripper", "gripper", float, "gripper size l_g: minimum fixture spacing, m",
+            defaults=defaults)
     _option(parser, "--sag-limit", "sag_limit", float, "maximum sag between supports J_d in m")
     _option(parser, "--linear-density", "linear_density", float, "cable mass per length, kg/m")
     _option(parser, "--bending-stiffness", "bending_stiffness", float,

@@ -14,6 +14,7 @@ from core.clips.choice import with_clip
 from core.commands import plan
 from core.errors import ParameterError
 from core.planning.layout import Layout
+from core.planning.params import PlanParams
 from core.planning.planner import plan_fixtures
 from core.planning.plot import render_layout_png
 from core.tasks.route_params import RouteFeatures, RouteParams
@@ -27,9 +28,9 @@ HELP = "Plan fixtures for a shape and route the cable through them on the simula
 
 def add_arguments(parser: argparse.ArgumentParser) -> None:
     """The plan options plus the run's outputs."""
-    plan.add_arguments(parser, out_help="write the run's JSON report here (default: stdout)")
     # Both wrists work between two neighbouring fixtures: they need more room than one gripper.
-    parser.set_defaults(gripper=ROUTE_GRIPPER_M)
+    plan.add_arguments(parser, out_help="write the run's JSON report here (default: stdout)",
+                       defaults=PlanParams(gripper=ROUTE_GRIPPER_M))
     parser.add_argument("--record", type=Path, help="write the run (npz, >= 30 Hz) here")
     parser.add_argument("--rerun", type=Path, metavar="RUN.rrd",
                         help="also write the run for the Rerun viewer (extra clipwright[rerun])")
