@@ -81,9 +81,10 @@ def test_run_export_and_save_through_requests(bench, tmp_path):
     bench.state.request(Request("export", None, "after_run"))
     bench.state.request(Request("save", None, "no good"))
     bench.settle()
-    # Export and save are separate worker jobs: the order of their notices may vary.
+    # Export and save are separate worker jobs: the order of their notices may vary. On a
+    # loaded machine the export's render may pass the jobs' budget and say it is slow first.
     titles = _titles(bench)[1:]
-    assert sorted(t for t in titles if "stopped" not in t) == [
+    assert sorted(t for t in titles if "stopped" not in t and not t.endswith("is slow")) == [
         "Exported", "Save failed", "Session saved"
     ]
     assert SessionStore(tmp_path).load("after_run").recording is not None
