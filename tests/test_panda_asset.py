@@ -7,7 +7,7 @@ from pathlib import Path
 
 import pytest
 
-from core.sim import panda_asset
+from core import panda_asset
 
 
 def test_original_urdf_keeps_package_uris():

@@ -6,8 +6,9 @@ import mujoco
 import numpy as np
 import pytest
 
+from core import panda_asset
 from core.control.robot_model import ARM_DOF, RobotModel
-from core.sim import panda_asset, scene
+from core.sim import scene
 
 TOL = 1e-14  # relative to the largest entry compared
 

@@ -21,10 +21,9 @@ import viser
 import viser.transforms as vtf
 from viser.extras import ViserUrdf
 
-from core import validate
+from core import panda_asset, validate
 from core.atomic import write_atomic
 from core.recording.run_recording import RunRecording
-from core.sim import panda_asset
 from core.sim.scene import BoardParams
 from workbench.clip_mesh import clip_mesh, yaw_wxyz
 from workbench.robots import ARM_COLOUR, URDF_DOF, MeshDetail

@@ -13,8 +13,8 @@ import viser
 import viser.transforms as vtf
 from viser.extras import ViserUrdf
 
+from core import panda_asset
 from core.errors import ParameterError
-from core.sim import panda_asset
 from workbench.board import arm_base_poses
 
 MeshDetail = Literal["visual", "collision"]

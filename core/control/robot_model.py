@@ -16,8 +16,8 @@ from dataclasses import dataclass
 import numpy as np
 import pinocchio as pin
 
+from core import panda_asset
 from core.errors import ParameterError
-from core.sim import panda_asset
 
 ARM_DOF = 7
 PANDA_DOF = 9

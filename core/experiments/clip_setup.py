@@ -13,7 +13,7 @@ The grasp is real finger contact (elliptic cone, impratio 10): the arms start wi
 the cable's axis, the cable's weight is carried by an applied force on its vertices (an operator
 holding it in place) while the fingers close at ``grasp_speed_m_s`` and press with
 ``grasp_force_N``, and the support is removed once both grippers report a grasp. The fingers'
-contacts and their mimic coupling are made near-hard first (:func:`harden_grippers`): with
+contacts and their mimic coupling are made near-hard first (:mod:`core.sim.finger_contacts`): with
 MuJoCo's default softness the constraint stiffness scales with the tiny vertex mass, and the
 fingers close straight through a flex cable. Since the fingers hold the cable by contact, the
 cell's "true" wrench (contacts on the hand and fingers) includes the cable's force on them.
@@ -31,7 +31,6 @@ import dataclasses
 import math
 from dataclasses import dataclass, field
 
-import mujoco
 import numpy as np
 
 from core import validate
@@ -44,7 +43,7 @@ from core.sim.cable import CableParams
 from core.sim.cell import Cell, CellConfig
 from core.sim.cell_state import ArmCommand, CellState
 from core.sim.clip import ClipHandle, ClipParams
-from core.sim.panda_asset import FINGER_JOINTS
+from core.sim.finger_contacts import harden_grippers
 from core.sim.scene import Scene, build_scene
 from core.skills.task import ClipTask
 
@@ -53,10 +52,6 @@ CLIP_XY_M = (0.35, 0.2)
 #: Nominal opening u: +x, so the cable runs along y and the top-down fingers close across it.
 OPENING = (1.0, 0.0)
 FIXTURE_ID = "F1"
-#: Contact parameters of the finger pads (they win over the cable's through ``priority``).
-FINGER_PRIORITY = 2
-FINGER_SOLREF = (0.002, 1.0)
-FINGER_SOLIMP = (0.99, 0.999, 0.001, 0.5, 2.0)
 #: Half the finger pads' extent along the cable, and the clip's wall around its slot, in [m].
 FINGER_HALF_WIDTH_M = 0.00875
 CLIP_WALL_M = 0.002
@@ -187,34 +182,6 @@ def experiment_layout(params: ClipSetupParams, position_xy: np.ndarray, opening:
         curvature=CurvatureProfile(np.array([0.0, 2 * half]), zeros, zeros),
         fixtures=(fixture,), shape_cost=0.0, converged=True, max_span=2 * half,
     )
-
-
-def harden_grippers(scene: Scene) -> np.ndarray:
-    """Make the fingers' contacts and their mimic coupling near-hard; returns the finger geoms.
-
-    Both are soft by default: the contacts let the fingers close through a flex cable (see the
-    module docstring), and the joint equality that makes the second finger mimic the driven one
-    yields under the grasp force, so the pair slides sideways and shoves the cable off centre.
-    """
-    model = scene.model
-    fingers = {b for arm in scene.arms.values() for b in arm.hand_bodies[1:]}
-    ids = np.array([
-        g for g in range(model.ngeom)
-        if model.geom_bodyid[g] in fingers and model.geom_contype[g]
-    ], dtype=int)
-    model.geom_priority[ids] = FINGER_PRIORITY
-    model.geom_solref[ids] = FINGER_SOLREF
-    model.geom_solimp[ids] = FINGER_SOLIMP
-    finger_joints = {
-        model.joint(f"{arm}/{joint}").id for arm in scene.arms for joint in FINGER_JOINTS
-    }
-    couplings = [
-        i for i in range(model.neq)
-        if model.eq_type[i] == mujoco.mjtEq.mjEQ_JOINT and model.eq_obj1id[i] in finger_joints
-    ]
-    model.eq_solref[couplings] = FINGER_SOLREF
-    model.eq_solimp[couplings] = FINGER_SOLIMP
-    return ids
 
 
 def build_clip_scene(params: ClipSetupParams) -> tuple[Scene, np.ndarray, np.ndarray]:

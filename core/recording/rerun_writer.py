@@ -21,9 +21,9 @@ from pathlib import Path
 
 import numpy as np
 
+from core import panda_asset
 from core.errors import ClipwrightError
 from core.recording.run_recording import RunRecording
-from core.sim import panda_asset
 from core.sim.scene import BoardParams
 
 ARMS = ("leader", "follower")

@@ -4,7 +4,7 @@ The MuJoCo world frame *is* the board frame: origin at the board's lower-left co
 above, on its top surface, x along the long edge, y across, z up. The two arms stand on the
 long sides facing each other, ``leader`` at low y and ``follower`` at high y, their mounting
 plane level with the board top. Each arm is example-robot-data's ``panda.urdf`` (see
-:mod:`core.sim.panda_asset`) with torque motors on the 7 arm joints, a force motor on the
+:mod:`core.panda_asset`) with torque motors on the 7 arm joints, a force motor on the
 (mimic-coupled) fingers, and the joint damping and armature that :mod:`core.control.robot_model`
 gives Pinocchio, so both models stay the same multibody.
 """
@@ -17,11 +17,10 @@ from dataclasses import dataclass
 import mujoco
 import numpy as np
 
-from core import validate
+from core import panda_asset, validate
 from core.control import robot_model
 from core.errors import SceneError
 from core.planning.layout import Fixture, Layout
-from core.sim import panda_asset
 from core.sim.cable import CableHandle, CableParams, add_cable
 from core.sim.clip import ClipHandle, ClipParams, add_clip, entry_for_hold
 from core.sim.reach import check_layout_reachable

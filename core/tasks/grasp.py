@@ -6,7 +6,7 @@ if the cable lies between them within a tolerance, a MuJoCo ``connect`` equality
 nearest vertex to the hand. :class:`FingerGrasp` is real finger contact:
 the Franka Hand closes with a force limit, and the hold is the fingers' friction on the flex
 cable (elliptic cone, impratio 10, the finger contacts and their mimic coupling made near-hard
-as in :func:`core.experiments.clip_setup.harden_grippers`). A grasp counts as made when the
+as in :func:`core.sim.finger_contacts.harden_grippers`). A grasp counts as made when the
 gripper reports it (fingers stalled at the force limit, open wider than 0.5 mm): what a robot
 can sense, no simulator ground truth. Closing on nothing ends with the fingers shut, a miss.
 """
@@ -22,10 +22,10 @@ import numpy as np
 from core import validate
 from core.control.gripper import GripperCommand
 from core.errors import ParameterError
-from core.experiments.clip_setup import harden_grippers
 from core.perception.rig import point_to_polyline
 from core.sim.cell import Cell
 from core.sim.cell_state import ArmCommand
+from core.sim.finger_contacts import harden_grippers
 from core.sim.scene import Scene, grasp_equality_id
 
 #: Finger opening below which a closing gripper holds nothing, in [m].
