@@ -25,6 +25,7 @@ from core import panda_asset, validate
 from core.atomic import write_atomic
 from core.recording.run_recording import RunRecording
 from core.sim.scene import BoardParams
+from workbench.camera_presets import BOARD_VIEW_HEIGHT_M, BOARD_VIEW_TILT_M, FOV_RAD
 from workbench.clip_mesh import clip_mesh, yaw_wxyz
 from workbench.robots import ARM_COLOUR, URDF_DOF, MeshDetail
 
@@ -72,8 +73,13 @@ def _serialize(server: viser.ViserServer, recording: RunRecording, fps: float,
     scene = server.scene
     scene.set_up_direction("+z")
     length, width, _ = _board_size(recording)
+    # The workbench's board view: high above the arms with a narrow field of view, since a
+    # camera at arm height looks through the nearer arm.
+    server.initial_camera.up = (0.0, 0.0, 1.0)
+    server.initial_camera.fov = float(FOV_RAD)
     server.initial_camera.look_at = (length / 2, width / 2, 0.0)
-    server.initial_camera.position = (length / 2, -0.9, 1.1)  # from the leader's side, above
+    server.initial_camera.position = (length / 2, width / 2 - BOARD_VIEW_TILT_M,
+                                      BOARD_VIEW_HEIGHT_M)
     scene.configure_environment_map(hdri=None)  # as the workbench: cheap for software WebGL
     scene.configure_default_lights(enabled=True, cast_shadow=False)
     _add_board(scene, recording)
