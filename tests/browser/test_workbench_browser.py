@@ -62,7 +62,9 @@ def test_clicks_on_the_board_add_move_and_delete_points(workbench, open_page, wa
 
     state.set_edit_mode("move")
     _click(page, cx + 120, cy)  # pick the third point ...
-    _click(page, cx + 120, cy - 60)  # ... and put it down further back
+    # ... and put it down further back, up and to the left: the drag gizmo that a pick shows
+    # has its arrows and plane handle along +x and +y, and a click on it grabs the gizmo.
+    _click(page, cx + 80, cy - 60)
     wait_until(lambda: state.control_points[2, 1] > pts[2, 1] + 0.02, what="the moved point")
 
     state.set_edit_mode("delete")
