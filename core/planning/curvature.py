@@ -3,11 +3,13 @@
 The paper (Sec. "Fixture Planning") takes the ROC r_i of every vertex, fits a spline and smooths
 it by a moving average of window w. Two choices make that robust here:
 
-* The spline is fitted to the vertices, not to the r_i: curvature is a second derivative, so
-  a 0.3 mm jitter of a hand-drawn stroke sampled every 5 mm makes the raw r_i noisier than the
-  bends they should reveal, while the vertices themselves are clean to three orders of magnitude.
-  A cubic smoothing spline with the standard residual budget s = n sigma^2 (sigma, the vertices'
-  noise, estimated robustly from fourth differences) gives the curvature analytically.
+* The smoothing is fitted to the vertices, not to the r_i: curvature is a second derivative,
+  so a 0.3 mm jitter of a hand-drawn stroke sampled every 5 mm makes the raw r_i noisier than
+  the bends they should reveal, while the vertices themselves are clean to three orders of
+  magnitude. The vertices are smoothed within the standard residual budget s = n sigma^2
+  (sigma, the vertices' noise, estimated robustly from fourth differences) by the discrete
+  quintic smoothing spline of :mod:`core.planning.smoothing`, whose curvature is read at every
+  vertex. (The "spline" fields keep the paper's word for this fit.)
 * The moving average runs on the signed curvature kappa = 1/r, not on r: r diverges on straight
   stretches, where kappa is simply ~0. The bend apexes (the paper's local extrema of r(v)) are
   then the extrema of signed curvature, and ROC is reported as 1/kappa, capped.
@@ -18,9 +20,9 @@ from __future__ import annotations
 from typing import NamedTuple
 
 import numpy as np
-from scipy.interpolate import splev, splprep
 
 from core import validate
+from core.planning.smoothing import smooth_samples
 from core.shape.noise import robust_sigma, vertex_noise
 
 __all__ = ["robust_sigma", "vertex_noise"]  # re-exported: the planner's noise estimates
@@ -37,10 +39,10 @@ class CurvatureResult(NamedTuple):
 
     Attributes:
         kappa_raw: Signed curvature of each vertex (circumradius of vertex triples), in [1/m].
-        kappa_spline: Curvature of the smoothing spline through the vertices, in [1/m].
+        kappa_spline: Curvature of the smoothed vertices (the paper's spline), in [1/m].
         kappa_smoothed: After the moving-average passes, in [1/m].
         vertex_sigma: Robust noise level of the vertices, in [m].
-        spline_points: The smoothing spline at the vertices' arc lengths: the shape with the
+        spline_points: The smoothed vertices, at the vertices' arc lengths: the shape with the
             drawing's noise removed, in [m].  # (N, 2)
     """
 
@@ -89,26 +91,23 @@ def derivative_curvature(d1: np.ndarray, d2: np.ndarray) -> np.ndarray:
 
 
 def spline_curvature(points: np.ndarray, step: float) -> tuple[np.ndarray, float, np.ndarray]:
-    """Curvature of a cubic smoothing spline through uniformly spaced vertices.
+    """Curvature of the smoothed vertices (:mod:`core.planning.smoothing`) at every vertex.
 
     Args:
         points: Vertices at uniform arc-length spacing ``step``, in [m].  # (N, 2), N >= 4
         step: The spacing, in [m].
 
     Returns:
-        The spline's signed curvature at every vertex (N,), the vertex noise sigma in [m] and
-        the spline's points at the vertices (N, 2).
+        The smoothed curve's signed curvature at every vertex (N,), the vertex noise sigma in
+        [m] and the smoothed points (N, 2).
     """
     sigma = vertex_noise(points)
     extent = float(np.ptp(points, axis=0).max())
-    # Below this the vertices are exact (a clean polyline): interpolate instead of smoothing,
-    # which also keeps FITPACK from failing on a residual budget near round-off.
+    # Below this the vertices are exact (a clean polyline): keep them instead of smoothing
+    # away round-off.
     exact = sigma <= _EXACT_RELATIVE_NOISE * extent
-    s = np.arange(points.shape[0], dtype=float) * step
-    tck, _ = splprep(points.T, u=s, k=3, s=0.0 if exact else points.size * sigma**2)
-    d1 = np.column_stack(splev(s, tck, der=1))
-    d2 = np.column_stack(splev(s, tck, der=2))
-    return derivative_curvature(d1, d2), sigma, np.column_stack(splev(s, tck))
+    smoothed = smooth_samples(points, step, 0.0 if exact else points.size * sigma**2)
+    return derivative_curvature(smoothed.d1, smoothed.d2), sigma, smoothed.values
 
 
 def moving_average(values: np.ndarray, window: int, passes: int) -> np.ndarray:

@@ -13,7 +13,6 @@ import os
 from pathlib import Path
 
 import numpy as np
-from scipy.interpolate import PchipInterpolator
 
 from core import validate
 from core.errors import InputError
@@ -71,6 +70,9 @@ class TableSag(SagModel):
             raise InputError("sag table must not decrease with span (sag grows with span)")
         self.spans_m = table[:, 0]
         self.sags_m = table[:, 1]
+        # Imported here: scipy.interpolate costs ~0.9 s, and only a measured table needs it.
+        from scipy.interpolate import PchipInterpolator  # noqa: PLC0415
+
         self._interp = PchipInterpolator(self.spans_m, self.sags_m, extrapolate=False)
 
     def sag(self, span_m: np.ndarray | float) -> np.ndarray:
