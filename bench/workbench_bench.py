@@ -45,23 +45,32 @@ from workbench.synthetic_run import synthetic_frames, synthetic_recording
 # Count distinct "frame i/N" readouts of the Execution panel, and animation frames, for a time.
 _COUNT_JS = """
 (ms) => new Promise((resolve) => {
-  // Mutations only mark the page dirty; the readout is read once per animation frame, the
-  // most often a browser can show a change (reading innerText per mutation would load it).
+  // The mutation observer notes the readout's latest text from the nodes that changed
+  // (textContent needs no layout); once per animation frame, the most often a browser can show
+  // a change, the value on the page is counted. Reading document.body.innerText per frame, as
+  // an earlier version did, forced a layout of the whole page each frame and so slowed the
+  // very thing it measured.
   const seen = new Set();
+  const pattern = /frame (\\d+)\\//;
   let animationFrames = 0;
-  let dirty = true;
+  let latest = null;
   let done = false;
+  const initial = document.body.textContent.match(pattern);
+  if (initial) latest = initial[1];
   const tick = () => {
     animationFrames += 1;
-    if (dirty) {
-      dirty = false;
-      const m = document.body.innerText.match(/frame (\\d+)\\//);
-      if (m) seen.add(m[1]);
-    }
+    if (latest !== null) seen.add(latest);
     if (!done) requestAnimationFrame(tick);
   };
   requestAnimationFrame(tick);
-  const obs = new MutationObserver(() => { dirty = true; });
+  const obs = new MutationObserver((records) => {
+    for (const record of records) {
+      const node = record.target;
+      const text = node.nodeType === Node.TEXT_NODE ? node.data : node.textContent;
+      const m = text && text.match(pattern);
+      if (m) latest = m[1];
+    }
+  });
   obs.observe(document.body, {subtree: true, childList: true, characterData: true});
   setTimeout(() => {
     done = true;
