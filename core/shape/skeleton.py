@@ -2,9 +2,10 @@
 
 Pipeline: connected components (ignoring specks) -> per component: skeletonize -> 8-neighbour pixel
 graph -> spanning tree -> longest path (spurs fall away) -> centre-line refinement (smoothing, then
-the centroid of the mask along the normal, then ends extended to the stroke's caps). With
-``bridge=True`` the pieces of several components are chained by continuity of position and
-direction, as needed when a cable is occluded; otherwise the largest component is traced and the
+the centroid of the mask along the normal, then ends extended to the stroke's caps:
+:mod:`core.shape.centreline`). With ``bridge=True`` the pieces of several components are chained
+by continuity of position and direction (:mod:`core.shape.piece_chain`), as needed when a cable
+is occluded; otherwise the largest component is traced and the
 caller decides what several components mean (the image loader rejects them).
 
 All coordinates are pixels as (col, row) floats, pixel centres at integers.
@@ -18,12 +19,13 @@ from dataclasses import dataclass
 import cv2
 import numpy as np
 from scipy import sparse
-from scipy.ndimage import convolve1d
 from scipy.sparse import csgraph
 from skimage.morphology import skeletonize
 
 from core.errors import ParameterError
-from core.shape.curve import arc_length, resample
+from core.shape.centreline import refine_centreline
+from core.shape.curve import arc_length
+from core.shape.piece_chain import StrokePiece, chain_pieces
 from core.validate import at_least, in_range, non_negative, positive
 
 # 8-neighbour offsets (drow, dcol) covering every undirected pixel pair once.
@@ -87,16 +89,6 @@ class StrokeTrace:
     loops: np.ndarray
 
 
-@dataclass(frozen=True)
-class _Piece:
-    """The refined path of one component, with the diagnostics of its skeleton."""
-
-    points: np.ndarray  # (K, 2) (col, row) px
-    width_px: float
-    branches: np.ndarray  # (B, 2)
-    loops: np.ndarray  # (L, 2)
-
-
 def stroke_components(mask: np.ndarray, min_area_px: int) -> tuple[np.ndarray, np.ndarray]:
     """Label the 8-connected components of a mask and list those that are not specks.
 
@@ -155,7 +147,7 @@ def trace_stroke(mask: np.ndarray, params: TraceParams | None = None) -> StrokeT
     if not pieces:
         return StrokeTrace(empty, 0.0, len(comps), 0, empty, empty)
     if len(pieces) > 1:
-        points, used = _chain_pieces(pieces, params)
+        points, used = chain_pieces(pieces, params)
     else:
         points, used = pieces[0].points, [0]
     if points[-1, 0] < points[0, 0]:
@@ -173,7 +165,7 @@ def trace_stroke(mask: np.ndarray, params: TraceParams | None = None) -> StrokeT
     )
 
 
-def _trace_component(labels: np.ndarray, comp: np.ndarray, params: TraceParams) -> _Piece:
+def _trace_component(labels: np.ndarray, comp: np.ndarray, params: TraceParams) -> StrokePiece:
     """Trace one labelled component; ``comp`` is its stats row plus its label."""
     left, top, w, h, area, label = (int(v) for v in comp)
     origin = np.array([left - 1, top - 1], dtype=float)  # crop (col, row) -> image
@@ -182,7 +174,7 @@ def _trace_component(labels: np.ndarray, comp: np.ndarray, params: TraceParams) 
     crop[1:-1, 1:-1] = labels[top : top + h, left : left + w] == label
     skeleton = _skeleton(crop)
     if skeleton is None:
-        return _Piece(np.empty((0, 2)), 0.0, np.empty((0, 2)), np.empty((0, 2)))
+        return StrokePiece(np.empty((0, 2)), 0.0, np.empty((0, 2)), np.empty((0, 2)))
     xy, graph, tree = skeleton
     width = area / (float(tree.sum()) + 1.0)
     loop = params.loop_px if params.loop_px is not None else max(16.0, 6.0 * width)
@@ -197,8 +189,8 @@ def _trace_component(labels: np.ndarray, comp: np.ndarray, params: TraceParams) 
     loops = _long_cycles(graph, tree, loop)
     path, branches = _longest_path(tree, spur)
     sigma = params.smooth_px if params.smooth_px is not None else min(max(1.0, 0.5 * width), 2.0)
-    points = _refine(xy[path], crop, width, sigma)
-    return _Piece(points + origin, width, xy[branches] + origin, xy[loops] + origin)
+    points = refine_centreline(xy[path], crop, width, sigma)
+    return StrokePiece(points + origin, width, xy[branches] + origin, xy[loops] + origin)
 
 
 def _skeleton(
@@ -307,233 +299,3 @@ def _longest_path(tree: sparse.csr_matrix, spur_px: float) -> tuple[np.ndarray, 
     )
     far = np.isfinite(dist) & (dist > spur_px)
     return path, np.unique(source[far])
-
-
-def _smooth(points: np.ndarray, sigma: float) -> np.ndarray:
-    """Gaussian-smooth a path along its index, padding by point reflection at the ends.
-
-    Point reflection (``2 p0 - p_k``) keeps straight paths and their end points exactly.
-    """
-    if sigma <= 0.0 or len(points) < 3:
-        return points.copy()
-    radius = int(min(math.ceil(3.0 * sigma), len(points) - 1))
-    k = np.arange(-radius, radius + 1)
-    kernel = np.exp(-0.5 * (k / sigma) ** 2)
-    kernel /= kernel.sum()
-    head = 2.0 * points[0] - points[radius:0:-1]
-    tail = 2.0 * points[-1] - points[-2 : -radius - 2 : -1]
-    padded = np.concatenate([head, points, tail])
-    return convolve1d(padded, kernel, axis=0, mode="nearest")[radius:-radius]
-
-
-def _normals(points: np.ndarray) -> np.ndarray:
-    """Return unit normals (K, 2) of a path from its central-difference tangents."""
-    t = np.gradient(points, axis=0)
-    t /= np.maximum(np.linalg.norm(t, axis=1, keepdims=True), 1e-12)
-    return np.column_stack([-t[:, 1], t[:, 0]])
-
-
-def _sample(mask: np.ndarray, xy: np.ndarray) -> np.ndarray:
-    """Bilinear samples of a float mask at (col, row) points of any leading shape, 0 outside."""
-    flat = xy.reshape(-1, 2).astype(np.float32)
-    n = len(flat)
-    # cv2.remap wants maps shaped like an image, each side below 32767.
-    cols = 1024
-    rows = -(-n // cols)
-    maps = np.zeros((rows * cols, 2), dtype=np.float32)
-    maps[:n] = flat
-    maps = maps.reshape(rows, cols, 2)
-    values = cv2.remap(
-        mask,
-        maps[..., 0],
-        maps[..., 1],
-        interpolation=cv2.INTER_LINEAR,
-        borderMode=cv2.BORDER_CONSTANT,
-        borderValue=0.0,
-    )
-    return values.reshape(-1)[:n].reshape(xy.shape[:-1])
-
-
-def _refine(path_xy: np.ndarray, crop: np.ndarray, width: float, sigma: float) -> np.ndarray:
-    """Move an ordered skeleton path onto the stroke's centre line.
-
-    The path is resampled to 1 px and smoothed; each point then moves along its normal to the
-    centroid of the stroke's cross-section (the run of mask pixels through it), the offsets
-    smoothed again. Thinning leaves the ends ragged, so half a width is trimmed from each end
-    and the path re-extended along its tangent to the centre of the stroke's rounded cap.
-    """
-    if len(path_xy) < 2:
-        return path_xy.astype(float)
-    pts = _smooth(resample(path_xy, 1.0), sigma)
-    maskf = crop.astype(np.float32)
-    normal = _normals(pts)
-    # Half a width to either side, plus room for the skeleton's own offset from the centre.
-    reach = math.ceil(0.5 * width + 2.0)
-    u = np.arange(-reach, reach + 0.25, 0.5)
-    centre = len(u) // 2
-    inside = _sample(maskf, pts[:, None, :] + u[None, :, None] * normal[:, None, :]) >= 0.5
-    # Keep only the run of inside samples that contains the path point.
-    outside = ~inside
-    left_edge = np.where(
-        outside[:, :centre].any(axis=1), centre - np.argmax(outside[:, centre - 1 :: -1], axis=1), 0
-    )
-    right_edge = np.where(
-        outside[:, centre + 1 :].any(axis=1),
-        centre + 1 + np.argmax(outside[:, centre + 1 :], axis=1),
-        len(u),
-    )
-    idx = np.arange(len(u))[None, :]
-    run = inside & (idx >= left_edge[:, None]) & (idx < right_edge[:, None])
-    run &= inside[:, centre : centre + 1]
-    count = run.sum(axis=1)
-    offset = np.where(count > 0, (run * u[None, :]).sum(axis=1) / np.maximum(count, 1), 0.0)
-    offset = np.clip(_smooth(offset[:, None], sigma)[:, 0], -0.5 * width, 0.5 * width)
-    pts = pts + offset[:, None] * normal
-    section = 0.5 * count  # cross-section width at each point, in [px]
-    trim = min(math.ceil(0.5 * width), (len(pts) - 3) // 4)
-    if trim > 0:
-        pts, section = pts[trim:-trim], section[trim:-trim]
-    head = _cap_end(pts[::-1], section[::-1], maskf)
-    tail = _cap_end(pts, section, maskf)
-    return np.concatenate([head[::-1], tail[len(pts) :]]) if len(head) and len(tail) else pts
-
-
-def _cap_end(pts: np.ndarray, section: np.ndarray, maskf: np.ndarray) -> np.ndarray:
-    """Move the last end of ``pts`` along its tangent to the centre of the stroke's cap.
-
-    The cap centre is taken half the local stroke width short of where the mask ends along the
-    tangent (a round cap); the path is extended to it at 1 px steps, or cut back to it.
-
-    Returns:
-        ``pts`` with its last end adjusted (earlier points unchanged when extended).  # (K', 2)
-    """
-    look = min(len(pts) - 1, 4)
-    end = pts[-1]
-    direction = end - pts[-1 - look]
-    norm = float(np.linalg.norm(direction))
-    if norm == 0.0:
-        return pts
-    direction /= norm
-    half = 0.5 * float(np.median(section[-max(1, 3 * look) :]))
-    reach = 4.0 * half + 4.0
-    t = np.arange(0.0, reach, 0.25)
-    outside = _sample(maskf, end[None, :] + t[:, None] * direction[None, :]) < 0.5
-    edge = float(t[np.argmax(outside)]) if outside.any() else reach
-    extra = edge - half
-    if extra >= 0.0:
-        steps = np.arange(1.0, extra + 1e-9, 1.0)
-        if extra > 0.0 and (len(steps) == 0 or steps[-1] < extra - 1e-9):
-            steps = np.append(steps, extra)
-        return np.concatenate([pts, end + steps[:, None] * direction])
-    # The path overshoots the cap centre: drop what lies beyond it, end exactly on it.
-    target = end + extra * direction
-    along = (pts - target) @ direction
-    keep = np.flatnonzero(along < 0.0)
-    cut = keep[-1] + 1 if len(keep) >= 2 else 2
-    return np.concatenate([pts[:cut], target[None, :]])
-
-
-def _chain_pieces(pieces: list[_Piece], params: TraceParams) -> tuple[np.ndarray, list[int]]:
-    """Join piece paths end to end by continuity of position and direction.
-
-    Every pair of ends of different pieces closer than ``max_gap_px``, whose gap leaves both
-    ends within ``max_turn_deg`` of their directions, is a candidate; candidates are taken
-    cheapest first (gap length, penalised by turning) as long as each end is used once and no
-    cycle forms. Of the resulting chains the longest (with its bridges) is returned, each gap
-    filled by a cubic continuing both sides (:func:`_bridge`).
-    """
-    n = len(pieces)
-    end_xy = np.empty((2 * n, 2))
-    end_dir = np.empty((2 * n, 2))
-    for k, piece in enumerate(pieces):
-        p = piece.points
-        look = min(len(p) - 1, max(3, int(2 * piece.width_px)))
-        for side, (end, inner) in enumerate(((p[0], p[look]), (p[-1], p[-1 - look]))):
-            d = end - inner
-            end_xy[2 * k + side] = end
-            end_dir[2 * k + side] = d / max(float(np.linalg.norm(d)), 1e-12)
-    # All end pairs at once: gap vectors e -> f, their lengths and both turning cosines.
-    gap = end_xy[None, :, :] - end_xy[:, None, :]
-    dist = np.linalg.norm(gap, axis=2)
-    unit = gap / np.maximum(dist, 1e-12)[..., None]
-    cos_e = np.einsum("ek,efk->ef", end_dir, unit)
-    cos_f = -np.einsum("fk,efk->ef", end_dir, unit)
-    touching = dist < 1e-9  # ends that meet need no direction check
-    cos_e[touching], cos_f[touching] = 1.0, 1.0
-    cos_max = math.cos(math.radians(params.max_turn_deg))
-    piece = np.arange(2 * n) // 2
-    ok = (
-        (piece[:, None] < piece[None, :])  # each pair once, never a piece with itself
-        & (dist <= params.max_gap_px)
-        & (cos_e >= cos_max)
-        & (cos_f >= cos_max)
-    )
-    e_idx, f_idx = np.nonzero(ok)
-    cost = dist[ok] * (3.0 - cos_e[ok] - cos_f[ok])  # gap length, penalised by turning
-    candidates = sorted(zip(cost.tolist(), e_idx.tolist(), f_idx.tolist(), strict=True))
-    partner = np.full(2 * n, -1)
-    root = list(range(n))
-
-    def find(k: int) -> int:
-        while root[k] != k:
-            root[k] = root[root[k]]
-            k = root[k]
-        return k
-
-    for _, e, f in candidates:
-        if partner[e] >= 0 or partner[f] >= 0 or find(e // 2) == find(f // 2):
-            continue
-        partner[e], partner[f] = f, e
-        root[find(e // 2)] = find(f // 2)
-    chains = []
-    for k in range(n):
-        # Start a chain at a piece with a free end; chains are paths, so each has two.
-        for side in (0, 1):
-            if partner[2 * k + side] < 0 and all(k not in c for c, _ in chains):
-                chains.append(_walk_chain(pieces, partner, k, side))
-    best_order, best_points = max(chains, key=lambda c: float(arc_length(c[1])[-1]))
-    return best_points, best_order
-
-
-def _walk_chain(
-    pieces: list[_Piece], partner: np.ndarray, start: int, free_side: int
-) -> tuple[list[int], np.ndarray]:
-    """Follow bridges from a piece's free end; returns the piece order and the joined points."""
-    order, parts = [], []
-    k, entry_side = start, free_side
-    while True:
-        pts = pieces[k].points if entry_side == 0 else pieces[k].points[::-1]
-        order.append(k)
-        parts.append(pts)
-        exit_end = 2 * k + (1 - entry_side)
-        nxt = int(partner[exit_end])
-        if nxt < 0:
-            break
-        nk, nside = nxt // 2, nxt % 2
-        nxt_pts = pieces[nk].points if nside == 0 else pieces[nk].points[::-1]
-        parts.append(_bridge(pts, nxt_pts))
-        k, entry_side = nk, nside
-    return order, np.concatenate(parts)
-
-
-def _bridge(before: np.ndarray, after: np.ndarray, context_px: float = 20.0) -> np.ndarray:
-    """Return points strictly between two path ends, at about 1 px, continuing both sides.
-
-    A cubic in arc length is fitted through the last ``context_px`` of ``before`` and the
-    first of ``after`` (the gap's length taken as the chord), so the bridge keeps the
-    position, direction and bending of both sides.
-    """
-    p0, p1 = before[-1], after[0]
-    gap = float(np.linalg.norm(p1 - p0))
-    if gap < 1.0:
-        return np.empty((0, 2))
-    s_before = arc_length(before[::-1])
-    s_after = arc_length(after)
-    tail = before[::-1][s_before <= context_px][::-1]
-    head = after[s_after <= context_px]
-    s = np.concatenate([-s_before[: len(tail)][::-1], gap + s_after[: len(head)]])
-    xy = np.concatenate([tail, head])
-    s_new = np.linspace(0.0, gap, math.ceil(gap) + 1)[1:-1]
-    # Polynomial.fit maps s to [-1, 1] internally, which keeps the fit well conditioned.
-    fit = [np.polynomial.Polynomial.fit(s, xy[:, k], deg=min(3, len(s) - 1)) for k in (0, 1)]
-    return np.column_stack([f(s_new) for f in fit])
