@@ -35,11 +35,15 @@ plan: setup
 	mkdir -p out
 	$(VENV)/bin/clipwright plan assets/shapes/drawn_stroke.png --scale 0.001 --out out/layout.json --plot out/layout.png
 
+# One worker per core; a file's tests stay on one worker (they share module fixtures, and
+# the browser tests of a file share one server).
+PYTEST_PAR := -n auto --dist loadfile
+
 test: setup
-	$(VENV)/bin/pytest -q
+	$(VENV)/bin/pytest -q $(PYTEST_PAR)
 
 test-fast: setup
-	$(VENV)/bin/pytest -q -m "not slow and not browser"
+	$(VENV)/bin/pytest -q $(PYTEST_PAR) -m "not slow and not browser"
 
 lint: setup
 	$(VENV)/bin/ruff check .
