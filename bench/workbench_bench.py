@@ -7,7 +7,10 @@
    Execution panel's "frame i/N" readout and counts each new i. The readout travels in the
    same atomic message batch as that frame's arm, cable and clip edits, so a new i on the
    page means a whole scene update arrived and was applied. ``updates_per_s`` is the lower
-   of the two runs' counts per second of wall time.
+   of the two runs' counts per second of wall time. ``renders_per_s`` counts the frames the
+   page actually drew (WebGL ``clear`` calls: three.js clears once per rendered frame); on a
+   software-rendered page it is far below ``updates_per_s``, since the page applies several
+   updates between two drawn frames (docs/results/workbench.md).
 1. Latency: with the loop running, a planner parameter is changed (as a slider callback does)
    and the time until the new layout's scene edits have been sent is measured, for a 1 m shape.
 2. Streaming: headless Chromium (software WebGL) opens the workbench and the real simulated
@@ -78,6 +81,20 @@ _COUNT_JS = """
     resolve({updates: seen.size, animation_frames: animationFrames});
   }, ms);
 })
+"""
+
+
+# Counts the frames the page draws: three.js clears the canvas once per frame it renders, so
+# every WebGL clear() call is one drawn frame (shadow maps, which would clear too, are off).
+_RENDER_COUNT_JS = """
+window.__clipwrightClears = 0;
+for (const C of [WebGL2RenderingContext, WebGLRenderingContext]) {
+  const clear = C.prototype.clear;
+  C.prototype.clear = function (mask) {
+    window.__clipwrightClears += 1;
+    return clear.call(this, mask);
+  };
+}
 """
 
 
@@ -169,6 +186,7 @@ def bench_playback(
             with sync_playwright() as pw:
                 browser = pw.chromium.launch(executable_path=executable, args=list(CHROMIUM_ARGS))
                 page = browser.new_page(viewport={"width": 1280, "height": 800})
+                page.add_init_script(_RENDER_COUNT_JS)
                 query = "" if fixed_dpr is None else f"?fixedDpr={fixed_dpr:g}"
                 page.goto(f"http://127.0.0.1:{wb.port}/{query}")
                 page.get_by_text("Execution", exact=True).first.wait_for(timeout=60_000)
@@ -183,12 +201,15 @@ def bench_playback(
                     wb.state.set_playing(True)
                     page.wait_for_timeout(500)
                     shown0, t0 = wb.frames_shown, time.perf_counter()
+                    clears0 = page.evaluate("window.__clipwrightClears")
                     counts = page.evaluate(_COUNT_JS, int(seconds * 1000))
                     wall = time.perf_counter() - t0
+                    clears = page.evaluate("window.__clipwrightClears") - clears0
                     rows[kind] = {
                         "run_frames_per_sim_s": 30.0,
                         "server_frames_per_s": (wb.frames_shown - shown0) / wall,
                         "browser_updates_per_s": counts["updates"] / wall,
+                        "browser_renders_per_s": clears / wall,
                         "browser_animation_frames_per_s": counts["animation_frames"] / wall,
                     }
                     wb.state.set_playing(False)
@@ -199,6 +220,7 @@ def bench_playback(
         "arms": arms,
         "fixed_dpr": fixed_dpr,
         "updates_per_s": min(r["browser_updates_per_s"] for r in rows.values()),
+        "renders_per_s": min(r["browser_renders_per_s"] for r in rows.values()),
         **rows,
     }
 
@@ -280,6 +302,7 @@ def main() -> None:
     result = {"load_average_1min_before": os.getloadavg()[0]}
     playback = bench_playback(args.seconds, fixed_dpr=args.dpr)
     result["updates_per_s"] = playback.get("updates_per_s")
+    result["renders_per_s"] = playback.get("renders_per_s")
     result["playback"] = playback
     if not args.playback_only:
         result["latency"] = bench_latency(args.repeats)
