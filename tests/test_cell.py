@@ -148,3 +148,28 @@ def test_true_wrench_of_fingers_pressing_the_board_matches_the_contact_by_contac
     np.testing.assert_allclose(state.leader.wrench_true, _loop_true_wrench(cell, "leader"),
                                atol=1e-9)
     np.testing.assert_allclose(state.follower.wrench_true, np.zeros(6), atol=1e-12)
+
+
+def test_contact_force_on_the_flex_sums_mj_contact_force_with_the_flex_side_signed(clip_scene):
+    """Known answer: the table lookup of geoms gives the contact-by-contact sum, and the board
+    holds the resting cable up (+z)."""
+    import mujoco
+
+    from core.sim.contact import contact_force_on_flex
+
+    cell = Cell(clip_scene)
+    cell.run(0.05)
+    m, d = cell.model, cell.data
+    board = [g for g in range(m.ngeom) if m.geom_bodyid[g] == 0]  # world geoms: board, clips
+    expected, local = np.zeros(3), np.zeros(6)
+    for i in range(d.ncon):
+        con = d.contact[i]
+        for side, sign in ((0, -1.0), (1, 1.0)):  # the flex as object 1 or as object 2
+            other = con.geom[1 - side]
+            if con.flex[side] == 0 and other >= 0 and other in board:
+                mujoco.mj_contactForce(m, d, i, local)
+                expected += sign * con.frame.reshape(3, 3).T @ local[:3]
+                break
+    got = contact_force_on_flex(m, d, 0, np.array(board))
+    np.testing.assert_allclose(got, expected, atol=1e-12)
+    assert got[2] > 0.0

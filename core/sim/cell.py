@@ -330,7 +330,7 @@ class Cell:
                 tq = sign * np.einsum("kij,ki->kj", frames, local[:, 3:])
                 lever = d.contact.pos[hits] - origin
                 total[:3] = f.sum(axis=0)
-                total[3:] = tq.sum(axis=0) + np.cross(lever, f).sum(axis=0)
+                total[3:] = tq.sum(axis=0) + _cross_rows(lever, f).sum(axis=0)
         if d.xfrc_applied[arm.hand_bodies].any():
             for body in h.hand_bodies:
                 f, tq = d.xfrc_applied[body, :3], d.xfrc_applied[body, 3:]
@@ -418,6 +418,15 @@ def _cross(a: np.ndarray, b: np.ndarray) -> np.ndarray:
     """Cross product of two 3-vectors (np.cross costs ~20 us per call)."""
     return np.array([
         a[1] * b[2] - a[2] * b[1], a[2] * b[0] - a[0] * b[2], a[0] * b[1] - a[1] * b[0]
+    ])
+
+
+def _cross_rows(a: np.ndarray, b: np.ndarray) -> np.ndarray:
+    """Row-wise cross products of two (K, 3) arrays (np.cross's axis handling costs more)."""
+    return np.column_stack([
+        a[:, 1] * b[:, 2] - a[:, 2] * b[:, 1],
+        a[:, 2] * b[:, 0] - a[:, 0] * b[:, 2],
+        a[:, 0] * b[:, 1] - a[:, 1] * b[:, 0],
     ])
 
 

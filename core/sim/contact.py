@@ -169,9 +169,13 @@ def contact_force_on_flex(
         return np.zeros(3)
     con = data.contact
     flex, geom = con.flex[: data.ncon], con.geom[: data.ncon]  # (ncon, 2) each
-    ids = np.asarray(geom_ids, dtype=int)
-    cable_first = (flex[:, 0] == flex_id) & np.isin(geom[:, 1], ids)
-    cable_second = (flex[:, 1] == flex_id) & np.isin(geom[:, 0], ids) & ~cable_first
+    # A lookup table instead of np.isin (a sort per call): one more slot for geom -1, the flex
+    # side of a contact, which is never one of the geoms.
+    chosen = np.zeros(model.ngeom + 1, dtype=bool)
+    chosen[np.asarray(geom_ids, dtype=int)] = True
+    chosen[-1] = False
+    cable_first = (flex[:, 0] == flex_id) & chosen[geom[:, 1]]
+    cable_second = (flex[:, 1] == flex_id) & chosen[geom[:, 0]] & ~cable_first
     hits = np.flatnonzero(cable_first | cable_second)
     if not hits.size:
         return np.zeros(3)

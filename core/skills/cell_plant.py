@@ -40,6 +40,9 @@ from core.skills.interface import ArmCommands, Measurement
 from core.skills.roles import ArmRoles
 from core.skills.task import ClipTask
 
+_ZERO3 = np.zeros(3)
+_ZERO3.setflags(write=False)
+
 #: Stiffness of a position-controlled arm ([N/m] x3, [N m/rad] x3): ten times the compliant
 #: arm's, so 10 N of contact force deflects it by 1 mm (a position loop, not an impedance).
 POSITION_STIFFNESS: tuple[float, ...] = (10_000.0, 10_000.0, 10_000.0, 300.0, 300.0, 300.0)
@@ -128,8 +131,8 @@ def skill_to_cell_command(
         T[:3, 3] += (1.0 - config.tangent_stiffness_N_m / k) * along * tangent_board
     return CellArmCommand(
         T_board_tcp=T,
-        twist=np.r_[command.velocity_world, 0.0, 0.0, 0.0],
-        wrench=np.r_[command.force_world_N, 0.0, 0.0, 0.0],
+        twist=np.concatenate([command.velocity_world, _ZERO3]),
+        wrench=np.concatenate([command.force_world_N, _ZERO3]),
         stiffness=stiffness,
         adaptive=adaptive,
     )
