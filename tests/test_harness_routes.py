@@ -5,7 +5,7 @@ from __future__ import annotations
 import pytest
 
 from core.errors import ParameterError
-from core.experiments.harness_routes import failure_class, format_row, parse_seeds
+from core.experiments.harness_routes import failure_class, failure_site, format_row, parse_seeds
 from core.tasks.events import RouteEvent
 from core.tasks.routing import RouteResult
 from core.tasks.shape_error import ShapeErrorResult
@@ -52,3 +52,26 @@ def test_a_row_names_its_failure() -> None:
            "failure": "shape error"}
     assert format_row(row).split()[-2:] == ["shape", "error"]
     assert format_row({**row, "failure": ""}).endswith("ok")
+
+
+@pytest.mark.parametrize(("clipped", "mean_m", "events", "expected"), [
+    ((True, True), 0.004, [], (None, "")),
+    ((True, True), 0.013, [], (None, "mean shape error 13.0 mm > 10 mm")),
+    ((True, False), 0.004,
+     [_event("grasp_missed", "F2", "closed on nothing"), _event("clip_error", "F2", "timed out")],
+     ("F2", "timed out")),
+    ((False, True), 0.004, [_event("clipped", "F1")],
+     ("F1", "believed clipped, not seated at the end")),
+    ((True,), 0.004, [_event("simulation_diverged", "F1", "NaN in the state")],
+     ("F1", "NaN in the state")),
+])
+def test_failure_site_names_the_fixture_and_the_reason(clipped, mean_m, events, expected) -> None:
+    assert failure_site(_result(clipped, mean_m, events)) == expected
+
+
+def test_the_table_shows_where_a_run_failed() -> None:
+    row = {"shape": "seed2", "fixtures": 4, "clipped": 2, "shape_error_mean": 0.0177,
+           "shape_error_max": 0.049, "sim_time": 281.2, "wall_time": 1789.6,
+           "failed_fixture": "F3", "failure": "clip error"}
+    assert format_row(row).split()[-3:] == ["F3", "clip", "error"]
+    assert format_row({**row, "failed_fixture": None}).split()[-3:] == ["-", "clip", "error"]

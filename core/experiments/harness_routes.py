@@ -66,6 +66,29 @@ def failure_class(result: RouteResult) -> str:
     return _FAILURE_KINDS[last.kind]
 
 
+def failure_site(result: RouteResult) -> tuple[str | None, str]:
+    """Where and why a run failed: the first fixture left empty and its last failure's detail.
+
+    (None, "") for a success; (None, the error) for a shape error or a divergence, which belong
+    to no one fixture.
+    """
+    diverged = [e for e in result.events if e.kind == "simulation_diverged"]
+    if diverged:
+        return diverged[-1].fixture, diverged[-1].detail
+    ids = [f"F{k + 1}" for k in range(result.fixtures)]
+    empty = [fid for fid, seated in zip(ids, result.clipped, strict=True) if not seated]
+    if not empty:
+        mean_mm = result.shape_error.mean_m * 1e3
+        if result.shape_error.mean_m <= SHAPE_ERROR_LIMIT_M:
+            return None, ""
+        return None, f"mean shape error {mean_mm:.1f} mm > {SHAPE_ERROR_LIMIT_M * 1e3:g} mm"
+    mine = [e for e in result.events if e.fixture == empty[0]]
+    if any(e.kind == "clipped" for e in mine):
+        return empty[0], "believed clipped, not seated at the end"
+    failures = [e for e in mine if e.kind in _FAILURE_KINDS]
+    return empty[0], failures[-1].detail if failures else "no attempt recorded"
+
+
 def route_points(name: str, points: np.ndarray, params: RouteParams) -> dict:
     """Plan ``points`` (N, 2) [m] with the route command's l_g, route it; the table's row."""
     t0 = time.perf_counter()
@@ -79,12 +102,16 @@ def route_points(name: str, points: np.ndarray, params: RouteParams) -> dict:
         return {"shape": name, "success": False, "failure": "planning failure",
                 "error": str(exc), "wall_time": time.perf_counter() - t0}
     failure = failure_class(result)
+    at, detail = failure_site(result)
     return {
         "shape": name, "fixtures": result.fixtures, "clipped": sum(result.clipped),
         "success": failure == "", "failure": failure,
+        "failed_fixture": at, "failure_detail": detail,
         "shape_error_mean": result.shape_error.mean_m,
         "shape_error_max": result.shape_error.max_m, "sim_time": result.sim_time_s,
         "wall_time": result.wall_time_s, "perception": result.perception.to_dict(),
+        # The whole event log: a failure is diagnosed from the row alone, without a re-run.
+        "events": [e.to_dict() for e in result.events],
     }
 
 
@@ -99,8 +126,9 @@ def format_row(row: dict) -> str:
         return f"{row['shape']:<12} {row['failure']}: {row.get('error', '')}"
     return (f"{row['shape']:<12} {row['fixtures']:>4} {row['clipped']:>5} "
             f"{row['shape_error_mean'] * 1e3:>8.1f} {row['shape_error_max'] * 1e3:>7.1f} "
-            f"{row['sim_time']:>6.1f} {row['wall_time']:>7.1f}  {row['failure'] or 'ok'}")
+            f"{row['sim_time']:>6.1f} {row['wall_time']:>7.1f} "
+            f"{row.get('failed_fixture') or '-':>4}  {row['failure'] or 'ok'}")
 
 
 TABLE_HEADER = (f"{'shape':<12} {'fix':>4} {'clip':>5} {'mean mm':>8} {'max mm':>7} "
-                f"{'sim s':>6} {'wall s':>7}  failure")
+                f"{'sim s':>6} {'wall s':>7} {'at':>4}  failure")
