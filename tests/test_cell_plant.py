@@ -110,6 +110,7 @@ def test_free_arm_settles_where_the_shaped_springs_balance_the_forces(free_cell_
     np.testing.assert_allclose(m.f_leader_ext_N, plant.state.leader.wrench_estimate[:3])
     np.testing.assert_allclose(m.x_leader_world, plant.state.leader.tcp_position)
     assert m.t_s == pytest.approx(plant.state.time_s)
+    assert m.shape_world is None  # no camera here: the simulator's cable is not a measurement
 
 
 @pytest.mark.slow

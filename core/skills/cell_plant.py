@@ -191,11 +191,13 @@ class CellPlant:
         return self._nominal[arm].copy()
 
     def measure(self) -> Measurement:
-        """The leader's TCP and estimated external force (plus noise), the follower's, the cable.
+        """The leader's TCP and estimated external force (plus noise), and the follower's.
 
         Leader and follower are the roles (:attr:`roles`), not the arms' names.
 
-        The cable's vertices stand in for the perceived shape S_t (None in a cell without cable).
+        ``shape_world`` is None: the plant has no camera, and the simulator's cable is the truth
+        a run is scored by, not a measurement. A caller that perceives S_t fills it in
+        (``dataclasses.replace(plant.measure(), shape_world=...)``, as the router does).
         """
         state = self.cell.state()
         leader, follower = state.arm(self.roles.leader), state.arm(self.roles.follower)
@@ -205,7 +207,6 @@ class CellPlant:
             f_leader_ext_N=leader.wrench_estimate[:3] + self._noise_N,
             x_follower_world=follower.tcp_position,
             f_follower_ext_N=follower.wrench_estimate[:3],
-            shape_world=state.cable_vertices if len(state.cable_vertices) else None,
         )
 
     def apply(self, commands: ArmCommands) -> None:

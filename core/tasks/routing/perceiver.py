@@ -99,6 +99,15 @@ class Perceiver:
             self._renderer.close()
             self._renderer = None
 
+    def _oracle_read_true_cable(self) -> np.ndarray:
+        """The simulator's true cable vertices as S_t (``--no-perception`` only), counted.
+
+        An oracle: a real cell has no such reading. It exists to separate perception's errors
+        from the router's; every read is counted in ``stats.oracle_reads``.
+        """
+        self.stats = dataclasses.replace(self.stats, oracle_reads=self.stats.oracle_reads + 1)
+        return np.array(self.cell.state().cable_vertices)
+
     def look(self, head: np.ndarray | None, holding: bool,
              supports: np.ndarray) -> tuple[np.ndarray, str | None]:
         """S_t now (N, 3) [m], and why the camera's look failed (None if it did not).
@@ -111,9 +120,7 @@ class Perceiver:
                 kinematic estimate's polyline before the head.
         """
         if not self.use_perception:
-            self.stats = dataclasses.replace(self.stats,
-                                             oracle_reads=self.stats.oracle_reads + 1)
-            self.shape = np.array(self.cell.state().cable_vertices)
+            self.shape = self._oracle_read_true_cable()
             return self.shape, None
         tracker = self._ensure_tracker()
         self.stats = dataclasses.replace(self.stats, looks=self.stats.looks + 1)
