@@ -2,28 +2,13 @@
 
 from __future__ import annotations
 
-import dataclasses
-
 import numpy as np
 import pytest
+from route_layouts import one_fixture_layout  # tests/ is on sys.path
 
-from core.planning.params import PlanParams
-from core.planning.planner import plan_fixtures
-from core.shape.curve import arc_length
-from core.shape.loaders import load_shape
 from core.tasks.route_params import RouteFeatures, RouteParams
 from core.tasks.routing import Router, tracking
 from core.tasks.trajectory import SpeedLimits
-
-
-def _short_layout():
-    """The demo's first fixture and 10 cm of shape past it."""
-    layout = plan_fixtures(load_shape("assets/shapes/route_demo.csv", scale=1.0),
-                           PlanParams(gripper=0.13))
-    arc = arc_length(layout.points)
-    keep = arc <= layout.fixtures[0].arc_length + 0.1
-    return dataclasses.replace(layout, points=layout.points[keep], length=float(arc[keep][-1]),
-                               fixtures=layout.fixtures[:1])
 
 
 def _shape_tracking(seed: int) -> tuple[np.ndarray, list, dict]:
@@ -31,7 +16,7 @@ def _shape_tracking(seed: int) -> tuple[np.ndarray, list, dict]:
     params = RouteParams(seed=seed, use_perception=False, speed=SpeedLimits(0.25, 0.8),
                          free_speed=SpeedLimits(0.5, 1.5),
                          features=RouteFeatures(end_fixture=False))
-    router = Router(_short_layout(), params, record=False)
+    router = Router(one_fixture_layout(), params, record=False)
     router.grasp_head()
     router.track_leader(0)
     tracking.move_follower_to_grasp(router, 0, router.goal(0), 1)

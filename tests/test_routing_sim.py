@@ -2,35 +2,21 @@
 
 from __future__ import annotations
 
-import dataclasses
-
 import numpy as np
 import pytest
+from route_layouts import one_fixture_layout  # tests/ is on sys.path
 
-from core.planning.params import PlanParams
-from core.planning.planner import plan_fixtures
-from core.shape.curve import arc_length
-from core.shape.loaders import load_shape
 from core.skills.roles import ArmRoles
 from core.tasks.route_params import RouteParams
 from core.tasks.routing import GraspMissed, Router, fixing, fixture_loop, tracking
 from core.tasks.trajectory import SpeedLimits
 
 
-def _one_fixture_layout():
-    layout = plan_fixtures(load_shape("assets/shapes/route_demo.csv", scale=1.0),
-                           PlanParams(gripper=0.13))
-    arc = arc_length(layout.points)
-    keep = arc <= layout.fixtures[0].arc_length + 0.1
-    return dataclasses.replace(layout, points=layout.points[keep], length=float(arc[keep][-1]),
-                               fixtures=layout.fixtures[:1])
-
-
 @pytest.fixture(scope="module")
 def carried() -> Router:
     """A router whose leader grasped the head and carried it to its pose at the fixture."""
     params = RouteParams(use_perception=False, speed=SpeedLimits(0.25, 0.8))
-    router = Router(_one_fixture_layout(), params, record=False)
+    router = Router(one_fixture_layout(), params, record=False)
     axis = router._head_pose[:2, 0]  # the head grasp's tool x lies along the cable
     seat = router.assist.seat_world[:2]
     router.behind_before = float(np.max(-(router.cell.state().cable_vertices[:, :2] - seat) @ axis))
