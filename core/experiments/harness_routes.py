@@ -50,11 +50,9 @@ def failure_class(result: RouteResult) -> str:
     events = result.events
     if any(e.kind == "simulation_diverged" for e in events):
         return "diverged"
-    ids = [f"F{k + 1}" for k in range(result.fixtures)]
-    empty = [fid for fid, seated in zip(ids, result.clipped, strict=True) if not seated]
-    if not empty:
+    empty, mine = _first_empty(result)
+    if empty is None:
         return "" if result.shape_error.mean_m <= SHAPE_ERROR_LIMIT_M else "shape error"
-    mine = [e for e in events if e.fixture == empty[0]]
     if any(e.kind == "clipped" for e in mine):
         return "clip error"  # believed clipped, out of the clip at the end
     failures = [e for e in mine if e.kind in _FAILURE_KINDS]
@@ -69,24 +67,31 @@ def failure_class(result: RouteResult) -> str:
 def failure_site(result: RouteResult) -> tuple[str | None, str]:
     """Where and why a run failed: the first fixture left empty and its last failure's detail.
 
-    (None, "") for a success; (None, the error) for a shape error or a divergence, which belong
-    to no one fixture.
+    (None, "") for a success; (None, the error) for a shape error, which belongs to no one
+    fixture; a divergence's own fixture and detail.
     """
     diverged = [e for e in result.events if e.kind == "simulation_diverged"]
     if diverged:
         return diverged[-1].fixture, diverged[-1].detail
-    ids = [f"F{k + 1}" for k in range(result.fixtures)]
-    empty = [fid for fid, seated in zip(ids, result.clipped, strict=True) if not seated]
-    if not empty:
+    empty, mine = _first_empty(result)
+    if empty is None:
         mean_mm = result.shape_error.mean_m * 1e3
         if result.shape_error.mean_m <= SHAPE_ERROR_LIMIT_M:
             return None, ""
         return None, f"mean shape error {mean_mm:.1f} mm > {SHAPE_ERROR_LIMIT_M * 1e3:g} mm"
-    mine = [e for e in result.events if e.fixture == empty[0]]
     if any(e.kind == "clipped" for e in mine):
-        return empty[0], "believed clipped, not seated at the end"
+        return empty, "believed clipped, not seated at the end"
     failures = [e for e in mine if e.kind in _FAILURE_KINDS]
-    return empty[0], failures[-1].detail if failures else "no attempt recorded"
+    return empty, failures[-1].detail if failures else "no attempt recorded"
+
+
+def _first_empty(result: RouteResult) -> tuple[str | None, list]:
+    """The first planned fixture left empty (None if all are clipped) and its events."""
+    ids = [f"F{k + 1}" for k in range(result.fixtures)]
+    empty = [fid for fid, seated in zip(ids, result.clipped, strict=True) if not seated]
+    if not empty:
+        return None, []
+    return empty[0], [e for e in result.events if e.fixture == empty[0]]
 
 
 def route_points(name: str, points: np.ndarray, params: RouteParams) -> dict:
