@@ -19,7 +19,7 @@ from core.skills.triggers import ShapeInSeat
 TASK = ClipTask(entry_world=[0.5, 0.2, 0.03], opening_world=[0, 1, 0], tangent_world=[1, 0, 0])
 X, U = TASK.tangent_world, TASK.opening_world
 DT = 1e-3
-EXACT = ClipFixingParams(debounce_ticks=1, hysteresis_N=0.0)  # the paper's plain thresholds
+EXACT = ClipFixingParams(debounce_s=0.0, hysteresis_N=0.0)  # the paper's plain thresholds
 
 
 def reading(k: int, tension: float, f_u: float, depth: float) -> Measurement:
@@ -148,8 +148,8 @@ def test_push_in_also_ends_when_the_shape_runs_through_the_seat(shape, seated):
     assert at_push_in().feed((3.0, 7.4, 0.01)) == "push_in"  # without it, the paper's graph
 
 
-def test_the_seen_seat_must_hold_its_own_ticks():
-    script = at_push_in(EXACT.replace(seen_seat=SEEN, seen_seat_ticks=3))
+def test_the_seen_seat_must_hold_its_own_time():
+    script = at_push_in(EXACT.replace(seen_seat=SEEN, seen_seat_s=0.003))
     nodes = []
     for shape in (cable_across(0.008), cable_across(0.001), cable_across(0.008),
                   cable_across(0.008), cable_across(0.008)):
@@ -167,13 +167,13 @@ def test_shape_in_seat_validation():
         ShapeInSeat(behind_m=0.0, depth_m=0.02, half_height_m=0.0)
     with pytest.raises(ParameterError, match="seen_seat"):
         ClipFixingParams(seen_seat=0.02)
-    with pytest.raises(ParameterError, match="seen_seat_ticks"):
-        ClipFixingParams(seen_seat=SEEN, seen_seat_ticks=0)
+    with pytest.raises(ParameterError, match="seen_seat_s"):
+        ClipFixingParams(seen_seat=SEEN, seen_seat_s=-0.001)
 
 
-def test_default_debounce_waits_ten_ticks_and_marks_the_first():
+def test_default_debounce_waits_ten_ms_and_marks_the_first():
     params = ClipFixingParams()
-    assert params.debounce_ticks == 10 and params.hysteresis_N == 1.0
+    assert params.debounce_s == 0.010 and params.hysteresis_N == 1.0
     script = Script(start_clip_fixing(TASK, params))
     script.feed((0.0, 0.0, -0.01), *[(3.0, 0.0, -0.01)] * 10)
     assert script.runner.node == "establish_contact"
@@ -291,8 +291,8 @@ def test_params_validation():
         ClipFixingParams(F_max_N=10.0)
     with pytest.raises(ParameterError, match="hysteresis_N must be below"):
         ClipFixingParams(hysteresis_N=2.5)
-    with pytest.raises(ParameterError, match="debounce_ticks"):
-        ClipFixingParams(debounce_ticks=0)
+    with pytest.raises(ParameterError, match="debounce_s"):
+        ClipFixingParams(debounce_s=-0.001)
     assert ClipFixingParams().replace(F_c_N=6.0).to_dict()["F_c_N"] == 6.0
 
 

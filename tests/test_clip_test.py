@@ -154,7 +154,7 @@ def test_cli_rejects_bad_counts_with_exit_2(argv, capsys):
 # ---- the strategies ------------------------------------------------------------------------
 
 TASK = ClipTask(entry_world=[0.5, 0.2, 0.03], opening_world=[0, 1, 0], tangent_world=[1, 0, 0])
-EXACT = ClipFixingParams(debounce_ticks=1, hysteresis_N=0.0)
+EXACT = ClipFixingParams(debounce_s=0.0, hysteresis_N=0.0)
 
 
 def _feed(runner, rows):
@@ -166,9 +166,9 @@ def _feed(runner, rows):
     return runner.node
 
 
-def _at_push_in(margin_m, check_ticks=None):
+def _at_push_in(margin_m, check_s=None):
     """A contact-aware runner with the seat check that entered push in with x_c at 2 mm."""
-    params = EXACT.replace(seat_margin_m=margin_m, seat_check_ticks=check_ticks)
+    params = EXACT.replace(seat_margin_m=margin_m, seat_check_s=check_s)
     runner = make_strategy(CONTACT_AWARE, params).start(TASK, params)
     assert _feed(runner, [(0.0, 0.0, -0.01), (3.0, 0.0, -0.01), (3.0, 6.0, 0.002)]) == "push_in"
     return runner
@@ -184,8 +184,8 @@ def test_seat_margin_delays_success_until_the_leader_is_that_far_past_x_c(margin
     assert _feed(runner, [(3.0, 1.0, 0.002 + past_m)]) == node
 
 
-def test_seat_check_needs_the_exit_condition_for_every_tick_of_the_check():
-    runner = _at_push_in(0.0035, check_ticks=5)
+def test_seat_check_needs_the_exit_condition_for_the_whole_check():
+    runner = _at_push_in(0.0035, check_s=0.005)
     seated = (3.0, 1.0, 0.006)
     # Four ticks out of contact, one back in (a cable hovering at the lips' ridge): no success.
     assert _feed(runner, [seated] * 4 + [(3.0, 5.5, 0.006)]) == "push_in"
@@ -196,17 +196,17 @@ def test_seat_check_needs_the_exit_condition_for_every_tick_of_the_check():
 
 def test_seat_check_changes_only_the_push_in_exit():
     graph = clip_fixing_graph(EXACT)
-    checked = clip_fixing_graph(EXACT.replace(seat_margin_m=0.004, seat_check_ticks=30))
+    checked = clip_fixing_graph(EXACT.replace(seat_margin_m=0.004, seat_check_s=0.030))
     changed = [(a, b) for a, b in zip(graph.edges, checked.edges, strict=True) if a != b]
     assert len(changed) == 1
     old, new = changed[0]
-    assert (new.source, new.target, new.hold_ticks) == ("push_in", "success", 30)
+    assert (new.source, new.target, new.hold_s) == ("push_in", "success", 0.030)
     assert isinstance(new.trigger, AllOf)
     marks = [p for p in new.trigger.parts if isinstance(p, PastMark)]
     assert [m.margin_m for m in marks] == [0.004]
     assert checked.nodes == graph.nodes and checked.name == graph.name
     margin_only = clip_fixing_graph(EXACT.replace(seat_margin_m=0.004))
-    assert margin_only.edges[-1].hold_ticks == old.hold_ticks
+    assert margin_only.edges[-1].hold_s == old.hold_s
 
 
 def test_strategies_and_their_position_control():
@@ -220,7 +220,7 @@ def test_strategies_and_their_position_control():
     default = ClipTestConfig()
     assert default.skill_seat_margin_m == pytest.approx(0.0035)  # lip radius + cable radius
     assert ClipTestConfig(seat_margin_m=0.0).skill_seat_margin_m == 0.0
-    assert default.strategy(CONTACT_AWARE).graph.outgoing("push_in")[-1].hold_ticks == 30
+    assert default.strategy(CONTACT_AWARE).graph.outgoing("push_in")[-1].hold_s == 0.030
 
 
 # ---- false successes of the paper's exit in trials 12 and 0 (seed 0) ----------------------
@@ -240,14 +240,14 @@ def trial_setups():
 
 
 @pytest.mark.slow
-@pytest.mark.parametrize(("index", "margin_m", "check_ticks"), [
-    (12, 0.0, 10),  # friction 0.22, the clip 1.9 mm closer and turned 4.6 deg: the paper's exit
-    (0, None, 10),  # clip 2.7 mm closer, soft cable: the margin alone, the plain debounce
+@pytest.mark.parametrize(("index", "margin_m", "check_s"), [
+    (12, 0.0, 0.010),  # friction 0.22, the clip 1.9 mm closer and turned 4.6 deg: the paper's exit
+    (0, None, 0.010),  # clip 2.7 mm closer, soft cable: the margin alone, the plain debounce
 ])
 def test_a_weaker_exit_stops_with_the_cable_stuck_in_the_mouth(trial_setups, index, margin_m,
-                                                                check_ticks):
+                                                                check_s):
     setup, config = trial_setups(index)
-    weaker = dataclasses.replace(config, seat_margin_m=margin_m, seat_check_ticks=check_ticks)
+    weaker = dataclasses.replace(config, seat_margin_m=margin_m, seat_check_s=check_s)
     run = run_strategy(setup, CONTACT_AWARE, weaker)
     assert run.final_node == "success" and not run.seated and not run.success
     assert -0.002 < run.final_depth_m < 0.0  # in front of the lips' ridge

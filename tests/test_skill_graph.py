@@ -155,7 +155,7 @@ def test_graph_validation(nodes, edges, initial, message):
 
 
 def test_clip_fixing_graph_is_the_papers_graph():
-    graph = clip_fixing_graph(ClipFixingParams(debounce_ticks=1))
+    graph = clip_fixing_graph(ClipFixingParams(debounce_s=0.0))
     assert [n.name for n in graph.nodes] == [
         "init",
         "stretch",
@@ -182,7 +182,7 @@ def test_clip_fixing_graph_is_the_papers_graph():
 
 
 def test_motion_only_graph_moves_regardless_of_contact():
-    graph = motion_only_graph(ClipFixingParams(debounce_ticks=1))
+    graph = motion_only_graph(ClipFixingParams(debounce_s=0.0))
     main = [e.description for e in graph.edges if e.target != "error"]
     assert main == [
         "init -> stretch [always]",
@@ -219,11 +219,11 @@ def test_past_mark_needs_the_mark():
         context_runner(graph).step(measurement(0))
 
 
-def test_debounce_needs_consecutive_ticks_and_marks_the_first():
+def test_debounce_needs_the_trigger_held_for_its_time_and_marks_the_first():
     graph = SkillGraph(
         "d",
         (Hold("a"), Success()),
-        (Edge("a", "success", TensityIs(), hold_ticks=3, mark="x_t"),),
+        (Edge("a", "success", TensityIs(), hold_s=3 * DT, mark="x_t"),),
         "a",
     )
     runner = context_runner(graph)
@@ -238,6 +238,24 @@ def test_debounce_needs_consecutive_ticks_and_marks_the_first():
     assert TASK.depth(runner.marks["x_t"]) == pytest.approx(0.003)
 
 
+
+@pytest.mark.parametrize(("dt_s", "ticks"), [(1e-3, 10), (2e-3, 5), (4e-3, 3)])
+def test_a_debounce_in_seconds_means_the_same_time_at_any_control_rate(dt_s, ticks):
+    graph = SkillGraph(
+        "d", (Hold("a"), Success()), (Edge("a", "success", TensityIs(), hold_s=0.010),), "a"
+    )
+    runner = context_runner(graph)
+    x = TASK.entry_world + 0.1 * X + 0.01 * U
+    runner.step(Measurement(0.0, x, np.zeros(3)))  # a tick before the trigger holds
+    nodes = []
+    for k in range(1, ticks + 1):
+        runner.step(Measurement(k * dt_s, x, -3.0 * X))
+        nodes.append(runner.node)
+    # 10 ms of holding: ten 1 ms ticks, five 2 ms ticks, three 4 ms ticks (12 ms, the first
+    # tick period at or past 10 ms).
+    assert nodes == ["a"] * (ticks - 1) + ["success"]
+    assert runner.transitions[0].t_s == pytest.approx(ticks * dt_s)
+
 # ---- safety edges and runner misuse ---------------------------------------------------------
 
 
@@ -251,7 +269,7 @@ def test_debounce_needs_consecutive_ticks_and_marks_the_first():
     ],
 )
 def test_force_above_F_max_sends_any_node_to_error(node, stay):
-    runner = start_clip_fixing(TASK, ClipFixingParams(debounce_ticks=1, hysteresis_N=0.0))
+    runner = start_clip_fixing(TASK, ClipFixingParams(debounce_s=0.0, hysteresis_N=0.0))
     # Drive to ``node``: init -> stretch (tick 0), T = 1 (tick 1), C = 1 (tick 2).
     order = ["init", "stretch", "establish_contact", "push_in"]
     script = [(0.0, 0.0), (3.0, 0.0), (3.0, 6.0)][: order.index(node)]
@@ -276,7 +294,7 @@ def test_force_above_F_max_sends_any_node_to_error(node, stay):
 
 
 def test_time_above_t_max_sends_to_error():
-    runner = start_clip_fixing(TASK, ClipFixingParams(t_max_s=0.5, debounce_ticks=1))
+    runner = start_clip_fixing(TASK, ClipFixingParams(t_max_s=0.5, debounce_s=0.0))
     k = 0
     while not runner.done:
         runner.step(Measurement(0.1 * k, TASK.entry_world, [0, 0, 0]))

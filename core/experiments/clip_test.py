@@ -64,9 +64,9 @@ class ClipTestConfig:
             in [m] (see :mod:`core.experiments.strategies`); None: the nominal clip's lip
             passage, lip radius plus cable radius (3.5 mm for the 2 cm clip); 0: the paper's
             plain test.
-        seat_check_ticks: Consecutive ticks the contact-aware skill's exit condition must hold
-            while it still pushes (30: 30 ms at the 1 kHz tick, three times the skill's
-            debounce; see :mod:`core.experiments.strategies`).
+        seat_check_s: How long the contact-aware skill's exit condition must hold while it
+            still pushes, in [s] (30 ms, three times the skill's debounce; see
+            :mod:`core.experiments.strategies`).
     """
 
     setup: ClipSetupParams = field(default_factory=ClipSetupParams)
@@ -75,14 +75,14 @@ class ClipTestConfig:
     settle_s: float = 0.1
     back_wall_force_N: float = 0.1
     seat_margin_m: float | None = None
-    seat_check_ticks: int = 30
+    seat_check_s: float = 0.030
 
     def __post_init__(self) -> None:
         validate.non_negative("settle_s", self.settle_s)
         validate.positive("back_wall_force_N", self.back_wall_force_N)
         if self.seat_margin_m is not None:
             validate.non_negative("seat_margin_m", self.seat_margin_m)
-        validate.at_least("seat_check_ticks", self.seat_check_ticks, 1)
+        validate.non_negative("seat_check_s", self.seat_check_s)
 
     @property
     def skill_seat_margin_m(self) -> float:
@@ -94,7 +94,7 @@ class ClipTestConfig:
     def strategy(self, name: str) -> Strategy:
         """The strategy ``name`` with this configuration's skill parameters and seat check."""
         skill = self.skill.replace(
-            seat_margin_m=self.skill_seat_margin_m, seat_check_ticks=self.seat_check_ticks
+            seat_margin_m=self.skill_seat_margin_m, seat_check_s=self.seat_check_s
         )
         return make_strategy(name, skill)
 
@@ -304,7 +304,9 @@ def run_strategy(setup: ClipSetup, strategy: str, config: ClipTestConfig) -> Str
         strategy=strategy,
         success=bool(runner.succeeded and seated),
         seated=bool(seated),
-        contact_stages=contact_stages(trace.f_u_N, p.F_c_N, p.hysteresis_N, p.debounce_ticks),
+        contact_stages=contact_stages(
+            trace.f_u_N, p.F_c_N, p.hysteresis_N, max(1, round(p.debounce_s / dt))
+        ),
         peak_force_N=float(np.max(trace.f_u_N)),
         final_depth_m=cable_depth_m(clip, state.cable_vertices),
         seat_depth_m=float((clip.entry_world - clip.seat_world) @ clip.opening_world),

@@ -1,7 +1,7 @@
 """The two strategies of the clip experiment, as the experiment runs them.
 
 - ``contact_aware``: the paper's skill (:func:`core.skills.clip_fixing_graph`); the experiment
-  turns on its seat check (``ClipFixingParams.seat_margin_m`` and ``seat_check_ticks``). The
+  turns on its seat check (``ClipFixingParams.seat_margin_m`` and ``seat_check_s``). The
   paper's plain exit (past x_c and f_u < F_c) can hold while the cable is still between the
   lips: their resistance falls as the cable nears the lips' ridge, and on a low-friction clip
   it drops below F_c before the ridge is passed; besides, the arm's own damping takes up part

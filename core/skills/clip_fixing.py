@@ -46,17 +46,17 @@ class ClipFixingParams:
             in [m/s] (chosen).
         hysteresis_N: Release band of T and C below F_s and F_c, in [N] (chosen: 2 sigma of the
             0.5 N force noise of the robustness trials; 0 gives the paper's plain thresholds).
-        debounce_ticks: Consecutive ticks a T, C or seating trigger must hold before its edge fires
-            (chosen: 10, i.e. 10 ms at a 1 kHz tick, which with the 1 N band keeps sigma = 0.5 N
-            noise from faking contact or its loss near F_c; 1 fires on the first tick, as in the
-            paper). Safety edges never wait.
+        debounce_s: How long a T, C or seating trigger must hold before its edge fires, in [s]
+            (chosen: 10 ms, which with the 1 N band keeps sigma = 0.5 N noise from faking
+            contact or its loss near F_c; 0 fires on the first tick, as in the paper). In
+            seconds, so that it means the same at any control rate. Safety edges never wait.
         seat_margin_m: Least travel of the leader past the contact point x_c along -u before
             push in may succeed, in [m] (0: the paper's plain test, any travel). The paper's exit
             can hold with the cable still between the lips: their resistance falls below F_c
             before the lips' ridge on a low-friction clip. A margin of the lips' passage (lip
             radius plus cable radius) rules that out; the clip experiment uses it.
-        seat_check_ticks: Consecutive ticks push in's exit condition must hold, while the push
-            goes on, before Success (None: ``debounce_ticks``). A cable hovering at the ridge
+        seat_check_s: How long push in's exit condition must hold, while the push goes on,
+            before Success, in [s] (None: ``debounce_s``). A cable hovering at the ridge
             reads f_u about at the release level and either reads above it again within the
             check or is pushed over the ridge, where the lips pull it in.
         seen_seat: A second way out of push in to Success: S_t, the status's shape, runs
@@ -65,8 +65,8 @@ class ClipFixingParams:
             at the back wall, and it is never lost (the routing clip: f_u peaked at 1.3 N at
             the lips, then 7.4 N at the wall for 7 s until t_max; measured). Like the status,
             S_t is only as fresh as the caller's last perception.
-        seen_seat_ticks: Consecutive ticks the seen-seat exit must hold (None:
-            ``debounce_ticks``). Longer than the caller's perception period, it needs two
+        seen_seat_s: How long the seen-seat exit must hold, in [s] (None: ``debounce_s``).
+            Longer than the caller's perception period, it needs two
             perceptions in a row to agree.
     """
 
@@ -78,11 +78,11 @@ class ClipFixingParams:
     t_max_s: float = 15.0
     approach_speed_m_s: float = 0.01
     hysteresis_N: float = 1.0
-    debounce_ticks: int = 10
+    debounce_s: float = 0.010
     seat_margin_m: float = 0.0
-    seat_check_ticks: int | None = None
+    seat_check_s: float | None = None
     seen_seat: ShapeInSeat | None = None
-    seen_seat_ticks: int | None = None
+    seen_seat_s: float | None = None
 
     def __post_init__(self) -> None:
         for name in (
@@ -95,12 +95,12 @@ class ClipFixingParams:
             "approach_speed_m_s",
         ):
             validate.positive(name, getattr(self, name))
-        validate.at_least("debounce_ticks", self.debounce_ticks, 1)
+        validate.non_negative("debounce_s", self.debounce_s)
         validate.non_negative("seat_margin_m", self.seat_margin_m)
-        if self.seat_check_ticks is not None:
-            validate.at_least("seat_check_ticks", self.seat_check_ticks, 1)
-        if self.seen_seat_ticks is not None:
-            validate.at_least("seen_seat_ticks", self.seen_seat_ticks, 1)
+        if self.seat_check_s is not None:
+            validate.non_negative("seat_check_s", self.seat_check_s)
+        if self.seen_seat_s is not None:
+            validate.non_negative("seen_seat_s", self.seen_seat_s)
         if self.seen_seat is not None and not isinstance(self.seen_seat, ShapeInSeat):
             raise ParameterError(f"seen_seat must be a ShapeInSeat or None, got {self.seen_seat!r}")
         if self.F_s_N >= self.f_s_N:
@@ -148,13 +148,13 @@ def clip_fixing_graph(params: ClipFixingParams | None = None) -> SkillGraph:
     (eq. lose_contact) while the cable is still taut, since C is only trusted while T = 1. Lost
     contact is C = 0, i.e. f_u <= F_c, the complement of the contact test f_u > F_c (the paper
     writes f_u < F_c; they differ only at equality), or f_u < F_c - hysteresis with a band; with
-    ``seat_margin_m`` and ``seat_check_ticks`` (see :class:`ClipFixingParams`) that exit needs
+    ``seat_margin_m`` and ``seat_check_s`` (see :class:`ClipFixingParams`) that exit needs
     more travel past ``x_c`` and must hold longer; with ``seen_seat`` push in also succeeds
     when S_t runs through the seat. Any non-terminal node goes to Error on |f_ext| > F_max or
     t > t_max.
     """
     p = params or ClipFixingParams()
-    n = p.debounce_ticks
+    n = p.debounce_s
     nodes = (
         Hold("init"),
         Stretch(p.f_s_N),
@@ -164,16 +164,16 @@ def clip_fixing_graph(params: ClipFixingParams | None = None) -> SkillGraph:
         Error(),
     )
     seated = AllOf((PastMark("x_c", p.seat_margin_m), ContactIs(False), TensityIs(True)))
-    seat_ticks = n if p.seat_check_ticks is None else p.seat_check_ticks
+    seat_s = n if p.seat_check_s is None else p.seat_check_s
     edges = guard_edges(nodes, "error", p.safety_triggers) + (
         Edge("init", "stretch", Always()),
         Edge("stretch", "establish_contact", TensityIs(True), n),
         Edge("establish_contact", "push_in", ContactIs(True), n, mark="x_c"),
-        Edge("push_in", "success", seated, seat_ticks),
+        Edge("push_in", "success", seated, seat_s),
     )
     if p.seen_seat is not None:
-        seen_ticks = n if p.seen_seat_ticks is None else p.seen_seat_ticks
-        edges += (Edge("push_in", "success", p.seen_seat, seen_ticks),)
+        seen_s = n if p.seen_seat_s is None else p.seen_seat_s
+        edges += (Edge("push_in", "success", p.seen_seat, seen_s),)
     return SkillGraph(CONTACT_AWARE, nodes, edges, initial="init")
 
 

@@ -16,33 +16,35 @@ from core.skills.triggers import Trigger
 class Edge:
     """A transition from node ``source`` to node ``target``.
 
-    The edge fires at the tick its trigger has held for ``hold_ticks`` consecutive ticks of the
-    source node (1: the first tick it holds). With ``mark`` set, the leader position at the first
-    of those ticks is remembered under that name (e.g. the contact point ``x_c``).
+    The edge fires at the tick its trigger has held, on consecutive ticks of the source node,
+    for ``hold_s`` of measured time (each holding tick counts the period since the tick before;
+    0: the first tick it holds). A debounce in seconds means the same at any control rate.
+    With ``mark`` set, the leader position at the first of those ticks is remembered under that
+    name (e.g. the contact point ``x_c``).
 
     Attributes:
         source: Name of the node the edge leaves.
         target: Name of the node the edge enters.
         trigger: The condition.
-        hold_ticks: Debounce, the consecutive ticks the trigger must hold (>= 1).
+        hold_s: Debounce, how long the trigger must hold, in [s] (>= 0).
         mark: Name under which to remember the leader position, or None.
     """
 
     source: str
     target: str
     trigger: Trigger
-    hold_ticks: int = 1
+    hold_s: float = 0.0
     mark: str | None = None
 
     def __post_init__(self) -> None:
-        validate.at_least("hold_ticks", self.hold_ticks, 1)
+        validate.non_negative("hold_s", self.hold_s)
         if not isinstance(self.trigger, Trigger):
             raise SkillError(f"edge {self.source} -> {self.target}: trigger must be a Trigger")
 
     @property
     def description(self) -> str:
         """``source -> target [condition]``, with the debounce if any."""
-        debounce = f" for {self.hold_ticks} ticks" if self.hold_ticks > 1 else ""
+        debounce = f" for {self.hold_s * 1e3:g} ms" if self.hold_s > 0.0 else ""
         return f"{self.source} -> {self.target} [{self.trigger.description}{debounce}]"
 
 

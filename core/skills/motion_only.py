@@ -41,7 +41,7 @@ def motion_only_graph(
     )
     edges = guard_edges(nodes, "error", p.safety_triggers) + (
         Edge("init", "stretch", Always()),
-        Edge("stretch", POSITION_CONTROLLED_FROM, TensityIs(True), p.debounce_ticks),
+        Edge("stretch", POSITION_CONTROLLED_FROM, TensityIs(True), p.debounce_s),
         Edge(POSITION_CONTROLLED_FROM, "done", TravelAtLeast(distance_m)),
     )
     return SkillGraph(MOTION_ONLY, nodes, edges, initial="init")

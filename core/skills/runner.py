@@ -25,6 +25,9 @@ from core.skills.task import ClipTask
 from core.skills.trace import SkillTrace, Transition
 
 DEFAULT_MAX_TICKS = 1_000_000
+# Float slack in comparing a debounce's summed tick periods with its length (10 x 1 ms sums
+# to 9.999...e-3 s).
+HOLD_TOLERANCE_S = 1e-9
 
 
 class Plant(Protocol):
@@ -56,7 +59,7 @@ class SkillRunner:
         self._t_node_s = 0.0
         self._travel_m = 0.0
         self._velocity_world = np.zeros(3)
-        self._held: dict[int, tuple[int, np.ndarray]] = {}
+        self._held: dict[int, tuple[float, np.ndarray]] = {}
         self._marks: dict[str, np.ndarray] = {}
         self._transitions: list[Transition] = []
         self._status: DloStatus | None = None
@@ -195,14 +198,15 @@ class SkillRunner:
         )
 
     def _try_edges(self, ctx: TickContext) -> bool:
-        """Advance the debounce counters; fire the first ripe edge. True if one fired."""
+        """Advance the debounce timers; fire the first ripe edge. True if one fired."""
         for index, edge in enumerate(self._graph.outgoing(self.node)):
             if not edge.trigger.holds(ctx):
                 self._held.pop(index, None)
                 continue
-            ticks, first_x = self._held.get(index, (0, ctx.x_leader_world))
-            self._held[index] = (ticks + 1, first_x)
-            if ticks + 1 >= edge.hold_ticks:
+            held_s, first_x = self._held.get(index, (0.0, ctx.x_leader_world))
+            held_s += ctx.dt_s
+            self._held[index] = (held_s, first_x)
+            if held_s >= edge.hold_s - HOLD_TOLERANCE_S:
                 self._fire(edge, ctx, first_x)
                 return True
         return False

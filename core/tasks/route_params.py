@@ -152,10 +152,10 @@ class RouteParams:
     clip: ClipParams = field(default_factory=routing_clip)
     # The skill's forces (f_s 4 N, F_s 2 N): with the clip experiment's 10 N / 5 N stretch
     # the cable's twist at the clip still diverged under the equality grasp (measured). The
-    # experiment's seat check: push in succeeds only past the lips' passage, held 30 ticks.
+    # experiment's seat check: push in succeeds only past the lips' passage, held 30 ms.
     skill: ClipFixingParams = field(default_factory=lambda: ClipFixingParams(
         seat_margin_m=routing_clip().snug_depth_m,
-        seat_check_ticks=30))
+        seat_check_s=0.030))
     plant: CellPlantConfig = field(default_factory=CellPlantConfig)
     leader_distance_m: float = 0.07
     grasp_distance_m: float = 0.11

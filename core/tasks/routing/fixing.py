@@ -126,8 +126,7 @@ def skill_params(router: Router, clip: ClipHandle) -> ClipFixingParams:
         return router.params.skill
     p = clip.params
     seen = ShapeInSeat(p.snug_depth_m + SEEN_SEATED_MARGIN_M, p.depth_m, p.slot_half_height_m)
-    looks = 1.5 * SEAT_LOOK_S / router.params.cell.control_dt_s
-    return router.params.skill.replace(seen_seat=seen, seen_seat_ticks=math.ceil(looks))
+    return router.params.skill.replace(seen_seat=seen, seen_seat_s=1.5 * SEAT_LOOK_S)
 
 
 def fix_clip(router: Router, goal: FixtureGoal) -> SkillRunner:
