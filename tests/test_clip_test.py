@@ -230,13 +230,23 @@ def trial_setups():
     """Prepared starts of trials of seed 0, made once each on first use."""
     cache = {}
 
-    def setup_of(index):
-        if index not in cache:
-            config = sample_trials(index + 1, 0)[index].config(ClipTestConfig())
-            cache[index] = prepare_clip_setup(config.setup), config
-        return cache[index]
+    def setup_of(index, at_1khz=False):
+        key = (index, at_1khz)
+        if key not in cache:
+            base = _at_1khz() if at_1khz else ClipTestConfig()
+            config = sample_trials(index + 1, 0)[index].config(base)
+            cache[key] = prepare_clip_setup(config.setup), config
+        return cache[key]
 
     return setup_of
+
+
+def _at_1khz() -> ClipTestConfig:
+    """The clip test on the cell's earlier rates: 1 kHz control, 1 ms / 0.25 ms physics."""
+    setup = ClipSetupParams()
+    cell = dataclasses.replace(setup.cell, control_dt_s=1e-3, physics_dt_s=1e-3,
+                               fine_dt_s=2.5e-4)
+    return ClipTestConfig(setup=dataclasses.replace(setup, cell=cell))
 
 
 @pytest.mark.slow
@@ -246,7 +256,9 @@ def trial_setups():
 ])
 def test_a_weaker_exit_stops_with_the_cable_stuck_in_the_mouth(trial_setups, index, margin_m,
                                                                 check_s):
-    setup, config = trial_setups(index)
+    # Measured on the cell's 1 kHz rates, where these trials showed the false success; the
+    # seat check's own test below runs at the default rates.
+    setup, config = trial_setups(index, at_1khz=True)
     weaker = dataclasses.replace(config, seat_margin_m=margin_m, seat_check_s=check_s)
     run = run_strategy(setup, CONTACT_AWARE, weaker)
     assert run.final_node == "success" and not run.seated and not run.success

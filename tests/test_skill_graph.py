@@ -75,6 +75,24 @@ def test_stretch_follower_is_opposite():
     assert Stretch.mirror is Mirror.OPPOSITE
 
 
+def test_stretch_take_up_draws_the_arms_apart_only_while_slack_and_only_so_far():
+    graph = SkillGraph("s", (Stretch(4.0, 0.01, 0.03), Success()),
+                       (Edge("stretch", "success", ElapsedAbove(100.0)),), "stretch")
+    runner = context_runner(graph)  # T = 1 from 2 N of tension
+    slack = runner.step(measurement(0, tension=0.0))
+    np.testing.assert_allclose(slack.leader.velocity_world, 0.01 * X)
+    np.testing.assert_allclose(slack.follower.velocity_world, -0.01 * X)
+    np.testing.assert_allclose(slack.leader.force_world_N, 4.0 * X)
+    taut = runner.step(measurement(1, tension=3.0))
+    np.testing.assert_allclose(taut.leader.velocity_world, 0.0)
+    # After 3 s at 1 cm/s each arm would be 3 cm out: the take-up stops there, slack or not.
+    late = runner.step(Measurement(3.0, TASK.entry_world + 0.1 * X + 0.01 * U, np.zeros(3)))
+    np.testing.assert_allclose(late.leader.velocity_world, 0.0)
+    # The paper's stretch never moves.
+    paper = first_commands(Stretch(4.0))
+    np.testing.assert_allclose(paper.leader.velocity_world, 0.0)
+
+
 def test_contact_establishment_follower_moves_the_same_and_keeps_stretching():
     cmds = first_commands(EstablishContact(4.0, 0.01))
     np.testing.assert_allclose(cmds.leader.velocity_world, -0.01 * U)

@@ -49,8 +49,8 @@ def test_noisy_torques_low_pass_filtered_stay_within_0p2_N(bare_scene):
     assert samples.std(axis=0).max() > 1e-4  # the noise is really there
 
 
-#: The 1 kHz default, and a 2 ms control tick with a 2 ms physics step (the coarse-step lever).
-RATES = [CellConfig(), CellConfig(control_dt_s=2e-3, physics_dt_s=2e-3)]
+#: A 1 kHz control tick on a 1 ms step, and the 500 Hz default on a 2 ms step.
+RATES = [CellConfig(control_dt_s=1e-3, physics_dt_s=1e-3, fine_dt_s=2.5e-4), CellConfig()]
 
 
 @pytest.mark.slow

@@ -1,10 +1,12 @@
 """The headless work cell: two impedance-controlled Pandas, cable and clips, one tick per step.
 
-:meth:`Cell.step` is one control tick (default 1 kHz): sense (joint state, Pinocchio terms,
+:meth:`Cell.step` is one control tick (default 500 Hz): sense (joint state, Pinocchio terms,
 wrench observer), control (impedance law, stiffness, gripper), then physics substeps. The
-physics step is coarse (1 ms) in free motion and fine (0.25 ms) while the cable is near a clip,
+physics step is coarse (2 ms) in free motion and fine (0.5 ms) while the cable is near a clip,
 where the cable-clip contacts need it: :class:`core.sim.contact.ContactPhase` switches the step
-and the clips' contact time constant together.
+and the clips' contact time constant together. The rates were 1 kHz, 1 ms and 0.25 ms before;
+docs/performance.md gives what the coarser ones cost in fidelity (the clip trials, the wrench
+estimate, the sag) and buy in speed.
 
 A tick that produces NaN, a MuJoCo reset warning (bad qpos, qvel or qacc) or runaway speeds raises
 :class:`core.errors.SimulationDiverged` carrying the time and the last good :class:`CellState`.
@@ -67,9 +69,9 @@ class CellConfig:
             holds microjoules and says little about the state; a routing cell relaxes it.
     """
 
-    control_dt_s: float = 1e-3
-    physics_dt_s: float = 1e-3
-    fine_dt_s: float = 2.5e-4
+    control_dt_s: float = 2e-3
+    physics_dt_s: float = 2e-3
+    fine_dt_s: float = 5e-4
     clip_zone_m: float = 0.01
     stiffness: np.ndarray = field(default_factory=_default_stiffness)
     gains: ImpedanceGains = field(default_factory=ImpedanceGains)

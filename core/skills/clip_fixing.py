@@ -68,6 +68,10 @@ class ClipFixingParams:
         seen_seat_s: How long the seen-seat exit must hold, in [s] (None: ``debounce_s``).
             Longer than the caller's perception period, it needs two
             perceptions in a row to agree.
+        take_up_speed_m_s: Stretch's slack take-up speed per arm along x' while T = 0, in
+            [m/s] (0: the paper's stretch, which does not move; see
+            :class:`core.skills.primitives.Stretch`).
+        take_up_max_m: Farthest each arm moves in the take-up, in [m].
     """
 
     F_s_N: float = 2.0
@@ -83,6 +87,8 @@ class ClipFixingParams:
     seat_check_s: float | None = None
     seen_seat: ShapeInSeat | None = None
     seen_seat_s: float | None = None
+    take_up_speed_m_s: float = 0.0
+    take_up_max_m: float = 0.0
 
     def __post_init__(self) -> None:
         for name in (
@@ -97,6 +103,8 @@ class ClipFixingParams:
             validate.positive(name, getattr(self, name))
         validate.non_negative("debounce_s", self.debounce_s)
         validate.non_negative("seat_margin_m", self.seat_margin_m)
+        validate.non_negative("take_up_speed_m_s", self.take_up_speed_m_s)
+        validate.non_negative("take_up_max_m", self.take_up_max_m)
         if self.seat_check_s is not None:
             validate.non_negative("seat_check_s", self.seat_check_s)
         if self.seen_seat_s is not None:
@@ -157,7 +165,7 @@ def clip_fixing_graph(params: ClipFixingParams | None = None) -> SkillGraph:
     n = p.debounce_s
     nodes = (
         Hold("init"),
-        Stretch(p.f_s_N),
+        Stretch(p.f_s_N, p.take_up_speed_m_s, p.take_up_max_m),
         EstablishContact(p.f_s_N, p.approach_speed_m_s),
         PushIn(p.f_s_N, p.f_p_N),
         Success(),

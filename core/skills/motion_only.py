@@ -34,7 +34,7 @@ def motion_only_graph(
     validate.positive("distance_m", distance_m)
     nodes = (
         Hold("init"),
-        Stretch(p.f_s_N),
+        Stretch(p.f_s_N, p.take_up_speed_m_s, p.take_up_max_m),
         Move(p.f_s_N, p.approach_speed_m_s, distance_m, name=POSITION_CONTROLLED_FROM),
         Success("done"),
         Error(),

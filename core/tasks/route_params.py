@@ -24,6 +24,11 @@ from core.tasks.trajectory import SpeedLimits
 ROUTING_SEAT_DEPTH_M = 0.012
 #: Divergence bound of the cable's twist joints in the routing cell, in [rad/s].
 TWIST_MAX_SPEED_RAD_S = 500.0
+#: Speed of each arm's slack take-up in the stretch (``slack_take_up``), in [m/s].
+TAKE_UP_SPEED_M_S = 0.01
+#: Farthest each arm draws out slack so, in [m]: with f_s = 4 N on the arms' x' softening of
+#: 150 N/m the compliance alone takes up about 2.7 cm per arm.
+TAKE_UP_MAX_M = 0.04
 
 
 @dataclass(frozen=True)
@@ -54,6 +59,12 @@ class RouteFeatures:
             board; the pick up tries points further in along S_t.
         leader_posture: The leader's elbow posture at a fixture is the IK solution that leaves
             the follower the most collision-free goals.
+        slack_take_up: The skill's stretch also draws the arms apart along x' while the cable
+            reads slack (:class:`core.skills.primitives.Stretch`), up to ``TAKE_UP_MAX_M`` each
+            (off: the paper's stretch, which takes up only what the arms' compliance gives).
+        kinematic_carry: A failed look carries the last S_t forward moved with the grasp: its
+            free span past the last support turned and stretched as the leader moved the head
+            since that look (off: the last S_t as it lay, bridged to the head).
     """
 
     handover: bool = True
@@ -66,6 +77,8 @@ class RouteFeatures:
     wrist_room: bool = True
     clear_descent: bool = True
     leader_posture: bool = True
+    slack_take_up: bool = True
+    kinematic_carry: bool = True
 
     @classmethod
     def names(cls) -> tuple[str, ...]:

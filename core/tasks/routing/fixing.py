@@ -24,6 +24,7 @@ from core.skills.clip_fixing import ClipFixingParams, start_clip_fixing
 from core.skills.runner import SkillRunner
 from core.skills.task import ClipTask
 from core.skills.triggers import ShapeInSeat
+from core.tasks.route_params import TAKE_UP_MAX_M, TAKE_UP_SPEED_M_S
 from core.tasks.routing.goal import FixtureGoal
 from core.tasks.routing.paths import continuous_yaw, unit
 
@@ -116,17 +117,20 @@ def relax(router: Router, goal: FixtureGoal) -> None:
 
 
 def skill_params(router: Router, clip: ClipHandle) -> ClipFixingParams:
-    """The skill's parameters at ``clip``; with ``seat_look`` push in may end on S_t seen seated.
+    """The skill's parameters at ``clip``: ``slack_take_up``'s stretch, ``seat_look``'s exit.
 
     The seat test is :func:`sees_seated`'s, but the crossing must lie behind where a snugly
     seated cable rests (the lip's and the cable's radius behind the lip line) by the camera's
     accuracy, on two looks in a row: a cable still between the lips may slip out later.
     """
-    if not router.params.features.seat_look:
-        return router.params.skill
+    features, skill = router.params.features, router.params.skill
+    if features.slack_take_up:
+        skill = skill.replace(take_up_speed_m_s=TAKE_UP_SPEED_M_S, take_up_max_m=TAKE_UP_MAX_M)
+    if not features.seat_look:
+        return skill
     p = clip.params
     seen = ShapeInSeat(p.snug_depth_m + SEEN_SEATED_MARGIN_M, p.depth_m, p.slot_half_height_m)
-    return router.params.skill.replace(seen_seat=seen, seen_seat_s=1.5 * SEAT_LOOK_S)
+    return skill.replace(seen_seat=seen, seen_seat_s=1.5 * SEAT_LOOK_S)
 
 
 def fix_clip(router: Router, goal: FixtureGoal) -> SkillRunner:

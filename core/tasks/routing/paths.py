@@ -142,6 +142,35 @@ def bridge_to(path: np.ndarray, head: np.ndarray, step_m: float) -> np.ndarray:
     return np.vstack([path, path[-1] + t[:, None] * (end - path[-1])])
 
 
+def carry_with_grasp(path: np.ndarray, support: np.ndarray, head_from: np.ndarray,
+                     head_to: np.ndarray) -> np.ndarray:
+    """``path`` (N, 3) [m] with its free span moved as the grasp moved the head.
+
+    A cable held at ``support`` (3,) and at the head keeps, to first order, the shape of its
+    free span while the hand carries the head from ``head_from`` to ``head_to`` (3,): the span
+    turns and stretches about the support. The points past the one nearest the support are
+    mapped by the plane similarity about the support that takes ``head_from`` to ``head_to``
+    (heights kept); the points up to the support, held by it, stay. This is the estimate a
+    failed look carries forward: the last S_t moved with the grasp's kinematics, not left where
+    the cable lay before the carry. A head that was within 1 cm of the support (no lever to
+    turn about) leaves the path unchanged.
+    """
+    path = np.array(path, dtype=float)
+    s = np.asarray(support, dtype=float)[:2]
+    a = np.asarray(head_from, dtype=float)[:2] - s
+    b = np.asarray(head_to, dtype=float)[:2] - s
+    if float(np.hypot(*a)) < 0.01:
+        return path
+    # The complex ratio b / a: a turn and a scale in the board plane.
+    ratio = complex(*b) / complex(*a)
+    k = int(np.argmin(np.linalg.norm(path[:, :2] - s, axis=1)))
+    free = (path[k + 1:, 0] - s[0]) + 1j * (path[k + 1:, 1] - s[1])
+    moved = free * ratio
+    path[k + 1:, 0] = s[0] + moved.real
+    path[k + 1:, 1] = s[1] + moved.imag
+    return path
+
+
 def wrist_turns(poses: np.ndarray) -> tuple[float, float]:
     """The least and most the tool turns about its z along ``poses`` (K, 4, 4), in [rad].
 

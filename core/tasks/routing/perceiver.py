@@ -8,7 +8,9 @@ the head in the leader's fingers, whose position the arm's kinematics give
 
 When a look fails (the tracker raises PerceptionError, e.g. an arm hides the cable), the last
 estimate is carried forward: the cable has not moved except where the grasps moved it, so the
-last S_t is bridged again to the head's present position. Before any look has succeeded there
+last S_t's free span past the last support is moved as the leader moved the head since that
+estimate (:func:`core.tasks.routing.paths.carry_with_grasp`; switch ``kinematic_carry``) and
+bridged again to the head's present position. Before any look has succeeded there
 is no estimate to carry; the estimate is then the kinematic one: the cable runs taut through
 the supports known to hold it (the assistive fixture, the clips believed fixed) to the head in
 the leader's fingers. Every look, failure and carried estimate is counted
@@ -27,10 +29,10 @@ import numpy as np
 
 from core.errors import PerceptionError
 from core.perception.cable_tracker import CableTracker, TrackerParams
-from core.perception.rgbd import render_rgbd
+from core.perception.rgbd import look_renderer, render_rgbd
 from core.sim.cell import Cell
 from core.sim.scene import CAMERA, CAMERA_SIZE_PX, Scene
-from core.tasks.routing.paths import bridge_to
+from core.tasks.routing.paths import bridge_to, carry_with_grasp
 
 #: Margin inside the board's edges within which the camera's S_t is taken, in [m].
 BOARD_INSET_M = 0.012
@@ -79,14 +81,18 @@ class Perceiver:
         scene: Its scene (the cable's colour, the board).
         entry_height_m: Height of the clips' entry plane, the tracker's fallback height.
         use_perception: Look with the camera; off: read the simulator's vertices.
+        kinematic_carry: A failed look moves the carried S_t with the grasp (see the module).
     """
 
     def __init__(self, cell: Cell, scene: Scene, entry_height_m: float,
-                 use_perception: bool) -> None:
+                 use_perception: bool, kinematic_carry: bool = True) -> None:
         self.cell = cell
         self.scene = scene
         self.entry_height_m = entry_height_m
         self.use_perception = use_perception
+        self.kinematic_carry = kinematic_carry
+        #: Where the head was when :attr:`shape` was estimated (3,) [m], None if not held.
+        self._shape_head: np.ndarray | None = None
         self.stats = PerceptionStats()
         #: The last S_t, tail to head, board frame (N, 3) [m]; None before the first look.
         self.shape: np.ndarray | None = None
@@ -140,9 +146,13 @@ class Perceiver:
             if shape is None:
                 shape = kinematic_estimate(supports, head, tracker.params.step_m)
                 failure = f"{failure}; the kinematic estimate through the supports is used"
+            elif self.kinematic_carry and holding and head is not None \
+                    and self._shape_head is not None:
+                shape = carry_with_grasp(shape, supports[-1], self._shape_head, head)
         if holding and head is not None:
             shape = bridge_to(shape, head, tracker.params.step_m)
         self.shape = np.array(shape)
+        self._shape_head = np.array(head, dtype=float) if holding and head is not None else None
         return self.shape, failure
 
     def count_carried(self) -> None:
@@ -163,8 +173,9 @@ class Perceiver:
 
     def _ensure_tracker(self) -> CableTracker:
         if self._tracker is None:
-            width, height = CAMERA_SIZE_PX
-            self._renderer = mujoco.Renderer(self.cell.model, height, width)
+            # No shadows: the hue segmentation does not need them and they are most of a
+            # software-GL frame (docs/performance.md, section 6).
+            self._renderer = look_renderer(self.cell.model, CAMERA_SIZE_PX)
             base = CableTracker.for_cable(self.cell.model, self.cell.data, CAMERA,
                                           self.scene.cable)
             params = dataclasses.replace(base.params, height_m=self.entry_height_m)

@@ -127,7 +127,8 @@ class Router:
                                 z_free_m=self.tracking.free_height_m, sample=self._sample)
         self.planner = ArmPlanner(self.motion, p)
         self.planner.set_parks(first.roles.leader)
-        self.perceiver = Perceiver(self.cell, self.scene, self.z_entry, p.use_perception)
+        self.perceiver = Perceiver(self.cell, self.scene, self.z_entry, p.use_perception,
+                                   p.features.kinematic_carry)
         self._setup_s = time.perf_counter() - t0
 
     # The names the workbench and tests read.
