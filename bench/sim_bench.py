@@ -5,7 +5,7 @@ Two phases, each timed separately (wall time split into physics, control and sen
 - free motion: the cable rests on the board far from the clips, both arms sweep their TCPs
   above the board under impedance control (the coarse physics step, by default the control period);
 - clip contact: the cable lies against the four clips' mouths, where the contact phase
-  switches to the fine 0.25 ms step, while the arms sweep the same way.
+  switches to the fine step (0.5 ms by default), while the arms sweep the same way.
 
 The arms do not carry the cable in this benchmark; it measures the cost of simulating the
 whole cell (arms, cable, clips and their contacts) under each step.
@@ -19,8 +19,8 @@ chunk after it, so a shared machine's load slows both alike and the overhead rat
 ``*_cpu`` fields give the same factors from this process's CPU time instead of wall time (what
 the run would reach with a core to itself).
 
-Usage: ``python bench/sim_bench.py [--seconds 2] [--control-dt 0.001] [--physics-dt DT]
-[--fine-dt 0.00025] [--json]`` (the free-motion physics step defaults to the control period).
+Usage: ``python bench/sim_bench.py [--seconds 2] [--control-dt 0.002] [--physics-dt DT]
+[--fine-dt 0.0005] [--json]`` (the free-motion physics step defaults to the control period).
 """
 
 from __future__ import annotations

@@ -1,12 +1,14 @@
 """Contact with the clips: the fine-step policy near clips and the true contact force.
 
 Why a policy: a snap-fit clip holds a light flex cable only with near-hard contacts (solimp
-0.99/0.999, solref time constant about two timesteps) integrated at a 0.25 ms step; at 1 ms the
-cable walks through the lips. The fine step costs four times the coarse one for the whole model,
+0.99/0.999, solref time constant about two timesteps) integrated at a fine step (the cell's
+default 0.5 ms; 0.25 ms before): at 1 ms the cable walks through the lips, and in a clip trial at
+a 1 ms fine step the skill pushed the cable into the back wall. The fine step costs four times
+the coarse one (2 ms) for the whole model,
 so :class:`ContactPhase` uses it only while the cable is within a margin of some clip, and
 switches the step and the clips' contact time constant (two steps) together. The trade-off: a
 margin too small lets a fast cable reach a lip during a coarse step (at 0.1 m/s it moves 0.1 mm
-per 1 ms step, far below the 10 mm default), a margin too large spends fine steps where nothing
+per 1 ms, far below the 10 mm default), a margin too large spends fine steps where nothing
 touches; the exit margin is larger than the entry margin so the phase does not flicker.
 """
 
