@@ -191,28 +191,11 @@ def bench_playback(
                 page.goto(f"http://127.0.0.1:{wb.port}/{query}")
                 page.get_by_text("Execution", exact=True).first.wait_for(timeout=60_000)
                 page.wait_for_timeout(3000)  # first draw and shader compilation
-                for kind in ("recorded", "synthetic"):
-                    if kind == "recorded":
-                        wb.state.set_source(ReplaySource(recording, "recorded"))
-                    else:
-                        producer = frames_producer(lambda: synthetic_frames(layout))
-                        wb.state.set_source(LiveSource(producer, "synthetic"))
-                    wb.state.set_speed(1.0)
-                    wb.state.set_playing(True)
-                    page.wait_for_timeout(500)
-                    shown0, t0 = wb.frames_shown, time.perf_counter()
-                    clears0 = page.evaluate("window.__clipwrightClears")
-                    counts = page.evaluate(_COUNT_JS, int(seconds * 1000))
-                    wall = time.perf_counter() - t0
-                    clears = page.evaluate("window.__clipwrightClears") - clears0
-                    rows[kind] = {
-                        "run_frames_per_sim_s": 30.0,
-                        "server_frames_per_s": (wb.frames_shown - shown0) / wall,
-                        "browser_updates_per_s": counts["updates"] / wall,
-                        "browser_renders_per_s": clears / wall,
-                        "browser_animation_frames_per_s": counts["animation_frames"] / wall,
-                    }
-                    wb.state.set_playing(False)
+                rows["recorded"] = _measure_playback(
+                    wb, page, ReplaySource(recording, "recorded"), seconds)
+                producer = frames_producer(lambda: synthetic_frames(layout))
+                rows["synthetic"] = _measure_playback(
+                    wb, page, LiveSource(producer, "synthetic"), seconds)
                 browser.close()
         finally:
             wb.stop()
@@ -222,6 +205,27 @@ def bench_playback(
         "updates_per_s": min(r["browser_updates_per_s"] for r in rows.values()),
         "renders_per_s": min(r["browser_renders_per_s"] for r in rows.values()),
         **rows,
+    }
+
+
+def _measure_playback(wb: Workbench, page, source, seconds: float) -> dict:
+    """Play ``source`` at 1x for ``seconds`` and count what the page received and drew."""
+    wb.state.set_source(source)
+    wb.state.set_speed(1.0)
+    wb.state.set_playing(True)
+    page.wait_for_timeout(500)
+    shown0, t0 = wb.frames_shown, time.perf_counter()
+    clears0 = page.evaluate("window.__clipwrightClears")
+    counts = page.evaluate(_COUNT_JS, int(seconds * 1000))
+    wall = time.perf_counter() - t0
+    clears = page.evaluate("window.__clipwrightClears") - clears0
+    wb.state.set_playing(False)
+    return {
+        "run_frames_per_sim_s": 30.0,
+        "server_frames_per_s": (wb.frames_shown - shown0) / wall,
+        "browser_updates_per_s": counts["updates"] / wall,
+        "browser_renders_per_s": clears / wall,
+        "browser_animation_frames_per_s": counts["animation_frames"] / wall,
     }
 
 

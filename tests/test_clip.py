@@ -4,7 +4,8 @@ import pytest
 
 from core.errors import ParameterError, SceneError
 from core.sim.cable import CableParams, add_cable, configure_cable_options
-from core.sim.clip import ClipParams, add_clip, entry_for_hold
+from core.sim.clip import ClipParams, entry_for_hold
+from core.sim.clip_build import add_clip
 from core.sim.clip_rig import build_clip_rig
 from core.sim.clip_seats import ClipSeats
 from core.sim.contact import ContactPhase

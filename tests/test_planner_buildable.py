@@ -13,7 +13,8 @@ import pytest
 from core.planning.params import METHODS, PlanParams
 from core.planning.planner import plan_fixtures
 from core.shape.loaders import load_shape
-from core.sim.clip import ClipParams, add_clip, entry_for_hold
+from core.sim.clip import ClipParams, entry_for_hold
+from core.sim.clip_build import add_clip
 from core.skills.task import ClipTask
 from workbench.status_trace import StatusTracker
 

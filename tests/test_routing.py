@@ -13,7 +13,7 @@ from core.errors import InputError, ParameterError, PlanningError
 from core.planning.params import PlanParams
 from core.planning.planner import plan_fixtures
 from core.shape.loaders import load_shape
-from core.sim.clip import add_clip
+from core.sim.clip_build import add_clip
 from core.tasks.events import RouteEvent
 from core.tasks.recording import Recorder, RouteRecording
 from core.tasks.route_params import RouteFeatures, RouteParams, routing_clip

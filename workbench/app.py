@@ -96,16 +96,7 @@ class Workbench:
         self.clip_run = clip_run
         self.route_run = route_run
         self.run_names = [ROUTING_RUN, CLIP_FIXING_RUN, MOTION_ONLY_RUN, SYNTHETIC_RUN]
-        self.shape_panel = ShapePanel(self.server, self.state)
-        self.fixtures_panel = FixturesPanel(self.server, self.state)
-        self.execution_panel = ExecutionPanel(self.server, self.state, self.run_names)
-        self.session_panel = SessionPanel(self.server, self.state, self.store)
-        self._panels = (
-            self.shape_panel,
-            self.fixtures_panel,
-            self.execution_panel,
-            self.session_panel,
-        )
+        self._build_panels()
         self.requests = RequestHandler(self)
         self.playback = Playback(self.state)
         self._seen: dict[str, int] = {
@@ -130,6 +121,19 @@ class Workbench:
             self.apply_session(load_session_file(session))
         if recording is not None:
             self.state.set_source(ReplaySource(recording, os.path.basename(replay)))
+
+    def _build_panels(self) -> None:
+        """The four panels, top to bottom: shape, fixtures, execution, session."""
+        self.shape_panel = ShapePanel(self.server, self.state)
+        self.fixtures_panel = FixturesPanel(self.server, self.state)
+        self.execution_panel = ExecutionPanel(self.server, self.state, self.run_names)
+        self.session_panel = SessionPanel(self.server, self.state, self.store)
+        self._panels = (
+            self.shape_panel,
+            self.fixtures_panel,
+            self.execution_panel,
+            self.session_panel,
+        )
 
     # --- lifecycle -------------------------------------------------------------------------
 

@@ -52,9 +52,8 @@ CLIP_XY_M = (0.35, 0.2)
 #: Nominal opening u: +x, so the cable runs along y and the top-down fingers close across it.
 OPENING = (1.0, 0.0)
 FIXTURE_ID = "F1"
-#: Half the finger pads' extent along the cable, and the clip's wall around its slot, in [m].
+#: Half the finger pads' extent along the cable, in [m].
 FINGER_HALF_WIDTH_M = 0.00875
-CLIP_WALL_M = 0.002
 #: Least gap between a finger pad and the nominal clip's side, in [m] (room for pose errors).
 FINGER_CLEARANCE_M = 0.005
 #: Closest the two top-down TCPs may stand along y before the wrists (links 6, 7) touch, [m].
@@ -120,7 +119,7 @@ class ClipSetupParams:
         if error.shape != (2,) or not np.all(np.isfinite(error)):
             raise SceneError(f"clip_error_m must be a finite (dx, dy), got {self.clip_error_m}")
         object.__setattr__(self, "clip_error_m", (float(error[0]), float(error[1])))
-        nearest = self.clip.width_m / 2 + CLIP_WALL_M + FINGER_HALF_WIDTH_M + FINGER_CLEARANCE_M
+        nearest = self.clip.outer_half_width_m + FINGER_HALF_WIDTH_M + FINGER_CLEARANCE_M
         for name in ("leader_offset_m", "follower_offset_m"):
             offset = validate.positive(name, getattr(self, name))
             if offset < nearest:

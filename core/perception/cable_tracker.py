@@ -48,7 +48,7 @@ from core.perception.depth import (
 )
 from core.perception.segment import SegmentParams, segment_cable
 from core.shape.curve import arc_length, resample
-from core.shape.skeleton import TraceParams, trace_stroke
+from core.shape.skeleton import StrokeTrace, TraceParams, trace_stroke
 from core.sim.cable import CableHandle
 from core.validate import at_least, in_range, non_negative, positive
 
@@ -270,24 +270,8 @@ class CableTracker:
         mask = self.segment(rgb)
         if region_board is not None:
             mask &= self.region_mask(region_board)
-        trace = trace_stroke(mask, self.trace_params)
-        if len(trace.points) < 2:
-            pixels = int(np.count_nonzero(mask))
-            raise PerceptionError(
-                f"no cable in view: {pixels} cable-coloured pixels and no component of at "
-                f"least {self.params.min_area_px} px (hue {self.params.segment.hue_deg:g} "
-                f"+- {self.params.segment.hue_tol_deg:g} deg)"
-            )
+        trace, traced_board = self._trace_board(mask, depth_m)
         path_px = trace.points
-        traced_board = self.camera.pixels_to_plane(path_px, self.params.height_m)
-        if depth_m is not None:
-            traced_board = self._at_measured_height(path_px, traced_board, depth_m, mask)
-        traced_length = float(arc_length(traced_board)[-1])
-        if traced_length < self.params.min_length_m:
-            raise PerceptionError(
-                f"no cable in view: the longest cable-coloured path is {traced_length:.4f} m, "
-                f"shorter than min_length_m = {self.params.min_length_m:g} m"
-            )
         points = self._fit(traced_board, fit_height=depth_m is not None)
         oriented = hint is not None
         if oriented and _should_reverse(points, hint):
@@ -307,6 +291,32 @@ class CableTracker:
             oriented=oriented,
             depth_measured=depth_m is not None,
         )
+
+    def _trace_board(self, mask: np.ndarray,
+                     depth_m: np.ndarray | None) -> tuple[StrokeTrace, np.ndarray]:
+        """The mask's traced stroke and its points on the board (K, 3) [m].
+
+        Raises:
+            PerceptionError: No component of ``min_area_px``, or a path under ``min_length_m``.
+        """
+        trace = trace_stroke(mask, self.trace_params)
+        if len(trace.points) < 2:
+            pixels = int(np.count_nonzero(mask))
+            raise PerceptionError(
+                f"no cable in view: {pixels} cable-coloured pixels and no component of at "
+                f"least {self.params.min_area_px} px (hue {self.params.segment.hue_deg:g} "
+                f"+- {self.params.segment.hue_tol_deg:g} deg)"
+            )
+        traced_board = self.camera.pixels_to_plane(trace.points, self.params.height_m)
+        if depth_m is not None:
+            traced_board = self._at_measured_height(trace.points, traced_board, depth_m, mask)
+        traced_length = float(arc_length(traced_board)[-1])
+        if traced_length < self.params.min_length_m:
+            raise PerceptionError(
+                f"no cable in view: the longest cable-coloured path is {traced_length:.4f} m, "
+                f"shorter than min_length_m = {self.params.min_length_m:g} m"
+            )
+        return trace, traced_board
 
     def region_mask(self, region_board: np.ndarray) -> np.ndarray:
         """The image (H, W) uint8 of a board-plane polygon (K, 2) [m], 255 inside.

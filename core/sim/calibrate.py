@@ -149,25 +149,8 @@ def simulate_sag_m(
     )
     settling = piece.replace(damping_s=2.0 / omega1)
     handle = add_cable(spec, settling, points, name="piece", pinned=(0, 1))
-    slider = spec.worldbody.add_body(name="slider", pos=points[n - 1].tolist())
-    slider.add_joint(
-        name="slider_x",
-        type=mujoco.mjtJoint.mjJNT_SLIDE,
-        axis=[1.0, 0.0, 0.0],
-        damping=[4.0 * piece.mass_kg * omega1, 0.0, 0.0],
-    )
-    slider.mass = piece.mass_kg
-    slider.inertia = [1e-6, 1e-6, 1e-6]
-    slider.explicitinertial = True
-    for vertex in (n - 1, n):
-        spec.add_equality(
-            type=mujoco.mjtEq.mjEQ_CONNECT,
-            name1=f"piece/rod_{vertex}",
-            name2="slider",
-            objtype=mujoco.mjtObj.mjOBJ_BODY,
-            solref=[2.0 * timestep_s, 1.0],
-            solimp=[0.99, 0.999, 0.001, 0.5, 2.0],
-        )
+    _add_slider_hold(spec, points[n - 1], (n - 1, n), mass_kg=piece.mass_kg, omega1_rad_s=omega1,
+                     timestep_s=timestep_s)
     model = spec.compile()
     data = mujoco.MjData(model)
     handle.place(model, data)
@@ -185,6 +168,34 @@ def simulate_sag_m(
         f"sag calibration at span {span_m} m did not settle within {max_time_s} s "
         f"(max speed {np.abs(data.qvel).max():.2e} m/s)"
     )
+
+
+def _add_slider_hold(spec: mujoco.MjSpec, at: np.ndarray, vertices: tuple[int, int],
+                     *, mass_kg: float, omega1_rad_s: float, timestep_s: float) -> None:
+    """The right-hand hold: a slider free along x at ``at`` (3,) [m], welded to two vertices.
+
+    It carries the piece's mass and is damped near critically for the first bending mode
+    (``omega1_rad_s``), so the hold clamps the end's slope without taking up axial tension.
+    """
+    slider = spec.worldbody.add_body(name="slider", pos=np.asarray(at).tolist())
+    slider.add_joint(
+        name="slider_x",
+        type=mujoco.mjtJoint.mjJNT_SLIDE,
+        axis=[1.0, 0.0, 0.0],
+        damping=[4.0 * mass_kg * omega1_rad_s, 0.0, 0.0],
+    )
+    slider.mass = mass_kg
+    slider.inertia = [1e-6, 1e-6, 1e-6]
+    slider.explicitinertial = True
+    for vertex in vertices:
+        spec.add_equality(
+            type=mujoco.mjtEq.mjEQ_CONNECT,
+            name1=f"piece/rod_{vertex}",
+            name2="slider",
+            objtype=mujoco.mjtObj.mjOBJ_BODY,
+            solref=[2.0 * timestep_s, 1.0],
+            solimp=[0.99, 0.999, 0.001, 0.5, 2.0],
+        )
 
 
 def _segments_for(cable: CableParams, span_m: float) -> int:

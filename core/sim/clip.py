@@ -16,7 +16,8 @@ Geometry (all edges the cable can touch are rounded):
 Contacts between the cable and the clip only hold with near-hard contact parameters: default
 soft contacts let the light flex vertices walk through the lips and even the back wall. The clip
 geoms therefore carry ``priority`` 1 with solimp (0.99, 0.999) and a solref time constant of two
-fine timesteps (see :mod:`core.sim.contact`).
+fine timesteps (see :mod:`core.sim.contact`). This module holds the clip's parameters and its
+handle (state, seat tests); :mod:`core.sim.clip_build` adds one to a MuJoCo spec.
 """
 
 from __future__ import annotations
@@ -29,20 +30,15 @@ import mujoco
 import numpy as np
 
 from core import validate
-from core.errors import ParameterError, SceneError
+from core.errors import ParameterError
 from core.shape.curve import plane_crossings
 from core.sim.contact import contact_force_on_flex
 
 ClipState = Literal["empty", "seated"]
 CLIP_STATES: tuple[str, ...] = ("empty", "seated")
 
-#: Contact parameters of the clip geoms (they win over the cable's through ``priority``).
-CLIP_SOLIMP = (0.99, 0.999, 0.001, 0.5, 2.0)
-CLIP_PRIORITY = 1
-_WALL_M = 0.002  # thickness of the seat plates and the back wall
-_RGBA_CLIP = (0.15, 0.15, 0.17, 1.0)
-_RGBA_JAW = (0.25, 0.45, 0.8, 1.0)
-_RGBA_PLATFORM = (0.6, 0.6, 0.62, 1.0)
+#: Thickness of the seat's plates and of the back wall, in [m].
+CLIP_WALL_M = 0.002
 
 
 @dataclass(frozen=True)
@@ -163,7 +159,7 @@ class ClipParams:
     @property
     def outer_half_width_m(self) -> float:
         """Half the clip's outer extent along the cable (its plates and platform), in [m]."""
-        return self.width_m / 2.0 + _WALL_M
+        return self.width_m / 2.0 + CLIP_WALL_M
 
     @property
     def lip_clear_m(self) -> float:
@@ -234,7 +230,7 @@ class ClipHandle:
         """Axis-aligned bounds (lower, upper) of the clip without its platform, clip frame [m]."""
         p = self.params
         half_z = p.seat_height_m / 2 + p.jaw_travel_m + 2 * p.lip_radius_m
-        lower = np.array([-p.depth_m - _WALL_M, -p.width_m / 2, -half_z])
+        lower = np.array([-p.depth_m - CLIP_WALL_M, -p.width_m / 2, -half_z])
         upper = np.array([p.lip_radius_m, p.width_m / 2, half_z])
         return lower, upper
 
@@ -305,121 +301,3 @@ def entry_for_hold(hold_xy: np.ndarray, opening_u: np.ndarray, params: ClipParam
     if norm < 1e-9:
         raise ParameterError(f"opening_u must be non-zero, got {u}")
     return xy + params.hold_depth_m * u / norm
-
-
-def add_clip(
-    parent: mujoco.MjSpec | mujoco.MjsBody,
-    name: str,
-    position_board: np.ndarray,
-    opening_u: np.ndarray,
-    params: ClipParams,
-    *,
-    board_height: float = 0.0,
-) -> ClipHandle:
-    """Add a fixture (platform and snap-fit clip) standing on the board.
-
-    Args:
-        parent: The spec (its world body) or a static body whose frame is the board frame at
-            the world origin; the handle's geometry is in that frame.
-        name: Unique clip name, the prefix of its bodies, joints and geoms.
-        position_board: Fixture position (x, y) on the board in [m].
-        opening_u: Opening direction u in the board plane, (2,); normalised here.
-        params: Clip parameters.
-        board_height: z of the board's top surface in [m].
-
-    Returns:
-        The clip's handle.
-    """
-    body_parent = parent.worldbody if isinstance(parent, mujoco.MjSpec) else parent
-    _check_board_frame(body_parent)
-    xy = np.asarray(position_board, dtype=float).reshape(-1)
-    u2 = np.asarray(opening_u, dtype=float).reshape(-1)
-    if xy.shape != (2,) or not np.isfinite(xy).all():
-        raise ParameterError(f"clip {name}: position_board must be a finite (x, y), got {xy}")
-    if u2.shape != (2,) or not np.isfinite(u2).all() or np.linalg.norm(u2) < 1e-9:
-        raise ParameterError(f"clip {name}: opening_u must be a non-zero (ux, uy), got {u2}")
-    u = np.array([*u2 / np.linalg.norm(u2), 0.0])
-    z = np.array([0.0, 0.0, 1.0])
-    R = np.stack([u, np.cross(z, u), z], axis=1)
-    p = params
-    base_m = p.lip_radius_m * 2 + p.jaw_travel_m + p.entry_gap_m / 2  # lower lip's travel room
-    entry = np.array([xy[0], xy[1], board_height + p.platform_height_m + base_m])
-    T = np.eye(4)
-    T[:3, :3], T[:3, 3] = R, entry
-
-    quat = np.empty(4)
-    mujoco.mju_mat2Quat(quat, R.reshape(-1))
-    body = body_parent.add_body(name=f"{name}/clip", pos=entry.tolist(), quat=quat.tolist())
-    contact = {
-        "friction": [p.friction, 0.005, 0.0001],
-        "solref": [p.contact_timeconst_s, 1.0],
-        "solimp": list(CLIP_SOLIMP),
-        "priority": CLIP_PRIORITY,
-        "condim": 3,
-    }
-    box = mujoco.mjtGeom.mjGEOM_BOX
-    half_w = p.width_m / 2
-    half_seat = p.seat_height_m / 2
-    seat_len = p.depth_m - p.lip_radius_m
-    seat_x = -(p.lip_radius_m + p.depth_m) / 2
-    geoms = []
-    for side, sign in (("ceiling", 1.0), ("floor", -1.0)):
-        geoms.append(body.add_geom(
-            name=f"{name}/{side}", type=box, rgba=list(_RGBA_CLIP),
-            size=[seat_len / 2, half_w, _WALL_M / 2],
-            pos=[seat_x, 0.0, sign * (half_seat + _WALL_M / 2)], **contact,
-        ))
-    geoms.append(body.add_geom(
-        name=f"{name}/back_wall", type=box, rgba=list(_RGBA_CLIP),
-        size=[_WALL_M / 2, half_w, half_seat + _WALL_M],
-        pos=[-p.depth_m - _WALL_M / 2, 0.0, 0.0], **contact,
-    ))
-    platform_top = -base_m
-    body.add_geom(
-        name=f"{name}/platform", type=box, rgba=list(_RGBA_PLATFORM),
-        size=[p.depth_m / 2 + _WALL_M, half_w + _WALL_M, p.platform_height_m / 2],
-        pos=[-p.depth_m / 2, 0.0, platform_top - p.platform_height_m / 2],
-    )
-
-    damping = 2.0 * p.jaw_damping_ratio * math.sqrt(p.jaw_stiffness_N_m * p.jaw_mass_kg)
-    joints = []
-    for side, sign in (("upper", 1.0), ("lower", -1.0)):
-        jaw = body.add_body(
-            name=f"{name}/{side}_jaw",
-            pos=[0.0, 0.0, sign * (p.entry_gap_m / 2 + p.lip_radius_m)],
-        )
-        joint = jaw.add_joint(
-            name=f"{name}/{side}_jaw", type=mujoco.mjtJoint.mjJNT_SLIDE, axis=[0.0, 0.0, sign],
-            range=[0.0, 2.0 * p.jaw_travel_m + p.seat_clearance_m], limited=True,
-            stiffness=[p.jaw_stiffness_N_m, 0.0, 0.0], damping=[damping, 0.0, 0.0],
-            solref_limit=[p.contact_timeconst_s, 1.0], armature=0.0,
-        )
-        joints.append(joint.name)
-        jaw.mass = p.jaw_mass_kg
-        jaw.inertia = [1e-8, 1e-8, 1e-8]
-        jaw.explicitinertial = True
-        # A capsule along the clip's y axis: the rounded lip.
-        geoms.append(jaw.add_geom(
-            name=f"{name}/{side}_lip", type=mujoco.mjtGeom.mjGEOM_CAPSULE, rgba=list(_RGBA_JAW),
-            size=[p.lip_radius_m, half_w, 0.0], quat=[math.sqrt(0.5), math.sqrt(0.5), 0.0, 0.0],
-            **contact,
-        ))
-    return ClipHandle(
-        name=name,
-        params=params,
-        T_world_clip=T,
-        geom_names=tuple(g.name for g in geoms),
-        jaw_joint_names=(joints[0], joints[1]),
-    )
-
-
-def _check_board_frame(body: mujoco.MjsBody) -> None:
-    if body.name == "world":
-        return
-    at_origin = np.allclose(body.pos, 0.0) and np.allclose(body.quat, [1.0, 0.0, 0.0, 0.0])
-    if not at_origin or body.first_joint() is not None:
-        raise SceneError(
-            f"clips must be added to the world body or a fixed body at the origin, not "
-            f"{body.name!r}"
-        )
-

@@ -13,7 +13,8 @@ import mujoco
 import numpy as np
 
 from core.sim.cable import CableHandle, CableParams, add_cable, configure_cable_options
-from core.sim.clip import ClipHandle, ClipParams, add_clip
+from core.sim.clip import ClipHandle, ClipParams
+from core.sim.clip_build import add_clip
 
 #: Hands hold the cable this far either side of the clip, in [m].
 HAND_OFFSET_M = 0.1

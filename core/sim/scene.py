@@ -22,7 +22,8 @@ from core.control import robot_model
 from core.errors import SceneError
 from core.planning.layout import Fixture, Layout
 from core.sim.cable import CableHandle, CableParams, add_cable
-from core.sim.clip import ClipHandle, ClipParams, add_clip, entry_for_hold
+from core.sim.clip import CLIP_WALL_M, ClipHandle, ClipParams, entry_for_hold
+from core.sim.clip_build import add_clip
 from core.sim.reach import check_layout_reachable
 
 ARM_NAMES: tuple[str, str] = ("leader", "follower")
@@ -32,7 +33,6 @@ CAMERA_SIZE_PX: tuple[int, int] = (640, 480)
 CAMERA_FOVY_DEG = 65.0
 FINGER_FORCE_LIMIT_N = 140.0  # Franka Hand peak force, both fingers together
 FINGER_FRICTION = (1.5, 0.02, 0.002)  # rubber pads: sliding, torsional, rolling
-_CLIP_WALL_M = 0.002  # the clip's plate thickness around its seat (core.sim.clip)
 
 
 @dataclass(frozen=True)
@@ -198,15 +198,7 @@ def build_scene(
         add_clip(spec, f.id, entry_for_hold(f.position, f.opening, clip), f.opening, clip)
         for f in fixtures
     )
-    cable_handle = None
-    if cable is not None:
-        points = default_cable_points(board, cable) if cable_points is None else cable_points
-        cable_handle = add_cable(spec, cable, np.asarray(points, dtype=float))
-    if grasp_equalities:
-        if cable_handle is None:
-            raise SceneError("grasp equalities need a cable to attach to")
-        for name in ARM_NAMES:
-            add_grasp_equality(spec, name, cable_handle.vertex_body_names[0])
+    cable_handle = _add_cable_and_grasps(spec, board, cable, cable_points, grasp_equalities)
     try:
         model = spec.compile()
     except ValueError as exc:
@@ -214,6 +206,26 @@ def build_scene(
     arms = {name: arm_handle(model, name, board.base_pose(name)) for name in ARM_NAMES}
     return Scene(model=model, board=board, arms=arms, cable=cable_handle, clips=clips,
                  layout=layout)
+
+
+def _add_cable_and_grasps(spec: mujoco.MjSpec, board: BoardParams, cable: CableParams | None,
+                          cable_points: np.ndarray | None,
+                          grasp_equalities: bool) -> CableHandle | None:
+    """The cable along ``cable_points`` (or the default lay) and the arms' grasp equalities.
+
+    Raises:
+        SceneError: Grasp equalities were asked for without a cable.
+    """
+    if cable is None:
+        if grasp_equalities:
+            raise SceneError("grasp equalities need a cable to attach to")
+        return None
+    points = default_cable_points(board, cable) if cable_points is None else cable_points
+    handle = add_cable(spec, cable, np.asarray(points, dtype=float))
+    if grasp_equalities:
+        for name in ARM_NAMES:
+            add_grasp_equality(spec, name, handle.vertex_body_names[0])
+    return handle
 
 
 def add_grasp_equality(spec: mujoco.MjSpec, arm: str, vertex_body: str) -> None:
@@ -294,10 +306,10 @@ def clip_footprint(fixture: Fixture, clip: ClipParams) -> np.ndarray:
     u = u / np.linalg.norm(u)
     v = np.array([-u[1], u[0]])
     half_v = clip.outer_half_width_m
-    back = clip.depth_m + 2 * _CLIP_WALL_M
+    back = clip.depth_m + 2 * CLIP_WALL_M
     p = entry_for_hold(fixture.position, u, clip)
     return np.array([
-        p + _CLIP_WALL_M * u + half_v * v, p + _CLIP_WALL_M * u - half_v * v,
+        p + CLIP_WALL_M * u + half_v * v, p + CLIP_WALL_M * u - half_v * v,
         p - back * u - half_v * v, p - back * u + half_v * v,
     ])
 
