@@ -8,11 +8,12 @@ planned with the route command's l_g and routed as one trial of a sweep (:mod:`c
 each row logged as it finishes (``--log rows.jsonl``) and skipped by ``--resume``.
 ``--seeds A-B`` routes the generated harness paths of those seeds instead
 (:mod:`core.experiments.harness_paths`, each routed with its own seed); every row carries its
-failure class (:mod:`core.experiments.harness_routes`). ``--paper`` and ``--without NAME`` set
-the router's additions beyond the paper, for ablations.
+failure class (:mod:`core.experiments.harness_routes`). ``--paper``, ``--with NAME`` and
+``--without NAME`` set the router's additions beyond the paper, for ablations.
 
 Usage: ``python bench/route_suite.py [--jobs 2] [--cluster ADDRESS] [--log FILE] [--resume]
-[--only NAME ... | --seeds A-B] [--paper] [--without NAME ...] [--no-perception] [--json]``.
+[--only NAME ... | --seeds A-B] [--paper] [--with NAME ...] [--without NAME ...]
+[--no-perception] [--json]``.
 """
 
 from __future__ import annotations
@@ -118,10 +119,13 @@ def main() -> None:
     parser.add_argument("--paper", action="store_true", help="every addition off")
     parser.add_argument("--without", action="append", default=[],
                         choices=RouteFeatures.names(), help="one addition off (repeatable)")
+    parser.add_argument("--with", dest="with_", action="append", default=[],
+                        choices=RouteFeatures.names(), help="one addition on (repeatable)")
     parser.add_argument("--no-perception", action="store_true")
     parser.add_argument("--json", action="store_true")
     args = parser.parse_args()
-    features = (RouteFeatures.paper() if args.paper else RouteFeatures()).without(*args.without)
+    features = (RouteFeatures.paper() if args.paper else RouteFeatures()).with_(
+        *args.with_).without(*args.without)
     try:
         seeds = parse_seeds(args.seeds) if args.seeds else None
         shapes = seed_shapes(seeds) if seeds else suite_shapes(args.only)

@@ -48,6 +48,9 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
                         choices=RouteFeatures.names(),
                         help="turn one addition beyond the paper off (repeatable): "
                              + ", ".join(RouteFeatures.names()))
+    parser.add_argument("--with", dest="with_", action="append", default=[], metavar="NAME",
+                        choices=RouteFeatures.names(),
+                        help="turn one addition on (repeatable; slack_take_up is off by default)")
 
 
 def route_params_from_args(args: argparse.Namespace) -> RouteParams:
@@ -60,7 +63,8 @@ def route_params_from_args(args: argparse.Namespace) -> RouteParams:
         raise ParameterError(f"--seed must be an integer >= 0, got {args.seed}")
     features = RouteFeatures.paper() if args.paper else RouteFeatures()
     return RouteParams(max_attempts=args.attempts, use_perception=not args.no_perception,
-                       seed=args.seed, features=features.without(*args.without))
+                       seed=args.seed,
+                       features=features.with_(*args.with_).without(*args.without))
 
 
 def layout_from_args(args: argparse.Namespace) -> Layout:

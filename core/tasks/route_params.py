@@ -33,10 +33,12 @@ TAKE_UP_MAX_M = 0.04
 
 @dataclass(frozen=True)
 class RouteFeatures:
-    """Switches of the mechanisms this project adds to the paper's (all on by default).
+    """Switches of the mechanisms this project adds to the paper's (on by default but one).
 
     Each is a general mechanism; turning one off gives the ablation without it, and
-    :meth:`paper` turns them all off (the paper's configuration).
+    :meth:`paper` turns them all off (the paper's configuration). ``slack_take_up`` is off by
+    default: on the development shapes it lost fixtures it was not needed for (its stretch
+    drew the cable through the fixtures behind), and :meth:`with_` turns it on.
 
     Attributes:
         handover: Roles per fixture by the least total reach, the cable handed over by laying
@@ -77,7 +79,7 @@ class RouteFeatures:
     wrist_room: bool = True
     clear_descent: bool = True
     leader_posture: bool = True
-    slack_take_up: bool = True
+    slack_take_up: bool = False
     kinematic_carry: bool = True
 
     @classmethod
@@ -100,6 +102,17 @@ class RouteFeatures:
         if unknown:
             raise ParameterError(f"unknown feature(s) {unknown}; valid: {list(self.names())}")
         return dataclasses.replace(self, **dict.fromkeys(names, False))
+
+    def with_(self, *names: str) -> RouteFeatures:
+        """A copy with the switches ``names`` on.
+
+        Raises:
+            ParameterError: A name is not a switch.
+        """
+        unknown = sorted(set(names) - set(self.names()))
+        if unknown:
+            raise ParameterError(f"unknown feature(s) {unknown}; valid: {list(self.names())}")
+        return dataclasses.replace(self, **dict.fromkeys(names, True))
 
     def enabled(self) -> tuple[str, ...]:
         """The names of the switches that are on."""
