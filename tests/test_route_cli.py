@@ -6,7 +6,8 @@ import numpy as np
 import pytest
 
 from core.commands import route
-from core.errors import InputError
+from core.errors import InputError, ParameterError
+from core.tasks.route_params import RouteFeatures
 
 # A 200 mm wide page whose viewBox is in px (as Inkscape writes it): 1 user unit = 0.2 mm.
 SVG = """<svg xmlns="http://www.w3.org/2000/svg" width="200mm" height="100mm"
@@ -53,3 +54,20 @@ def test_route_help_states_the_gripper_default_route_plans_with(capsys):
     route.add_arguments(parser)
     assert parser.parse_args(["x.csv"]).gripper == route.ROUTE_GRIPPER_M
     assert f"[{route.ROUTE_GRIPPER_M};" in " ".join(parser.format_help().split())
+
+
+@pytest.mark.parametrize(("argv", "on", "off"), [
+    ((), {"handover", "kinematic_carry"}, {"slack_take_up"}),
+    (("--with", "slack_take_up"), {"slack_take_up", "handover"}, set()),
+    (("--without", "handover", "--without", "relax"), {"seat_look"}, {"handover", "relax"}),
+    (("--paper", "--with", "seat_look"), {"seat_look"}, {"handover", "slack_take_up"}),
+])
+def test_feature_flags_turn_additions_on_and_off(argv, on, off):
+    features = route.route_params_from_args(_args("shape.csv", *argv)).features
+    enabled = set(features.enabled())
+    assert on <= enabled and not off & enabled
+
+
+def test_an_unknown_feature_is_refused_with_the_valid_names():
+    with pytest.raises(ParameterError, match="valid: .*kinematic_carry"):
+        RouteFeatures().with_("stretchier")
