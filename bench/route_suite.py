@@ -13,7 +13,7 @@ failure class (:mod:`core.experiments.harness_routes`). ``--paper``, ``--with NA
 
 Usage: ``python bench/route_suite.py [--jobs 2] [--cluster ADDRESS] [--log FILE] [--resume]
 [--only NAME ... | --seeds A-B] [--paper] [--with NAME ...] [--without NAME ...]
-[--no-perception] [--json]``.
+[--no-perception] [--json | --markdown]``.
 """
 
 from __future__ import annotations
@@ -28,7 +28,14 @@ from scipy.interpolate import CubicSpline
 
 from core.errors import ClipwrightError
 from core.experiments.harness_paths import harness_path
-from core.experiments.harness_routes import TABLE_HEADER, format_row, parse_seeds, route_points
+from core.experiments.harness_routes import (
+    MARKDOWN_HEADER,
+    TABLE_HEADER,
+    format_row,
+    markdown_row,
+    parse_seeds,
+    route_points,
+)
 from core.sweep import SweepRecord, Trial, make_executor, run_sweep
 from core.sweep.options import add_sweep_arguments
 from core.tasks.route_params import RouteFeatures, RouteParams
@@ -104,6 +111,13 @@ def run_shape(trial: Trial) -> dict:
     return route_points(p["shape"], np.asarray(p["points"], dtype=float), params)
 
 
+def _length_m(points: np.ndarray | None) -> float | None:
+    """The path's length in [m] (None for an unknown shape)."""
+    if points is None:
+        return None
+    return float(np.linalg.norm(np.diff(np.asarray(points), axis=0), axis=1).sum())
+
+
 def _row(record: SweepRecord) -> dict:
     if record.ok:
         return record.outcome
@@ -123,6 +137,9 @@ def main() -> None:
                         choices=RouteFeatures.names(), help="one addition on (repeatable)")
     parser.add_argument("--no-perception", action="store_true")
     parser.add_argument("--json", action="store_true")
+    parser.add_argument("--markdown", action="store_true",
+                        help="print the results document's table (with --resume and a full "
+                             "--log, the rows come from the log and nothing is re-run)")
     args = parser.parse_args()
     features = (RouteFeatures.paper() if args.paper else RouteFeatures()).with_(
         *args.with_).without(*args.without)
@@ -146,6 +163,12 @@ def main() -> None:
     summary = {"shapes": len(rows), "success_rate": ok / len(rows)}
     if args.json:
         print(json.dumps({"summary": summary, "rows": rows}, indent=1))
+        return
+    if args.markdown:
+        print(MARKDOWN_HEADER)
+        for r in rows:
+            print(markdown_row(r, _length_m(shapes.get(r["shape"]))))
+        print(f"\nSuccess: {ok} of {len(rows)} ({summary['success_rate']:.0%}).")
         return
     print(TABLE_HEADER)
     for r in rows:

@@ -5,7 +5,14 @@ from __future__ import annotations
 import pytest
 
 from core.errors import ParameterError
-from core.experiments.harness_routes import failure_class, failure_site, format_row, parse_seeds
+from core.experiments.harness_routes import (
+    MARKDOWN_HEADER,
+    failure_class,
+    failure_site,
+    format_row,
+    markdown_row,
+    parse_seeds,
+)
 from core.tasks.events import RouteEvent
 from core.tasks.routing import RouteResult
 from core.tasks.shape_error import ShapeErrorResult
@@ -75,3 +82,17 @@ def test_the_table_shows_where_a_run_failed() -> None:
            "failed_fixture": "F3", "failure": "clip error"}
     assert format_row(row).split()[-3:] == ["F3", "clip", "error"]
     assert format_row({**row, "failed_fixture": None}).split()[-3:] == ["-", "clip", "error"]
+
+
+def test_the_results_document_row_shows_every_column() -> None:
+    row = {"shape": "seed2", "fixtures": 4, "clipped": 2, "success": False,
+           "shape_error_mean": 0.0177, "shape_error_max": 0.0494, "sim_time": 281.2,
+           "wall_time": 1789.6, "failed_fixture": "F3", "failure": "clip error",
+           "perception": {"looks": 64, "failures": 5, "oracle_reads": 0}}
+    cells = [c.strip() for c in markdown_row(row, 0.7512).strip("|").split("|")]
+    assert cells == ["seed2", "0.75", "4", "2/4", "17.7 / 49.4", "281.2 / 1790", "64 / 5 / 0",
+                     "clip error at F3"]
+    ok = {**row, "clipped": 4, "success": True, "failure": "", "failed_fixture": None}
+    assert markdown_row(ok).strip("|").split("|")[-1].strip() == "ok"
+    crashed = {"shape": "seed7", "success": False, "failure": "planning failure", "error": "x"}
+    assert markdown_row(crashed).count("|") == MARKDOWN_HEADER.splitlines()[0].count("|")

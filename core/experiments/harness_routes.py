@@ -135,5 +135,28 @@ def format_row(row: dict) -> str:
             f"{row.get('failed_fixture') or '-':>4}  {row['failure'] or 'ok'}")
 
 
+MARKDOWN_HEADER = (
+    "| shape | length m | fixtures | clipped (truth) | mean / max shape error mm | sim / wall s "
+    "| looks / failed / oracle reads | result |\n"
+    "| --- | ---: | ---: | ---: | --- | --- | --- | --- |"
+)
+
+
+def markdown_row(row: dict, length_m: float | None = None) -> str:
+    """One row of the results document's table (``length_m``: the path's length, if known)."""
+    length = "-" if length_m is None else f"{length_m:.2f}"
+    if "fixtures" not in row:
+        return (f"| {row['shape']} | {length} | - | - | - | - | - | "
+                f"{row.get('failure') or 'error'}: {row.get('error', '')} |")
+    p = row.get("perception") or {}
+    looks = f"{p.get('looks', '-')} / {p.get('failures', '-')} / {p.get('oracle_reads', '-')}"
+    result = "ok" if row["success"] else row["failure"]
+    if row.get("failed_fixture") and not row["success"]:
+        result = f"{result} at {row['failed_fixture']}"
+    return (f"| {row['shape']} | {length} | {row['fixtures']} | {row['clipped']}/{row['fixtures']} "
+            f"| {row['shape_error_mean'] * 1e3:.1f} / {row['shape_error_max'] * 1e3:.1f} "
+            f"| {row['sim_time']:.1f} / {row['wall_time']:.0f} | {looks} | {result} |")
+
+
 TABLE_HEADER = (f"{'shape':<12} {'fix':>4} {'clip':>5} {'mean mm':>8} {'max mm':>7} "
                 f"{'sim s':>6} {'wall s':>7} {'at':>4}  failure")
