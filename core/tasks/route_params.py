@@ -93,18 +93,15 @@ class RouteFeatures:
         return cls(**dict.fromkeys(cls.names(), False))
 
     def without(self, *names: str) -> RouteFeatures:
-        """A copy with the switches ``names`` off.
-
-        Raises:
-            ParameterError: A name is not a switch.
-        """
-        unknown = sorted(set(names) - set(self.names()))
-        if unknown:
-            raise ParameterError(f"unknown feature(s) {unknown}; valid: {list(self.names())}")
-        return dataclasses.replace(self, **dict.fromkeys(names, False))
+        """A copy with the switches ``names`` off (see :meth:`switched`)."""
+        return self.switched(names, False)
 
     def with_(self, *names: str) -> RouteFeatures:
-        """A copy with the switches ``names`` on.
+        """A copy with the switches ``names`` on (see :meth:`switched`)."""
+        return self.switched(names, True)
+
+    def switched(self, names: tuple[str, ...], on: bool) -> RouteFeatures:
+        """A copy with the switches ``names`` set to ``on``.
 
         Raises:
             ParameterError: A name is not a switch.
@@ -112,7 +109,7 @@ class RouteFeatures:
         unknown = sorted(set(names) - set(self.names()))
         if unknown:
             raise ParameterError(f"unknown feature(s) {unknown}; valid: {list(self.names())}")
-        return dataclasses.replace(self, **dict.fromkeys(names, True))
+        return dataclasses.replace(self, **dict.fromkeys(names, on))
 
     def enabled(self) -> tuple[str, ...]:
         """The names of the switches that are on."""
