@@ -263,14 +263,22 @@ class ClipHandle:
                 :attr:`ClipParams.snug_depth_m` behind it), 0 for the simulator's.
         """
         del model, data
+        return "seated" if self.centreline_in_seat(cable_vertices, behind_m=behind_m) else "empty"
+
+    def centreline_in_seat(self, centreline: np.ndarray, *, behind_m: float = 0.0) -> bool:
+        """Whether a centre line (V, 3) [m], world frame, crosses the middle plane in the seat.
+
+        Pure geometry of the clip's planned pose: it reads no simulation state, so a router may
+        apply it to the perceived S_t (:meth:`state` applies it to the simulator's cable).
+        """
         p = self.params
         validate.non_negative("behind_m", behind_m)
-        for x, _, z in plane_crossings(self.to_clip(cable_vertices), axis=1):
+        for x, _, z in plane_crossings(self.to_clip(centreline), axis=1):
             behind_lips = -p.depth_m < x < -behind_m
             in_slot = abs(z) < p.slot_half_height_m
             if behind_lips and in_slot:
-                return "seated"
-        return "empty"
+                return True
+        return False
 
     def geom_ids(self, model: mujoco.MjModel) -> np.ndarray:
         """Ids of :attr:`geom_names` in ``model``."""

@@ -34,6 +34,10 @@ _ROWS = (*ARRAYS, "wrench_true_leader", "wrench_true_follower", "stiffness_leade
 class Recorder:
     """Samples cell states at a fixed rate of simulated time.
 
+    A record of the run for replay and scoring, not a sensor: it stores the simulator's truth
+    (the cable's vertices as ``cable_board``, the true wrenches, the clips' seat states), and
+    nothing the router or the skills read comes from it.
+
     Args:
         rate_hz: Samples per simulated second (>= 30 for the workbench's replay).
         context: The cell's constant geometry, stored with the run if given.

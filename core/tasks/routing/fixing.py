@@ -186,13 +186,13 @@ def release_tension(router: Router, follower: str) -> None:
 def sees_seated(router: Router, clip: ClipHandle) -> bool:
     """Whether the perceived S_t runs through ``clip``'s seat.
 
-    The seat test of :meth:`ClipHandle.state` on S_t: the cable's centre line crosses the
-    clip's middle plane behind the lips and inside the slot, which the camera's depth tells
-    from a cable lying on the clip or in front of its mouth; the crossing must lie
-    ``SEEN_SEATED_MARGIN_M`` behind the lip line, the camera's accuracy.
+    The seat's geometry (:meth:`ClipHandle.centreline_in_seat`, no simulation state) on S_t:
+    the perceived centre line crosses the clip's middle plane behind the lips and inside the
+    slot, which the camera's depth tells from a cable lying on the clip or in front of its
+    mouth; the crossing must lie ``SEEN_SEATED_MARGIN_M`` behind the lip line, the camera's
+    accuracy.
     """
-    return clip.state(router.cell.model, router.cell.data, router.perceive(),
-                      behind_m=SEEN_SEATED_MARGIN_M) == "seated"
+    return clip.centreline_in_seat(router.perceive(), behind_m=SEEN_SEATED_MARGIN_M)
 
 
 def why(runner: SkillRunner) -> str:
