@@ -36,6 +36,7 @@ from core.experiments.harness_routes import (
     parse_seeds,
     route_points,
 )
+from core.shape.curve import arc_length
 from core.sweep import SweepRecord, Trial, make_executor, run_sweep
 from core.sweep.options import add_sweep_arguments
 from core.tasks.route_params import RouteFeatures, RouteParams
@@ -113,9 +114,7 @@ def run_shape(trial: Trial) -> dict:
 
 def _length_m(points: np.ndarray | None) -> float | None:
     """The path's length in [m] (None for an unknown shape)."""
-    if points is None:
-        return None
-    return float(np.linalg.norm(np.diff(np.asarray(points), axis=0), axis=1).sum())
+    return None if points is None else float(arc_length(np.asarray(points))[-1])
 
 
 def _row(record: SweepRecord) -> dict:
