@@ -268,10 +268,10 @@ def test_a_weaker_exit_stops_with_the_cable_stuck_in_the_mouth(trial_setups, ind
 @pytest.mark.slow
 @pytest.mark.parametrize("index", [12, 0])
 def test_the_seat_check_carries_the_cable_over_the_lips(trial_setups, index):
-    # The same trials and rates as the test above (1 kHz). On the 500 Hz default, trial 12's
-    # contact-aware run also succeeds and seats, but its f_u trace (peak 5.9 N) stays above
-    # F_c for less than the 10 ms debounce, so the trace's stage count reads 0 there.
-    setup, config = trial_setups(index, at_1khz=True)
+    # The same trials as the test above, on the default rates: the stage count follows the
+    # skill's latched contact (its band and debounce), so a push whose f_u crosses F_c and
+    # stays above the release level is one stage.
+    setup, config = trial_setups(index)
     run = run_strategy(setup, CONTACT_AWARE, config)
     assert run.success and run.seated and run.contact_stages == 1
     assert not run.back_wall_contact

@@ -92,31 +92,34 @@ class SkillTrace:
 def contact_stages(
     f_u_N: np.ndarray, threshold_N: float = 5.0, hysteresis_N: float = 0.0, min_ticks: int = 1
 ) -> int:
-    """Count contact stages: rising edges of ``f_u_N`` above ``threshold_N``.
+    """Count contact stages of ``f_u_N`` as the skill's status and edges see them.
 
-    A rise counts once the force has stayed above ``threshold_N`` for ``min_ticks`` consecutive
-    samples; the next rise can only count after the force has stayed below
-    ``threshold_N - hysteresis_N`` as long. Defaults count plain crossings of a clean signal; a
-    noisy one needs a band and a few samples (the skill's own hysteresis and debounce suit it).
+    The contact flag follows the status estimator (:class:`core.skills.status.
+    DloStatusEstimator`): it sets on the first sample above ``threshold_N`` and clears on the
+    first below ``threshold_N - hysteresis_N``. A stage begins when the flag has stayed set
+    for ``min_ticks`` consecutive samples, as an edge on C = 1 with the skill's debounce fires,
+    and the next can only begin after the flag has stayed clear as long. So a trace counts the
+    contact the skill itself latched: with the skill's band and debounce, a force that crosses
+    F_c and stays above the release level long enough is one stage even when it dips back
+    under F_c within the debounce. Defaults count plain crossings of a clean signal.
 
     Args:
         f_u_N: Force on the opening over time, in [N].  # (K,)
         threshold_N: The contact threshold F_c, in [N].
         hysteresis_N: Release band below the threshold, in [N].
-        min_ticks: Consecutive samples a rise or a release must last (>= 1).
+        min_ticks: Consecutive samples the flag must hold to begin or end a stage (>= 1).
     """
     validate.non_negative("hysteresis_N", hysteresis_N)
     validate.at_least("min_ticks", min_ticks, 1)
     release_N = threshold_N - hysteresis_N
     stages = 0
-    touching = False
+    flag = touching = False
     run = 0
     for value in np.asarray(f_u_N, dtype=float).reshape(-1):
-        switching = value < release_N if touching else value > threshold_N
-        run = run + 1 if switching else 0
+        flag = value > (release_N if flag else threshold_N)
+        run = run + 1 if flag != touching else 0
         if run >= min_ticks:
-            touching = not touching
+            touching = flag
             run = 0
-            if touching:
-                stages += 1
+            stages += int(touching)
     return stages
