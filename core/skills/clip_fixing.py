@@ -21,6 +21,7 @@ from core.skills.triggers import (
     ForceNormAbove,
     PastMark,
     ShapeInSeat,
+    Stalled,
     TensityIs,
     Trigger,
 )
@@ -72,6 +73,13 @@ class ClipFixingParams:
             [m/s] (0: the paper's stretch, which does not move; see
             :class:`core.skills.primitives.Stretch`).
         take_up_max_m: Farthest each arm moves in the take-up, in [m].
+        stall_s: Push in ends in Error once contact has held with the leader stalled along -u
+            for this long, in [s] (None: the paper's graph, which waits for t_max). The push
+            f_p exceeds a clip's snap force, so a cable it does not move any more is against
+            the back wall or blocked: the skill cannot tell which by force, and its caller
+            can look (the router's seat look after an Error) at once instead of after t_max.
+        stall_speed_m_s: Speed along -u below which the leader counts as stalled, in [m/s]
+            (chosen: a fifth of the approach speed).
     """
 
     F_s_N: float = 2.0
@@ -89,6 +97,8 @@ class ClipFixingParams:
     seen_seat_s: float | None = None
     take_up_speed_m_s: float = 0.0
     take_up_max_m: float = 0.0
+    stall_s: float | None = None
+    stall_speed_m_s: float = 0.002
 
     def __post_init__(self) -> None:
         for name in (
@@ -109,6 +119,9 @@ class ClipFixingParams:
             validate.non_negative("seat_check_s", self.seat_check_s)
         if self.seen_seat_s is not None:
             validate.non_negative("seen_seat_s", self.seen_seat_s)
+        if self.stall_s is not None:
+            validate.positive("stall_s", self.stall_s)
+        validate.positive("stall_speed_m_s", self.stall_speed_m_s)
         if self.seen_seat is not None and not isinstance(self.seen_seat, ShapeInSeat):
             raise ParameterError(f"seen_seat must be a ShapeInSeat or None, got {self.seen_seat!r}")
         if self.F_s_N >= self.f_s_N:
@@ -158,8 +171,8 @@ def clip_fixing_graph(params: ClipFixingParams | None = None) -> SkillGraph:
     writes f_u < F_c; they differ only at equality), or f_u < F_c - hysteresis with a band; with
     ``seat_margin_m`` and ``seat_check_s`` (see :class:`ClipFixingParams`) that exit needs
     more travel past ``x_c`` and must hold longer; with ``seen_seat`` push in also succeeds
-    when S_t runs through the seat. Any non-terminal node goes to Error on |f_ext| > F_max or
-    t > t_max.
+    when S_t runs through the seat, and with ``stall_s`` it ends in Error early when the push
+    stalls in contact. Any non-terminal node goes to Error on |f_ext| > F_max or t > t_max.
     """
     p = params or ClipFixingParams()
     n = p.debounce_s
@@ -182,6 +195,9 @@ def clip_fixing_graph(params: ClipFixingParams | None = None) -> SkillGraph:
     if p.seen_seat is not None:
         seen_s = n if p.seen_seat_s is None else p.seen_seat_s
         edges += (Edge("push_in", "success", p.seen_seat, seen_s),)
+    if p.stall_s is not None:
+        stalled = AllOf((ContactIs(True), Stalled(p.stall_speed_m_s)))
+        edges += (Edge("push_in", "error", stalled, p.stall_s),)
     return SkillGraph(CONTACT_AWARE, nodes, edges, initial="init")
 
 

@@ -25,6 +25,8 @@ class TickContext:
         f_u_N: Projection f_ext . u on the clip opening, in [N] (> 0 while the clip resists).
         depth_m: Leader position along -u relative to the clip entry, in [m].
         travel_m: Commanded target travel along -u since the current node was entered, in [m].
+        depth_rate_m_s: Measured rate of ``depth_m``: the leader's speed along -u since the
+            previous tick, in [m/s] (0 at the first tick).
         status: The DLO status (S_t, x_h, T, C) of this tick.
         marks: Positions remembered by earlier transitions (e.g. ``x_c``), in world [m].
         task: The clip and skill frame.
@@ -39,6 +41,7 @@ class TickContext:
     f_u_N: float
     depth_m: float
     travel_m: float
+    depth_rate_m_s: float
     status: DloStatus
     marks: Mapping[str, np.ndarray]
     task: ClipTask

@@ -59,6 +59,8 @@ class SkillRunner:
         self._t_node_s = 0.0
         self._travel_m = 0.0
         self._velocity_world = np.zeros(3)
+        self._depth_m: float | None = None
+        self._depth_rate_m_s = 0.0
         self._held: dict[int, tuple[float, np.ndarray]] = {}
         self._marks: dict[str, np.ndarray] = {}
         self._transitions: list[Transition] = []
@@ -149,6 +151,10 @@ class SkillRunner:
                 )
         self._t_prev_s = measurement.t_s
         self._travel_m += float(self._velocity_world @ -self._task.opening_world) * dt_s
+        depth_m = self._task.depth(measurement.x_leader_world)
+        if self._depth_m is not None and dt_s > 0.0:
+            self._depth_rate_m_s = (depth_m - self._depth_m) / dt_s
+        self._depth_m = depth_m
         self._status = self._estimator.update(
             measurement.x_leader_world, measurement.f_leader_ext_N, measurement.shape_world
         )
@@ -192,6 +198,7 @@ class SkillRunner:
             f_u_N=opening_force_N(self._task, f_ext),
             depth_m=self._task.depth(measurement.x_leader_world),
             travel_m=self._travel_m,
+            depth_rate_m_s=self._depth_rate_m_s,
             status=self._status,
             marks=MappingProxyType(dict(self._marks)),
             task=self._task,

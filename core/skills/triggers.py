@@ -203,6 +203,32 @@ class TravelAtLeast(Trigger):
 
 
 @dataclass(frozen=True)
+class Stalled(Trigger):
+    """The leader does not move along -u: its measured speed there is below ``speed_m_s``.
+
+    Held for a while under a push it says the cable meets something the push does not move.
+    """
+
+    speed_m_s: float
+
+    def __post_init__(self) -> None:
+        validate.positive("speed_m_s", self.speed_m_s)
+
+    @property
+    def description(self) -> str:
+        """Condition text."""
+        return f"leader stalled along -u (|speed| < {self.speed_m_s:g} m/s)"
+
+    def holds(self, ctx: TickContext) -> bool:
+        """Compare the measured speed along -u."""
+        return abs(ctx.depth_rate_m_s) < self.speed_m_s
+
+    def values(self, ctx: TickContext) -> dict[str, float]:
+        """The measured speed along -u."""
+        return {"depth_rate_m_s": ctx.depth_rate_m_s}
+
+
+@dataclass(frozen=True)
 class ShapeInSeat(Trigger):
     """S_t runs through the clip's seat: the status's shape, not a force, says it is in.
 

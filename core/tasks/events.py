@@ -21,6 +21,7 @@ EventKind = Literal[
     "fixture_failed",
     "released",
     "handover",
+    "levelled",
 ]
 EVENT_KINDS: tuple[str, ...] = get_args(EventKind)
 

@@ -29,6 +29,9 @@ TAKE_UP_SPEED_M_S = 0.01
 #: Farthest each arm draws out slack so, in [m]: with f_s = 4 N on the arms' x' softening of
 #: 150 N/m the compliance alone takes up about 2.7 cm per arm.
 TAKE_UP_MAX_M = 0.04
+#: How long push in may stall in contact before it ends in Error (``stall_exit``), in [s]: an
+#: arm pushing into a seated cable settles within a few tenths of a second.
+STALL_S = 1.0
 
 
 @dataclass(frozen=True)
@@ -67,6 +70,12 @@ class RouteFeatures:
         kinematic_carry: A failed look carries the last S_t forward moved with the grasp: its
             free span past the last support turned and stretched as the leader moved the head
             since that look (off: the last S_t as it lay, bridged to the head).
+        entry_level: Before the skill, looks measure the height at which S_t crosses the clip's
+            middle plane in front of the mouth, and both arms move up or down by its error
+            (:mod:`core.tasks.routing.leveling`; off: the grasps' entry height only).
+        stall_exit: Push in ends in Error as soon as it has stalled in contact for
+            ``STALL_S`` (:attr:`core.skills.clip_fixing.ClipFixingParams.stall_s`), so the
+            seat look after an Error comes at once (off: the skill waits for its t_max).
     """
 
     handover: bool = True
@@ -81,6 +90,8 @@ class RouteFeatures:
     leader_posture: bool = True
     slack_take_up: bool = False
     kinematic_carry: bool = True
+    entry_level: bool = True
+    stall_exit: bool = True
 
     @classmethod
     def names(cls) -> tuple[str, ...]:

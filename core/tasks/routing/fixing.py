@@ -24,7 +24,7 @@ from core.skills.clip_fixing import ClipFixingParams, start_clip_fixing
 from core.skills.runner import SkillRunner
 from core.skills.task import ClipTask
 from core.skills.triggers import ShapeInSeat
-from core.tasks.route_params import TAKE_UP_MAX_M, TAKE_UP_SPEED_M_S
+from core.tasks.route_params import STALL_S, TAKE_UP_MAX_M, TAKE_UP_SPEED_M_S
 from core.tasks.routing.goal import FixtureGoal
 from core.tasks.routing.paths import continuous_yaw, unit
 
@@ -117,7 +117,7 @@ def relax(router: Router, goal: FixtureGoal) -> None:
 
 
 def skill_params(router: Router, clip: ClipHandle) -> ClipFixingParams:
-    """The skill's parameters at ``clip``: ``slack_take_up``'s stretch, ``seat_look``'s exit.
+    """The skill's parameters at ``clip``: ``slack_take_up``, ``stall_exit``, ``seat_look``.
 
     The seat test is :func:`sees_seated`'s, but the crossing must lie behind where a snugly
     seated cable rests (the lip's and the cable's radius behind the lip line) by the camera's
@@ -126,6 +126,8 @@ def skill_params(router: Router, clip: ClipHandle) -> ClipFixingParams:
     features, skill = router.params.features, router.params.skill
     if features.slack_take_up:
         skill = skill.replace(take_up_speed_m_s=TAKE_UP_SPEED_M_S, take_up_max_m=TAKE_UP_MAX_M)
+    if features.stall_exit:
+        skill = skill.replace(stall_s=STALL_S)
     if not features.seat_look:
         return skill
     p = clip.params
