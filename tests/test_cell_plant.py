@@ -164,3 +164,15 @@ def test_swapped_roles_measure_and_command_the_other_arms(free_cell_task):
     np.testing.assert_allclose(m.x_leader_world, plant.state.follower.tcp_position)
     np.testing.assert_allclose(m.x_follower_world, plant.state.leader.tcp_position)
     np.testing.assert_allclose(m.f_follower_ext_N, plant.state.leader.wrench_estimate[:3])
+
+
+def test_offset_moves_both_nominal_targets_and_the_motion_goes_on_from_there(free_cell_task):
+    cell, task = free_cell_task
+    plant = CellPlant(cell, task, CellPlantConfig())
+    before = {a: plant.nominal_target(a) for a in ("leader", "follower")}
+    plant.offset(np.array([0.0, 0.0, 0.003]))
+    for arm, T in before.items():
+        np.testing.assert_allclose(plant.nominal_target(arm)[:3, 3] - T[:3, 3], [0, 0, 0.003])
+        np.testing.assert_array_equal(plant.nominal_target(arm)[:3, :3], T[:3, :3])
+    with pytest.raises(ParameterError, match="delta_world"):
+        plant.offset(np.array([0.0, np.nan, 0.0]))

@@ -1,7 +1,5 @@
 """Entry levelling: the height of S_t's crossing at a clip, and the arms moved by it."""
 
-import types
-
 import numpy as np
 import pytest
 
@@ -26,18 +24,19 @@ def _line(clip, depth_m, height_m, n=41, half_m=0.1):
             + s * clip.axis_world)
 
 
-@pytest.mark.parametrize(("depth_m", "height_m"), [(0.01, -0.004), (0.002, 0.0025),
-                                                   (-0.008, -0.001), (0.04, 0.003)])
+@pytest.mark.parametrize(("depth_m", "height_m"), [(0.01, -0.004), (0.0025, 0.0025),
+                                                   (0.003, -0.001), (0.04, 0.003)])
 def test_entry_height_error_is_the_crossings_height(depth_m, height_m):
     clip = _clip()
     assert leveling.entry_height_error(clip, _line(clip, depth_m, height_m)) == pytest.approx(
         height_m, abs=1e-12)
 
 
-def test_entry_height_error_ignores_crossings_far_off_or_behind_the_wall():
+def test_entry_height_error_ignores_crossings_far_off_at_the_lips_or_behind_them():
     clip = _clip()
     assert leveling.entry_height_error(clip, _line(clip, 0.08, 0.0)) is None  # far in front
-    assert leveling.entry_height_error(clip, _line(clip, -0.03, 0.0)) is None  # behind the wall
+    assert leveling.entry_height_error(clip, _line(clip, -0.008, 0.0)) is None  # in the seat
+    assert leveling.entry_height_error(clip, _line(clip, 0.001, 0.0)) is None  # at the lips
     # Not crossing the middle plane at all: a line along the opening direction beside the clip.
     beside = clip.entry_world + 0.05 * clip.axis_world + np.outer(np.linspace(-0.05, 0.05, 11),
                                                                   clip.opening_world)
@@ -52,77 +51,59 @@ def test_entry_height_error_takes_the_crossing_nearest_the_lip_line():
     assert leveling.entry_height_error(clip, shape) == pytest.approx(-0.003)
 
 
-class _FakeRouter:
-    """The parts of a Router the levelling reads: a camera whose S_t moves with the arms."""
+class _Plant:
+    """Records the plant offsets the levelling makes."""
 
-    def __init__(self, clip, height_m, fail_after=None):
-        self.clip = clip
-        self.height_m = height_m  # the cable's true offset from the entry
-        self.targets = {a: np.eye(4) for a in ("leader", "follower")}
-        for T in self.targets.values():
-            T[2, 3] = 0.1
-        self.looks = 0
-        self.fail_after = fail_after
-        self.events = []
-        self.params = types.SimpleNamespace(features=RouteFeatures())
-        self.state = types.SimpleNamespace(fixture="F1")
-        self.perceiver = types.SimpleNamespace(stats=types.SimpleNamespace(failures=0))
-        router = self
+    def __init__(self):
+        self.z_m = 0.0
 
-        class _Motion:
-            node = ""
-
-            def on_board_z(self):
-                return 0.0
-
-            def command(self, arm, T):
-                if arm == "leader":  # the cable follows the arms, which move alike
-                    router.height_m += T[2, 3] - router.targets[arm][2, 3]
-                router.targets[arm] = T
-
-            def idle(self, duration_s):
-                del duration_s
-
-        self.motion = _Motion()
-        self.cell = types.SimpleNamespace(state=self._state)
-
-    def _state(self):
-        arms = {a: types.SimpleNamespace(T_board_target=T) for a, T in self.targets.items()}
-        return types.SimpleNamespace(arm=arms.__getitem__)
-
-    def perceive(self):
-        self.looks += 1
-        if self.fail_after is not None and self.looks > self.fail_after:
-            self.perceiver.stats.failures += 1
-        return _line(self.clip, 0.01, self.height_m / 2.0)  # a camera off by half the height
-
-    def event(self, kind, detail):
-        self.events.append((kind, detail))
+    def offset(self, delta_world):
+        assert delta_world[0] == delta_world[1] == 0.0
+        self.z_m += float(delta_world[2])
 
 
-def test_levelling_moves_both_arms_toward_the_entry_in_bounded_steps():
+def _look(clip, true_height_m):
+    """A camera that sees the crossing at half its true height, 10 mm in front of the mouth."""
+    return _line(clip, 0.01, true_height_m / 2.0)
+
+
+def test_levelling_moves_the_targets_toward_the_entry_in_bounded_steps():
     clip = _clip()
-    router = _FakeRouter(clip, height_m=-0.02)
-    goal = types.SimpleNamespace(clip=clip)
-    leveling.level_at_entry(router, goal)
-    # Three rounds of at most 6 mm each against a look that reports half the offset.
-    assert router.looks == leveling.LEVEL_ROUNDS
-    moved = router.targets["leader"][2, 3] - 0.1
-    assert moved == pytest.approx(router.targets["follower"][2, 3] - 0.1)
-    assert 0.0 < moved <= leveling.LEVEL_ROUNDS * leveling.LEVEL_STEP_MAX_M + 1e-12
-    assert [k for k, _ in router.events] == ["levelled"] * leveling.LEVEL_ROUNDS
+    plant = _Plant()
+    leveller = leveling.EntryLeveller(clip, plant)
+    height_m, t_s, steps = -0.02, 0.0, []
+    while leveller.due(t_s):
+        step = leveller.level(t_s, _look(clip, height_m + plant.z_m))
+        steps.append(step)
+        t_s += leveling.LEVEL_PERIOD_S
+    assert len(steps) == leveling.LEVEL_LOOKS
+    assert all(0.0 < s <= leveling.LEVEL_STEP_MAX_M for s in steps)
+    assert plant.z_m == pytest.approx(sum(steps))
+    assert leveller.last_error_m < 0.0  # still low, the steps bounded
 
 
-def test_levelling_stops_within_tolerance_on_a_failed_look_or_when_off():
+def test_levelling_waits_its_period_and_stops_within_tolerance():
     clip = _clip()
-    goal = types.SimpleNamespace(clip=clip)
-    level = _FakeRouter(clip, height_m=0.0015)  # seen at 0.75 mm: within the tolerance
-    leveling.level_at_entry(level, goal)
-    assert level.looks == 1 and not level.events
-    blind = _FakeRouter(clip, height_m=-0.01, fail_after=0)
-    leveling.level_at_entry(blind, goal)
-    assert blind.looks == 1 and not blind.events
-    off = _FakeRouter(clip, height_m=-0.01)
-    off.params = types.SimpleNamespace(features=RouteFeatures().without("entry_level"))
-    leveling.level_at_entry(off, goal)
-    assert off.looks == 0
+    plant = _Plant()
+    leveller = leveling.EntryLeveller(clip, plant)
+    assert leveller.due(1.0)
+    assert leveller.level(1.0, _look(clip, -0.004)) == pytest.approx(0.002)
+    assert not leveller.due(1.0 + leveling.LEVEL_PERIOD_S / 2)
+    assert leveller.due(1.0 + leveling.LEVEL_PERIOD_S)
+    # Seen within the tolerance: no move, and no more looks.
+    assert leveller.level(1.3, _look(clip, 0.0015)) is None
+    assert leveller.done and not leveller.due(5.0)
+    assert plant.z_m == pytest.approx(0.002)
+
+
+def test_a_failed_look_moves_nothing_and_counts():
+    clip = _clip()
+    plant = _Plant()
+    leveller = leveling.EntryLeveller(clip, plant)
+    assert leveller.level(0.0, None) is None
+    assert leveller.looks == 1 and not leveller.done and plant.z_m == 0.0
+
+
+def test_the_switch_is_on_by_default_and_named():
+    assert RouteFeatures().entry_level and "entry_level" in RouteFeatures.names()
+    assert not RouteFeatures().without("entry_level").entry_level

@@ -190,6 +190,18 @@ class CellPlant:
             raise ParameterError(f"unknown arm {arm!r}; valid: {ARM_NAMES}")
         return self._nominal[arm].copy()
 
+    def offset(self, delta_world: np.ndarray) -> None:
+        """Move both arms' nominal targets by ``delta_world`` (3,) [m], board axes.
+
+        A caller's correction of where the held cable is (the router's entry levelling), on top
+        of the skill's own motion, which goes on from the moved targets.
+        """
+        delta = np.asarray(delta_world, dtype=float).reshape(-1)
+        if delta.shape != (3,) or not np.all(np.isfinite(delta)):
+            raise ParameterError(f"delta_world must be 3 finite values, got {delta_world!r}")
+        for name in ARM_NAMES:
+            self._nominal[name][:3, 3] += delta
+
     def measure(self) -> Measurement:
         """The leader's TCP and estimated external force (plus noise), and the follower's.
 

@@ -70,9 +70,10 @@ class RouteFeatures:
         kinematic_carry: A failed look carries the last S_t forward moved with the grasp: its
             free span past the last support turned and stretched as the leader moved the head
             since that look (off: the last S_t as it lay, bridged to the head).
-        entry_level: Before the skill, looks measure the height at which S_t crosses the clip's
-            middle plane in front of the mouth, and both arms move up or down by its error
-            (:mod:`core.tasks.routing.leveling`; off: the grasps' entry height only).
+        entry_level: While the skill establishes contact, looks measure the height at which
+            S_t crosses the clip's middle plane in front of the mouth, and both arms' targets
+            move up or down by its error (:mod:`core.tasks.routing.leveling`; off: the grasps'
+            entry height only).
         stall_exit: Push in ends in Error as soon as it has stalled in contact for
             ``STALL_S`` (:attr:`core.skills.clip_fixing.ClipFixingParams.stall_s`), so the
             seat look after an Error comes at once (off: the skill waits for its t_max).

@@ -5,7 +5,8 @@ to the clip in front of its mouth (``align_over``: carried over the clip when it
 the mouth's line), the arms relax onto the entry height (``relax``), then the clip-fixing skill
 (stretch, establish contact, push in; paper, "Clip Fixing Skill") runs on the cell through
 :class:`core.skills.cell_plant.CellPlant`, on the estimated wrench and, with ``seat_look``, on
-S_t seen in the clip's seat.
+S_t seen in the clip's seat; with ``entry_level`` looks during contact establishment level the
+cable with the mouth (:mod:`core.tasks.routing.leveling`).
 """
 
 from __future__ import annotations
@@ -26,6 +27,7 @@ from core.skills.task import ClipTask
 from core.skills.triggers import ShapeInSeat
 from core.tasks.route_params import STALL_S, TAKE_UP_MAX_M, TAKE_UP_SPEED_M_S
 from core.tasks.routing.goal import FixtureGoal
+from core.tasks.routing.leveling import EntryLeveller
 from core.tasks.routing.paths import continuous_yaw, unit
 
 if TYPE_CHECKING:
@@ -154,12 +156,16 @@ def fix_clip(router: Router, goal: FixtureGoal) -> SkillRunner:
     router.cell.fine_near(tuple(range(2 + router.clips.index(goal.clip))))
     looked_s = router.cell.time_s
     look = router.params.features.seat_look
+    leveller = EntryLeveller(goal.clip, plant) if router.params.features.entry_level else None
     try:
         while not runner.done:
             router.motion.node = runner.node
-            if look and runner.node == "push_in" and router.cell.time_s - looked_s >= SEAT_LOOK_S:
+            t_s = router.cell.time_s
+            if leveller is not None and runner.node == "establish_contact" and leveller.due(t_s):
+                shape = level_look(router, leveller, t_s)
+            if look and runner.node == "push_in" and t_s - looked_s >= SEAT_LOOK_S:
                 shape = router.perceive()
-                looked_s = router.cell.time_s
+                looked_s = t_s
             measurement = dataclasses.replace(plant.measure(), shape_world=shape)
             plant.apply(runner.step(measurement))
             router.sample(router.cell.state())
@@ -168,6 +174,19 @@ def fix_clip(router: Router, goal: FixtureGoal) -> SkillRunner:
         raise
     router.motion.node = runner.node
     return runner
+
+
+def level_look(router: Router, leveller: EntryLeveller, t_s: float) -> np.ndarray:
+    """One look of the entry levelling at ``t_s`` [s]; S_t (N, 3) [m] as perceived or carried."""
+    failures = router.perceiver.stats.failures
+    shape = router.perceive()
+    failed = router.perceiver.stats.failures > failures
+    step_m = leveller.level(t_s, None if failed else shape)
+    if step_m is not None:
+        router.event("levelled", f"{router.state.fixture}: S_t crossed the clip's plane "
+                                 f"{leveller.last_error_m * 1e3:+.1f} mm from the entry "
+                                 f"height; both arms moved {step_m * 1e3:+.1f} mm")
+    return shape
 
 
 def release_tension(router: Router, follower: str) -> None:
