@@ -28,7 +28,7 @@ from core.control.robot_model import ARM_DOF, RobotModel
 from core.control.wrench_estimator import WrenchEstimator
 from core.errors import ParameterError, SimulationDiverged
 from core.sim.cell_config import CellConfig
-from core.sim.cell_state import ArmCommand, ArmState, CellState, ClipStatus
+from core.sim.cell_state import ArmCommand, ArmState, CellState
 from core.sim.clip_seats import ClipSeats
 from core.sim.contact import ContactPhase, contact_wrenches_local
 from core.sim.reach import ReachParams, solve_top_down
@@ -337,14 +337,10 @@ class Cell:
                 stiffness=arm.stiffness,
                 gripper=arm.gripper.state,
             )
-        vertices = d.flexvert_xpos[self._vertex_rows]  # a view: CellState copies it
-        states = self._seats.states(vertices) if len(vertices) else ("empty",) * len(
-            self.scene.clips)
-        clips = tuple(ClipStatus(c.name, st) for c, st in zip(self.scene.clips, states,
-                                                             strict=True))
         return CellState(
             time_s=float(d.time), leader=arms["leader"], follower=arms["follower"],
-            cable_vertices=vertices, clips=clips,
+            cable_vertices=d.flexvert_xpos[self._vertex_rows],  # a view: CellState copies it
+            clip_rule=self._seats.statuses,
         )
 
 

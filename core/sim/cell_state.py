@@ -8,7 +8,9 @@ environment (the paper's f^d).
 
 from __future__ import annotations
 
+from collections.abc import Callable
 from dataclasses import dataclass, field
+from functools import cached_property
 from typing import NamedTuple
 
 import numpy as np
@@ -121,29 +123,65 @@ class ClipStatus(NamedTuple):
     state: str
 
 
-@dataclass(frozen=True)
+#: The seat rule a snapshot applies to its own vertices: (V, 3) [m] -> each clip's status.
+ClipRule = Callable[[np.ndarray], tuple[ClipStatus, ...]]
+
+
+@dataclass(frozen=True, init=False)
 class CellState:
     """A frozen snapshot of the whole cell.
+
+    Args:
+        time_s: Simulated time, in [s].
+        leader: The leader arm.
+        follower: The follower arm.
+        cable_vertices: Cable centre line, in [m] (copied).  # (V, 3)
+        clips: Each clip's state, given directly (ignored when ``clip_rule`` is given).
+        clip_rule: The seat rule that gives :attr:`clips` from ``cable_vertices``, applied on
+            the first read of :attr:`clips` (see there).
 
     Attributes:
         time_s: Simulated time, in [s].
         leader: The leader arm.
         follower: The follower arm.
         cable_vertices: Cable centre line, in [m]; (0, 3) without cable.  # (V, 3)
-        clips: Each clip's state (``empty`` / ``seated``), in layout order.
     """
 
     time_s: float
     leader: ArmState
     follower: ArmState
     cable_vertices: np.ndarray
-    clips: tuple[ClipStatus, ...] = ()
 
-    def __post_init__(self) -> None:
-        vertices = np.array(self.cable_vertices, dtype=float).reshape(-1, 3)
+    def __init__(
+        self,
+        time_s: float,
+        leader: ArmState,
+        follower: ArmState,
+        cable_vertices: np.ndarray,
+        clips: tuple[ClipStatus, ...] = (),
+        *,
+        clip_rule: ClipRule | None = None,
+    ) -> None:
+        vertices = np.array(cable_vertices, dtype=float).reshape(-1, 3)
         vertices.setflags(write=False)
-        object.__setattr__(self, "cable_vertices", vertices)
-        object.__setattr__(self, "clips", tuple(self.clips))
+        put = object.__setattr__  # the dataclass is frozen
+        put(self, "time_s", time_s)
+        put(self, "leader", leader)
+        put(self, "follower", follower)
+        put(self, "cable_vertices", vertices)
+        put(self, "_clip_rule", clip_rule)
+        if clip_rule is None:
+            self.__dict__["clips"] = tuple(clips)  # what the cached property would hold
+
+    @cached_property
+    def clips(self) -> tuple[ClipStatus, ...]:
+        """Each clip's state (``empty`` / ``seated``), in layout order.
+
+        A pure function of the snapshot's own (frozen) vertices, worked out on the first read
+        and kept: it is ground truth for scoring and recording, which read a small share of the
+        ticks, while the cell makes a snapshot every tick.
+        """
+        return self._clip_rule(self.cable_vertices)
 
     def arm(self, name: str) -> ArmState:
         """The arm called ``name``."""

@@ -1,9 +1,10 @@
 """Which clips hold the cable, for all of a scene's clips in one vectorised pass per tick.
 
 :meth:`core.sim.clip.ClipHandle.state` answers for one clip: seated if the cable's centre line
-crosses the clip's middle plane inside the seat. The cell asks it for every clip after every
-control tick; clip by clip that is a dozen small numpy calls each, which at 1 kHz costs more
-than a physics step of the whole cell. :class:`ClipSeats` applies the same rule to every clip
+crosses the clip's middle plane inside the seat. Every :class:`core.sim.cell_state.CellState`
+the cell makes can answer for every clip (on the first read of its ``clips``); clip by clip that
+is a dozen small numpy calls each, which at 1 kHz costs more than a physics step of the whole
+cell. :class:`ClipSeats` applies the same rule to every clip
 at once (one transform of the vertices into all clip frames, one crossing search) and gives the
 same answers (``tests/test_clip.py`` compares them).
 """
@@ -14,6 +15,7 @@ from collections.abc import Sequence
 
 import numpy as np
 
+from core.sim.cell_state import ClipStatus
 from core.sim.clip import ClipHandle, ClipState
 
 
@@ -56,3 +58,13 @@ class ClipSeats:
             hit = (x > -self._depth[c]) & (x < -behind_m) & (np.abs(z) < self._slot[c])
             seated[c[hit]] = True
         return tuple("seated" if s else "empty" for s in seated)
+
+    def statuses(self, vertices_world: np.ndarray) -> tuple[ClipStatus, ...]:
+        """Each clip's name and state for the centre line ``vertices_world`` (V, 3) [m].
+
+        The cell's snapshots apply it to their vertices (:class:`CellState`'s ``clip_rule``);
+        without a cable (no vertices) every clip is empty.
+        """
+        v = np.asarray(vertices_world, dtype=float)
+        states = self.states(v) if len(v) else ("empty",) * len(self.clips)
+        return tuple(ClipStatus(c.name, st) for c, st in zip(self.clips, states, strict=True))
