@@ -30,7 +30,8 @@ from core.errors import ParameterError, SimulationDiverged
 from core.sim.cell_config import CellConfig
 from core.sim.cell_state import ArmCommand, ArmState, CellState
 from core.sim.clip_seats import ClipSeats
-from core.sim.contact import ContactPhase, contact_wrenches_local
+from core.sim.contact import ContactPhase
+from core.sim.hand_wrench import HandWrenches, cross
 from core.sim.reach import ReachParams, solve_top_down
 from core.sim.scene import ARM_NAMES, ArmHandle, Scene
 
@@ -80,7 +81,6 @@ class _Arm:
         self.dof_arm = _slice(handle.dof_adr[:ARM_DOF])
         self.qpos_fingers = _slice(handle.qpos_adr[ARM_DOF:])
         self.dof_fingers = _slice(handle.dof_adr[ARM_DOF:])
-        self.hand_bodies = np.asarray(handle.hand_bodies)
 
 
 class Cell:
@@ -105,11 +105,6 @@ class Cell:
                 exit_m=self.config.clip_zone_m + 0.01,
             )
         self.model.opt.timestep = self.config.physics_dt_s
-        # Per arm, which geoms belong to its hand or fingers (the last entry serves index -1).
-        self._hand_geoms = {
-            name: np.r_[np.isin(self.model.geom_bodyid, h.hand_bodies), False]
-            for name, h in scene.arms.items()
-        }
         self._bad_qacc = 0
         self._seats = ClipSeats(scene.clips)
         # The cable's vertices in flexvert_xpos, looked up once (a name lookup per tick costs).
@@ -123,6 +118,7 @@ class Cell:
         self._speed_bound = np.full(self.model.nv, self.config.max_speed)
         if scene.cable is not None and self.config.twist_max_speed is not None:
             self._speed_bound[scene.cable.twist_dofs(self.model)] = self.config.twist_max_speed
+        self._hand_wrenches = HandWrenches(self.model, [scene.arms[n] for n in ARM_NAMES])
         homes = self.config.home_tcp or _home_positions(scene)
         self._arms: dict[str, _Arm] = {}
         for name in ARM_NAMES:
@@ -201,7 +197,7 @@ class Cell:
         # xfrc_applied acts at the body's centre of mass; move the torque there.
         lever = self.data.xipos[body] - self.data.xpos[handle.flange_body]
         self.data.xfrc_applied[body, :3] = w[:3]
-        self.data.xfrc_applied[body, 3:] = w[3:] - _cross(lever, w[:3])
+        self.data.xfrc_applied[body, 3:] = w[3:] - cross(lever, w[:3])
 
     def _arm(self, name: str) -> _Arm:
         try:
@@ -234,13 +230,14 @@ class Cell:
 
     def _sense(self) -> None:
         d = self.data
-        for arm in self._arms.values():
+        contact = self._hand_wrenches.compute(self.model, d)  # in ARM_NAMES order
+        for arm, wrench in zip(self._arms.values(), contact, strict=True):
             h = arm.handle
             dq_full = d.qvel[arm.dof]
             arm.dyn = arm.model.compute(d.qpos[arm.qpos], dq_full)
             arm.tau = d.actuator_force[h.arm_actuators]
             arm.estimator.update(arm.dyn, dq_full, arm.tau)
-            arm.wrench_true = self._true_wrench(arm) + self.hold_wrench(h)
+            arm.wrench_true = wrench + self.hold_wrench(h)
 
     def hold_wrench(self, h: ArmHandle) -> np.ndarray:
         """A wrench (6,) on ``h``'s hand that no contact carries, at the flange, board axes.
@@ -260,34 +257,6 @@ class Cell:
     def set_contact_phase(self, phase: ContactPhase | None) -> None:
         """Which clips switch the physics to the fine step (None: the coarse step always)."""
         self._phase = phase
-
-    def _true_wrench(self, arm: _Arm) -> np.ndarray:
-        """Contact plus applied wrench on the hand and fingers, at the flange, board axes."""
-        m, d = self.model, self.data
-        h = arm.handle
-        origin = d.xpos[h.flange_body]
-        total = np.zeros(6)
-        if d.ncon:
-            geoms = d.contact.geom[: d.ncon]  # (ncon, 2), -1 for a flex side
-            mine = self._hand_geoms[h.name][geoms] & (geoms >= 0)
-            # Skip contacts not touching this hand, and the fingers touching each other.
-            hits = np.flatnonzero(mine[:, 0] != mine[:, 1])
-            if hits.size:
-                local = contact_wrenches_local(m, d, hits)  # (K, 6)
-                frames = d.contact.frame[hits].reshape(-1, 3, 3)  # rows: contact axes, world
-                # The contact force acts on object 2 along +normal; object 1 the opposite.
-                sign = np.where(mine[hits, 1], 1.0, -1.0)[:, None]
-                f = sign * np.einsum("kij,ki->kj", frames, local[:, :3])  # (K, 3)
-                tq = sign * np.einsum("kij,ki->kj", frames, local[:, 3:])
-                lever = d.contact.pos[hits] - origin
-                total[:3] = f.sum(axis=0)
-                total[3:] = tq.sum(axis=0) + _cross_rows(lever, f).sum(axis=0)
-        if d.xfrc_applied[arm.hand_bodies].any():
-            for body in h.hand_bodies:
-                f, tq = d.xfrc_applied[body, :3], d.xfrc_applied[body, 3:]
-                total[:3] += f
-                total[3:] += tq + _cross(d.xipos[body] - origin, f)
-        return total
 
     @property
     def speed_bound(self) -> np.ndarray:
@@ -359,22 +328,6 @@ def _slice(addresses: np.ndarray) -> slice | np.ndarray:
     if a.size and np.all(np.diff(a) == 1):
         return slice(int(a[0]), int(a[-1]) + 1)
     return a
-
-
-def _cross(a: np.ndarray, b: np.ndarray) -> np.ndarray:
-    """Cross product of two 3-vectors (np.cross costs ~20 us per call)."""
-    return np.array([
-        a[1] * b[2] - a[2] * b[1], a[2] * b[0] - a[0] * b[2], a[0] * b[1] - a[1] * b[0]
-    ])
-
-
-def _cross_rows(a: np.ndarray, b: np.ndarray) -> np.ndarray:
-    """Row-wise cross products of two (K, 3) arrays (np.cross's axis handling costs more)."""
-    return np.column_stack([
-        a[:, 1] * b[:, 2] - a[:, 2] * b[:, 1],
-        a[:, 2] * b[:, 0] - a[:, 0] * b[:, 2],
-        a[:, 0] * b[:, 1] - a[:, 1] * b[:, 0],
-    ])
 
 
 def _integrate(T: np.ndarray, twist: np.ndarray, dt: float) -> np.ndarray:
