@@ -76,6 +76,17 @@ class ArmDynamics:
         if self.M_rows is None:
             object.__setattr__(self, "M_rows", np.hstack([self.M, self.M_fingers]))
 
+    @classmethod
+    def _of(cls, **terms: np.ndarray) -> ArmDynamics:
+        """An instance from all ten terms, without the frozen dataclass's per-field setattr.
+
+        :meth:`RobotModel.compute` makes two per control tick; the generated ``__init__`` sets
+        each field through ``object.__setattr__``, which costs more than the terms' arithmetic.
+        """
+        out = object.__new__(cls)
+        out.__dict__.update(terms)
+        return out
+
 
 class RobotModel:
     """Rigid-body dynamics of one Panda mounted at ``T_board_base``.
@@ -106,7 +117,8 @@ class RobotModel:
         self._R6 = np.kron(np.eye(2), T[:3, :3])
         self.tcp_frame = self.model.getFrameId(panda_asset.TCP_LINK)
         self.flange_frame = self.model.getFrameId(panda_asset.FLANGE_LINK)
-        self._lower = np.tril_indices(PANDA_DOF, -1)  # Pinocchio fills M's upper triangle
+        self._lower = np.tril_indices(PANDA_DOF, -1)
+        self._mirror_lower = not self._fills_both_triangles()
         self._arm_damping = self.damping[:ARM_DOF].copy()
         lower = self.model.lowerPositionLimit[:ARM_DOF].copy()
         upper = self.model.upperPositionLimit[:ARM_DOF].copy()
@@ -118,10 +130,11 @@ class RobotModel:
         d = self.data
         pin.computeAllTerms(self.model, d, q, dq)
         M = d.M.copy()
-        M[self._lower] = M.T[self._lower]
+        if self._mirror_lower:
+            M[self._lower] = M.T[self._lower]
         J = pin.getFrameJacobian(self.model, d, self.tcp_frame, _WORLD_ALIGNED)
         J_flange = pin.getFrameJacobian(self.model, d, self.flange_frame, _WORLD_ALIGNED)
-        return ArmDynamics(
+        return ArmDynamics._of(
             M=M[:ARM_DOF, :ARM_DOF],
             M_fingers=M[:ARM_DOF, ARM_DOF:],
             nle=d.nle[:ARM_DOF].copy(),
@@ -133,6 +146,19 @@ class RobotModel:
             J_flange=self._R6 @ J_flange[:, :ARM_DOF],
             M_rows=M[:ARM_DOF],
         )
+
+    def _fills_both_triangles(self) -> bool:
+        """Whether ``computeAllTerms`` leaves M whole (a binding that mirrors the upper triangle).
+
+        Pinocchio's algorithm fills M's upper triangle; its Python binding (Pinocchio 3 and 4)
+        copies it into the lower one. Probed once, with M poisoned by NaN first: only an exact
+        mirror passes, and then :meth:`compute` need not copy the triangle itself.
+        """
+        self.data.M[:] = np.nan
+        pin.computeAllTerms(self.model, self.data, pin.neutral(self.model),
+                            np.zeros(self.model.nv))
+        M = self.data.M
+        return bool(np.array_equal(M, M.T))
 
     def full_terms(self, q: np.ndarray, dq: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         """Mass matrix and bias C qd + G of all 9 dofs in the base frame (for checks).
@@ -174,8 +200,9 @@ class RobotModel:
         return q if q.size == PANDA_DOF else np.r_[q, 0.0, 0.0]
 
     def _pose(self, frame: int) -> np.ndarray:
-        pin.updateFramePlacement(self.model, self.data, frame)
-        return self.T_board_base @ self.data.oMf[frame].homogeneous
+        # updateFramePlacement returns data.oMf[frame]; indexing oMf again costs more.
+        placement = pin.updateFramePlacement(self.model, self.data, frame)
+        return self.T_board_base @ placement.homogeneous
 
     def _jacobian(self, frame: int) -> np.ndarray:
         J = pin.getFrameJacobian(
