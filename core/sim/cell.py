@@ -266,11 +266,13 @@ class Cell:
     def _check_divergence(self) -> None:
         d = self.data
         # MuJoCo resets the state by itself on a bad qpos/qvel/qacc: its warning counters tell.
-        bad = int(d.warning.number[self._reset_warnings].sum())
+        bad = sum(d.warning.number[self._reset_warnings].tolist())
         reason = None
-        # One comparison catches both NaN (it compares False) and runaway speeds.
-        speed_ok = bool((np.abs(d.qvel) <= self._speed_bound).all())
-        if not speed_ok and not np.all(np.isfinite(d.qvel)) or not np.isfinite(d.qpos).all():
+        # One comparison catches both NaN (it compares False) and runaway speeds. The counts
+        # (np.count_nonzero) answer all() without a ufunc reduction: the check runs every tick.
+        speed_ok = np.count_nonzero(np.abs(d.qvel) <= self._speed_bound) == d.qvel.size
+        qpos_ok = np.count_nonzero(np.isfinite(d.qpos)) == d.qpos.size
+        if not speed_ok and not np.all(np.isfinite(d.qvel)) or not qpos_ok:
             reason = "NaN in the state"
         elif bad > self._bad_qacc:
             reason = "MuJoCo found NaN or a bad acceleration and reset the state"
@@ -293,18 +295,19 @@ class Cell:
         d = self.data
         arms = {}
         for name, arm in self._arms.items():
-            arms[name] = ArmState(
-                name=name,
-                q=d.qpos[arm.qpos_arm],
-                dq=d.qvel[arm.dof_arm],
+            dyn = arm.dyn
+            # Fresh arrays of this tick only (ArmState._own freezes them in place).
+            arms[name] = ArmState._own(
+                name, arm.gripper.state,
+                q=d.qpos[arm.qpos_arm].copy(),
+                dq=d.qvel[arm.dof_arm].copy(),
                 tau=arm.tau,
-                T_board_flange=arm.dyn.T_board_flange,
-                T_board_tcp=arm.dyn.T_board_tcp,
+                T_board_flange=dyn.T_board_flange,
+                T_board_tcp=dyn.T_board_tcp,
                 T_board_target=arm.target,
                 wrench_estimate=arm.estimator.wrench,
                 wrench_true=arm.wrench_true,
-                stiffness=arm.stiffness,
-                gripper=arm.gripper.state,
+                stiffness=np.array(arm.stiffness, dtype=float),
             )
         return CellState(
             time_s=float(d.time), leader=arms["leader"], follower=arms["follower"],

@@ -110,6 +110,23 @@ class ArmState:
             value.setflags(write=False)
             object.__setattr__(self, name, value)
 
+    @classmethod
+    def _own(cls, name: str, gripper: GripperState, **arrays: np.ndarray) -> ArmState:
+        """An ArmState that takes the cell's arrays (float, of the field's shape) as they are.
+
+        The cell makes every array of a snapshot afresh each tick and never writes it again, so
+        they are made read-only in place instead of copied (a view of someone else's memory is
+        still copied). The public constructor copies and converts, which at two arms per tick
+        costs more than the arrays' arithmetic.
+        """
+        for key, value in arrays.items():
+            own = value if value.flags.owndata else value.copy()
+            own.setflags(write=False)
+            arrays[key] = own
+        out = object.__new__(cls)
+        out.__dict__.update(arrays, name=name, gripper=gripper)
+        return out
+
     @property
     def tcp_position(self) -> np.ndarray:
         """TCP position (3,), in [m]."""
@@ -164,12 +181,9 @@ class CellState:
     ) -> None:
         vertices = np.array(cable_vertices, dtype=float).reshape(-1, 3)
         vertices.setflags(write=False)
-        put = object.__setattr__  # the dataclass is frozen
-        put(self, "time_s", time_s)
-        put(self, "leader", leader)
-        put(self, "follower", follower)
-        put(self, "cable_vertices", vertices)
-        put(self, "_clip_rule", clip_rule)
+        # The dataclass is frozen: its fields go straight into the instance dictionary.
+        self.__dict__.update(time_s=time_s, leader=leader, follower=follower,
+                             cable_vertices=vertices, _clip_rule=clip_rule)
         if clip_rule is None:
             self.__dict__["clips"] = tuple(clips)  # what the cached property would hold
 
