@@ -212,7 +212,7 @@ class Cell:
         q = d.qpos[arm.qpos_arm]
         dq = d.qvel[arm.dof_arm]
         twist = cmd.twist
-        if twist.any():
+        if np.count_nonzero(twist):  # any(), without a ufunc reduction
             arm.target = _integrate(arm.target, twist, dt)
         target = ImpedanceTarget(arm.target, twist, _NO_ACCEL, cmd.wrench)
         if cmd.adaptive:

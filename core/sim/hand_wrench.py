@@ -41,10 +41,10 @@ class HandWrenches:
         totals = [np.zeros(6) for _ in self.arms]
         if data.ncon:
             owner = self._owner[data.contact.geom[: data.ncon]]  # (ncon, 2)
-            if owner.any():
+            if np.count_nonzero(owner):  # any(), without a ufunc reduction
                 for k, h in enumerate(self.arms):
                     self._add_contacts(model, data, h, owner == k + 1, totals[k])
-        if data.xfrc_applied.any():
+        if np.count_nonzero(data.xfrc_applied):
             for k, h in enumerate(self.arms):
                 self._add_applied(data, h, self._hand_bodies[k], totals[k])
         return totals
