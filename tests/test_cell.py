@@ -9,7 +9,8 @@ from test_scene import make_layout  # pytest puts tests/ on sys.path (no package
 from core.errors import ParameterError, SimulationDiverged, SimulationError
 from core.sim.cable import CableParams
 from core.sim.cell import Cell, CellConfig
-from core.sim.cell_state import ArmCommand
+from core.sim.cell_state import ArmCommand, CellState, ClipStatus
+from core.sim.clip_seats import ClipSeats
 from core.sim.scene import build_scene
 
 
@@ -34,6 +35,27 @@ def test_snapshot_is_frozen_and_complete(clip_scene):
         arm.q[0] = 1.0
     with pytest.raises(ParameterError, match="unknown arm"):
         state.arm("third")
+
+
+@pytest.mark.slow
+def test_snapshot_arrays_are_read_only_and_its_clips_follow_its_own_vertices(clip_scene):
+    """A snapshot's arrays are its own: later ticks change none, its clips come from them."""
+    cell = Cell(clip_scene)
+    cell.set_command("leader", ArmCommand(twist=[0.05, 0.0, 0.0, 0.0, 0.0, 0.0]))
+    state = cell.step()
+    before = {f: getattr(state.leader, f).copy() for f in ("q", "dq", "tau", "T_board_tcp",
+                                                          "T_board_target", "wrench_true")}
+    vertices = state.cable_vertices.copy()
+    for name, value in before.items():
+        assert not getattr(state.leader, name).flags.writeable, name
+    cell.run(0.05)  # clips not read yet: worked out from the snapshot's vertices, not the cell's
+    assert state.clips == ClipSeats(clip_scene.clips).statuses(vertices)
+    assert state.clips is state.clips  # worked out once
+    for name, value in before.items():
+        np.testing.assert_array_equal(getattr(state.leader, name), value)
+    np.testing.assert_array_equal(state.cable_vertices, vertices)
+    given = CellState(0.0, state.leader, state.follower, vertices, (ClipStatus("F1", "seated"),))
+    assert given.seated == ("F1",)
 
 
 @pytest.mark.slow
