@@ -2,7 +2,9 @@
 
 from __future__ import annotations
 
+import gc
 import math
+import weakref
 
 import numpy as np
 import pytest
@@ -152,6 +154,29 @@ def test_pose_planner_leaves_the_wrist_room_to_turn(cell):
     assert back.ik.q[6] == pytest.approx(q_start[6], abs=math.radians(5.0))
     with pytest.raises(ParameterError, match="wrist_room_rad"):
         PosePlanner(cell[2], joints, wrist_room_rad=-0.1)
+
+
+@pytest.mark.slow
+def test_a_dropped_planner_frees_its_checker(cell):
+    """OMPL holds the validity callable: it must not keep the planner and its model copy alive.
+
+    The router makes a checker (a private copy of the cell's model, tens of MB) and a planner
+    per planned move; kept alive by a cycle through OMPL, every move's copy stayed in memory.
+    """
+    q_leader = cell[1].solve(top_down_pose([0.35, 0.18, 0.1]), q_ref=READY).q
+    q_a = _follower_q(cell, [0.2, 0.28, 0.08])
+    q_b = _follower_q(cell, [0.5, 0.28, 0.08])
+    refs = []
+    for _ in range(3):
+        checker = _checker(cell, 0.005, q_leader)
+        planner = JointPlanner(checker, cell[2].model.arm_limits)
+        assert planner.plan(q_a, q_b).method == "aorrtc"  # the sampling planner ran
+        assert planner.checks > 0
+        PosePlanner(cell[2], planner).plan(q_a, cell[2].model.tcp_pose(q_a))
+        refs += [weakref.ref(checker), weakref.ref(planner)]
+        del checker, planner
+    gc.collect()
+    assert [r() for r in refs] == [None] * len(refs)
 
 
 def test_joint_path_interpolation_and_validation():

@@ -146,6 +146,31 @@ class JointPath:
         return np.concatenate(out)
 
 
+class _StateValidity:
+    """OMPL's state validity checker: the collision checker on one state, counted.
+
+    Kept apart from :class:`JointPlanner` on purpose. OMPL's ``SpaceInformation`` holds the
+    callable it is given, and the binding does not show that reference to Python's garbage
+    collector; a bound method of the planner (which holds the ``SpaceInformation``) would close
+    a cycle the collector cannot see, so every planner made, with its checker's private copy of
+    the cell's model (tens of MB), would live as long as the process. This object refers to the
+    checker only, so a dropped planner is freed at once by reference counting.
+
+    Args:
+        checker: The planned arm's collision checker.
+    """
+
+    def __init__(self, checker: CollisionChecker) -> None:
+        self.checker = checker
+        #: Collision checks made so far.
+        self.count = 0
+
+    def __call__(self, state: ob.State) -> bool:
+        """Whether ``state`` (a 7-D real vector) is collision free."""
+        self.count += 1
+        return self.checker.is_free(np.fromiter((state[j] for j in range(ARM_DOF)), float))
+
+
 class JointPlanner:
     """Plans collision-free joint paths of the checker's arm.
 
@@ -172,14 +197,18 @@ class JointPlanner:
             bounds.setHigh(j, float(self.limits[1, j]))
         self.space.setBounds(bounds)
         self.si = ob.SpaceInformation(self.space)
-        #: Collision checks made by the sampling planner and the simplifier so far.
-        self.checks = 0
-        self.si.setStateValidityChecker(self._valid)
+        self._validity = _StateValidity(checker)
+        self.si.setStateValidityChecker(self._validity)
         # OMPL's resolution is a fraction of the space's extent (its diagonal).
         self.si.setStateValidityCheckingResolution(
             self.params.step_rad / self.space.getMaximumExtent()
         )
         self.si.setup()
+
+    @property
+    def checks(self) -> int:
+        """Collision checks made by the sampling planner and the simplifier so far."""
+        return self._validity.count
 
     def plan(self, q_start: np.ndarray, q_goal: np.ndarray) -> JointPath:
         """A collision-free path from ``q_start`` to ``q_goal`` (7,) in [rad].
@@ -271,10 +300,6 @@ class JointPlanner:
             hits = ", ".join(sorted(pairs))
             raise PlanningError(f"the {name} configuration is in collision ({hits})")
         return q
-
-    def _valid(self, state: ob.State) -> bool:
-        self.checks += 1
-        return self.checker.is_free(np.fromiter((state[j] for j in range(ARM_DOF)), float))
 
     def _state(self, q: np.ndarray) -> ob.State:
         state = self.si.allocState()
