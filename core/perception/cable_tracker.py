@@ -225,20 +225,26 @@ class CableTracker:
         oriented = hint is not None
         if oriented and _should_reverse(points, hint):
             points, path_px = points[::-1].copy(), path_px[::-1].copy()
+        return self._observation(points, path_px, mask, trace, oriented=oriented,
+                                 depth_measured=depth_m is not None)
+
+    def _observation(self, points: np.ndarray, path_px: np.ndarray, mask: np.ndarray,
+                     trace: StrokeTrace, *, oriented: bool,
+                     depth_measured: bool) -> CableObservation:
+        """The observation of fitted ``points`` (N, 3) [m]: which were seen, and how surely."""
         observed = self._seen(points, mask)
         s = arc_length(points)
-        confidence = _confidence(s, observed, self.params.confidence_decay_m)
         return CableObservation(
             points_board=points,
             observed=observed,
-            confidence=confidence,
+            confidence=_confidence(s, observed, self.params.confidence_decay_m),
             coverage=_coverage(s, observed),
             length_m=float(s[-1]),
             path_px=path_px,
             pieces=trace.pieces,
             dropped_pieces=trace.components - trace.pieces,
             oriented=oriented,
-            depth_measured=depth_m is not None,
+            depth_measured=depth_measured,
         )
 
     def _trace_board(self, mask: np.ndarray,
