@@ -76,6 +76,30 @@ def test_leader_body_is_an_obstacle(cell):
 
 
 @pytest.mark.slow
+def test_a_kept_checker_resynced_answers_bit_for_bit_as_a_fresh_one(cell):
+    """The router keeps one checker per arm and syncs it before each plan, not a new one."""
+    scene = cell[0]
+    leader, follower = scene.arms["leader"], scene.arms["follower"]
+    rng = np.random.default_rng(7)
+    lo, hi = cell[2].model.arm_limits
+    states = rng.uniform(lo, hi, size=(300, 7))
+    q_leader = cell[1].solve(top_down_pose([0.35, 0.2, 0.1]), q_ref=READY).q
+    qpos_then, qpos_now = np.zeros(scene.model.nq), np.zeros(scene.model.nq)
+    qpos_then[list(leader.qpos_adr[:7])] = READY
+    qpos_now[list(leader.qpos_adr[:7])] = q_leader
+    qpos_now[list(follower.qpos_adr[7:])] = 0.03
+    kept = CollisionChecker(scene.model, follower, clearance_m=0.005)
+    kept.sync(qpos_then)
+    before = [kept.contacts(q) for q in states]
+    kept.sync(qpos_now)
+    fresh = CollisionChecker(scene.model, follower, clearance_m=0.005)
+    fresh.sync(qpos_now)
+    now = [fresh.contacts(q) for q in states]
+    assert [kept.contacts(q) for q in states] == now  # names and distances, exactly
+    assert now != before and sum(map(bool, now)) > 30  # the leader moved, and things collide
+
+
+@pytest.mark.slow
 def test_path_around_the_leader_is_collision_free_at_fine_resolution(cell):
     q_leader = cell[1].solve(top_down_pose([0.35, 0.18, 0.1]), q_ref=READY).q
     checker = _checker(cell, 0.005, q_leader)

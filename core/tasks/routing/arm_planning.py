@@ -78,11 +78,27 @@ class ArmPlanner:
         self.models = {a: RobotModel(scene.arms[a].T_board_base) for a in ARM_NAMES}
         self.ik = {a: IkSolver(self.models[a]) for a in ARM_NAMES}
         self.park_q: dict[str, np.ndarray] = {}
+        self._checkers: dict[str, CollisionChecker] = {}
 
     def checker(self, arm: str) -> CollisionChecker:
-        """A collision checker of ``arm`` against the cell as it is now."""
-        checker = CollisionChecker(self.motion.cell.model, self.motion.scene.arms[arm],
-                                   clearance_m=self.params.clearance_m)
+        """The collision checker of ``arm``, synced with the cell as it is now.
+
+        One checker per arm is built on first use and kept: building one copies the cell's
+        whole compiled model (tens of MB, most of a plan's fixed cost), and a fresh one would
+        see nothing a kept one does not. What a check reads is the copy's geometry and
+        contact filter, which the route never changes after the cell is made (it rewrites only
+        the grasp equalities, the clips' contact stiffness and the time step, none of which
+        decides what collides or how far apart), and the private data's ``qpos``
+        (the cell has no mocap bodies), which :meth:`CollisionChecker.sync` overwrites in full
+        here: the other arm, both arms' fingers, the clips' jaws, the cable. The checker is
+        valid until the next call for the same arm (a caller may move the obstacles with
+        ``sync`` meanwhile, as the leader's posture choice does).
+        """
+        checker = self._checkers.get(arm)
+        if checker is None:
+            checker = CollisionChecker(self.motion.cell.model, self.motion.scene.arms[arm],
+                                       clearance_m=self.params.clearance_m)
+            self._checkers[arm] = checker
         checker.sync(self.motion.cell.data.qpos)
         return checker
 
