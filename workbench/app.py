@@ -99,13 +99,8 @@ class Workbench:
         self._build_panels()
         self.requests = RequestHandler(self)
         self.playback = Playback(self.state)
-        self._seen: dict[str, int] = {
-            "shape": -1,
-            "params": -1,
-            "layout": -1,
-            "source": -1,
-            "camera": -1,
-        }
+        self._seen: dict[str, int] = dict.fromkeys(("shape", "params", "layout", "source",
+                                                    "camera"), -1)
         self._shown_layout: Layout | None = None
         self._plan_shown_over_run = False
         self._last_internal_error = ""
@@ -128,12 +123,8 @@ class Workbench:
         self.fixtures_panel = FixturesPanel(self.server, self.state)
         self.execution_panel = ExecutionPanel(self.server, self.state, self.run_names)
         self.session_panel = SessionPanel(self.server, self.state, self.store)
-        self._panels = (
-            self.shape_panel,
-            self.fixtures_panel,
-            self.execution_panel,
-            self.session_panel,
-        )
+        self._panels = (self.shape_panel, self.fixtures_panel, self.execution_panel,
+                        self.session_panel)
 
     # --- lifecycle -------------------------------------------------------------------------
 
