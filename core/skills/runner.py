@@ -196,7 +196,7 @@ class SkillRunner:
             f_ext_N=f_ext,
             tension_N=tension_N(self._task, f_ext),
             f_u_N=opening_force_N(self._task, f_ext),
-            depth_m=self._task.depth(measurement.x_leader_world),
+            depth_m=self._depth_m,
             travel_m=self._travel_m,
             depth_rate_m_s=self._depth_rate_m_s,
             status=self._status,
