@@ -2,12 +2,11 @@
 
 import numpy as np
 import pytest
+from clip_task import TASK, U, X
 
 from core.errors import ParameterError
-from core.skills import ClipFixingParams, ClipTask, Measurement, start_clip_fixing
+from core.skills import ClipFixingParams, Measurement, start_clip_fixing
 
-TASK = ClipTask(entry_world=[0.5, 0.2, 0.03], opening_world=[0, 1, 0], tangent_world=[1, 0, 0])
-X, U = TASK.tangent_world, TASK.opening_world
 DT = 2e-3
 STALL = ClipFixingParams(debounce_s=0.0, hysteresis_N=0.0, stall_s=0.1)
 

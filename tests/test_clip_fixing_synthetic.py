@@ -2,22 +2,19 @@
 
 import numpy as np
 import pytest
+from clip_task import EXACT, TASK, U, X
 
 from core.errors import ParameterError, SkillError
 from core.skills import (
     ArmCommands,
     ClipFixingParams,
-    ClipTask,
     Measurement,
     start_clip_fixing,
     start_motion_only,
 )
 from core.skills.triggers import ShapeInSeat
 
-TASK = ClipTask(entry_world=[0.5, 0.2, 0.03], opening_world=[0, 1, 0], tangent_world=[1, 0, 0])
-X, U = TASK.tangent_world, TASK.opening_world
 DT = 1e-3
-EXACT = ClipFixingParams(debounce_s=0.0, hysteresis_N=0.0)  # the paper's plain thresholds
 
 
 def reading(k: int, tension: float, f_u: float, depth: float) -> Measurement:
