@@ -178,10 +178,8 @@ def fix_clip(router: Router, goal: FixtureGoal) -> SkillRunner:
 
 def level_look(router: Router, leveller: EntryLeveller, t_s: float) -> np.ndarray:
     """One look of the entry levelling at ``t_s`` [s]; S_t (N, 3) [m] as perceived or carried."""
-    failures = router.perceiver.stats.failures
-    shape = router.perceive()
-    failed = router.perceiver.stats.failures > failures
-    step_m = leveller.level(t_s, None if failed else shape)
+    shape, failure = router.look()
+    step_m = leveller.level(t_s, None if failure is not None else shape)
     if step_m is not None:
         router.event("levelled", f"{router.state.fixture}: S_t crossed the clip's plane "
                                  f"{leveller.last_error_m * 1e3:+.1f} mm from the entry "

@@ -245,6 +245,10 @@ class Router:
 
     def perceive(self) -> np.ndarray:
         """S_t (N, 3) [m] from the perceiver, with the head where the arms' kinematics put it."""
+        return self.look()[0]
+
+    def look(self) -> tuple[np.ndarray, str | None]:
+        """:meth:`perceive`'s S_t and why the camera's look failed (None: it did not)."""
         leader = self.state.roles.leader
         holding = self.motion.holding(leader)
         head = self.cell.state().arm(leader).tcp_position if holding else self.state.laid_head
@@ -255,7 +259,7 @@ class Router:
         if failure is not None and (not self.events
                                     or self.events[-1].kind != "perception_carried"):
             self.event("perception_carried", f"the last S_t carried forward: {failure}")
-        return shape
+        return shape, failure
 
     def grasp_target(self, index: int, attempt: int, T_board_tcp: np.ndarray) -> np.ndarray:
         """The follower's grasp pose for fixture ``index`` (a hook: tests inject misses here)."""
