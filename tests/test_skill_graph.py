@@ -75,13 +75,16 @@ def test_stretch_follower_is_opposite():
     assert Stretch.mirror is Mirror.OPPOSITE
 
 
-def test_stretch_take_up_draws_the_arms_apart_only_while_slack_and_only_so_far():
+def test_stretch_take_up_draws_the_leader_out_only_while_slack_and_only_so_far():
     graph = SkillGraph("s", (Stretch(4.0, 0.01, 0.03), Success()),
                        (Edge("stretch", "success", ElapsedAbove(100.0)),), "stretch")
     runner = context_runner(graph)  # T = 1 from 2 N of tension
     slack = runner.step(measurement(0, tension=0.0))
     np.testing.assert_allclose(slack.leader.velocity_world, 0.01 * X)
-    np.testing.assert_allclose(slack.follower.velocity_world, -0.01 * X)
+    # The follower holds its grasp (moving along -x' it would draw cable through the
+    # fixtures behind) but keeps pulling with f_s.
+    np.testing.assert_allclose(slack.follower.velocity_world, 0.0)
+    np.testing.assert_allclose(slack.follower.force_world_N, -4.0 * X)
     np.testing.assert_allclose(slack.leader.force_world_N, 4.0 * X)
     taut = runner.step(measurement(1, tension=3.0))
     np.testing.assert_allclose(taut.leader.velocity_world, 0.0)

@@ -22,6 +22,7 @@ EventKind = Literal[
     "released",
     "handover",
     "levelled",
+    "view_cleared",
 ]
 EVENT_KINDS: tuple[str, ...] = get_args(EventKind)
 

@@ -24,9 +24,9 @@ from core.tasks.trajectory import SpeedLimits
 ROUTING_SEAT_DEPTH_M = 0.012
 #: Divergence bound of the cable's twist joints in the routing cell, in [rad/s].
 TWIST_MAX_SPEED_RAD_S = 500.0
-#: Speed of each arm's slack take-up in the stretch (``slack_take_up``), in [m/s].
+#: Speed of the leader's slack take-up in the stretch (``slack_take_up``), in [m/s].
 TAKE_UP_SPEED_M_S = 0.01
-#: Farthest each arm draws out slack so, in [m]: with f_s = 4 N on the arms' x' softening of
+#: Farthest the leader draws out slack so, in [m]: with f_s = 4 N on the arms' x' softening of
 #: 150 N/m the compliance alone takes up about 2.7 cm per arm.
 TAKE_UP_MAX_M = 0.04
 #: How long push in may stall in contact before it ends in Error (``stall_exit``), in [s]: an
@@ -64,9 +64,10 @@ class RouteFeatures:
             board; the pick up tries points further in along S_t.
         leader_posture: The leader's elbow posture at a fixture is the IK solution that leaves
             the follower the most collision-free goals.
-        slack_take_up: The skill's stretch also draws the arms apart along x' while the cable
-            reads slack (:class:`core.skills.primitives.Stretch`), up to ``TAKE_UP_MAX_M`` each
-            (off: the paper's stretch, which takes up only what the arms' compliance gives).
+        slack_take_up: The skill's stretch also draws the leader out along x' while the cable
+            reads slack, the follower holding (:class:`core.skills.primitives.Stretch`), up to
+            ``TAKE_UP_MAX_M`` (off: the paper's stretch, which takes up only what the arms'
+            compliance gives).
         kinematic_carry: A failed look carries the last S_t forward moved with the grasp: its
             free span past the last support turned and stretched as the leader moved the head
             since that look (off: the last S_t as it lay, bridged to the head).
@@ -77,6 +78,9 @@ class RouteFeatures:
         stall_exit: Push in ends in Error as soon as it has stalled in contact for
             ``STALL_S`` (:attr:`core.skills.clip_fixing.ClipFixingParams.stall_s`), so the
             seat look after an Error comes at once (off: the skill waits for its t_max).
+        clear_view: A look between skills that fails has the arm hiding the estimated cable
+            swing its elbow aside, the TCP held, and looks again
+            (:mod:`core.tasks.routing.clear_view`; off: the last estimate is carried).
     """
 
     handover: bool = True
@@ -93,6 +97,7 @@ class RouteFeatures:
     kinematic_carry: bool = True
     entry_level: bool = True
     stall_exit: bool = True
+    clear_view: bool = True
 
     @classmethod
     def names(cls) -> tuple[str, ...]:

@@ -5,9 +5,13 @@ from __future__ import annotations
 from dataclasses import dataclass
 from typing import ClassVar
 
+import numpy as np
+
 from core import validate
 from core.skills.context import TickContext
+from core.skills.interface import ArmCommand, ArmCommands
 from core.skills.primitive import ManipulationPrimitive, Mirror, SkillSetpoint, skill_vector
+from core.skills.task import ClipTask
 
 
 @dataclass(frozen=True)
@@ -17,14 +21,17 @@ class Stretch(ManipulationPrimitive):
     The paper's stretch does not move: the force f_s on the compliant x' axes takes up only
     as much slack as the arms give under it (f_s over each arm's x' stiffness). With
     ``take_up_speed_m_s`` > 0 (an addition beyond the paper, off by default) the leader also
-    moves along +x', and by the mirror the follower along -x', while the status reads the cable
-    slack (T = 0), for at most ``take_up_max_m`` per arm: slack longer than the compliance
-    takes up is drawn out, and the node still leaves on T = 1 as in the paper.
+    moves along +x' while the status reads the cable slack (T = 0), for at most
+    ``take_up_max_m``: slack longer than the compliance takes up is drawn out, and the node
+    still leaves on T = 1 as in the paper. Only the leader moves: it holds the free head, so
+    it draws the segment between the grasps taut, while a follower moving along -x' would draw
+    the cable back through the fixtures behind it (the follower's velocity is the mirror of the
+    paper's x1_dot = 0).
 
     Attributes:
         f_s_N: Stretching force magnitude f_s, in [N].
-        take_up_speed_m_s: Speed of each arm along x' while T = 0, in [m/s] (0: the paper's).
-        take_up_max_m: Farthest each arm moves so, in [m] (bounded by the node's time).
+        take_up_speed_m_s: Speed of the leader along x' while T = 0, in [m/s] (0: the paper's).
+        take_up_max_m: Farthest the leader moves so, in [m] (bounded by the node's time).
         name: Node name.
     """
 
@@ -46,3 +53,9 @@ class Stretch(ManipulationPrimitive):
                 and ctx.t_node_s * self.take_up_speed_m_s < self.take_up_max_m):
             speed = self.take_up_speed_m_s
         return SkillSetpoint(skill_vector(along_cable=speed), skill_vector(along_cable=self.f_s_N))
+
+    def commands(self, ctx: TickContext, task: ClipTask) -> ArmCommands:
+        """Both arms' commands; the follower's velocity is the paper's, zero (see the class)."""
+        out = super().commands(ctx, task)
+        follower = ArmCommand(np.zeros(3), out.follower.force_world_N, out.follower.hold)
+        return ArmCommands(out.leader, follower)

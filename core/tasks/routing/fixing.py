@@ -211,7 +211,8 @@ def sees_seated(router: Router, clip: ClipHandle) -> bool:
     mouth; the crossing must lie ``SEEN_SEATED_MARGIN_M`` behind the lip line, the camera's
     accuracy.
     """
-    return clip.centreline_in_seat(router.perceive(), behind_m=SEEN_SEATED_MARGIN_M)
+    shape = router.perceive(clear_view=True)
+    return clip.centreline_in_seat(shape, behind_m=SEEN_SEATED_MARGIN_M)
 
 
 def why(runner: SkillRunner) -> str:
