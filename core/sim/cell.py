@@ -152,10 +152,6 @@ class Cell:
         if command.gripper is not None:
             a.gripper.set_command(command.gripper)
 
-    def target(self, arm: str) -> np.ndarray:
-        """``arm``'s impedance target pose now (4, 4), board frame (a copy)."""
-        return np.array(self._arm(arm).target)
-
     def state(self) -> CellState:
         """The snapshot after the last tick."""
         return self._state

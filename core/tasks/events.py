@@ -22,7 +22,6 @@ EventKind = Literal[
     "released",
     "handover",
     "levelled",
-    "view_cleared",
 ]
 EVENT_KINDS: tuple[str, ...] = get_args(EventKind)
 

@@ -78,9 +78,6 @@ class RouteFeatures:
         stall_exit: Push in ends in Error as soon as it has stalled in contact for
             ``STALL_S`` (:attr:`core.skills.clip_fixing.ClipFixingParams.stall_s`), so the
             seat look after an Error comes at once (off: the skill waits for its t_max).
-        clear_view: A look between skills that fails has the arm hiding the estimated cable
-            swing its elbow aside, the TCP held, and looks again
-            (:mod:`core.tasks.routing.clear_view`; off: the last estimate is carried).
     """
 
     handover: bool = True
@@ -97,7 +94,6 @@ class RouteFeatures:
     kinematic_carry: bool = True
     entry_level: bool = True
     stall_exit: bool = True
-    clear_view: bool = True
 
     @classmethod
     def names(cls) -> tuple[str, ...]:

@@ -70,10 +70,6 @@ class RoutingCell(Cell):
             raise ParameterError(f"a posture must be 7 finite joint angles, got {q!r}")
         self._arms[arm].impedance.q_posture = q.copy()
 
-    def posture(self, arm: str) -> np.ndarray:
-        """The joints (7,) [rad] ``arm``'s nullspace is pulled toward now (a copy)."""
-        return self._arms[arm].impedance.q_posture.copy()
-
     def hold_wrench(self, h: ArmHandle) -> np.ndarray:
         """The grasp model's hold force on the hand (the base cell adds it to the contacts)."""
         return self.grasp.hold_wrench(self.model, self.data, h.name)

@@ -76,7 +76,7 @@ def hand_over(router: Router, goal: FixtureGoal, choice: RoleChoice) -> None:
     except PlanningError as exc:
         router.event("planning_failed", f"{giver} home after the handover (stays above): {exc}")
     # Looked at with the giver out of the way (parked, or at least lifted).
-    router.state = dataclasses.replace(router.state, laid_shape=router.perceive(clear_view=True))
+    router.state = dataclasses.replace(router.state, laid_shape=router.perceive())
 
 
 def head_estimate(router: Router) -> np.ndarray:
@@ -86,7 +86,7 @@ def head_estimate(router: Router) -> np.ndarray:
     believed (an arm hides the head): the S_t seen right after the lay down is used instead,
     and counted as a carried estimate.
     """
-    observed = router.perceive(clear_view=True)
+    observed = router.perceive()
     laid = router.state.laid_head
     if laid is None or router.state.laid_shape is None:
         return observed

@@ -211,8 +211,7 @@ def sees_seated(router: Router, clip: ClipHandle) -> bool:
     mouth; the crossing must lie ``SEEN_SEATED_MARGIN_M`` behind the lip line, the camera's
     accuracy.
     """
-    shape = router.perceive(clear_view=True)
-    return clip.centreline_in_seat(shape, behind_m=SEEN_SEATED_MARGIN_M)
+    return clip.centreline_in_seat(router.perceive(), behind_m=SEEN_SEATED_MARGIN_M)
 
 
 def why(runner: SkillRunner) -> str:

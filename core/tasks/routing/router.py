@@ -39,7 +39,6 @@ from core.tasks.route_params import RouteParams
 from core.tasks.route_scene import build_route_scene, start_axis
 from core.tasks.routing import fixture_loop, tracking
 from core.tasks.routing.arm_planning import ArmPlanner, park_position
-from core.tasks.routing.clear_view import ViewProbe, look_clear
 from core.tasks.routing.goal import FixtureGoal, expected_grasp_xy, fixture_goal, grasp_distance
 from core.tasks.routing.motion import ArmMotion
 from core.tasks.routing.paths import Heights, along_shape, continuous_yaw
@@ -130,7 +129,6 @@ class Router:
         self.planner.set_parks(first.roles.leader)
         self.perceiver = Perceiver(self.cell, self.scene, self.z_entry, p.use_perception,
                                    p.features.kinematic_carry)
-        self._view_probe: ViewProbe | None = None
         self._setup_s = time.perf_counter() - t0
 
     # The names the workbench and tests read.
@@ -245,21 +243,9 @@ class Router:
                            tangent_to=np.asarray(tangent_to, float), heights=self.heights,
                            until_xy=until_xy)
 
-    def perceive(self, clear_view: bool = False) -> np.ndarray:
-        """S_t (N, 3) [m] from the perceiver, with the head where the arms' kinematics put it.
-
-        ``clear_view`` (between skills only, the arms holding still): a failed look is tried
-        again with the arm that hides the cable swung aside (:func:`clear_view.look_clear`).
-        """
-        if clear_view:
-            return look_clear(self)
+    def perceive(self) -> np.ndarray:
+        """S_t (N, 3) [m] from the perceiver, with the head where the arms' kinematics put it."""
         return self.look()[0]
-
-    def view_probe(self) -> ViewProbe:
-        """The ray probe of which arm hides the cable from the camera (built on first use)."""
-        if self._view_probe is None:
-            self._view_probe = ViewProbe.for_router(self)
-        return self._view_probe
 
     def look(self) -> tuple[np.ndarray, str | None]:
         """:meth:`perceive`'s S_t and why the camera's look failed (None: it did not)."""

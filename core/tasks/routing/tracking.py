@@ -110,7 +110,7 @@ def move_follower_to_grasp(router: Router, index: int, goal: FixtureGoal,
         The perceived height of the cable at the grasp, in [m].
     """
     router.status("shape tracking: follower")
-    observed = router.perceive(clear_view=True)
+    observed = router.perceive()
     desired = np.array([goal.previous_xy, goal.mouth[:2],
                         goal.mouth[:2] + 2.0 * goal.reach_m * goal.line_xy])
     tracking = dataclasses.replace(router.tracking,
