@@ -15,24 +15,23 @@ for the redundant Panda, whose ``J^T G_c`` would drop gravity's nullspace part; 
 joint friction ``D_q qd`` of the model is compensated too. The orientation error is the rotation
 vector of ``R R*^T`` in board axes. ``tau_null`` pulls the elbow toward a posture inside the
 nullspace of the dynamically consistent pseudo-inverse, so it does not disturb the TCP.
+
+The arithmetic of one tick is one compiled call, :func:`core.control.kernels.impedance_torque`.
 """
 
 from __future__ import annotations
 
-import math
 from dataclasses import dataclass
 
 import numpy as np
 
 from core import validate
+from core.control import kernels
 from core.control.robot_model import ARM_DOF, ArmDynamics
-from core.control.spd import spd_inverse, spd_solve
 from core.errors import ParameterError
 
 #: Regularisation of the operational-space inertia near singular configurations.
 _LAMBDA_EPS = 1e-6
-_EPS_I6 = _LAMBDA_EPS * np.eye(6)
-_EPS_I6.setflags(write=False)
 
 
 @dataclass(frozen=True)
@@ -90,24 +89,20 @@ class ImpedanceOutput:
 def pose_error(T: np.ndarray, T_target: np.ndarray) -> np.ndarray:
     """6-D error ``x - x*``: position difference and rotation vector of ``R R*^T`` (6,)."""
     e = np.empty(6)
-    e[:3] = T[:3, 3] - T_target[:3, 3]
-    e[3:] = rotation_vector(T[:3, :3] @ T_target[:3, :3].T)
+    kernels.pose_error_into(_c(T), _c(T_target), e)
     return e
 
 
 def rotation_vector(R: np.ndarray) -> np.ndarray:
     """Axis times angle (3,) of a rotation matrix, robust near 0 and pi."""
-    cos = min(1.0, max(-1.0, (float(R[0, 0] + R[1, 1] + R[2, 2]) - 1.0) / 2.0))
-    angle = math.acos(cos)
-    axis = np.array([R[2, 1] - R[1, 2], R[0, 2] - R[2, 0], R[1, 0] - R[0, 1]])
-    if angle < 1e-6:
-        return axis / 2.0
-    if math.pi - angle < 1e-4:
-        # sin(angle) ~ 0: take the axis from the symmetric part, sign from the skew part.
-        k = int(np.argmax(np.diag(R)))
-        v = (R[:, k] + np.eye(3)[k]) / np.sqrt(2.0 * (1.0 + R[k, k]))
-        return angle * (v if v @ axis >= 0.0 else -v)
-    return axis * (angle / (2.0 * math.sin(angle)))
+    out = np.empty(3)
+    kernels.rotation_vector_into(_c(R), out)
+    return out
+
+
+def _c(a: np.ndarray) -> np.ndarray:
+    """``a`` as float64 (a no-op for the float arrays of a tick): one kernel signature."""
+    return np.asarray(a, dtype=float)
 
 
 class CartesianImpedance:
@@ -124,6 +119,9 @@ class CartesianImpedance:
         if q_posture.shape != (ARM_DOF,):
             raise ParameterError(f"q_posture must have {ARM_DOF} values, got {q_posture.shape}")
         self.q_posture = q_posture
+        # What the compiled law reads of the gains (kernels.impedance_torque).
+        self._gains = np.array([gains.nullspace_stiffness, gains.nullspace_damping,
+                                gains.damping_ratio, _LAMBDA_EPS])
 
     def torque(
         self,
@@ -145,22 +143,14 @@ class CartesianImpedance:
         Returns:
             The torque and the tracking errors.
         """
-        J = dyn.J_tcp
-        g = self.gains
-        tau_posture = g.nullspace_stiffness * (self.q_posture - q) - g.nullspace_damping * dq
-        # One Cholesky solve gives M^-1 J^T (7, 6) and M^-1 tau_posture (7,).
-        rhs = np.empty((ARM_DOF, 7))
-        rhs[:, :6] = J.T
-        rhs[:, 6] = tau_posture
-        X = spd_solve(dyn.M, rhs)
-        lam = spd_inverse(J @ X[:, :6] + _EPS_I6)
-        e = pose_error(dyn.T_board_tcp, target.T_board_tcp)
-        e_dot = J @ dq - target.twist
-        inertia = np.maximum(lam.diagonal(), 0.0)
-        damping = (2.0 * g.damping_ratio) * np.sqrt(stiffness * inertia)
-        f = target.wrench - stiffness * e - damping * e_dot + lam @ target.accel
-        # The nullspace projector of the dynamically consistent pseudo-inverse
-        # J# = M^-1 J^T Lambda, I - J^T Lambda J M^-1, applied to tau_posture.
-        tau_null = tau_posture - J.T @ (lam @ (J @ X[:, 6]))
-        tau = J.T @ f + dyn.nle + dyn.damping_torque + tau_null
+        tau = np.empty(ARM_DOF)
+        e = np.empty(6)
+        e_dot = np.empty(6)
+        ok = kernels.impedance_torque(
+            dyn.J_tcp, dyn.M, dyn.nle, dyn.damping_torque, dyn.T_board_tcp,
+            _c(target.T_board_tcp), _c(q), _c(dq), self.q_posture, _c(target.twist),
+            _c(target.accel), _c(target.wrench), _c(stiffness), self._gains, tau, e, e_dot,
+        )
+        if not ok:
+            raise np.linalg.LinAlgError("singular mass matrix or operational-space inertia")
         return ImpedanceOutput(tau=tau, error=e, error_rate=e_dot)

@@ -17,6 +17,7 @@ import numpy as np
 import pinocchio as pin
 
 from core import panda_asset
+from core.control import kernels
 from core.errors import ParameterError
 
 ARM_DOF = 7
@@ -117,9 +118,7 @@ class RobotModel:
         self._R6 = np.kron(np.eye(2), T[:3, :3])
         self.tcp_frame = self.model.getFrameId(panda_asset.TCP_LINK)
         self.flange_frame = self.model.getFrameId(panda_asset.FLANGE_LINK)
-        self._lower = np.tril_indices(PANDA_DOF, -1)
         self._mirror_lower = not self._fills_both_triangles()
-        self._arm_damping = self.damping[:ARM_DOF].copy()
         lower = self.model.lowerPositionLimit[:ARM_DOF].copy()
         upper = self.model.upperPositionLimit[:ARM_DOF].copy()
         self.arm_limits = np.stack([lower, upper])  # (2, 7) in [rad]
@@ -128,22 +127,27 @@ class RobotModel:
     def compute(self, q: np.ndarray, dq: np.ndarray) -> ArmDynamics:
         """All arm terms at joint positions ``q`` (9,) [rad, m] and velocities ``dq`` (9,)."""
         d = self.data
-        pin.computeAllTerms(self.model, d, q, dq)
-        M = d.M.copy()
-        if self._mirror_lower:
-            M[self._lower] = M.T[self._lower]
-        J = pin.getFrameJacobian(self.model, d, self.tcp_frame, _WORLD_ALIGNED)
-        J_flange = pin.getFrameJacobian(self.model, d, self.flange_frame, _WORLD_ALIGNED)
+        model = self.model
+        pin.computeAllTerms(model, d, q, dq)
+        # updateFramePlacement returns data.oMf[frame]; indexing oMf again costs more.
+        M, nle, gravity, damping_torque, T_tcp, T_flange, J_tcp, J_flange = kernels.arm_terms(
+            self.T_board_base, self.damping, d.M, d.nle, d.g, np.asarray(dq, dtype=float),
+            pin.updateFramePlacement(model, d, self.tcp_frame).homogeneous,
+            pin.getFrameJacobian(model, d, self.tcp_frame, _WORLD_ALIGNED),
+            pin.updateFramePlacement(model, d, self.flange_frame).homogeneous,
+            pin.getFrameJacobian(model, d, self.flange_frame, _WORLD_ALIGNED),
+            self._mirror_lower,
+        )
         return ArmDynamics._of(
             M=M[:ARM_DOF, :ARM_DOF],
             M_fingers=M[:ARM_DOF, ARM_DOF:],
-            nle=d.nle[:ARM_DOF].copy(),
-            gravity=d.g[:ARM_DOF].copy(),
-            damping_torque=self._arm_damping * np.asarray(dq)[:ARM_DOF],
-            T_board_tcp=self._pose(self.tcp_frame),
-            T_board_flange=self._pose(self.flange_frame),
-            J_tcp=self._R6 @ J[:, :ARM_DOF],
-            J_flange=self._R6 @ J_flange[:, :ARM_DOF],
+            nle=nle,
+            gravity=gravity,
+            damping_torque=damping_torque,
+            T_board_tcp=T_tcp,
+            T_board_flange=T_flange,
+            J_tcp=J_tcp,
+            J_flange=J_flange,
             M_rows=M[:ARM_DOF],
         )
 

@@ -11,6 +11,9 @@ follows ``tau_ext`` through a first-order lag of bandwidth K_O (``C^T qd - G = M
 M_dot qd is integrated as the change of M over the tick times the mean qd). The flange wrench is
 ``F = pinv(J_flange^T) r``, optionally low-pass filtered. Signs: F is the wrench the environment
 exerts *on* the robot, at the flange origin, in board axes (force [N], torque [N m]).
+
+The arithmetic of a tick is compiled (:func:`core.control.kernels.momentum_observer_step`,
+:func:`core.control.kernels.flange_wrench_step`).
 """
 
 from __future__ import annotations
@@ -21,8 +24,8 @@ from dataclasses import dataclass
 import numpy as np
 
 from core import validate
-from core.control.robot_model import ARM_DOF, ArmDynamics
-from core.control.spd import spd_solve
+from core.control import kernels
+from core.control.robot_model import ARM_DOF, PANDA_DOF, ArmDynamics
 
 
 @dataclass(frozen=True)
@@ -53,8 +56,12 @@ class MomentumObserver:
     def __init__(self, gain: float) -> None:
         self.gain = validate.positive("observer gain", gain)
         self._integral = np.zeros(ARM_DOF)
-        self._p0: np.ndarray | None = None
-        self._last: tuple[np.ndarray, np.ndarray, np.ndarray] | None = None
+        self._p0 = np.zeros(ARM_DOF)
+        self._started = False
+        # The last tick's arm rows of M (7, 9), nle + D qd (7,) and all 9 qd, copied in place.
+        self._M_prev = np.zeros((ARM_DOF, PANDA_DOF))
+        self._known_prev = np.zeros(ARM_DOF)
+        self._dq_prev = np.zeros(PANDA_DOF)
         self.residual = np.zeros(ARM_DOF)
 
     def update(
@@ -64,24 +71,20 @@ class MomentumObserver:
 
         Args:
             dyn: Model terms at the new state.
-            dq: Arm joint velocities at the new state, in [rad/s].  # (7,)
+            dq: Arm joint velocities at the new state, in [rad/s] (the first 7 of
+                ``dq_full``; kept for the interface).  # (7,)
             dq_full: All 9 joint velocities (fingers ride in the arm's momentum).  # (9,)
             tau: Joint torque measured over the tick that just ended, in [N m].  # (7,)
             dt_s: Length of that tick, in [s].
         """
-        M_rows = dyn.M_rows  # arm rows of the 9-dof mass matrix
-        p = M_rows @ dq_full
-        known = dyn.nle + dyn.damping_torque
-        if self._last is None:
-            self._p0 = p
-        else:
-            M_prev, known_prev, dq_prev = self._last
-            # M_dot qd over the tick, and the model torques by the trapezoid rule.
-            m_dot_qd = (M_rows - M_prev) @ (0.5 * (dq_full + dq_prev))
-            self._integral += (tau - 0.5 * (known + known_prev) + self.residual) * dt_s
-            self._integral += m_dot_qd
-            self.residual = self.gain * (p - self._p0 - self._integral)
-        self._last = (M_rows, known, dq_full)
+        del dq
+        kernels.momentum_observer_step(
+            dyn.M_rows, np.asarray(dq_full, dtype=float), dyn.nle, dyn.damping_torque,
+            np.asarray(tau, dtype=float), float(self.gain), float(dt_s), self._started,
+            self._p0, self._integral, self.residual, self._M_prev, self._known_prev,
+            self._dq_prev,
+        )
+        self._started = True
         return self.residual.copy()
 
 
@@ -126,10 +129,9 @@ class WrenchEstimator:
             tau_measured = tau_measured + self._rng.normal(
                 scale=self.params.torque_noise_Nm, size=ARM_DOF
             )
-        dq_full = np.array(dq_full, dtype=float)  # a copy: the observer keeps it a tick
+        dq_full = np.asarray(dq_full, dtype=float)  # the observer copies what it keeps
         tau_ext = self.observer.update(dyn, dq_full[:ARM_DOF], dq_full, tau_measured, self.dt_s)
         # pinv(J^T) tau = (J J^T)^-1 J tau for the full-rank 6 x 7 Jacobian, without an SVD.
-        J = dyn.J_flange
-        raw = spd_solve(J @ J.T, J @ tau_ext)
-        self._wrench += self._alpha * (raw - self._wrench)
+        if not kernels.flange_wrench_step(dyn.J_flange, tau_ext, self._alpha, self._wrench):
+            raise np.linalg.LinAlgError("singular flange Jacobian")
         return self._wrench.copy()
