@@ -9,8 +9,8 @@ they replace (:mod:`core.control.impedance`, :mod:`core.control.wrench_estimator
 agree to rounding (tests/test_control_kernels.py). The kernels write into arrays the caller
 owns and return False where a factorisation fails, so the caller decides what that means.
 
-``cache=True`` keeps the machine code in ``__pycache__``: the first process compiles (a few
-seconds), later ones load it (docs/performance.md, section 13, gives both costs).
+Each public kernel is compiled for one signature (:mod:`core.control.jit`) when this module is
+imported; the machine code is cached (docs/performance.md, section 13, gives the costs).
 """
 
 from __future__ import annotations
@@ -18,14 +18,12 @@ from __future__ import annotations
 import math
 
 import numpy as np
-from numba import njit
 
+from core.control.jit import BOOL, F64, IN1, IN2, OUT1, OUT2, helper, kernel
 from core.control.spd import solve_into
 
-_JIT = {"cache": True, "error_model": "numpy"}
 
-
-@njit(**_JIT)
+@kernel(IN2, OUT1)
 def rotation_vector_into(R: np.ndarray, out: np.ndarray) -> None:
     """Write the rotation vector (axis times angle, 3) of rotation matrix ``R`` into ``out``.
 
@@ -58,7 +56,7 @@ def rotation_vector_into(R: np.ndarray, out: np.ndarray) -> None:
         out[0], out[1], out[2] = ax * f, ay * f, az * f
 
 
-@njit(**_JIT)
+@kernel(IN2, IN2, OUT1)
 def pose_error_into(T: np.ndarray, T_target: np.ndarray, out: np.ndarray) -> None:
     """Write the 6-D error ``x - x*`` (6) into ``out``: position difference, rotation vector.
 
@@ -73,7 +71,7 @@ def pose_error_into(T: np.ndarray, T_target: np.ndarray, out: np.ndarray) -> Non
     rotation_vector_into(R, out[3:])
 
 
-@njit(**_JIT)
+@helper
 def _posture_solve(M, J, tau_posture, X) -> bool:
     """``X`` (7, 7) = M^-1 [J^T | tau_posture]: the law's one solve with the mass matrix."""
     n = M.shape[0]
@@ -85,7 +83,7 @@ def _posture_solve(M, J, tau_posture, X) -> bool:
     return solve_into(M, rhs, X)
 
 
-@njit(**_JIT)
+@helper
 def _operational_inertia(J, X, eps, lam) -> bool:
     """``lam`` (6, 6) = (J M^-1 J^T + eps I)^-1, the TCP inertia Lambda, from ``X`` = M^-1 J^T."""
     A = np.empty((6, 6))
@@ -98,32 +96,7 @@ def _operational_inertia(J, X, eps, lam) -> bool:
     return solve_into(A, np.eye(6), lam)
 
 
-@njit(**_JIT)
-def impedance_torque(J, M, nle, damping_torque, T, T_target, q, dq,  # noqa: PLR0917
-                     q_posture, twist, accel, wrench, stiffness, gains, tau, e, e_dot) -> bool:
-    """The Cartesian impedance law of one tick (:class:`core.control.impedance.CartesianImpedance`).
-
-    ``tau = J^T [f_d - K e - D e_dot + Lambda x_ddot*] + nle + D_q qd + tau_null``, with
-    ``D = 2 zeta sqrt(K Lambda_ii)`` and ``tau_null`` the posture torque projected into the
-    nullspace of the dynamically consistent pseudo-inverse. ``gains`` holds (nullspace
-    stiffness, nullspace damping, damping ratio zeta, Lambda regularisation eps). Writes ``tau``
-    (7), the pose error ``e`` (6) and its rate ``e_dot`` (6); False if a matrix was singular.
-    """
-    n = J.shape[1]
-    tau_posture = np.empty(n)
-    for i in range(n):
-        tau_posture[i] = gains[0] * (q_posture[i] - q[i]) - gains[1] * dq[i]
-    X = np.empty((n, 7))
-    lam = np.empty((6, 6))
-    if not _posture_solve(M, J, tau_posture, X) or not _operational_inertia(J, X, gains[3], lam):
-        return False
-    pose_error_into(T, T_target, e)
-    _task_torque(J, X, lam, nle, damping_torque, dq, twist, accel, wrench, stiffness,
-                 gains[2], tau_posture, e, e_dot, tau)
-    return True
-
-
-@njit(**_JIT)
+@helper
 def _task_torque(J, X, lam, nle, damping_torque, dq, twist, accel, wrench,  # noqa: PLR0917
                  stiffness, zeta, tau_posture, e, e_dot, tau) -> None:
     """The task and nullspace torque of :func:`impedance_torque`, into ``e_dot`` and ``tau``.
@@ -160,7 +133,32 @@ def _task_torque(J, X, lam, nle, damping_torque, dq, twist, accel, wrench,  # no
         tau[i] = jf + nle[i] + damping_torque[i] + (tau_posture[i] - jz)
 
 
-@njit(**_JIT)
+@kernel(IN2, IN2, IN1, IN1, IN2, IN2, IN1, IN1, IN1, IN1, IN1, IN1, IN1, IN1, OUT1, OUT1, OUT1)
+def impedance_torque(J, M, nle, damping_torque, T, T_target, q, dq,  # noqa: PLR0917
+                     q_posture, twist, accel, wrench, stiffness, gains, tau, e, e_dot) -> bool:
+    """The Cartesian impedance law of one tick (:class:`core.control.impedance.CartesianImpedance`).
+
+    ``tau = J^T [f_d - K e - D e_dot + Lambda x_ddot*] + nle + D_q qd + tau_null``, with
+    ``D = 2 zeta sqrt(K Lambda_ii)`` and ``tau_null`` the posture torque projected into the
+    nullspace of the dynamically consistent pseudo-inverse. ``gains`` holds (nullspace
+    stiffness, nullspace damping, damping ratio zeta, Lambda regularisation eps). Writes ``tau``
+    (7), the pose error ``e`` (6) and its rate ``e_dot`` (6); False if a matrix was singular.
+    """
+    n = J.shape[1]
+    tau_posture = np.empty(n)
+    for i in range(n):
+        tau_posture[i] = gains[0] * (q_posture[i] - q[i]) - gains[1] * dq[i]
+    X = np.empty((n, 7))
+    lam = np.empty((6, 6))
+    if not _posture_solve(M, J, tau_posture, X) or not _operational_inertia(J, X, gains[3], lam):
+        return False
+    pose_error_into(T, T_target, e)
+    _task_torque(J, X, lam, nle, damping_torque, dq, twist, accel, wrench, stiffness,
+                 gains[2], tau_posture, e, e_dot, tau)
+    return True
+
+
+@kernel(IN2, IN1, IN1, IN1, IN1, F64, F64, BOOL, OUT1, OUT1, OUT1, OUT2, OUT1, OUT1)
 def momentum_observer_step(M_rows, dq_full, nle, damping_torque, tau,  # noqa: PLR0917
                            gain, dt, started, p0, integral, residual, M_prev, known_prev,
                            dq_prev) -> None:
@@ -193,7 +191,7 @@ def momentum_observer_step(M_rows, dq_full, nle, damping_torque, tau,  # noqa: P
         dq_prev[j] = dq_full[j]
 
 
-@njit(**_JIT)
+@kernel(IN2, IN1, F64, OUT1)
 def flange_wrench_step(J, tau_ext, alpha, wrench) -> bool:
     """Map the external joint torque to the flange and low-pass it, in place in ``wrench`` (6).
 
@@ -222,7 +220,7 @@ def flange_wrench_step(J, tau_ext, alpha, wrench) -> bool:
     return True
 
 
-@njit(**_JIT)
+@kernel(IN2, IN2, IN2, OUT2, OUT2)
 def board_frame_terms(T_base, H, J_local, T_out, J_out) -> None:
     """Express one frame's pose and Jacobian in the board frame, in place.
 
@@ -242,7 +240,7 @@ def board_frame_terms(T_base, H, J_local, T_out, J_out) -> None:
                                       + T_base[i, 2] * J_local[half + 2, c])
 
 
-@njit(**_JIT)
+@kernel(IN2, IN1, IN2, IN1, IN1, IN1, IN2, IN2, IN2, IN2, BOOL)
 def arm_terms(T_base, damping, M_src, nle_src, g_src, dq, H_tcp, J_tcp_local,  # noqa: PLR0917
               H_flange, J_flange_local, mirror):
     """Fresh copies of one tick's Pinocchio terms, board frame (:meth:`RobotModel.compute`).

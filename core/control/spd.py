@@ -17,10 +17,11 @@ from __future__ import annotations
 import math
 
 import numpy as np
-from numba import njit
+
+from core.control.jit import IN2, OUT2, helper, kernel
 
 
-@njit(cache=True, error_model="numpy")
+@kernel(IN2, OUT2)
 def cholesky_factor(A: np.ndarray, L: np.ndarray) -> bool:
     """Write the lower Cholesky factor of ``A`` (n, n) into ``L`` (n, n); False if not SPD.
 
@@ -45,7 +46,7 @@ def cholesky_factor(A: np.ndarray, L: np.ndarray) -> bool:
     return True
 
 
-@njit(cache=True, error_model="numpy")
+@kernel(IN2, IN2, OUT2)
 def cholesky_solve(L: np.ndarray, B: np.ndarray, X: np.ndarray) -> None:
     """Write ``(L L^T)^-1 B`` into ``X`` (n, m) by forward and back substitution.
 
@@ -74,7 +75,7 @@ def cholesky_solve(L: np.ndarray, B: np.ndarray, X: np.ndarray) -> None:
             X[i, c] *= inv[i]
 
 
-@njit(cache=True, error_model="numpy")
+@helper
 def _pivot(U: np.ndarray, X: np.ndarray, j: int) -> bool:
     """Swap into row ``j`` of ``U`` and ``X`` the row of column ``j``'s first largest magnitude.
 
@@ -96,7 +97,7 @@ def _pivot(U: np.ndarray, X: np.ndarray, j: int) -> bool:
     return True
 
 
-@njit(cache=True, error_model="numpy")
+@kernel(IN2, IN2, OUT2)
 def lu_solve(A: np.ndarray, B: np.ndarray, X: np.ndarray) -> bool:
     """Write ``A^-1 B`` into ``X`` (n, m) by LU with partial pivoting; False if ``A`` is singular.
 
@@ -125,7 +126,7 @@ def lu_solve(A: np.ndarray, B: np.ndarray, X: np.ndarray) -> bool:
     return True
 
 
-@njit(cache=True, error_model="numpy")
+@kernel(IN2, IN2, OUT2)
 def solve_into(A: np.ndarray, B: np.ndarray, X: np.ndarray) -> bool:
     """Write ``A^-1 B`` into ``X`` (n, m): Cholesky, or LU when ``A`` is not SPD.
 
