@@ -226,6 +226,24 @@ def test_arm_terms_match_numpy(seed):
 
 def test_arm_terms_mirror_the_upper_triangle():
     M_src = np.triu(np.arange(81.0).reshape(9, 9))
-    z7, H, J = np.zeros(9), np.eye(4), np.zeros((6, 9))
-    M = kernels.arm_terms(np.eye(4), z7, M_src, z7, z7, z7, H, J, H, J, True)[0]
+    z9, H, J = np.zeros(9), np.eye(4), np.zeros((6, 9))
+    M, T, Jb, v = np.empty((9, 9)), np.empty((4, 4)), np.empty((6, 7)), np.empty(7)
+    kernels.arm_terms(np.eye(4), z9, M_src, z9, z9, z9, H, J, H, J, True, M, v, v, v, T, T, Jb, Jb)
     np.testing.assert_array_equal(M, np.triu(M_src) + np.triu(M_src, 1).T)
+
+
+def test_state_check_matches_the_numpy_test():
+    from core.sim.divergence import STATE_NAN, STATE_OK, STATE_TOO_FAST, state_check
+
+    def ref(qpos, qvel, bound):
+        speed_ok = np.all(np.abs(qvel) <= bound)
+        if not speed_ok and not np.all(np.isfinite(qvel)) or not np.all(np.isfinite(qpos)):
+            return STATE_NAN
+        return STATE_OK if speed_ok else STATE_TOO_FAST
+
+    bound = np.r_[np.full(5, 10.0), np.inf]
+    cases = [np.zeros(6), np.r_[0.0, 11.0, 0, 0, 0, 0], np.r_[0.0, np.nan, 0, 0, 0, 0],
+             np.r_[20.0, 0, 0, -np.inf, 0, 0], np.r_[0.0, 0, 0, 0, 0, np.inf]]
+    for qvel in cases:
+        for qpos in (np.zeros(4), np.r_[0.0, np.nan, 0.0, 0.0]):
+            assert state_check(qpos, qvel, bound) == ref(qpos, qvel, bound)

@@ -146,11 +146,13 @@ class CartesianImpedance:
         tau = np.empty(ARM_DOF)
         e = np.empty(6)
         e_dot = np.empty(6)
-        ok = kernels.impedance_torque(
-            dyn.J_tcp, dyn.M, dyn.nle, dyn.damping_torque, dyn.T_board_tcp,
-            _c(target.T_board_tcp), _c(q), _c(dq), self.q_posture, _c(target.twist),
-            _c(target.accel), _c(target.wrench), _c(stiffness), self._gains, tau, e, e_dot,
-        )
+        inputs = (dyn.J_tcp, dyn.M, dyn.nle, dyn.damping_torque, dyn.T_board_tcp,
+                  target.T_board_tcp, q, dq, self.q_posture, target.twist, target.accel,
+                  target.wrench, stiffness, self._gains)
+        try:
+            ok = kernels.impedance_torque(*inputs, tau, e, e_dot)
+        except TypeError:  # not all float64 arrays (lists, tuples, ints): convert, once per call
+            ok = kernels.impedance_torque(*map(_c, inputs), tau, e, e_dot)
         if not ok:
             raise np.linalg.LinAlgError("singular mass matrix or operational-space inertia")
         return ImpedanceOutput(tau=tau, error=e, error_rate=e_dot)

@@ -240,33 +240,26 @@ def board_frame_terms(T_base, H, J_local, T_out, J_out) -> None:
                                       + T_base[i, 2] * J_local[half + 2, c])
 
 
-@kernel(IN2, IN1, IN2, IN1, IN1, IN1, IN2, IN2, IN2, IN2, BOOL)
+@kernel(IN2, IN1, IN2, IN1, IN1, IN1, IN2, IN2, IN2, IN2, BOOL,
+        OUT2, OUT1, OUT1, OUT1, OUT2, OUT2, OUT2, OUT2)
 def arm_terms(T_base, damping, M_src, nle_src, g_src, dq, H_tcp, J_tcp_local,  # noqa: PLR0917
-              H_flange, J_flange_local, mirror):
-    """Fresh copies of one tick's Pinocchio terms, board frame (:meth:`RobotModel.compute`).
+              H_flange, J_flange_local, mirror, M, nle, gravity, damping_torque, T_tcp, T_flange,
+              J_tcp, J_flange) -> None:
+    """One tick's Pinocchio terms into fresh arrays, board frame (:meth:`RobotModel.compute`).
 
-    Returns ``(M, nle, gravity, damping_torque, T_tcp, T_flange, J_tcp, J_flange)``: ``M``
-    (9, 9) copied from ``M_src`` (its upper triangle mirrored into the lower when ``mirror``),
-    the first 7 entries of ``nle_src`` and ``g_src``, ``damping[:7] * dq[:7]``, and both frames
-    through :func:`board_frame_terms`. New arrays each call: the tick's snapshot freezes them.
+    Writes ``M`` (9, 9) from ``M_src`` (its upper triangle mirrored into the lower when
+    ``mirror``), the first 7 entries of ``nle_src`` and ``g_src`` into ``nle`` and ``gravity``,
+    ``damping[:7] * dq[:7]`` into ``damping_torque``, and both frames' poses (4, 4) and
+    Jacobians (6, 7) through :func:`board_frame_terms`. The caller allocates the outputs (cheaper
+    than returning new arrays from compiled code) and freezes them in its snapshot.
     """
     n = M_src.shape[0]
-    M = np.empty((n, n))
     for i in range(n):
         for j in range(n):
             M[i, j] = M_src[j, i] if mirror and i > j else M_src[i, j]
-    arm = J_tcp_local.shape[1] - 2
-    nle = np.empty(arm)
-    gravity = np.empty(arm)
-    damping_torque = np.empty(arm)
-    for i in range(arm):
+    for i in range(nle.shape[0]):
         nle[i] = nle_src[i]
         gravity[i] = g_src[i]
         damping_torque[i] = damping[i] * dq[i]
-    T_tcp = np.empty((4, 4))
-    T_flange = np.empty((4, 4))
-    J_tcp = np.empty((6, arm))
-    J_flange = np.empty((6, arm))
     board_frame_terms(T_base, H_tcp, J_tcp_local, T_tcp, J_tcp)
     board_frame_terms(T_base, H_flange, J_flange_local, T_flange, J_flange)
-    return M, nle, gravity, damping_torque, T_tcp, T_flange, J_tcp, J_flange

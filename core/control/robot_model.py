@@ -129,14 +129,18 @@ class RobotModel:
         d = self.data
         model = self.model
         pin.computeAllTerms(model, d, q, dq)
+        M = np.empty((PANDA_DOF, PANDA_DOF))
+        T_tcp, T_flange = np.empty((4, 4)), np.empty((4, 4))
+        J_tcp, J_flange = np.empty((6, ARM_DOF)), np.empty((6, ARM_DOF))
+        nle, gravity, damping_torque = np.empty(ARM_DOF), np.empty(ARM_DOF), np.empty(ARM_DOF)
         # updateFramePlacement returns data.oMf[frame]; indexing oMf again costs more.
-        M, nle, gravity, damping_torque, T_tcp, T_flange, J_tcp, J_flange = kernels.arm_terms(
+        kernels.arm_terms(
             self.T_board_base, self.damping, d.M, d.nle, d.g, np.asarray(dq, dtype=float),
             pin.updateFramePlacement(model, d, self.tcp_frame).homogeneous,
             pin.getFrameJacobian(model, d, self.tcp_frame, _WORLD_ALIGNED),
             pin.updateFramePlacement(model, d, self.flange_frame).homogeneous,
             pin.getFrameJacobian(model, d, self.flange_frame, _WORLD_ALIGNED),
-            self._mirror_lower,
+            self._mirror_lower, M, nle, gravity, damping_torque, T_tcp, T_flange, J_tcp, J_flange,
         )
         return ArmDynamics._of(
             M=M[:ARM_DOF, :ARM_DOF],

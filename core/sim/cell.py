@@ -31,6 +31,7 @@ from core.sim.cell_config import CellConfig
 from core.sim.cell_state import ArmCommand, ArmState, CellState
 from core.sim.clip_seats import ClipSeats
 from core.sim.contact import ContactPhase
+from core.sim.divergence import STATE_NAN, STATE_TOO_FAST, state_check
 from core.sim.hand_wrench import HandWrenches, cross
 from core.sim.reach import ReachParams, solve_top_down
 from core.sim.scene import ARM_NAMES, ArmHandle, Scene
@@ -272,15 +273,12 @@ class Cell:
         # MuJoCo resets the state by itself on a bad qpos/qvel/qacc: its warning counters tell.
         bad = sum(d.warning.number[self._reset_warnings].tolist())
         reason = None
-        # One comparison catches both NaN (it compares False) and runaway speeds. The counts
-        # (np.count_nonzero) answer all() without a ufunc reduction: the check runs every tick.
-        speed_ok = np.count_nonzero(np.abs(d.qvel) <= self._speed_bound) == d.qvel.size
-        qpos_ok = np.count_nonzero(np.isfinite(d.qpos)) == d.qpos.size
-        if not speed_ok and not np.all(np.isfinite(d.qvel)) or not qpos_ok:
+        status = state_check(d.qpos, d.qvel, self._speed_bound)
+        if status == STATE_NAN:
             reason = "NaN in the state"
         elif bad > self._bad_qacc:
             reason = "MuJoCo found NaN or a bad acceleration and reset the state"
-        elif not speed_ok:
+        elif status == STATE_TOO_FAST:
             dof = int(np.argmax(np.abs(d.qvel) / self._speed_bound))
             reason = (
                 f"speed {abs(d.qvel[dof]):.3g} of dof {dof} exceeds {self._speed_bound[dof]:g}"
