@@ -173,3 +173,11 @@ def test_plan_on_a_csv_imports_only_the_planning_modules(tmp_path):
     tops = {m.split(".")[0] for m in loaded}
     assert not tops & (HEAVY - {"scipy"})
     assert "scipy.signal" not in loaded and "core.commands.route" not in loaded
+
+
+def test_route_help_imports_neither_the_cell_nor_the_planner():
+    loaded = _modules_after(
+        "from workbench.cli import main\ntry:\n    main(['route', '--help'])\n"
+        "except SystemExit:\n    pass")
+    assert not {m.split(".")[0] for m in loaded} & (HEAVY | {"numba", "trimesh"})
+    assert "core.tasks.routing" not in loaded and "core.planning.planner" not in loaded

@@ -1,4 +1,8 @@
-"""``clipwright route``: desired shape -> planned fixtures -> the cable routed through them."""
+"""``clipwright route``: desired shape -> planned fixtures -> the cable routed through them.
+
+Only argparse-level modules are imported at top level (see :mod:`core.cli`): the planner, the
+cell and the router load when the command runs, so ``clipwright route --help`` is instant.
+"""
 
 from __future__ import annotations
 
@@ -6,19 +10,16 @@ import argparse
 import json
 import sys
 from pathlib import Path
+from typing import TYPE_CHECKING
 
-from tqdm import tqdm
-
-from core.atomic import write_atomic
-from core.clips.choice import with_clip
 from core.commands import plan
 from core.errors import ParameterError
-from core.planning.layout import Layout
 from core.planning.params import PlanParams
-from core.planning.planner import plan_fixtures
-from core.planning.plot import render_layout_png
-from core.tasks.route_params import RouteFeatures, RouteParams
-from core.tasks.routing import Router
+from core.tasks.route_features import MAX_ATTEMPTS, RouteFeatures
+
+if TYPE_CHECKING:
+    from core.planning.layout import Layout
+    from core.tasks.route_params import RouteParams
 
 NAME = "route"
 #: Default l_g of ``route``: the follower's and leader's wrists must fit between fixtures, [m].
@@ -34,9 +35,8 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--record", type=Path, help="write the run (npz, >= 30 Hz) here")
     parser.add_argument("--rerun", type=Path, metavar="RUN.rrd",
                         help="also write the run for the Rerun viewer (extra clipwright[rerun])")
-    parser.add_argument("--attempts", type=int, default=RouteParams().max_attempts,
-                        help="attempts per fixture before it is reported failed "
-                             f"[{RouteParams().max_attempts}]")
+    parser.add_argument("--attempts", type=int, default=MAX_ATTEMPTS,
+                        help=f"attempts per fixture before it is reported failed [{MAX_ATTEMPTS}]")
     parser.add_argument("--no-perception", action="store_true",
                         help="take S_t from the simulator instead of the overhead camera "
                              "(the JSON then counts oracle_reads)")
@@ -59,6 +59,8 @@ def route_params_from_args(args: argparse.Namespace) -> RouteParams:
     Raises:
         ParameterError: A negative seed.
     """
+    from core.tasks.route_params import RouteParams  # noqa: PLC0415  (imports the cell)
+
     if args.seed < 0:
         raise ParameterError(f"--seed must be an integer >= 0, got {args.seed}")
     features = RouteFeatures.paper() if args.paper else RouteFeatures()
@@ -74,6 +76,9 @@ def layout_from_args(args: argparse.Namespace) -> Layout:
     ``--layer`` picks the DXF path, bounds checked before the work), and every fixture records
     the catalogue's clip for ``--clip`` / ``--cable-diameter``, which the cell then builds.
     """
+    from core.clips.choice import with_clip  # noqa: PLC0415  (heavy modules load only to run)
+    from core.planning.planner import plan_fixtures  # noqa: PLC0415
+
     params = plan.params_from_args(args)
     clip = plan.clip_from_args(args)
     return with_clip(plan_fixtures(plan.load_planned_shape(args, params), params), clip.part)
@@ -81,6 +86,11 @@ def layout_from_args(args: argparse.Namespace) -> Layout:
 
 def run(args: argparse.Namespace) -> int:
     """Plan, route with a progress bar on stderr, then write the JSON and the recording."""
+    from tqdm import tqdm  # noqa: PLC0415  (heavy modules load only to run)
+
+    from core.atomic import write_atomic  # noqa: PLC0415
+    from core.tasks.routing import Router  # noqa: PLC0415  (the cell, the planners)
+
     layout = layout_from_args(args)
     route_params = route_params_from_args(args)
     with tqdm(total=len(layout.fixtures), unit="fixture", file=sys.stderr,
@@ -102,6 +112,8 @@ def run(args: argparse.Namespace) -> int:
 
         write_rrd(result.recording, args.rerun)
     if args.plot:
+        from core.planning.plot import render_layout_png  # noqa: PLC0415  (matplotlib)
+
         write_atomic(args.plot, render_layout_png(layout, routed_xy=result.cable_xy))
     clipped = sum(result.clipped)
     error = result.shape_error

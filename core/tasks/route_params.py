@@ -16,6 +16,7 @@ from core.sim.clip import ClipParams
 from core.skills.cell_plant import CellPlantConfig
 from core.skills.clip_fixing import ClipFixingParams
 from core.tasks.recording import DEFAULT_RATE_HZ
+from core.tasks.route_features import MAX_ATTEMPTS, RouteFeatures
 from core.tasks.trajectory import SpeedLimits
 
 #: Seat depth of the routing cell's clips, in [m]. In the clip experiment's deeper seat a
@@ -32,101 +33,6 @@ TAKE_UP_MAX_M = 0.04
 #: How long push in may stall in contact before it ends in Error (``stall_exit``), in [s]: an
 #: arm pushing into a seated cable settles within a few tenths of a second.
 STALL_S = 1.0
-
-
-@dataclass(frozen=True)
-class RouteFeatures:
-    """Switches of the mechanisms this project adds to the paper's (on by default but one).
-
-    Each is a general mechanism; turning one off gives the ablation without it, and
-    :meth:`paper` turns them all off (the paper's configuration). ``slack_take_up`` is off by
-    default: on the development shapes it lost fixtures it was not needed for (its stretch
-    drew the cable through the fixtures behind), and :meth:`with_` turns it on.
-
-    Attributes:
-        handover: Roles per fixture by the least total reach, the cable handed over by laying
-            the head down (off: the first leader leads throughout).
-        end_fixture: Route the head through an assistive fixture ``AE`` at the shape's end,
-            which holds it after release (off: the head is laid at the shape's end).
-        turned_start: ``A0``'s axis turned toward the first fixture so the taut cable bends
-            little there (off: the shape's start tangent).
-        chord_approach: The mouth stands out by the near-corner clearance for a cable drawn
-            in from behind the clip, and the leader walks V* only to the follower's grasp,
-            then straight to ``x'_1`` (off: along V* all the way).
-        align_over: A grasped segment lying behind the mouth's line is carried over the clip
-            (off: moved across at the entry height).
-        relax: Relax rounds before clip fixing: the targets follow the TCPs in x, y and hold
-            the cable at the entry height.
-        seat_look: Push in also ends on S_t seen in the clip's seat, and after a clip Error a
-            cable S_t shows seated counts as clipped.
-        wrist_room: The leader's pick up leaves its wrist room for the turns of its carry.
-        clear_descent: A grasp's descent counts only if the fingers touch nothing but the
-            board; the pick up tries points further in along S_t.
-        leader_posture: The leader's elbow posture at a fixture is the IK solution that leaves
-            the follower the most collision-free goals.
-        slack_take_up: The skill's stretch also draws the leader out along x' while the cable
-            reads slack, the follower holding (:class:`core.skills.primitives.Stretch`), up to
-            ``TAKE_UP_MAX_M`` (off: the paper's stretch, which takes up only what the arms'
-            compliance gives).
-        kinematic_carry: A failed look carries the last S_t forward moved with the grasp: its
-            free span past the last support turned and stretched as the leader moved the head
-            since that look (off: the last S_t as it lay, bridged to the head).
-        entry_level: While the skill establishes contact, looks measure the height at which
-            S_t crosses the clip's middle plane in front of the mouth, and both arms' targets
-            move up or down by its error (:mod:`core.tasks.routing.leveling`; off: the grasps'
-            entry height only).
-        stall_exit: Push in ends in Error as soon as it has stalled in contact for
-            ``STALL_S`` (:attr:`core.skills.clip_fixing.ClipFixingParams.stall_s`), so the
-            seat look after an Error comes at once (off: the skill waits for its t_max).
-    """
-
-    handover: bool = True
-    end_fixture: bool = True
-    turned_start: bool = True
-    chord_approach: bool = True
-    align_over: bool = True
-    relax: bool = True
-    seat_look: bool = True
-    wrist_room: bool = True
-    clear_descent: bool = True
-    leader_posture: bool = True
-    slack_take_up: bool = False
-    kinematic_carry: bool = True
-    entry_level: bool = True
-    stall_exit: bool = True
-
-    @classmethod
-    def names(cls) -> tuple[str, ...]:
-        """The switches' names, in order."""
-        return tuple(f.name for f in dataclasses.fields(cls))
-
-    @classmethod
-    def paper(cls) -> RouteFeatures:
-        """Every addition off: the paper's configuration."""
-        return cls(**dict.fromkeys(cls.names(), False))
-
-    def without(self, *names: str) -> RouteFeatures:
-        """A copy with the switches ``names`` off (see :meth:`switched`)."""
-        return self.switched(names, False)
-
-    def with_(self, *names: str) -> RouteFeatures:
-        """A copy with the switches ``names`` on (see :meth:`switched`)."""
-        return self.switched(names, True)
-
-    def switched(self, names: tuple[str, ...], on: bool) -> RouteFeatures:
-        """A copy with the switches ``names`` set to ``on``.
-
-        Raises:
-            ParameterError: A name is not a switch.
-        """
-        unknown = sorted(set(names) - set(self.names()))
-        if unknown:
-            raise ParameterError(f"unknown feature(s) {unknown}; valid: {list(self.names())}")
-        return dataclasses.replace(self, **dict.fromkeys(names, on))
-
-    def enabled(self) -> tuple[str, ...]:
-        """The names of the switches that are on."""
-        return tuple(n for n in self.names() if getattr(self, n))
 
 
 #: Bounds of the routing cell's adaptive stiffness K_c(t) ([N/m] x3, [N m/rad] x3): the floor
@@ -207,7 +113,7 @@ class RouteParams:
     free_speed: SpeedLimits = field(default_factory=lambda: SpeedLimits(speed_m_s=0.25))
     grasp_settle_s: float = 0.1
     settle_s: float = 1.0
-    max_attempts: int = 3
+    max_attempts: int = MAX_ATTEMPTS
     record_rate_hz: float = DEFAULT_RATE_HZ
     clearance_m: float = 0.004
     rrt: RrtParams = field(default_factory=RrtParams)
