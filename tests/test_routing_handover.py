@@ -145,7 +145,7 @@ def test_the_seat_is_seen_in_s_t_only_behind_the_lips_at_the_entry_height(
     def sees(point: np.ndarray) -> bool:
         shape = point + s * along  # a straight S_t across the clip's middle plane
         monkeypatch.setattr(router, "perceive", lambda: shape)
-        return fixing.sees_seated(router, clip)
+        return fixing.seated_in_perceived_shape(router, clip)
 
     assert sees(clip.hold_world)  # in the seat, at the fixture point
     assert sees(clip.seat_world)  # snug behind the lips, 3.5 mm behind their line

@@ -65,19 +65,16 @@ class MomentumObserver:
         self.residual = np.zeros(ARM_DOF)
 
     def update(
-        self, dyn: ArmDynamics, dq: np.ndarray, dq_full: np.ndarray, tau: np.ndarray, dt_s: float
+        self, dyn: ArmDynamics, dq_full: np.ndarray, tau: np.ndarray, dt_s: float
     ) -> np.ndarray:
         """Advance by one tick and return tau_ext (7,) in [N m].
 
         Args:
             dyn: Model terms at the new state.
-            dq: Arm joint velocities at the new state, in [rad/s] (the first 7 of
-                ``dq_full``; kept for the interface).  # (7,)
             dq_full: All 9 joint velocities (fingers ride in the arm's momentum).  # (9,)
             tau: Joint torque measured over the tick that just ended, in [N m].  # (7,)
             dt_s: Length of that tick, in [s].
         """
-        del dq
         kernels.momentum_observer_step(
             dyn.M_rows, np.asarray(dq_full, dtype=float), dyn.nle, dyn.damping_torque,
             np.asarray(tau, dtype=float), float(self.gain), float(dt_s), self._started,
@@ -130,7 +127,7 @@ class WrenchEstimator:
                 scale=self.params.torque_noise_Nm, size=ARM_DOF
             )
         dq_full = np.asarray(dq_full, dtype=float)  # the observer copies what it keeps
-        tau_ext = self.observer.update(dyn, dq_full[:ARM_DOF], dq_full, tau_measured, self.dt_s)
+        tau_ext = self.observer.update(dyn, dq_full, tau_measured, self.dt_s)
         # pinv(J^T) tau = (J J^T)^-1 J tau for the full-rank 6 x 7 Jacobian, without an SVD.
         if not kernels.flange_wrench_step(dyn.J_flange, tau_ext, self._alpha, self._wrench):
             raise np.linalg.LinAlgError("singular flange Jacobian")

@@ -80,10 +80,20 @@ class Recorder:
             a = state.arm(arm)
             rows[f"q_{arm}"].append(np.r_[a.q, q_fingers[arm]])
             rows[f"wrench_{arm}"].append(np.array(a.wrench_estimate))
-            rows[f"wrench_true_{arm}"].append(np.array(a.wrench_true))
             rows[f"stiffness_{arm}"].append(np.array(a.stiffness))
-        rows["cable_board"].append(np.array(state.cable_vertices))
         rows["node"].append(node)
+        self._sample_truth_for_replay_and_scoring(state)
+
+    def _sample_truth_for_replay_and_scoring(self, state: CellState) -> None:
+        """The simulator's truth of this sample: true wrenches, cable, clip states.
+
+        Written to the file for replay and for scoring the run afterwards; nothing that steers
+        the run reads these rows.
+        """
+        rows = self._rows
+        for arm in ("leader", "follower"):
+            rows[f"wrench_true_{arm}"].append(np.array(state.arm(arm).wrench_true))
+        rows["cable_board"].append(np.array(state.cable_vertices))
         rows["clip_seated"].append([c.state == "seated" for c in state.clips])
 
     def recording(self, events: Iterable[object] | None = None) -> RunRecording:

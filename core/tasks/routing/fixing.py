@@ -121,9 +121,10 @@ def relax(router: Router, goal: FixtureGoal) -> None:
 def skill_params(router: Router, clip: ClipHandle) -> ClipFixingParams:
     """The skill's parameters at ``clip``: ``slack_take_up``, ``stall_exit``, ``seat_look``.
 
-    The seat test is :func:`sees_seated`'s, but the crossing must lie behind where a snugly
-    seated cable rests (the lip's and the cable's radius behind the lip line) by the camera's
-    accuracy, on two looks in a row: a cable still between the lips may slip out later.
+    The seat test is :func:`seated_in_perceived_shape`'s, but the crossing must lie behind
+    where a snugly seated cable rests (the lip's and the cable's radius behind the lip line)
+    by the camera's accuracy, on two looks in a row: a cable still between the lips may slip
+    out later.
     """
     features, skill = router.params.features, router.params.skill
     if features.slack_take_up:
@@ -202,7 +203,7 @@ def release_tension(router: Router, follower: str) -> None:
     router.cell.fine_near(None)
 
 
-def sees_seated(router: Router, clip: ClipHandle) -> bool:
+def seated_in_perceived_shape(router: Router, clip: ClipHandle) -> bool:
     """Whether the perceived S_t runs through ``clip``'s seat.
 
     The seat's geometry (:meth:`ClipHandle.centreline_in_seat`, no simulation state) on S_t:

@@ -38,8 +38,8 @@ def route_fixture(router: Router, index: int, fixture: Fixture) -> None:
             router.event("clip_error", str(exc))
             recover(router)
             # The skill's exit (contact lost) can miss a cable that did pass the lips.
-            if router.params.features.seat_look and fixing.sees_seated(router,
-                                                                       router.clips[index]):
+            seat_look = router.params.features.seat_look
+            if seat_look and fixing.seated_in_perceived_shape(router, router.clips[index]):
                 believe_clipped(router, fixture.id,
                                 "S_t runs through the clip's seat after the skill's Error")
                 break
