@@ -22,6 +22,7 @@ EventKind = Literal[
     "released",
     "handover",
     "levelled",
+    "drawn_taut",
 ]
 EVENT_KINDS: tuple[str, ...] = get_args(EventKind)
 

@@ -60,6 +60,10 @@ class RouteFeatures:
         stall_exit: Push in ends in Error as soon as it has stalled in contact for
             ``STALL_S`` (:attr:`core.skills.clip_fixing.ClipFixingParams.stall_s`), so the
             seat look after an Error comes at once (off: the skill waits for its t_max).
+        draw_taut: Once the follower has let go of a fixed clip, the leader draws the cable
+            out along the clip's axis until the estimated wrench reads a light pull, so the
+            span behind the clip keeps no more cable than its chord
+            (:mod:`core.tasks.routing.taut`; off: the span keeps what the push in left).
     """
 
     handover: bool = True
@@ -76,6 +80,7 @@ class RouteFeatures:
     kinematic_carry: bool = True
     entry_level: bool = True
     stall_exit: bool = True
+    draw_taut: bool = True
 
     @classmethod
     def names(cls) -> tuple[str, ...]:

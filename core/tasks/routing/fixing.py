@@ -154,7 +154,7 @@ def fix_clip(router: Router, goal: FixtureGoal) -> SkillRunner:
                                        adaptive=router.params.adaptive_stiffness)
     plant = CellPlant(router.cell, task, plant_config, roles=router.state.roles)
     shape = router.perceive()
-    router.cell.fine_near(tuple(range(2 + router.clips.index(goal.clip))))
+    router.cell.fine_near(loaded_clips(router, goal.clip))
     looked_s = router.cell.time_s
     look = router.params.features.seat_look
     leveller = EntryLeveller(goal.clip, plant) if router.params.features.entry_level else None
@@ -175,6 +175,11 @@ def fix_clip(router: Router, goal: FixtureGoal) -> SkillRunner:
         raise
     router.motion.node = runner.node
     return runner
+
+
+def loaded_clips(router: Router, clip: ClipHandle) -> tuple[int, ...]:
+    """The scene indices of ``A0`` and the clips up to ``clip``: those a pull on it loads."""
+    return tuple(range(2 + router.clips.index(clip)))
 
 
 def level_look(router: Router, leveller: EntryLeveller, t_s: float) -> np.ndarray:

@@ -15,7 +15,8 @@ from typing import TYPE_CHECKING
 from core.errors import PlanningError
 from core.planning.layout import Fixture
 from core.skills.roles import ArmRoles
-from core.tasks.routing import exchange, fixing, tracking
+from core.tasks.routing import exchange, fixing, taut, tracking
+from core.tasks.routing.goal import FixtureGoal
 from core.tasks.routing.task_planner import ClipFailed, FixtureStatus, GraspMissed, next_skill
 from core.tasks.trajectory import PoseTrajectory
 
@@ -93,14 +94,18 @@ def attempt_fixture(router: Router, index: int, attempt: int,
                                  f"Error{fixing.why(runner)}")
             status = dataclasses.replace(status, fixed=True)
         else:  # release
-            release_follower(router, follower)
+            release_follower(router, follower, goal)
             status = dataclasses.replace(status, follower_holding=False)
 
 
-def release_follower(router: Router, follower: str) -> None:
-    """The follower lets go of the clipped cable and goes home (or waits above the clip)."""
+def release_follower(router: Router, follower: str, goal: FixtureGoal) -> None:
+    """The follower lets go of the clipped cable and goes home (or waits above the clip).
+
+    Before the follower leaves, the leader draws the span behind the clip taut (``draw_taut``).
+    """
     fixing.release_tension(router, follower)
     router.event("released", f"{router.state.fixture}: the follower let go")
+    taut.draw_taut(router, goal)
     try:
         router.go_home(follower)
     except PlanningError as exc:
