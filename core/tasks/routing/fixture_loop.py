@@ -101,17 +101,18 @@ def attempt_fixture(router: Router, index: int, attempt: int,
 def release_follower(router: Router, follower: str, goal: FixtureGoal) -> None:
     """The follower lets go of the clipped cable and goes home (or waits above the clip).
 
-    Before the follower leaves, the leader draws the span behind the clip taut (``draw_taut``).
+    Then the leader draws the span behind the clip taut (``draw_taut``), with the follower
+    out of the camera's view.
     """
     fixing.release_tension(router, follower)
     router.event("released", f"{router.state.fixture}: the follower let go")
-    taut.draw_taut(router, goal)
     try:
         router.go_home(follower)
     except PlanningError as exc:
         # The cable is clipped: a follower that cannot get home past the leader's arm waits
         # above the clip and plans from there for the next fixture.
         router.event("planning_failed", f"follower home (stays above): {exc}")
+    taut.draw_taut(router, goal)
 
 
 def recover(router: Router) -> None:
