@@ -119,9 +119,11 @@ class CartesianImpedance:
         if q_posture.shape != (ARM_DOF,):
             raise ParameterError(f"q_posture must have {ARM_DOF} values, got {q_posture.shape}")
         self.q_posture = q_posture
-        # What the compiled law reads of the gains (kernels.impedance_torque).
-        self._gains = np.array([gains.nullspace_stiffness, gains.nullspace_damping,
-                                gains.damping_ratio, _LAMBDA_EPS])
+        #: What the compiled law reads of the gains (kernels.impedance_torque): nullspace
+        #: stiffness and damping, damping ratio, Lambda's regularisation.
+        self.gain_vector = np.array([gains.nullspace_stiffness, gains.nullspace_damping,
+                                     gains.damping_ratio, _LAMBDA_EPS])
+        self._gains = self.gain_vector
 
     def torque(
         self,

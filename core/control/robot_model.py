@@ -118,7 +118,9 @@ class RobotModel:
         self._R6 = np.kron(np.eye(2), T[:3, :3])
         self.tcp_frame = self.model.getFrameId(panda_asset.TCP_LINK)
         self.flange_frame = self.model.getFrameId(panda_asset.FLANGE_LINK)
-        self._mirror_lower = not self._fills_both_triangles()
+        self.frame_joint = self._frame_joint()
+        #: Whether compute() must mirror M's upper triangle (the binding left it undone).
+        self.mirror_lower = not self._fills_both_triangles()
         lower = self.model.lowerPositionLimit[:ARM_DOF].copy()
         upper = self.model.upperPositionLimit[:ARM_DOF].copy()
         self.arm_limits = np.stack([lower, upper])  # (2, 7) in [rad]
@@ -140,7 +142,7 @@ class RobotModel:
             pin.getFrameJacobian(model, d, self.tcp_frame, _WORLD_ALIGNED),
             pin.updateFramePlacement(model, d, self.flange_frame).homogeneous,
             pin.getFrameJacobian(model, d, self.flange_frame, _WORLD_ALIGNED),
-            self._mirror_lower, M, nle, gravity, damping_torque, T_tcp, T_flange, J_tcp, J_flange,
+            self.mirror_lower, M, nle, gravity, damping_torque, T_tcp, T_flange, J_tcp, J_flange,
         )
         return ArmDynamics._of(
             M=M[:ARM_DOF, :ARM_DOF],
@@ -154,6 +156,37 @@ class RobotModel:
             J_flange=J_flange,
             M_rows=M[:ARM_DOF],
         )
+
+    def computed_views(self) -> tuple[np.ndarray, ...]:
+        """Views of what :func:`pinocchio.computeAllTerms` fills, for the fused sensing kernel.
+
+        ``(M (9, 9), nle (9,), g (9,), J (6, 9), R (3, 3), p (3,))``: the mass matrix, bias and
+        gravity terms, the joint Jacobians (world frame) and the placement of the joint that the
+        TCP and flange frames ride on (:func:`core.control.tick_kernels.sense_arm` forms the
+        frames from it). Pinocchio's data keeps these arrays in place from one call to the next,
+        so views taken once stay current (tests/test_control_kernels.py checks it), and a tick
+        reads them without one binding call each.
+        """
+        d = self.data
+        joint = self.frame_joint
+        return d.M, d.nle, d.g, d.J, d.oMi[joint].rotation, d.oMi[joint].translation
+
+    def frame_placements(self) -> tuple[np.ndarray, np.ndarray]:
+        """Poses (4, 4) of the TCP and the flange in the joint they ride on (constants)."""
+        frames = self.model.frames
+        return (frames[self.tcp_frame].placement.homogeneous.copy(),
+                frames[self.flange_frame].placement.homogeneous.copy())
+
+    def _frame_joint(self) -> int:
+        """The joint carrying both the TCP and the flange (the Panda's 7th), checked once."""
+        joints = {self.model.frames[f].parentJoint for f in (self.tcp_frame, self.flange_frame)}
+        if len(joints) != 1:
+            raise ParameterError("the TCP and flange frames must ride on the same joint")
+        joint = joints.pop()
+        supports = [self.model.idx_vs[j] for j in self.model.supports[joint] if j > 0]
+        if sorted(supports)[:ARM_DOF] != list(range(ARM_DOF)):
+            raise ParameterError("all 7 arm joints must carry the TCP and flange frames")
+        return int(joint)
 
     def _fills_both_triangles(self) -> bool:
         """Whether ``computeAllTerms`` leaves M whole (a binding that mirrors the upper triangle).

@@ -24,8 +24,11 @@ from dataclasses import dataclass
 import numpy as np
 
 from core import validate
-from core.control import kernels
+from core.control import kernels, tick_layout
 from core.control.robot_model import ARM_DOF, PANDA_DOF, ArmDynamics
+
+_NO_NOISE = np.empty(0)
+_NO_NOISE.setflags(write=False)
 
 
 @dataclass(frozen=True)
@@ -55,14 +58,25 @@ class MomentumObserver:
 
     def __init__(self, gain: float) -> None:
         self.gain = validate.positive("observer gain", gain)
-        self._integral = np.zeros(ARM_DOF)
-        self._p0 = np.zeros(ARM_DOF)
-        self._started = False
+        #: All the observer's state in one array (the cell's fused sensing kernel advances it,
+        #: :mod:`core.control.tick_layout`); the attributes below are views of it.
+        self.state = np.zeros(tick_layout.OBSERVER_SIZE)
+        self._p0 = self._field(tick_layout.O_P0, ARM_DOF)
+        self._integral = self._field(tick_layout.O_INTEGRAL, ARM_DOF)
+        self.residual = self._field(tick_layout.O_RESIDUAL, ARM_DOF)
         # The last tick's arm rows of M (7, 9), nle + D qd (7,) and all 9 qd, copied in place.
-        self._M_prev = np.zeros((ARM_DOF, PANDA_DOF))
-        self._known_prev = np.zeros(ARM_DOF)
-        self._dq_prev = np.zeros(PANDA_DOF)
-        self.residual = np.zeros(ARM_DOF)
+        self._M_prev = self._field(tick_layout.O_M_PREV, ARM_DOF * PANDA_DOF).reshape(
+            ARM_DOF, PANDA_DOF)
+        self._known_prev = self._field(tick_layout.O_KNOWN_PREV, ARM_DOF)
+        self._dq_prev = self._field(tick_layout.O_DQ_PREV, PANDA_DOF)
+
+    def _field(self, start: int, size: int) -> np.ndarray:
+        return self.state[start:start + size]
+
+    @property
+    def _started(self) -> bool:
+        """Whether a first tick has set p(0)."""
+        return bool(self.state[tick_layout.O_STARTED])
 
     def update(
         self, dyn: ArmDynamics, dq_full: np.ndarray, tau: np.ndarray, dt_s: float
@@ -81,7 +95,7 @@ class MomentumObserver:
             self._p0, self._integral, self.residual, self._M_prev, self._known_prev,
             self._dq_prev,
         )
-        self._started = True
+        self.state[tick_layout.O_STARTED] = 1.0
         return self.residual.copy()
 
 
@@ -98,8 +112,11 @@ class WrenchEstimator:
         self.dt_s = validate.positive("dt_s", dt_s)
         self.observer = MomentumObserver(params.observer_gain)
         self._rng = np.random.default_rng(params.seed)
-        self._wrench = np.zeros(6)
-        self._alpha = (
+        #: The filtered wrench, updated in place (by :meth:`update` or the cell's fused kernel).
+        self.filtered = np.zeros(6)
+        self._wrench = self.filtered
+        #: Low-pass factor per tick (1: no filter).
+        self.alpha = (
             1.0 - math.exp(-2.0 * math.pi * params.cutoff_hz * dt_s) if params.cutoff_hz else 1.0
         )
 
@@ -107,6 +124,15 @@ class WrenchEstimator:
     def wrench(self) -> np.ndarray:
         """The latest estimate (6,) of the external wrench on the flange ([N], [N m])."""
         return self._wrench.copy()
+
+    def torque_noise(self) -> np.ndarray:
+        """This tick's torque sensor noise (7,) [N m], drawn as :meth:`update` draws it.
+
+        An empty array when the sensor has no noise (the fused kernel then adds none).
+        """
+        if not self.params.torque_noise_Nm:
+            return _NO_NOISE
+        return self._rng.normal(scale=self.params.torque_noise_Nm, size=ARM_DOF)
 
     def update(
         self, dyn: ArmDynamics, dq_full: np.ndarray, tau_applied: np.ndarray
@@ -123,12 +149,10 @@ class WrenchEstimator:
         """
         tau_measured = np.asarray(tau_applied, dtype=float)
         if self.params.torque_noise_Nm:
-            tau_measured = tau_measured + self._rng.normal(
-                scale=self.params.torque_noise_Nm, size=ARM_DOF
-            )
+            tau_measured = tau_measured + self.torque_noise()
         dq_full = np.asarray(dq_full, dtype=float)  # the observer copies what it keeps
         tau_ext = self.observer.update(dyn, dq_full, tau_measured, self.dt_s)
         # pinv(J^T) tau = (J J^T)^-1 J tau for the full-rank 6 x 7 Jacobian, without an SVD.
-        if not kernels.flange_wrench_step(dyn.J_flange, tau_ext, self._alpha, self._wrench):
+        if not kernels.flange_wrench_step(dyn.J_flange, tau_ext, self.alpha, self._wrench):
             raise np.linalg.LinAlgError("singular flange Jacobian")
         return self._wrench.copy()

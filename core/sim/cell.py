@@ -21,14 +21,11 @@ import mujoco
 import numpy as np
 
 from core import validate
-from core.control.adaptive_stiffness import AdaptiveStiffness
-from core.control.gripper import GripperController
-from core.control.impedance import CartesianImpedance, ImpedanceTarget
 from core.control.robot_model import ARM_DOF, RobotModel
-from core.control.wrench_estimator import WrenchEstimator
 from core.errors import ParameterError, SimulationDiverged
+from core.sim.cell_arm import CellArm
 from core.sim.cell_config import CellConfig
-from core.sim.cell_state import ArmCommand, ArmState, CellState
+from core.sim.cell_state import ArmCommand, CellState
 from core.sim.clip_seats import ClipSeats
 from core.sim.contact import ContactPhase
 from core.sim.divergence import STATE_NAN, STATE_TOO_FAST, state_check
@@ -36,15 +33,11 @@ from core.sim.hand_wrench import HandWrenches, cross
 from core.sim.reach import ReachParams, solve_top_down
 from core.sim.scene import ARM_NAMES, ArmHandle, Scene
 
-_DOWN_TCP = np.diag([1.0, -1.0, -1.0])  # tool z along -z of the board
 _RESET_WARNINGS = (
     mujoco.mjtWarning.mjWARN_BADQPOS, mujoco.mjtWarning.mjWARN_BADQVEL,
     mujoco.mjtWarning.mjWARN_BADQACC,
 )
 
-
-_NO_ACCEL = np.zeros(6)
-_NO_ACCEL.setflags(write=False)
 
 
 @dataclass
@@ -56,32 +49,6 @@ class Timings:
     sensing_s: float = 0.0
     simulated_s: float = 0.0
     fine_simulated_s: float = 0.0
-
-
-class _Arm:
-    """Controller state of one arm (private to the cell)."""
-
-    def __init__(self, handle: ArmHandle, config: CellConfig, q_home: np.ndarray) -> None:
-        self.handle = handle
-        self.model = RobotModel(T_board_base=handle.T_board_base)
-        self.impedance = CartesianImpedance(config.gains, q_home)
-        self.adaptive = AdaptiveStiffness(config.adaptive)
-        self.estimator = WrenchEstimator(config.estimator, config.control_dt_s)
-        self.gripper = GripperController()
-        self.command = ArmCommand()
-        self.target = _DOWN_TCP
-        self.stiffness = np.array(config.stiffness, dtype=float)
-        self.tau = np.zeros(ARM_DOF)
-        self.wrench_true = np.zeros(6)
-        self.dyn = None
-        # Addresses as slices where they are contiguous (as MuJoCo lays out one arm's joints):
-        # a slice reads a view, an index array a copy, and both are read every tick.
-        self.qpos = _slice(handle.qpos_adr)
-        self.dof = _slice(handle.dof_adr)
-        self.qpos_arm = _slice(handle.qpos_adr[:ARM_DOF])
-        self.dof_arm = _slice(handle.dof_adr[:ARM_DOF])
-        self.qpos_fingers = _slice(handle.qpos_adr[ARM_DOF:])
-        self.dof_fingers = _slice(handle.dof_adr[ARM_DOF:])
 
 
 class Cell:
@@ -120,15 +87,21 @@ class Cell:
         if scene.cable is not None and self.config.twist_max_speed is not None:
             self._speed_bound[scene.cable.twist_dofs(self.model)] = self.config.twist_max_speed
         self._hand_wrenches = HandWrenches(self.model, [scene.arms[n] for n in ARM_NAMES])
+        # A subclass that reports hold forces (RoutingCell) adds them every tick; the base
+        # cell's are zero, and adding zeros to every true wrench costs an array per arm.
+        self._holds = type(self).hold_wrench is not Cell.hold_wrench
+        # MjData's arrays the per-tick checks read, as views (they live as long as the data).
+        self._qpos, self._qvel = self.data.qpos, self.data.qvel
+        self._warning_counts = self.data.warning.number
         homes = self.config.home_tcp or _home_positions(scene)
-        self._arms: dict[str, _Arm] = {}
+        self._arms: dict[str, CellArm] = {}
         for name in ARM_NAMES:
             handle = scene.arms[name]
             model = RobotModel(T_board_base=handle.T_board_base)
             sol = solve_top_down(model, np.asarray(homes[name], dtype=float), ReachParams())
             if not sol.ok:
                 raise ParameterError(f"home TCP {homes[name]} of the {name} is out of reach")
-            arm = _Arm(handle, self.config, sol.q)
+            arm = CellArm(handle, self.config, sol.q, self.data)
             self.data.qpos[handle.qpos_adr[:ARM_DOF]] = sol.q
             self.data.qpos[handle.qpos_adr[ARM_DOF:]] = arm.gripper.command.width_m / 2
             arm.target = model.tcp_pose(np.r_[sol.q, 0.0, 0.0])
@@ -136,6 +109,8 @@ class Cell:
         mujoco.mj_forward(self.model, self.data)
         if scene.cable is not None:
             scene.cable.place(self.model, self.data)
+        for arm in self._arms.values():
+            arm.start()
         self._sense()
         self._state = self._snapshot()
 
@@ -162,7 +137,7 @@ class Cell:
         dt = self.config.control_dt_s
         t0 = time.perf_counter()
         for arm in self._arms.values():
-            self._control(arm, dt)
+            arm.control(dt)
         t1 = time.perf_counter()
         fine = self._phase is not None and self._phase.update(self.model, self.data)
         # The physics substeps of one tick in one call (the torques are held over the tick).
@@ -200,45 +175,24 @@ class Cell:
         self.data.xfrc_applied[body, :3] = w[:3]
         self.data.xfrc_applied[body, 3:] = w[3:] - cross(lever, w[:3])
 
-    def _arm(self, name: str) -> _Arm:
+    def _arm(self, name: str) -> CellArm:
         try:
             return self._arms[name]
         except KeyError:
             raise ParameterError(f"unknown arm {name!r}; valid: {ARM_NAMES}") from None
 
-    def _control(self, arm: _Arm, dt: float) -> None:
-        cmd = arm.command
-        h = arm.handle
-        d = self.data
-        q = d.qpos[arm.qpos_arm]
-        dq = d.qvel[arm.dof_arm]
-        twist = cmd.twist
-        if np.count_nonzero(twist):  # any(), without a ufunc reduction
-            arm.target = _integrate(arm.target, twist, dt)
-        target = ImpedanceTarget(arm.target, twist, _NO_ACCEL, cmd.wrench)
-        if cmd.adaptive:
-            out = arm.impedance.torque(arm.dyn, q, dq, target, arm.adaptive.stiffness)
-            arm.stiffness = arm.adaptive.update(out.error, out.error_rate, dt)
-        else:
-            arm.stiffness = self.config.stiffness if cmd.stiffness is None else cmd.stiffness
-            out = arm.impedance.torque(arm.dyn, q, dq, target, arm.stiffness)
-        d.ctrl[h.arm_actuators] = out.tau
-        fingers = d.qpos[arm.qpos_fingers]
-        rates = d.qvel[arm.dof_fingers]
-        force = arm.gripper.update(float(fingers[0] + fingers[1]), float(rates[0] + rates[1]), dt)
-        # One motor drives the mimic-coupled pair: it carries both fingers' force.
-        d.ctrl[h.finger_actuator] = 2.0 * force
-
     def _sense(self) -> None:
+        """Every arm's model terms and wrench observer, then the tick's true wrenches."""
         d = self.data
-        contact = self._hand_wrenches.compute(self.model, d)  # in ARM_NAMES order
-        for arm, wrench in zip(self._arms.values(), contact, strict=True):
-            h = arm.handle
-            dq_full = d.qvel[arm.dof]
-            arm.dyn = arm.model.compute(d.qpos[arm.qpos], dq_full)
-            arm.tau = d.actuator_force[h.arm_actuators]
-            arm.estimator.update(arm.dyn, dq_full, arm.tau)
-            arm.wrench_true = wrench + self.hold_wrench(h)
+        for arm in self._arms.values():
+            arm.sense()
+        contact = self._hand_wrenches.compute(self.model, d)  # in ARM_NAMES order, or None
+        for k, arm in enumerate(self._arms.values()):
+            wrench = None if contact is None else contact[k]
+            if self._holds:
+                hold = self.hold_wrench(arm.handle)
+                wrench = hold if wrench is None else wrench + hold
+            arm.wrench_true = wrench
 
     def hold_wrench(self, h: ArmHandle) -> np.ndarray:
         """A wrench (6,) on ``h``'s hand that no contact carries, at the flange, board axes.
@@ -267,9 +221,9 @@ class Cell:
     def _check_divergence(self) -> None:
         d = self.data
         # MuJoCo resets the state by itself on a bad qpos/qvel/qacc: its warning counters tell.
-        bad = sum(d.warning.number[self._reset_warnings].tolist())
+        bad = sum(self._warning_counts[self._reset_warnings].tolist())
         reason = None
-        status = state_check(d.qpos, d.qvel, self._speed_bound)
+        status = state_check(self._qpos, self._qvel, self._speed_bound)
         if status == STATE_NAN:
             reason = "NaN in the state"
         elif bad > self._bad_qacc:
@@ -290,27 +244,11 @@ class Cell:
             )
 
     def _snapshot(self) -> CellState:
-        d = self.data
-        arms = {}
-        for name, arm in self._arms.items():
-            dyn = arm.dyn
-            # Fresh arrays of this tick only (ArmState._own freezes them in place).
-            arms[name] = ArmState._own(
-                name, arm.gripper.state,
-                q=d.qpos[arm.qpos_arm].copy(),
-                dq=d.qvel[arm.dof_arm].copy(),
-                tau=arm.tau,
-                T_board_flange=dyn.T_board_flange,
-                T_board_tcp=dyn.T_board_tcp,
-                T_board_target=arm.target,
-                wrench_estimate=arm.estimator.wrench,
-                wrench_true=arm.wrench_true,
-                stiffness=np.array(arm.stiffness, dtype=float),
-            )
-        return CellState(
-            time_s=float(d.time), leader=arms["leader"], follower=arms["follower"],
-            cable_vertices=d.flexvert_xpos[self._vertex_rows],  # a view: CellState copies it
-            clip_rule=self._seats.statuses,
+        arms = self._arms
+        leader, follower = arms["leader"], arms["follower"]
+        return CellState._own(
+            float(self.data.time), leader.freeze(), follower.freeze(),
+            self.data.flexvert_xpos[self._vertex_rows].copy(), self._seats.statuses,
         )
 
 
@@ -322,25 +260,3 @@ def _home_positions(scene: Scene) -> dict[str, tuple[float, float, float]]:
         "follower": (b.length / 2, b.width * 0.7, 0.2),
     }
 
-
-def _slice(addresses: np.ndarray) -> slice | np.ndarray:
-    """``addresses`` as a slice when they run contiguously, else the index array itself."""
-    a = np.asarray(addresses, dtype=int)
-    if a.size and np.all(np.diff(a) == 1):
-        return slice(int(a[0]), int(a[-1]) + 1)
-    return a
-
-
-def _integrate(T: np.ndarray, twist: np.ndarray, dt: float) -> np.ndarray:
-    """Move pose ``T`` by board-frame twist (v, w) over ``dt`` [s]."""
-    out = T.copy()
-    out[:3, 3] += twist[:3] * dt
-    w = twist[3:] * dt
-    angle = float(np.linalg.norm(w))
-    if angle > 0.0:
-        R = np.empty(9)
-        quat = np.empty(4)
-        mujoco.mju_axisAngle2Quat(quat, w / angle, angle)
-        mujoco.mju_quat2Mat(R, quat)
-        out[:3, :3] = R.reshape(3, 3) @ T[:3, :3]
-    return out

@@ -16,6 +16,7 @@ from typing import NamedTuple
 import numpy as np
 
 from core.control.gripper import GripperCommand, GripperState
+from core.control.tick_layout import SNAPSHOT
 from core.errors import ParameterError
 from core.validate import frozen_array
 
@@ -111,26 +112,39 @@ class ArmState:
             object.__setattr__(self, name, value)
 
     @classmethod
-    def _own(cls, name: str, gripper: GripperState, **arrays: np.ndarray) -> ArmState:
-        """An ArmState that takes the cell's arrays (float, of the field's shape) as they are.
+    def _packed(cls, name: str, gripper: GripperState, buffer: np.ndarray) -> ArmState:
+        """An ArmState whose arrays are read-only views of ``buffer``, a frozen float array.
 
-        The cell makes every array of a snapshot afresh each tick and never writes it again, so
-        they are made read-only in place instead of copied (a view of someone else's memory is
-        still copied). The public constructor copies and converts, which at two arms per tick
-        costs more than the arrays' arithmetic.
+        ``buffer`` holds the fields as :data:`core.control.tick_layout.SNAPSHOT` lays them out;
+        the cell's compiled tick writes it fresh each tick and freezes it (its views cannot be
+        made writable again). A view is made on the field's first read and kept: most ticks'
+        snapshots are never read, and making nine views per arm and tick cost more than the
+        arithmetic that fills them.
         """
-        for key, value in arrays.items():
-            own = value if value.flags.owndata else value.copy()
-            own.setflags(write=False)
-            arrays[key] = own
-        out = object.__new__(cls)
-        out.__dict__.update(arrays, name=name, gripper=gripper)
+        out = object.__new__(_PackedArmState)
+        out.__dict__.update(name=name, gripper=gripper, _buffer=buffer)
         return out
 
     @property
     def tcp_position(self) -> np.ndarray:
         """TCP position (3,), in [m]."""
         return self.T_board_tcp[:3, 3]
+
+
+class _PackedArmState(ArmState):
+    """An :class:`ArmState` of the cell's: its arrays are views of one buffer, made when read."""
+
+    def __getattr__(self, name: str) -> np.ndarray:
+        # Called only for what the instance dictionary lacks: a field not read yet.
+        try:
+            start, stop, shape = SNAPSHOT[name]
+            buffer = self.__dict__["_buffer"]
+        except KeyError:
+            raise AttributeError(
+                f"{type(self).__name__!r} object has no attribute {name!r}") from None
+        value = buffer[start:stop].reshape(shape)
+        self.__dict__[name] = value
+        return value
 
 
 class ClipStatus(NamedTuple):
@@ -186,6 +200,19 @@ class CellState:
                              cable_vertices=vertices, _clip_rule=clip_rule)
         if clip_rule is None:
             self.__dict__["clips"] = tuple(clips)  # what the cached property would hold
+
+    @classmethod
+    def _own(cls, time_s: float, leader: ArmState, follower: ArmState,
+             cable_vertices: np.ndarray, clip_rule: ClipRule) -> CellState:
+        """A snapshot that takes ``cable_vertices`` (V, 3), a fresh float array, as it is.
+
+        The cell's per-tick form: it freezes the array in place instead of copying it again.
+        """
+        cable_vertices.setflags(write=False)
+        out = object.__new__(cls)
+        out.__dict__.update(time_s=time_s, leader=leader, follower=follower,
+                            cable_vertices=cable_vertices, _clip_rule=clip_rule)
+        return out
 
     @cached_property
     def clips(self) -> tuple[ClipStatus, ...]:

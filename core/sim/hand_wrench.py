@@ -36,16 +36,24 @@ class HandWrenches:
             self._owner[:-1][np.isin(model.geom_bodyid, h.hand_bodies)] = k + 1
         self._hand_bodies = [np.asarray(h.hand_bodies) for h in self.arms]
 
-    def compute(self, model: mujoco.MjModel, data: mujoco.MjData) -> list[np.ndarray]:
-        """Each arm's wrench (6,) [N, N m] on its hand for the current contacts and forces."""
-        totals = [np.zeros(6) for _ in self.arms]
+    def compute(self, model: mujoco.MjModel, data: mujoco.MjData) -> list[np.ndarray] | None:
+        """Each arm's wrench (6,) [N, N m] on its hand for the current contacts and forces.
+
+        None when every wrench is zero: no contact touches a hand and no force is applied to
+        any body (most ticks), so the caller makes no arrays for them.
+        """
+        touching = False
         if data.ncon:
             owner = self._owner[data.contact.geom[: data.ncon]]  # (ncon, 2)
-            if np.count_nonzero(owner):  # any(), without a ufunc reduction
-                for k, h in enumerate(self.arms):
-                    self._add_contacts(model, data, h, owner == k + 1, totals[k])
-        if np.count_nonzero(data.xfrc_applied):
-            for k, h in enumerate(self.arms):
+            touching = np.count_nonzero(owner) > 0  # any(), without a ufunc reduction
+        applied = np.count_nonzero(data.xfrc_applied) > 0
+        if not (touching or applied):
+            return None
+        totals = [np.zeros(6) for _ in self.arms]
+        for k, h in enumerate(self.arms):
+            if touching:
+                self._add_contacts(model, data, h, owner == k + 1, totals[k])
+            if applied:
                 self._add_applied(data, h, self._hand_bodies[k], totals[k])
         return totals
 
