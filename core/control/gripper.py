@@ -71,6 +71,14 @@ class GripperState:
     force_N: float
     grasped: bool
 
+    @classmethod
+    def _of(cls, width_m: float, setpoint_m: float, force_N: float, grasped: bool) -> GripperState:
+        """An instance without the frozen dataclass's per-field setattr (one per arm and tick)."""
+        out = object.__new__(cls)
+        out.__dict__.update(width_m=width_m, setpoint_m=setpoint_m, force_N=force_N,
+                            grasped=grasped)
+        return out
+
 
 class GripperController:
     """Force-limited PD control of the finger opening.
@@ -123,5 +131,5 @@ class GripperController:
             and width_m > _MIN_OBJECT_M
             and -force >= 0.95 * limit > 0.0
         )
-        self.state = GripperState(width_m, max(self._setpoint, 0.0), -force, grasped)
+        self.state = GripperState._of(width_m, max(self._setpoint, 0.0), -force, grasped)
         return force

@@ -115,15 +115,28 @@ class CartesianImpedance:
 
     def __init__(self, gains: ImpedanceGains, q_posture: np.ndarray) -> None:
         self.gains = gains
-        q_posture = np.asarray(q_posture, dtype=float)
-        if q_posture.shape != (ARM_DOF,):
-            raise ParameterError(f"q_posture must have {ARM_DOF} values, got {q_posture.shape}")
         self.q_posture = q_posture
         #: What the compiled law reads of the gains (kernels.impedance_torque): nullspace
         #: stiffness and damping, damping ratio, Lambda's regularisation.
         self.gain_vector = np.array([gains.nullspace_stiffness, gains.nullspace_damping,
                                      gains.damping_ratio, _LAMBDA_EPS])
         self._gains = self.gain_vector
+
+    @property
+    def q_posture(self) -> np.ndarray:
+        """Joint posture (7,) the nullspace term pulls toward, in [rad].
+
+        Set: converted to a float64 array and its shape checked, so the compiled law can take
+        it as it is every tick.
+        """
+        return self._q_posture
+
+    @q_posture.setter
+    def q_posture(self, value: np.ndarray) -> None:
+        q = np.array(value, dtype=float)
+        if q.shape != (ARM_DOF,):
+            raise ParameterError(f"q_posture must have {ARM_DOF} values, got {q.shape}")
+        self._q_posture = q
 
     def torque(
         self,

@@ -15,6 +15,7 @@ from __future__ import annotations
 
 from collections.abc import Callable
 
+import numpy as np
 from numba import njit, types
 
 #: Inputs: read-only float64 arrays of any layout.
@@ -37,3 +38,37 @@ def kernel(*arg_types: types.Type) -> Callable:
 def helper(func: Callable) -> Callable:
     """Decorator: a kernel's helper, compiled for the types its caller passes."""
     return njit(**_OPTIONS)(func)
+
+
+def entry_point(dispatcher: Callable) -> Callable:
+    """The machine code of a one-signature kernel, called without numba's type dispatch.
+
+    The dispatcher types each argument and picks the overload on every call (~0.1 us an
+    argument, several times that with the caches cold after ``mj_step``). The entry point
+    converts the arguments as the signature says without checking them, so it is only for
+    arguments whose types are fixed and checked once (:func:`check_arguments`): arrays the
+    caller made itself or views it holds.
+    """
+    (signature,) = dispatcher.signatures
+    return dispatcher.overloads[signature].entry_point
+
+
+def check_arguments(dispatcher: Callable, *args: object) -> None:
+    """Raise TypeError unless each array in ``args`` fits the kernel's signature.
+
+    What :func:`entry_point` relies on: the dtype and dimensions of each array, its layout
+    when the signature asks for contiguous ('C') arrays, and writability for outputs. Leading
+    arguments only (``args`` may be a prefix); non-array arguments are not checked.
+    """
+    (signature,) = dispatcher.signatures
+    for k, (arg, expected) in enumerate(zip(args, signature, strict=False)):
+        if not isinstance(expected, types.Array):
+            continue
+        ok = (
+            isinstance(arg, np.ndarray) and arg.dtype == np.dtype(str(expected.dtype))
+            and arg.ndim == expected.ndim
+            and (expected.layout != "C" or arg.flags.c_contiguous)
+            and (expected.mutable is False or arg.flags.writeable)
+        )
+        if not ok:
+            raise TypeError(f"argument {k} of {dispatcher.__name__} does not fit {expected}")

@@ -21,6 +21,7 @@ import mujoco
 import numpy as np
 
 from core import validate
+from core.control.jit import check_arguments, entry_point
 from core.control.robot_model import ARM_DOF, RobotModel
 from core.errors import ParameterError, SimulationDiverged
 from core.sim.cell_arm import CellArm
@@ -33,6 +34,8 @@ from core.sim.hand_wrench import HandWrenches, cross
 from core.sim.reach import ReachParams, solve_top_down
 from core.sim.scene import ARM_NAMES, ArmHandle, Scene
 
+# The divergence test's arguments are views and arrays the cell holds (checked once).
+_STATE_CHECK = entry_point(state_check)
 _RESET_WARNINGS = (
     mujoco.mjtWarning.mjWARN_BADQPOS, mujoco.mjtWarning.mjWARN_BADQVEL,
     mujoco.mjtWarning.mjWARN_BADQACC,
@@ -92,7 +95,10 @@ class Cell:
         self._holds = type(self).hold_wrench is not Cell.hold_wrench
         # MjData's arrays the per-tick checks read, as views (they live as long as the data).
         self._qpos, self._qvel = self.data.qpos, self.data.qvel
+        self._opt = self.model.opt  # a view of the model's options (the step may change)
         self._warning_counts = self.data.warning.number
+        check_arguments(state_check, self._qpos, self._qvel, self._speed_bound)
+        self._vertices = self.data.flexvert_xpos[self._vertex_rows]  # a view: copied per tick
         homes = self.config.home_tcp or _home_positions(scene)
         self._arms: dict[str, CellArm] = {}
         for name in ARM_NAMES:
@@ -141,7 +147,7 @@ class Cell:
         t1 = time.perf_counter()
         fine = self._phase is not None and self._phase.update(self.model, self.data)
         # The physics substeps of one tick in one call (the torques are held over the tick).
-        mujoco.mj_step(self.model, self.data, nstep=round(dt / self.model.opt.timestep))
+        mujoco.mj_step(self.model, self.data, nstep=round(dt / self._opt.timestep))
         t2 = time.perf_counter()
         self._check_divergence()
         self._sense()
@@ -223,7 +229,7 @@ class Cell:
         # MuJoCo resets the state by itself on a bad qpos/qvel/qacc: its warning counters tell.
         bad = sum(self._warning_counts[self._reset_warnings].tolist())
         reason = None
-        status = state_check(self._qpos, self._qvel, self._speed_bound)
+        status = _STATE_CHECK(self._qpos, self._qvel, self._speed_bound)
         if status == STATE_NAN:
             reason = "NaN in the state"
         elif bad > self._bad_qacc:
@@ -248,7 +254,7 @@ class Cell:
         leader, follower = arms["leader"], arms["follower"]
         return CellState._own(
             float(self.data.time), leader.freeze(), follower.freeze(),
-            self.data.flexvert_xpos[self._vertex_rows].copy(), self._seats.statuses,
+            self._vertices.copy(), self._seats.statuses,
         )
 
 

@@ -19,6 +19,7 @@ import pinocchio as pin
 from core.control.adaptive_stiffness import AdaptiveStiffness
 from core.control.gripper import GripperController
 from core.control.impedance import CartesianImpedance
+from core.control.jit import check_arguments, entry_point
 from core.control.robot_model import ARM_DOF, ArmDynamics, RobotModel
 from core.control.tick_kernels import control_arm, sense_arm
 from core.control.tick_layout import (
@@ -53,6 +54,13 @@ _TARGET = slice(*SNAPSHOT["T_board_target"][:2])
 _STIFFNESS = slice(*SNAPSHOT["stiffness"][:2])
 _WRENCH_TRUE = slice(*SNAPSHOT["wrench_true"][:2])
 _ERROR = slice(E_ERROR, E_ERROR + 6)
+# Both calls skip numba's per-call type dispatch. The sensing's arguments are the arm's own
+# arrays or views it holds, checked once against the signature in CellArm.__init__; the law's
+# are those too, or float arrays of fixed shapes by construction: the target pose (made here or
+# from a checked ArmCommand), the command's twist, wrench and stiffness (ArmCommand converts
+# and checks them), the adaptive stiffness and the posture (CartesianImpedance converts it).
+_SENSE_ARM = entry_point(sense_arm)
+_CONTROL_ARM = entry_point(control_arm)
 _RATE = slice(E_RATE, E_RATE + 6)
 
 
@@ -87,12 +95,20 @@ class CellArm:
         self._dq9 = data.qvel[self._dq9_at] if contiguous else None
         self._pinocchio = self.model.computed_views()
         self.constants = self._constants()
+        self.snapshot = np.zeros(SNAPSHOT_SIZE)
+        self.dynamics = np.zeros(DYNAMICS_SIZE)
+        est = self.estimator
+        check_arguments(sense_arm, self._qpos, self._qvel, self._actuator_force, self.index,
+                        *self._pinocchio, self.constants, est.torque_noise(),
+                        est.observer.state, est.filtered, self.snapshot, self.dynamics)
         self.errors = np.zeros(ERRORS_SIZE)
+        check_arguments(control_arm, self._qpos, self._qvel, self.index, self.snapshot,
+                        self.dynamics, np.eye(4), _NO_ACCEL, _NO_ACCEL, _NO_ACCEL,
+                        self.default_stiffness, self.impedance.q_posture,
+                        self.impedance.gain_vector, self._ctrl, self.errors)
         #: The tick's true wrench on the hand (6,) [N, N m], flange, board axes (None: zero);
         #: the cell sets it after sensing.
         self.wrench_true: np.ndarray | None = None
-        self.snapshot = np.zeros(SNAPSHOT_SIZE)
-        self.dynamics = np.zeros(DYNAMICS_SIZE)
 
     def _constants(self) -> np.ndarray:
         c = np.zeros(CONSTANTS_SIZE)
@@ -125,13 +141,9 @@ class CellArm:
             stiffness = self.default_stiffness if cmd.stiffness is None else cmd.stiffness
         snapshot = np.empty(SNAPSHOT_SIZE)
         imp = self.impedance
-        inputs = (self._qpos, self._qvel, self.index, self.snapshot, self.dynamics, self.target,
-                  twist, _NO_ACCEL, cmd.wrench, stiffness, imp.q_posture, imp.gain_vector)
-        try:
-            ok = control_arm(*inputs, self._ctrl, self.errors, snapshot)
-        except TypeError:  # an input not a float64 array (a posture list): convert, this once
-            ok = control_arm(*inputs[:3], *(np.asarray(a, dtype=float) for a in inputs[3:]),
-                             self._ctrl, self.errors, snapshot)
+        ok = _CONTROL_ARM(self._qpos, self._qvel, self.index, self.snapshot, self.dynamics,
+                          self.target, twist, _NO_ACCEL, cmd.wrench, stiffness, imp.q_posture,
+                          imp.gain_vector, self._ctrl, self.errors, snapshot)
         if not ok:
             raise np.linalg.LinAlgError("singular mass matrix or operational-space inertia")
         e = self.errors
@@ -156,7 +168,7 @@ class CellArm:
             pin.computeAllTerms(m.model, m.data, self._qpos[self._q9_at], self._qvel[self._dq9_at])
         dynamics = np.empty(DYNAMICS_SIZE)
         est = self.estimator
-        ok = sense_arm(self._qpos, self._qvel, self._actuator_force, self.index,
+        ok = _SENSE_ARM(self._qpos, self._qvel, self._actuator_force, self.index,
                        *self._pinocchio, self.constants, est.torque_noise(),
                        est.observer.state, est.filtered, self.snapshot, dynamics)
         self.dynamics = dynamics

@@ -79,6 +79,8 @@ class ContactPhase:
         self._geom_ids: np.ndarray | None = None
         self._next_check_s = -np.inf
         self._last_check_s = np.inf
+        self._model: mujoco.MjModel | None = None
+        self._opt: mujoco.MjOption | None = None
 
     @property
     def steps_per_coarse(self) -> int:
@@ -106,16 +108,19 @@ class ContactPhase:
         two steps of the new phase.
         """
         fine = self.fine
+        t = data.time
         if not self.clips:
             fine = False
-        elif not self._last_check_s <= data.time < self._next_check_s:  # due, or time went back
+        elif not self._last_check_s <= t < self._next_check_s:  # due, or time went back
             clearance = self.clearance_m(model, data)
             margin = self.exit_m if self.fine else self.enter_m
             fine = clearance < margin
             # The phase cannot change before the cable has moved |clearance - margin|.
-            self._last_check_s = data.time
-            self._next_check_s = data.time + abs(clearance - margin) / self.max_cable_speed_m_s
-        if fine != self.fine or model.opt.timestep != self.timestep_s(fine):
+            self._last_check_s = t
+            self._next_check_s = t + abs(clearance - margin) / self.max_cable_speed_m_s
+        if model is not self._model:  # MjOption as a view, fetched once per model
+            self._model, self._opt = model, model.opt
+        if fine != self.fine or self._opt.timestep != self.timestep_s(fine):
             self.fine = fine
             self._apply(model)
         return self.fine

@@ -2,10 +2,11 @@
 
 Ground truth for scoring, recording and tests (the controller never reads it), yet the cell
 reports it every tick. Most ticks no contact touches a hand (the cable lies on the board, the
-fingers are in the air), so :class:`HandWrenches` first sorts the tick's contacts by the hand
-they touch in one table lookup for both arms, and works out a hand's contact forces only when
-some contact touches it; the applied forces (``xfrc_applied``) are tested for all bodies at
-once the same way. The sums a hand in contact gets are the ones it got before this pre-test.
+fingers are in the air), so :class:`HandWrenches` first tests, in one compiled pass over the
+tick's contacts and the applied forces (``xfrc_applied``), whether any contact touches a hand
+and any force is applied, and makes no arrays at all when neither; only then are the contacts
+sorted by hand (one table lookup for both arms) and a hand's forces summed. The sums a hand in
+contact gets are the ones it got before this pre-test.
 """
 
 from __future__ import annotations
@@ -14,9 +15,36 @@ from collections.abc import Sequence
 
 import mujoco
 import numpy as np
+from numba import types
 
+from core.control.jit import IN2, kernel
 from core.sim.contact import contact_wrenches_local
 from core.sim.scene import ArmHandle
+
+_GEOM_PAIRS = types.Array(types.int32, 2, "A", readonly=True)
+_OWNERS = types.Array(types.int8, 1, "A", readonly=True)
+#: What :func:`hand_test` found: some contact touches a hand; some body has an applied force.
+TOUCHING, APPLIED = 1, 2
+
+
+@kernel(_GEOM_PAIRS, _OWNERS, IN2)
+def hand_test(geom_pairs: np.ndarray, owner: np.ndarray, xfrc_applied: np.ndarray) -> int:
+    """:data:`TOUCHING` plus :data:`APPLIED`, or 0, for the tick's contacts and forces.
+
+    ``geom_pairs`` (ncon, 2) are the contacts' geoms (-1 for a flex side), ``owner`` the
+    table of :class:`HandWrenches`. One compiled pass instead of a lookup array, two counts
+    and a view in Python, on the tick's every step.
+    """
+    out = 0
+    for k in range(geom_pairs.shape[0]):
+        if owner[geom_pairs[k, 0]] != 0 or owner[geom_pairs[k, 1]] != 0:
+            out = TOUCHING
+            break
+    for i in range(xfrc_applied.shape[0]):
+        for j in range(xfrc_applied.shape[1]):
+            if xfrc_applied[i, j] != 0.0:  # NaN too, as a count of non-zeros
+                return out + APPLIED
+    return out
 
 
 class HandWrenches:
@@ -42,18 +70,15 @@ class HandWrenches:
         None when every wrench is zero: no contact touches a hand and no force is applied to
         any body (most ticks), so the caller makes no arrays for them.
         """
-        touching = False
-        if data.ncon:
-            owner = self._owner[data.contact.geom[: data.ncon]]  # (ncon, 2)
-            touching = np.count_nonzero(owner) > 0  # any(), without a ufunc reduction
-        applied = np.count_nonzero(data.xfrc_applied) > 0
-        if not (touching or applied):
+        found = hand_test(data.contact.geom, self._owner, data.xfrc_applied)
+        if not found:
             return None
         totals = [np.zeros(6) for _ in self.arms]
+        owner = self._owner[data.contact.geom] if found & TOUCHING else None  # (ncon, 2)
         for k, h in enumerate(self.arms):
-            if touching:
+            if owner is not None:
                 self._add_contacts(model, data, h, owner == k + 1, totals[k])
-            if applied:
+            if found & APPLIED:
                 self._add_applied(data, h, self._hand_bodies[k], totals[k])
         return totals
 
