@@ -68,10 +68,21 @@ def frozen_array(
     out = np.array(value, dtype=dtype)
     if shape is not None and out.shape != shape:
         raise ParameterError(f"{name} must have shape {shape}, got {out.shape}")
-    if require_finite and not np.all(np.isfinite(out)):
+    if require_finite and not _all_finite(out):
         raise ParameterError(f"{name} must be finite, got {out}")
     out.setflags(write=False)
     return out
+
+
+def _all_finite(a: np.ndarray) -> bool:
+    """Whether every entry of ``a`` is finite.
+
+    A small float array (a pose, a twist: commands are made at the control rate) is tested on
+    its Python floats, several times cheaper there than two numpy calls; others by numpy.
+    """
+    if a.dtype.kind == "f" and a.size <= 64:
+        return all(map(math.isfinite, a.ravel().tolist()))
+    return bool(np.all(np.isfinite(a)))
 
 
 def finite(name: str, value: object) -> float:

@@ -20,9 +20,18 @@ from core.control.tick_layout import SNAPSHOT
 from core.errors import ParameterError
 from core.validate import frozen_array
 
-_I3 = np.eye(3)
 #: Per-entry tolerance on R R^T = I: numpy.allclose's (atol 1e-6, rtol 1e-5) against I.
-_ORTHO_TOL = 1e-6 + 1e-5 * _I3
+_OFF_DIAGONAL_TOL = 1e-6
+_DIAGONAL_TOL = 1e-6 + 1e-5
+# The commands' default zero twist and wrench, shared: a read-only view of a read-only array
+# (it cannot be made writable again), so a command made without them copies nothing.
+_ZEROS_BASE = np.zeros(6)
+_ZEROS_BASE.setflags(write=False)
+_ZERO6 = _ZEROS_BASE[:]
+
+
+def _zero6() -> np.ndarray:
+    return _ZERO6
 
 
 def _finite_array(value: object, name: str, shape: tuple[int, ...]) -> np.ndarray:
@@ -30,10 +39,20 @@ def _finite_array(value: object, name: str, shape: tuple[int, ...]) -> np.ndarra
 
 
 def _is_rotation(R: np.ndarray) -> bool:
-    """Whether ``R`` (3, 3) is orthonormal with determinant +1 (a command is checked per tick)."""
-    if not (np.abs(R @ R.T - _I3) <= _ORTHO_TOL).all():
-        return False
-    (a, b, c), (d, e, f), (g, h, i) = R.tolist()
+    """Whether ``R`` (3, 3) is orthonormal with determinant +1 (a command is checked per tick).
+
+    On Python floats (several times cheaper than numpy on a 3x3): each entry of the symmetric
+    ``R R^T`` within numpy.allclose's tolerance (atol 1e-6, rtol 1e-5) of the identity's.
+    """
+    rows = R.tolist()
+    for r in range(3):
+        x = rows[r]
+        for s in range(r, 3):
+            y = rows[s]
+            off = x[0] * y[0] + x[1] * y[1] + x[2] * y[2] - (1.0 if r == s else 0.0)
+            if not abs(off) <= (_DIAGONAL_TOL if r == s else _OFF_DIAGONAL_TOL):
+                return False
+    (a, b, c), (d, e, f), (g, h, i) = rows
     return a * (e * i - f * h) - b * (d * i - f * g) + c * (d * h - e * g) >= 0.0
 
 
@@ -53,8 +72,8 @@ class ArmCommand:
     """
 
     T_board_tcp: np.ndarray | None = None
-    twist: np.ndarray = field(default_factory=lambda: np.zeros(6))
-    wrench: np.ndarray = field(default_factory=lambda: np.zeros(6))
+    twist: np.ndarray = field(default_factory=_zero6)
+    wrench: np.ndarray = field(default_factory=_zero6)
     stiffness: np.ndarray | None = None
     adaptive: bool = False
     gripper: GripperCommand | None = None
@@ -65,8 +84,10 @@ class ArmCommand:
             if not _is_rotation(T[:3, :3]):
                 raise ParameterError("T_board_tcp must hold a proper rotation matrix")
             object.__setattr__(self, "T_board_tcp", T)
-        object.__setattr__(self, "twist", _finite_array(self.twist, "twist", (6,)))
-        object.__setattr__(self, "wrench", _finite_array(self.wrench, "wrench", (6,)))
+        for name in ("twist", "wrench"):
+            value = getattr(self, name)
+            if value is not _ZERO6:  # the default is checked and frozen already
+                object.__setattr__(self, name, _finite_array(value, name, (6,)))
         if self.stiffness is not None:
             k = _finite_array(self.stiffness, "stiffness", (6,))
             if np.any(k < 0.0):
