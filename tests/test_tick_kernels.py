@@ -8,6 +8,7 @@ states and must agree exactly, and the snapshot's views keep the frozen-value se
 
 from __future__ import annotations
 
+import copy
 import dataclasses
 
 import numpy as np
@@ -123,3 +124,25 @@ def test_check_arguments_rejects_what_the_entry_point_would_misread():
         check_arguments(sense_arm, *args, np.zeros(61), np.zeros(0), frozen)
     with pytest.raises(TypeError):  # a buffer must be contiguous
         check_arguments(sense_arm, *args, np.zeros(122)[::2])
+
+
+@pytest.mark.slow
+def test_a_deep_copy_steps_on_its_own_data(bare_scene):
+    """The views a cell holds (MjData, Pinocchio) are rebound to the copy's own data."""
+    cell = Cell(bare_scene)
+    for _ in range(5):
+        cell.step()
+    fork = copy.deepcopy(cell)
+    fork.set_command("leader", ArmCommand(twist=[0.05, 0.0, 0.0, 0.0, 0.0, 0.0]))
+    for _ in range(30):
+        fork.step()
+    for arm in fork._arms.values():
+        assert np.shares_memory(arm._q9, fork.data.qpos)
+        np.testing.assert_array_equal(arm._pinocchio[0], arm.model.data.M)
+    twin = copy.deepcopy(cell)  # the original did not move: a copy of it repeats the fork's run
+    twin.set_command("leader", ArmCommand(twist=[0.05, 0.0, 0.0, 0.0, 0.0, 0.0]))
+    for _ in range(30):
+        state = twin.step()
+    np.testing.assert_array_equal(state.leader.q, fork.state().leader.q)
+    np.testing.assert_array_equal(state.leader.wrench_estimate, fork.state().leader.wrench_estimate)
+    assert cell.state().time_s < fork.state().time_s

@@ -59,19 +59,38 @@ class MomentumObserver:
     def __init__(self, gain: float) -> None:
         self.gain = validate.positive("observer gain", gain)
         #: All the observer's state in one array (the cell's fused sensing kernel advances it,
-        #: :mod:`core.control.tick_layout`); the attributes below are views of it.
+        #: :mod:`core.control.tick_layout`); the properties below are views of it, made on
+        #: each read so that a copy of the observer has them of its own copy.
         self.state = np.zeros(tick_layout.OBSERVER_SIZE)
-        self._p0 = self._field(tick_layout.O_P0, ARM_DOF)
-        self._integral = self._field(tick_layout.O_INTEGRAL, ARM_DOF)
-        self.residual = self._field(tick_layout.O_RESIDUAL, ARM_DOF)
-        # The last tick's arm rows of M (7, 9), nle + D qd (7,) and all 9 qd, copied in place.
-        self._M_prev = self._field(tick_layout.O_M_PREV, ARM_DOF * PANDA_DOF).reshape(
-            ARM_DOF, PANDA_DOF)
-        self._known_prev = self._field(tick_layout.O_KNOWN_PREV, ARM_DOF)
-        self._dq_prev = self._field(tick_layout.O_DQ_PREV, PANDA_DOF)
 
     def _field(self, start: int, size: int) -> np.ndarray:
         return self.state[start:start + size]
+
+    @property
+    def residual(self) -> np.ndarray:
+        """The latest tau_ext estimate (7,), in [N m] (a view of the state)."""
+        return self._field(tick_layout.O_RESIDUAL, ARM_DOF)
+
+    @property
+    def _p0(self) -> np.ndarray:
+        return self._field(tick_layout.O_P0, ARM_DOF)
+
+    @property
+    def _integral(self) -> np.ndarray:
+        return self._field(tick_layout.O_INTEGRAL, ARM_DOF)
+
+    @property
+    def _M_prev(self) -> np.ndarray:
+        """The last tick's arm rows of M (7, 9); with nle + D qd (7,) and all 9 qd below."""
+        return self._field(tick_layout.O_M_PREV, ARM_DOF * PANDA_DOF).reshape(ARM_DOF, PANDA_DOF)
+
+    @property
+    def _known_prev(self) -> np.ndarray:
+        return self._field(tick_layout.O_KNOWN_PREV, ARM_DOF)
+
+    @property
+    def _dq_prev(self) -> np.ndarray:
+        return self._field(tick_layout.O_DQ_PREV, PANDA_DOF)
 
     @property
     def _started(self) -> bool:

@@ -14,6 +14,7 @@ A tick that produces NaN, a MuJoCo reset warning (bad qpos, qvel or qacc) or run
 
 from __future__ import annotations
 
+import copy
 import time
 from dataclasses import dataclass
 
@@ -93,12 +94,8 @@ class Cell:
         # A subclass that reports hold forces (RoutingCell) adds them every tick; the base
         # cell's are zero, and adding zeros to every true wrench costs an array per arm.
         self._holds = type(self).hold_wrench is not Cell.hold_wrench
-        # MjData's arrays the per-tick checks read, as views (they live as long as the data).
-        self._qpos, self._qvel = self.data.qpos, self.data.qvel
-        self._opt = self.model.opt  # a view of the model's options (the step may change)
-        self._warning_counts = self.data.warning.number
+        self._bind_views()
         check_arguments(state_check, self._qpos, self._qvel, self._speed_bound)
-        self._vertices = self.data.flexvert_xpos[self._vertex_rows]  # a view: copied per tick
         homes = self.config.home_tcp or _home_positions(scene)
         self._arms: dict[str, CellArm] = {}
         for name in ARM_NAMES:
@@ -119,6 +116,27 @@ class Cell:
             arm.start()
         self._sense()
         self._state = self._snapshot()
+
+    def _bind_views(self) -> None:
+        """Take the views of MjData and MjModel that a tick reads (made again for a copy).
+
+        Each attribute read of MuJoCo's bindings makes a new Python object; these live as
+        long as the data and model.
+        """
+        d = self.data
+        self._qpos, self._qvel = d.qpos, d.qvel
+        self._opt = self.model.opt  # the step may change
+        self._warning_counts = d.warning.number
+        self._vertices = d.flexvert_xpos[self._vertex_rows]  # copied into each snapshot
+
+    def __deepcopy__(self, memo: dict) -> Cell:
+        """An independent copy (MuJoCo, Pinocchio and controller state), views rebound to it."""
+        out = object.__new__(type(self))
+        memo[id(self)] = out
+        for key, value in self.__dict__.items():
+            out.__dict__[key] = copy.deepcopy(value, memo)
+        out._bind_views()
+        return out
 
     @property
     def time_s(self) -> float:

@@ -12,6 +12,8 @@ made, and with the caches cold after ``mj_step`` those cost several times their 
 
 from __future__ import annotations
 
+import copy
+
 import mujoco
 import numpy as np
 import pinocchio as pin
@@ -79,21 +81,14 @@ class CellArm:
         self.target = _DOWN_TCP
         self.default_stiffness = np.array(config.stiffness, dtype=float)
         self.stiffness = self.default_stiffness
-        # MjData's arrays as views (they live as long as ``data``), the arm's addresses in one
-        # int64 array (qpos, qvel, actuators; :mod:`core.control.tick_layout`).
-        self._qpos, self._qvel, self._ctrl = data.qpos, data.qvel, data.ctrl
-        self._actuator_force = data.actuator_force
+        # The arm's addresses in one int64 array (qpos, qvel, actuators; tick_layout).
         self.index = np.concatenate([handle.qpos_adr, handle.dof_adr, handle.arm_actuators,
                                      [handle.finger_actuator]]).astype(np.int64)
         self.index.setflags(write=False)
         self._finger_actuator = int(handle.finger_actuator)
-        # The 9 joints for Pinocchio: views when MuJoCo lays them out contiguously (it does),
-        # else gathered each tick.
         self._q9_at, self._dq9_at = _slice(handle.qpos_adr), _slice(handle.dof_adr)
-        contiguous = isinstance(self._q9_at, slice) and isinstance(self._dq9_at, slice)
-        self._q9 = data.qpos[self._q9_at] if contiguous else None
-        self._dq9 = data.qvel[self._dq9_at] if contiguous else None
-        self._pinocchio = self.model.computed_views()
+        self._data = data
+        self._bind_views()
         self.constants = self._constants()
         self.snapshot = np.zeros(SNAPSHOT_SIZE)
         self.dynamics = np.zeros(DYNAMICS_SIZE)
@@ -109,6 +104,30 @@ class CellArm:
         #: The tick's true wrench on the hand (6,) [N, N m], flange, board axes (None: zero);
         #: the cell sets it after sensing.
         self.wrench_true: np.ndarray | None = None
+
+    def _bind_views(self) -> None:
+        """Take the views of MjData and Pinocchio's data the tick reads (again for a copy).
+
+        MjData's arrays live as long as the data, Pinocchio's as long as its data. The 9
+        joints for Pinocchio are views when MuJoCo lays them out contiguously (it does), else
+        gathered each tick.
+        """
+        d = self._data
+        self._qpos, self._qvel, self._ctrl = d.qpos, d.qvel, d.ctrl
+        self._actuator_force = d.actuator_force
+        contiguous = isinstance(self._q9_at, slice) and isinstance(self._dq9_at, slice)
+        self._q9 = d.qpos[self._q9_at] if contiguous else None
+        self._dq9 = d.qvel[self._dq9_at] if contiguous else None
+        self._pinocchio = self.model.computed_views()
+
+    def __deepcopy__(self, memo: dict) -> CellArm:
+        """An independent copy whose views look at its own copies of the data."""
+        out = object.__new__(type(self))
+        memo[id(self)] = out
+        for key, value in self.__dict__.items():
+            out.__dict__[key] = copy.deepcopy(value, memo)
+        out._bind_views()
+        return out
 
     def _constants(self) -> np.ndarray:
         c = np.zeros(CONSTANTS_SIZE)

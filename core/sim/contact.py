@@ -79,8 +79,6 @@ class ContactPhase:
         self._geom_ids: np.ndarray | None = None
         self._next_check_s = -np.inf
         self._last_check_s = np.inf
-        self._model: mujoco.MjModel | None = None
-        self._opt: mujoco.MjOption | None = None
 
     @property
     def steps_per_coarse(self) -> int:
@@ -118,9 +116,7 @@ class ContactPhase:
             # The phase cannot change before the cable has moved |clearance - margin|.
             self._last_check_s = t
             self._next_check_s = t + abs(clearance - margin) / self.max_cable_speed_m_s
-        if model is not self._model:  # MjOption as a view, fetched once per model
-            self._model, self._opt = model, model.opt
-        if fine != self.fine or self._opt.timestep != self.timestep_s(fine):
+        if fine != self.fine or model.opt.timestep != self.timestep_s(fine):
             self.fine = fine
             self._apply(model)
         return self.fine
