@@ -43,8 +43,8 @@ def helper(func: Callable) -> Callable:
 def entry_point(dispatcher: Callable) -> Callable:
     """The machine code of a one-signature kernel, called without numba's type dispatch.
 
-    The dispatcher types each argument and picks the overload on every call (~0.1 us an
-    argument, several times that with the caches cold after ``mj_step``). The entry point
+    The dispatcher types each argument and picks the overload on every call, a cost per
+    argument that grows several times with the caches cold after ``mj_step``. The entry point
     converts the arguments as the signature says without checking them, so it is only for
     arguments whose types are fixed and checked once (:func:`check_arguments`): arrays the
     caller made itself or views it holds.

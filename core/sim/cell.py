@@ -1,7 +1,8 @@
 """The headless work cell: two impedance-controlled Pandas, cable and clips, one tick per step.
 
 :meth:`Cell.step` is one control tick (default 500 Hz): sense (joint state, Pinocchio terms,
-wrench observer), control (impedance law, stiffness, gripper), then physics substeps. The
+wrench observer), control (impedance law, stiffness, gripper), then physics substeps. Each arm's
+control and sensing are one compiled call each on flat buffers (:mod:`core.sim.cell_arm`). The
 physics step is coarse (2 ms) in free motion and fine (0.5 ms) while the cable is near a clip,
 where the cable-clip contacts need it: :class:`core.sim.contact.ContactPhase` switches the step
 and the clips' contact time constant together. The rates were 1 kHz, 1 ms and 0.25 ms before;
@@ -125,7 +126,7 @@ class Cell:
         """
         d = self.data
         self._qpos, self._qvel = d.qpos, d.qvel
-        self._opt = self.model.opt  # the step may change
+        self._opt = self.model.opt  # live: the contact phase changes its timestep
         self._warning_counts = d.warning.number
         self._vertices = d.flexvert_xpos[self._vertex_rows]  # copied into each snapshot
 
