@@ -16,12 +16,22 @@ from typing import NamedTuple
 import numpy as np
 
 from core.control.gripper import GripperCommand, GripperState
+from core.control.tick_layout import SNAPSHOT
 from core.errors import ParameterError
 from core.validate import frozen_array
 
-_I3 = np.eye(3)
 #: Per-entry tolerance on R R^T = I: numpy.allclose's (atol 1e-6, rtol 1e-5) against I.
-_ORTHO_TOL = 1e-6 + 1e-5 * _I3
+_OFF_DIAGONAL_TOL = 1e-6
+_DIAGONAL_TOL = 1e-6 + 1e-5
+# The commands' default zero twist and wrench, shared: a read-only view of a read-only array
+# (it cannot be made writable again), so a command made without them copies nothing.
+_ZEROS_BASE = np.zeros(6)
+_ZEROS_BASE.setflags(write=False)
+_ZERO6 = _ZEROS_BASE[:]
+
+
+def _zero6() -> np.ndarray:
+    return _ZERO6
 
 
 def _finite_array(value: object, name: str, shape: tuple[int, ...]) -> np.ndarray:
@@ -29,10 +39,20 @@ def _finite_array(value: object, name: str, shape: tuple[int, ...]) -> np.ndarra
 
 
 def _is_rotation(R: np.ndarray) -> bool:
-    """Whether ``R`` (3, 3) is orthonormal with determinant +1 (a command is checked per tick)."""
-    if not (np.abs(R @ R.T - _I3) <= _ORTHO_TOL).all():
-        return False
-    (a, b, c), (d, e, f), (g, h, i) = R.tolist()
+    """Whether ``R`` (3, 3) is orthonormal with determinant +1 (a command is checked per tick).
+
+    On Python floats (several times cheaper than numpy on a 3x3): each entry of the symmetric
+    ``R R^T`` within numpy.allclose's tolerance (atol 1e-6, rtol 1e-5) of the identity's.
+    """
+    rows = R.tolist()
+    for r in range(3):
+        x = rows[r]
+        for s in range(r, 3):
+            y = rows[s]
+            off = x[0] * y[0] + x[1] * y[1] + x[2] * y[2] - (1.0 if r == s else 0.0)
+            if not abs(off) <= (_DIAGONAL_TOL if r == s else _OFF_DIAGONAL_TOL):
+                return False
+    (a, b, c), (d, e, f), (g, h, i) = rows
     return a * (e * i - f * h) - b * (d * i - f * g) + c * (d * h - e * g) >= 0.0
 
 
@@ -52,8 +72,8 @@ class ArmCommand:
     """
 
     T_board_tcp: np.ndarray | None = None
-    twist: np.ndarray = field(default_factory=lambda: np.zeros(6))
-    wrench: np.ndarray = field(default_factory=lambda: np.zeros(6))
+    twist: np.ndarray = field(default_factory=_zero6)
+    wrench: np.ndarray = field(default_factory=_zero6)
     stiffness: np.ndarray | None = None
     adaptive: bool = False
     gripper: GripperCommand | None = None
@@ -64,8 +84,10 @@ class ArmCommand:
             if not _is_rotation(T[:3, :3]):
                 raise ParameterError("T_board_tcp must hold a proper rotation matrix")
             object.__setattr__(self, "T_board_tcp", T)
-        object.__setattr__(self, "twist", _finite_array(self.twist, "twist", (6,)))
-        object.__setattr__(self, "wrench", _finite_array(self.wrench, "wrench", (6,)))
+        for name in ("twist", "wrench"):
+            value = getattr(self, name)
+            if value is not _ZERO6:  # the default is checked and frozen already
+                object.__setattr__(self, name, _finite_array(value, name, (6,)))
         if self.stiffness is not None:
             k = _finite_array(self.stiffness, "stiffness", (6,))
             if np.any(k < 0.0):
@@ -111,26 +133,39 @@ class ArmState:
             object.__setattr__(self, name, value)
 
     @classmethod
-    def _own(cls, name: str, gripper: GripperState, **arrays: np.ndarray) -> ArmState:
-        """An ArmState that takes the cell's arrays (float, of the field's shape) as they are.
+    def _packed(cls, name: str, gripper: GripperState, buffer: np.ndarray) -> ArmState:
+        """An ArmState whose arrays are read-only views of ``buffer``, a frozen float array.
 
-        The cell makes every array of a snapshot afresh each tick and never writes it again, so
-        they are made read-only in place instead of copied (a view of someone else's memory is
-        still copied). The public constructor copies and converts, which at two arms per tick
-        costs more than the arrays' arithmetic.
+        ``buffer`` holds the fields as :data:`core.control.tick_layout.SNAPSHOT` lays them out;
+        the cell's compiled tick writes it fresh each tick and freezes it (its views cannot be
+        made writable again). A view is made on the field's first read and kept: most ticks'
+        snapshots are never read, and making nine views per arm and tick cost more than the
+        arithmetic that fills them.
         """
-        for key, value in arrays.items():
-            own = value if value.flags.owndata else value.copy()
-            own.setflags(write=False)
-            arrays[key] = own
-        out = object.__new__(cls)
-        out.__dict__.update(arrays, name=name, gripper=gripper)
+        out = object.__new__(_PackedArmState)
+        out.__dict__.update(name=name, gripper=gripper, _buffer=buffer)
         return out
 
     @property
     def tcp_position(self) -> np.ndarray:
         """TCP position (3,), in [m]."""
         return self.T_board_tcp[:3, 3]
+
+
+class _PackedArmState(ArmState):
+    """An :class:`ArmState` of the cell's: its arrays are views of one buffer, made when read."""
+
+    def __getattr__(self, name: str) -> np.ndarray:
+        # Called only for what the instance dictionary lacks: a field not read yet.
+        try:
+            start, stop, shape = SNAPSHOT[name]
+            buffer = self.__dict__["_buffer"]
+        except KeyError:
+            raise AttributeError(
+                f"{type(self).__name__!r} object has no attribute {name!r}") from None
+        value = buffer[start:stop].reshape(shape)
+        self.__dict__[name] = value
+        return value
 
 
 class ClipStatus(NamedTuple):
@@ -186,6 +221,19 @@ class CellState:
                              cable_vertices=vertices, _clip_rule=clip_rule)
         if clip_rule is None:
             self.__dict__["clips"] = tuple(clips)  # what the cached property would hold
+
+    @classmethod
+    def _own(cls, time_s: float, leader: ArmState, follower: ArmState,
+             cable_vertices: np.ndarray, clip_rule: ClipRule) -> CellState:
+        """A snapshot that takes ``cable_vertices`` (V, 3), a fresh float array, as it is.
+
+        The cell's per-tick form: it freezes the array in place instead of copying it again.
+        """
+        cable_vertices.setflags(write=False)
+        out = object.__new__(cls)
+        out.__dict__.update(time_s=time_s, leader=leader, follower=follower,
+                            cable_vertices=cable_vertices, _clip_rule=clip_rule)
+        return out
 
     @cached_property
     def clips(self) -> tuple[ClipStatus, ...]:
