@@ -92,7 +92,7 @@ class _Motion:
             self.step()
 
 
-def _run(world, features=RouteFeatures(), holding=True):
+def _run(world, features=RouteFeatures().with_("draw_taut"), holding=True):
     events = []
     router = SimpleNamespace(
         state=SimpleNamespace(roles=ArmRoles("leader", "follower"), fixture="F1"),
@@ -138,8 +138,8 @@ def test_the_pull_guard_ends_a_draw_on_a_span_that_is_caught():
 
 
 @pytest.mark.parametrize(("features", "holding", "fail_looks"), [
-    (RouteFeatures().without("draw_taut"), True, False), (RouteFeatures(), False, False),
-    (RouteFeatures(), True, True)])
+    (RouteFeatures(), True, False), (RouteFeatures().with_("draw_taut"), False, False),
+    (RouteFeatures().with_("draw_taut"), True, True)])
 def test_no_draw_when_off_holding_nothing_or_the_look_fails(features, holding, fail_looks):
     world = _World((1.0, 0.0), excess_m=0.01, fail_looks=fail_looks)
     _run(world, features, holding)

@@ -18,12 +18,14 @@ MAX_ATTEMPTS = 3
 
 @dataclass(frozen=True)
 class RouteFeatures:
-    """Switches of the mechanisms this project adds to the paper's (on by default but one).
+    """Switches of the mechanisms this project adds to the paper's (on by default but two).
 
     Each is a general mechanism; turning one off gives the ablation without it, and
-    :meth:`paper` turns them all off (the paper's configuration). ``slack_take_up`` is off by
-    default: on the development shapes it lost fixtures it was not needed for (its stretch
-    drew the cable through the fixtures behind), and :meth:`with_` turns it on.
+    :meth:`paper` turns them all off (the paper's configuration). ``slack_take_up`` and
+    ``draw_taut`` are off by default: on the development shapes the first lost fixtures it was
+    not needed for (its stretch drew the cable through the fixtures behind), and the second
+    changed no outcome (the bow it draws at stays: it is the stiff cable bending between the
+    clips' axes, not excess length); :meth:`with_` turns them on.
 
     Attributes:
         handover: Roles per fixture by the least total reach, the cable handed over by laying
@@ -63,7 +65,8 @@ class RouteFeatures:
         draw_taut: Once the follower has let go of a fixed clip, the leader draws the cable
             out along the clip's axis until the estimated wrench reads a light pull, so the
             span behind the clip keeps no more cable than its chord
-            (:mod:`core.tasks.routing.taut`; off: the span keeps what the push in left).
+            (:mod:`core.tasks.routing.taut`; off by default: the span keeps what the push in
+            left).
     """
 
     handover: bool = True
@@ -80,7 +83,7 @@ class RouteFeatures:
     kinematic_carry: bool = True
     entry_level: bool = True
     stall_exit: bool = True
-    draw_taut: bool = True
+    draw_taut: bool = False
 
     @classmethod
     def names(cls) -> tuple[str, ...]:
