@@ -15,7 +15,6 @@ A tick that produces NaN, a MuJoCo reset warning (bad qpos, qvel or qacc) or run
 
 from __future__ import annotations
 
-import copy
 import time
 from dataclasses import dataclass
 
@@ -33,6 +32,7 @@ from core.sim.clip_seats import ClipSeats
 from core.sim.contact import ContactPhase
 from core.sim.divergence import STATE_NAN, STATE_TOO_FAST, state_check
 from core.sim.hand_wrench import HandWrenches, cross
+from core.sim.held_views import HeldViews
 from core.sim.reach import ReachParams, solve_top_down
 from core.sim.scene import ARM_NAMES, ArmHandle, Scene
 
@@ -56,7 +56,7 @@ class Timings:
     fine_simulated_s: float = 0.0
 
 
-class Cell:
+class Cell(HeldViews):
     """Two impedance-controlled Pandas, the cable and the clips of a :class:`Scene`.
 
     Args:
@@ -129,15 +129,6 @@ class Cell:
         self._opt = self.model.opt  # live: the contact phase changes its timestep
         self._warning_counts = d.warning.number
         self._vertices = d.flexvert_xpos[self._vertex_rows]  # copied into each snapshot
-
-    def __deepcopy__(self, memo: dict) -> Cell:
-        """An independent copy (MuJoCo, Pinocchio and controller state), views rebound to it."""
-        out = object.__new__(type(self))
-        memo[id(self)] = out
-        for key, value in self.__dict__.items():
-            out.__dict__[key] = copy.deepcopy(value, memo)
-        out._bind_views()
-        return out
 
     @property
     def time_s(self) -> float:

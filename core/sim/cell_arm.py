@@ -12,8 +12,6 @@ made, and with the caches cold after ``mj_step`` those cost several times their 
 
 from __future__ import annotations
 
-import copy
-
 import mujoco
 import numpy as np
 import pinocchio as pin
@@ -47,6 +45,7 @@ from core.control.tick_layout import (
 from core.control.wrench_estimator import WrenchEstimator
 from core.sim.cell_config import CellConfig
 from core.sim.cell_state import ArmCommand, ArmState
+from core.sim.held_views import HeldViews
 from core.sim.scene import ArmHandle
 
 _DOWN_TCP = np.diag([1.0, -1.0, -1.0])  # tool z along -z of the board
@@ -66,7 +65,7 @@ _CONTROL_ARM = entry_point(control_arm)
 _RATE = slice(E_RATE, E_RATE + 6)
 
 
-class CellArm:
+class CellArm(HeldViews):
     """Controller state of one arm and its per-tick calls on ``data`` (the cell's MjData)."""
 
     def __init__(self, handle: ArmHandle, config: CellConfig, q_home: np.ndarray,
@@ -119,15 +118,6 @@ class CellArm:
         self._q9 = d.qpos[self._q9_at] if contiguous else None
         self._dq9 = d.qvel[self._dq9_at] if contiguous else None
         self._pinocchio = self.model.computed_views()
-
-    def __deepcopy__(self, memo: dict) -> CellArm:
-        """An independent copy whose views look at its own copies of the data."""
-        out = object.__new__(type(self))
-        memo[id(self)] = out
-        for key, value in self.__dict__.items():
-            out.__dict__[key] = copy.deepcopy(value, memo)
-        out._bind_views()
-        return out
 
     def _constants(self) -> np.ndarray:
         c = np.zeros(CONSTANTS_SIZE)
