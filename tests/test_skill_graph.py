@@ -72,7 +72,7 @@ def test_stretch_follower_is_opposite():
     np.testing.assert_allclose(cmds.leader.force_world_N, 4.0 * X)
     np.testing.assert_allclose(cmds.follower.velocity_world, -cmds.leader.velocity_world)
     np.testing.assert_allclose(cmds.follower.force_world_N, -cmds.leader.force_world_N)
-    assert Stretch.mirror is Mirror.OPPOSITE
+    assert Stretch.mirror is Mirror.STRETCH
 
 
 def test_stretch_take_up_draws_the_leader_out_only_while_slack_and_only_so_far():
@@ -133,8 +133,13 @@ def test_hold_nodes_hold_without_force(end):
 
 def test_mirror_maps():
     v = np.array([1.0, 2.0, 3.0])
-    np.testing.assert_array_equal(Mirror.OPPOSITE.apply(v), -v)
-    np.testing.assert_array_equal(Mirror.SAME_KEEP_STRETCH.apply(v), [-1.0, 2.0, 3.0])
+    np.testing.assert_array_equal(Mirror.OPPOSITE.velocity(v), -v)
+    np.testing.assert_array_equal(Mirror.OPPOSITE.force(v), -v)
+    for maps in (Mirror.SAME_KEEP_STRETCH.velocity, Mirror.SAME_KEEP_STRETCH.force):
+        np.testing.assert_array_equal(maps(v), [-1.0, 2.0, 3.0])
+    # The stretch: the force opposite, the follower still whatever the leader's velocity.
+    np.testing.assert_array_equal(Mirror.STRETCH.velocity(v), 0.0)
+    np.testing.assert_array_equal(Mirror.STRETCH.force(v), -v)
 
 
 def test_arm_command_validation():

@@ -19,19 +19,31 @@ from core.skills.task import ClipTask
 
 
 class Mirror(Enum):
-    """How the follower's set-point follows the leader's, as a diagonal map in the skill frame."""
+    """How the follower's set-point follows the leader's: diagonal maps in the skill frame.
 
-    OPPOSITE = (-1.0, -1.0, -1.0)
-    """x2_dot = -x1_dot and f2 = -f1 (the paper's pre-contact stretching)."""
+    Each member is a pair of diagonals, for the velocity and for the force.
+    """
 
-    SAME_KEEP_STRETCH = (-1.0, 1.0, 1.0)
+    OPPOSITE = ((-1.0, -1.0, -1.0), (-1.0, -1.0, -1.0))
+    """x2_dot = -x1_dot and f2 = -f1."""
+
+    SAME_KEEP_STRETCH = ((-1.0, 1.0, 1.0), (-1.0, 1.0, 1.0))
     """The follower "takes the same motion and forces as the leader" (contact establishment,
     push in), except the along-cable x' component: it stays opposite because the stretching force
     remains on for the whole skill (two arms pulling the same way would not tension the cable)."""
 
-    def apply(self, vector_skill: np.ndarray) -> np.ndarray:
-        """Return the follower's vector for the leader's ``vector_skill`` (skill frame)."""
-        return np.asarray(self.value) * vector_skill
+    STRETCH = ((0.0, 0.0, 0.0), (-1.0, -1.0, -1.0))
+    """The paper's pre-contact stretching, f2 = -f1, x2_dot = -x1_dot = 0: its leader does not
+    move, and when the slack take-up moves it the follower still holds (moving back along -x', it
+    would draw the cable back through the fixtures behind)."""
+
+    def velocity(self, velocity_skill: np.ndarray) -> np.ndarray:
+        """The follower's velocity for the leader's ``velocity_skill`` (skill frame)."""
+        return np.asarray(self.value[0]) * velocity_skill
+
+    def force(self, force_skill: np.ndarray) -> np.ndarray:
+        """The follower's force for the leader's ``force_skill`` (skill frame)."""
+        return np.asarray(self.value[1]) * force_skill
 
 
 class SkillSetpoint(NamedTuple):
@@ -68,8 +80,8 @@ class ManipulationPrimitive(ABC):
             rotation @ setpoint.velocity_skill, rotation @ setpoint.force_skill_N, self.holds
         )
         follower = ArmCommand(
-            rotation @ self.mirror.apply(setpoint.velocity_skill),
-            rotation @ self.mirror.apply(setpoint.force_skill_N),
+            rotation @ self.mirror.velocity(setpoint.velocity_skill),
+            rotation @ self.mirror.force(setpoint.force_skill_N),
             self.holds,
         )
         return ArmCommands(leader, follower)

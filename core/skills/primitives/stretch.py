@@ -5,13 +5,9 @@ from __future__ import annotations
 from dataclasses import dataclass
 from typing import ClassVar
 
-import numpy as np
-
 from core import validate
 from core.skills.context import TickContext
-from core.skills.interface import ArmCommand, ArmCommands
 from core.skills.primitive import ManipulationPrimitive, Mirror, SkillSetpoint, skill_vector
-from core.skills.task import ClipTask
 
 
 @dataclass(frozen=True)
@@ -25,8 +21,8 @@ class Stretch(ManipulationPrimitive):
     ``take_up_max_m``: slack longer than the compliance takes up is drawn out, and the node
     still leaves on T = 1 as in the paper. Only the leader moves: it holds the free head, so
     it draws the segment between the grasps taut, while a follower moving along -x' would draw
-    the cable back through the fixtures behind it (the follower's velocity is the mirror of the
-    paper's x1_dot = 0).
+    the cable back through the fixtures behind it (:attr:`Mirror.STRETCH`: the follower's
+    velocity is that of the paper's x1_dot = 0).
 
     Attributes:
         f_s_N: Stretching force magnitude f_s, in [N].
@@ -39,7 +35,7 @@ class Stretch(ManipulationPrimitive):
     take_up_speed_m_s: float = 0.0
     take_up_max_m: float = 0.0
     name: str = "stretch"
-    mirror: ClassVar[Mirror] = Mirror.OPPOSITE
+    mirror: ClassVar[Mirror] = Mirror.STRETCH
 
     def __post_init__(self) -> None:
         validate.positive("f_s_N", self.f_s_N)
@@ -53,9 +49,3 @@ class Stretch(ManipulationPrimitive):
                 and ctx.t_node_s * self.take_up_speed_m_s < self.take_up_max_m):
             speed = self.take_up_speed_m_s
         return SkillSetpoint(skill_vector(along_cable=speed), skill_vector(along_cable=self.f_s_N))
-
-    def commands(self, ctx: TickContext, task: ClipTask) -> ArmCommands:
-        """Both arms' commands; the follower's velocity is the paper's, zero (see the class)."""
-        out = super().commands(ctx, task)
-        follower = ArmCommand(np.zeros(3), out.follower.force_world_N, out.follower.hold)
-        return ArmCommands(out.leader, follower)
