@@ -118,7 +118,9 @@ def test_the_draw_takes_out_the_seen_excess_along_the_axis(excess_m):
     assert np.linalg.norm(off_axis) < 1e-12
     assert np.allclose(world.target, world.T)  # the target back at the TCP: no pull remains
     assert [k for k, _ in events] == ["drawn_taut"]
-    assert set(world.fine) <= {(0, 1), None} and world.fine[-1:] in ([], [None])
+    # Fine physics at A0 and the clip while each draw runs, coarse again after it.
+    assert world.fine and world.fine[::2] == [(0, 1)] * (len(world.fine) // 2)
+    assert world.fine[1::2] == [None] * (len(world.fine) // 2)
 
 
 def test_a_taut_span_is_not_drawn():

@@ -3,9 +3,10 @@
 from __future__ import annotations
 
 import copy
+from abc import ABC, abstractmethod
 
 
-class HeldViews:
+class HeldViews(ABC):
     """Holds views into its own arrays (MjData's, Pinocchio's) for per-tick reads.
 
     A deep copy copies the arrays, but a copied view would still look at the original's
@@ -13,9 +14,9 @@ class HeldViews:
     the copy, so its views look at its own arrays.
     """
 
+    @abstractmethod
     def _bind_views(self) -> None:
         """Take the views from the object's own arrays (called at construction and on copy)."""
-        raise NotImplementedError
 
     def __deepcopy__(self, memo: dict) -> HeldViews:
         """An independent copy whose views look at its own copies of the data."""

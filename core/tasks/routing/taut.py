@@ -80,8 +80,10 @@ def draw_taut(router: Router, goal: FixtureGoal) -> None:
         bow_m, chord_m = span_bow(shape[:, :2], goal.previous_xy, goal.clip.hold_world[:2])
         if bow_m <= TAUT_BOW_M:
             break
-        drawn_m += _draw(router, leader, goal,
-                         min(excess_length_m(bow_m, chord_m), TAUT_STEP_MAX_M))
+        length_m = min(excess_length_m(bow_m, chord_m), TAUT_STEP_MAX_M)
+        if length_m < TAUT_SPEED_M_S * router.motion.dt_s:  # less than a tick's travel
+            break
+        drawn_m += _draw(router, leader, goal, length_m)
     bow = "not seen" if bow_m is None else f"{bow_m * 1e3:.1f} mm"
     router.event("drawn_taut", f"{router.state.fixture}: the leader drew {drawn_m * 1e3:.0f} mm "
                                f"out along the clip's axis; the span's last bow {bow}")
