@@ -157,6 +157,29 @@ def test_push_in_force_rises_above_5N_then_falls_after_the_snap(pushed_in):
     assert f[-1] > 10.0  # the motion-only push then runs into the back wall
 
 
+@pytest.mark.parametrize("low_m", [0.003, 0.005, 0.007])
+def test_a_cable_pushed_in_below_the_mouth_never_passes_under_the_seat(low_m):
+    """A cable held low meets the lower lip, the seat's floor or the platform, never a gap.
+
+    The platform once had MuJoCo's soft default contact: a cable 3 mm low sank into it and slid
+    under the floor and the back wall at about 1 N, so the skill's contact test never fired.
+    """
+    dt = 5e-4  # the routing cell's fine step, with the clip's solref at two steps
+    rig = build_clip_rig(SHORT_CABLE, ClipParams(depth_m=0.012), timestep_s=dt)
+    rig.model.geom_solref[rig.clip.geom_ids(rig.model), 0] = 2.0 * dt
+    u = rig.clip.opening_world
+    deepest_m, peak_N = 0.0, 0.0
+    while rig.data.time < 1.2:  # down by low_m in 0.1 s, then 4 cm along -u at 5 cm/s
+        t = rig.data.time
+        push = 0.05 * min(max(t - 0.1, 0.0), 0.8)
+        rig.move_hands(np.array([0.0, 0.0, -low_m]) * min(t / 0.1, 1.0) - push * u)
+        mujoco.mj_step(rig.model, rig.data)
+        deepest_m = min(deepest_m, float(rig.centre_clip()[0]))
+        peak_N = max(peak_N, rig.force_u_N())
+    assert deepest_m > -rig.clip.params.depth_m  # never past the back wall's inner face
+    assert peak_N > 5.0  # the clip resists the push as the skill's contact test needs
+
+
 @pytest.mark.slow
 def test_a_seated_cable_stays_under_gravity_and_a_light_pull_and_leaves_above_retention():
     rig = build_clip_rig(SHORT_CABLE, ClipParams())

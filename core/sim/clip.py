@@ -186,7 +186,7 @@ class ClipHandle:
         name: Clip name; its bodies and geoms are named ``<name>/...``.
         params: The clip's parameters.
         T_world_clip: Pose of the clip frame (see the module docstring), (4, 4).
-        geom_names: Every clip geom the cable can touch (seat, wall, lips).
+        geom_names: Every clip geom the cable can touch (seat, wall, platform, lips).
         jaw_joint_names: The upper and lower jaws' slide joints.
     """
 

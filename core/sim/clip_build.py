@@ -101,7 +101,7 @@ def _contact(p: ClipParams) -> dict:
 
 
 def _add_housing(body: mujoco.MjsBody, name: str, p: ClipParams) -> list:
-    """The seat's ceiling and floor, the back wall (returned) and the platform under them."""
+    """The seat's ceiling and floor, the back wall and the platform under them (all returned)."""
     box = mujoco.mjtGeom.mjGEOM_BOX
     contact = _contact(p)
     half_w = p.width_m / 2
@@ -120,11 +120,13 @@ def _add_housing(body: mujoco.MjsBody, name: str, p: ClipParams) -> list:
         size=[CLIP_WALL_M / 2, half_w, half_seat + CLIP_WALL_M],
         pos=[-p.depth_m - CLIP_WALL_M / 2, 0.0, 0.0], **contact,
     ))
-    body.add_geom(
+    # The platform is part of what the cable touches: with the soft default contact a cable
+    # pushed in low sank into it and slid under the seat's floor and the back wall.
+    geoms.append(body.add_geom(
         name=f"{name}/platform", type=box, rgba=list(_RGBA_PLATFORM),
         size=[p.depth_m / 2 + CLIP_WALL_M, half_w + CLIP_WALL_M, p.platform_height_m / 2],
-        pos=[-p.depth_m / 2, 0.0, -_lip_room_m(p) - p.platform_height_m / 2],
-    )
+        pos=[-p.depth_m / 2, 0.0, -_lip_room_m(p) - p.platform_height_m / 2], **contact,
+    ))
     return geoms
 
 

@@ -73,7 +73,10 @@ class RouteParams:
             past the previous support, straight out along the support's axis.
         handover_gain_m: Least saving in total reach worth a handover (see
             :func:`core.tasks.role_assignment.choose_roles`).
-        reserve_m: Extra cable behind the assistive fixture beyond what routing draws.
+        reserve_m: Extra cable behind the assistive fixture beyond the laid length. Routing
+            draws more than that through ``A0``: every stretch, a retried fixture and a
+            pick up further in along the cable pull more in, and a tail drawn out of ``A0``
+            loses the whole shape.
         speed: Speed profile of the arms' moves.
         free_speed: Speed profile of the follower's planned moves while it holds nothing.
         grasp_settle_s: Time the fingers hold still after a grasp is reported, in [s].
@@ -108,7 +111,7 @@ class RouteParams:
     head_grasp_m: float = 0.04
     handover_reach_m: float = 0.14
     handover_gain_m: float = 0.05
-    reserve_m: float = 0.08
+    reserve_m: float = 0.30
     speed: SpeedLimits = field(default_factory=lambda: SpeedLimits(speed_m_s=0.1))
     free_speed: SpeedLimits = field(default_factory=lambda: SpeedLimits(speed_m_s=0.25))
     grasp_settle_s: float = 0.1
