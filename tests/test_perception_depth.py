@@ -201,7 +201,7 @@ def test_rendered_depth_is_metric_z_depth():
     ij = np.rint(cam.project(board)).astype(int)
     at = depth[ij[:, 1], ij[:, 0]]
     np.testing.assert_allclose(at, height, atol=1e-5)
-    assert np.linalg.norm(board[1] - cam.position_board) > height + 0.1
+    assert np.linalg.norm(board[1] - cam.position_board) > height + 0.05  # range is not depth
     # Beyond the board's far edge the table lies table_drop lower.
     beyond = np.rint(cam.project(np.array([[0.35, _BOARD.width + 0.01, 0.0]]))).astype(int)[0]
     assert depth[beyond[1], beyond[0]] == pytest.approx(height + _BOARD.table_drop, abs=1e-5)
@@ -239,10 +239,16 @@ def test_cable_off_the_board_is_placed_in_3d(layout):
     assert obs.length_m == pytest.approx(CableParams().length_m, rel=0.03)
     steps = np.linalg.norm(np.diff(obs.points_board, axis=0), axis=1)
     assert steps.max() <= tracker.params.step_m + 1e-12
-    # The plane mapping, which has no height, misplaces the same image by parallax.
+    # The plane mapping, which has no height, misplaces the same image by parallax: a point
+    # z above the plane h, r off the camera's axis at height H, lands r (z - h) / (H - z)
+    # further out; the curve's distance takes the part of that across the cable.
     flat = tracker.observe(rgb, head_hint_board=truth[0])
     assert not flat.depth_measured
-    assert tracking_error(flat.points_board, truth).mean_m > 0.004
+    camera, h = tracker.camera.position_board, tracker.params.height_m
+    r = np.linalg.norm(truth[:, :2] - camera[:2], axis=1)
+    parallax = float(np.mean(r * np.abs(truth[:, 2] - h) / (camera[2] - truth[:, 2])))
+    flat_m = tracking_error(flat.points_board, truth).mean_m
+    assert 0.6 * parallax < flat_m < parallax and flat_m > 5.0 * err.mean_m
 
 
 @pytest.mark.slow

@@ -194,7 +194,7 @@ def test_rendered_cable_matches_the_simulator_vertices(layout, cable):
 def test_occluded_cable_still_spans_end_to_end(occluders):
     rig = CableRig.board_only(sine_layout(_BOARD, 0.13, 1.5), occluders=occluders, board=_BOARD)
     obs, truth, hidden = _render_observe(rig)
-    assert 0.25 <= hidden <= 0.31
+    assert 0.2 <= hidden <= 0.31
     err = tracking_error(obs.points_board, truth)
     assert err.head_m < 0.01 and err.tail_m < 0.01, err
     assert obs.pieces == len(occluders) + 1 and obs.dropped_pieces == 0
@@ -215,7 +215,7 @@ def test_work_cell_with_a_panda_wrist_over_the_cable():
     assert 0.3 <= hidden <= 0.4
     err = tracking_error(obs.points_board, truth)
     assert err.head_m < 0.01 and err.tail_m < 0.01, err
-    assert obs.pieces == 2 and obs.dropped_pieces == 0
+    assert obs.pieces >= 2 and obs.dropped_pieces == 0  # the hand and fingers cut the cable
     seen = point_to_polyline(obs.points_board[obs.observed, :2], truth[:, :2])
     assert seen.mean() <= 0.002 and seen.max() <= 0.006
 

@@ -106,3 +106,23 @@ def test_a_failed_look_carries_the_last_estimate_moved_with_the_grasp(monkeypatc
         np.testing.assert_allclose(middle[:2], [0.0, 0.1], atol=1e-9)
     else:  # the old path where it lay, bridged to the head
         np.testing.assert_allclose(middle[:2], [0.1, 0.0], atol=1e-9)
+
+
+def test_the_kinematic_estimate_sags_each_span_by_the_beam_law():
+    from core.planning.sag import BeamSag
+    from core.tasks.routing.perceiver import kinematic_estimate
+
+    beam = BeamSag(0.03, 6e-4)
+    supports = np.array([[0.0, 0.0, 0.03], [0.1, 0.0, 0.03]])
+    head = np.array([0.3, 0.0, 0.03])
+    taut = kinematic_estimate(supports, head, 0.005)
+    np.testing.assert_allclose(taut[:, 2], 0.03)  # no model: taut chords
+    out = kinematic_estimate(supports, head, 0.005, beam)
+    np.testing.assert_allclose(out[:, :2], taut[:, :2])  # straight in plan
+    for a, b in ((0.0, 0.1), (0.1, 0.3)):  # each span's middle sags by its own length's sag
+        middle = out[np.argmin(np.abs(out[:, 0] - (a + b) / 2))]
+        assert 0.03 - middle[2] == pytest.approx(float(beam.sag(b - a)), rel=1e-9)
+        for end in (a, b):  # clamped: no sag at the supports
+            assert out[np.argmin(np.abs(out[:, 0] - end)), 2] == pytest.approx(0.03)
+    floored = kinematic_estimate(supports[:1], np.array([0.6, 0.0, 0.03]), 0.005, beam, 0.002)
+    assert floored[:, 2].min() == pytest.approx(0.002)  # a long span lies on the board

@@ -30,8 +30,10 @@ from core.sim.reach import check_layout_reachable
 ARM_NAMES: tuple[str, str] = ("leader", "follower")
 CAMERA = "overhead"
 CAMERA_SIZE_PX: tuple[int, int] = (640, 480)
-# Azure Kinect's narrow-FOV depth mode sees 75 x 65 deg; MuJoCo takes the vertical angle.
-CAMERA_FOVY_DEG = 65.0
+#: Height of the overhead camera above the board, in [m]: above the arms working over it. At
+#: 0.45 m (a 65 deg view, the Azure Kinect's narrow depth mode, just framing the board) the
+#: arms' links near the lens hid the whole cable in most looks at a first fixture.
+CAMERA_HEIGHT_M = 1.2
 FINGER_FORCE_LIMIT_N = 140.0  # Franka Hand peak force, both fingers together
 FINGER_FRICTION = (1.5, 0.02, 0.002)  # rubber pads: sliding, torsional, rolling
 
@@ -328,14 +330,19 @@ def add_board(spec: mujoco.MjSpec, board: BoardParams) -> None:
 
 
 def add_overhead_camera(spec: mujoco.MjSpec, board: BoardParams) -> None:
-    """A Kinect-like camera above the board centre, looking straight down, seeing all of it."""
+    """A camera ``CAMERA_HEIGHT_M`` above the board centre, looking straight down.
+
+    Its field of view frames the board with a 10 % margin, so the board's resolution does not
+    depend on the height; the height keeps the lens above the arms' links, which near the lens
+    hide far more of the board than their own size.
+    """
     aspect = CAMERA_SIZE_PX[0] / CAMERA_SIZE_PX[1]
-    half_v = math.radians(CAMERA_FOVY_DEG) / 2
-    half_h = math.atan(math.tan(half_v) * aspect)
     margin = 1.1
-    height = margin * max(board.width / 2 / math.tan(half_v), board.length / 2 / math.tan(half_h))
+    half_v = math.atan(margin * max(board.width / 2, board.length / 2 / aspect)
+                       / CAMERA_HEIGHT_M)
     spec.worldbody.add_camera(
-        name=CAMERA, pos=board.center + [0.0, 0.0, height], fovy=CAMERA_FOVY_DEG,
+        name=CAMERA, pos=board.center + [0.0, 0.0, CAMERA_HEIGHT_M],
+        fovy=math.degrees(2.0 * half_v),
         resolution=list(CAMERA_SIZE_PX),
     )
     spec.visual.global_.offwidth = max(spec.visual.global_.offwidth, CAMERA_SIZE_PX[0])

@@ -11,9 +11,11 @@ estimate is carried forward: the cable has not moved except where the grasps mov
 last S_t's free span past the last support is moved as the leader moved the head since that
 estimate (:func:`core.tasks.routing.paths.carry_with_grasp`; switch ``kinematic_carry``) and
 bridged again to the head's present position. Before any look has succeeded there
-is no estimate to carry; the estimate is then the kinematic one: the cable runs taut through
-the supports known to hold it (the assistive fixture, the clips believed fixed) to the head in
-the leader's fingers. Every look, failure and carried estimate is counted
+is no estimate to carry; the estimate is then the kinematic one: the cable runs through the
+supports known to hold it (the assistive fixture, the clips believed fixed) to the head in the
+leader's fingers, straight in plan and sagging under its weight by the planner's sag model
+between them (a taut chord put the follower's grasp and the held height the span's sag too
+high). Every look, failure and carried estimate is counted
 (:class:`PerceptionStats`). Without perception (``use_perception`` off) S_t is the simulator's
 vertices, and every such read is counted as an oracle read.
 """
@@ -30,6 +32,7 @@ import numpy as np
 from core.errors import PerceptionError
 from core.perception.cable_tracker import CableTracker, TrackerParams
 from core.perception.rgbd import look_renderer, render_rgbd
+from core.planning.sag import SagModel
 from core.sim.cell import Cell
 from core.sim.scene import CAMERA, CAMERA_SIZE_PX, Scene
 from core.tasks.routing.paths import bridge_to, carry_with_grasp
@@ -60,16 +63,27 @@ class PerceptionStats:
                 "oracle_reads": self.oracle_reads}
 
 
-def kinematic_estimate(supports: np.ndarray, head: np.ndarray | None,
-                       step_m: float) -> np.ndarray:
-    """The cable (N, 3) [m] taut through ``supports`` (K, 3) to ``head`` (3,), ``step_m`` apart."""
+def kinematic_estimate(supports: np.ndarray, head: np.ndarray | None, step_m: float,
+                       sag: SagModel | None = None, floor_z_m: float = -math.inf) -> np.ndarray:
+    """The cable (N, 3) [m] through ``supports`` (K, 3) to ``head`` (3,), ``step_m`` apart.
+
+    Each span is straight in plan; with a ``sag`` model it hangs below its chord by the
+    model's midspan sag for its plan length in the clamped beam's profile 16 s^2 (1 - s)^2
+    (s the fraction along the span), never below ``floor_z_m`` (the cable lying on the board).
+    """
     points = np.asarray(supports, dtype=float).reshape(-1, 3)
     if head is not None:
         points = np.vstack([points, np.asarray(head, dtype=float)[None]])
     out = [points[:1]]
     for a, b in zip(points[:-1], points[1:], strict=True):
         n = max(1, math.ceil(float(np.linalg.norm(b - a)) / step_m))
-        out.append(a + (b - a) * (np.arange(1, n + 1)[:, None] / n))
+        s = np.arange(1, n + 1)[:, None] / n
+        span = a + (b - a) * s
+        if sag is not None:
+            depth = float(sag.sag(float(np.linalg.norm(b[:2] - a[:2]))))
+            span[:, 2] -= depth * 16.0 * (s[:, 0] * (1.0 - s[:, 0])) ** 2
+            span[:, 2] = np.maximum(span[:, 2], floor_z_m)
+        out.append(span)
     return np.vstack(out)
 
 
@@ -82,15 +96,18 @@ class Perceiver:
         entry_height_m: Height of the clips' entry plane, the tracker's fallback height.
         use_perception: Look with the camera; off: read the simulator's vertices.
         kinematic_carry: A failed look moves the carried S_t with the grasp (see the module).
+        sag: The sag model of the kinematic estimate's spans (None: taut chords).
     """
 
     def __init__(self, cell: Cell, scene: Scene, entry_height_m: float,
-                 use_perception: bool, kinematic_carry: bool = True) -> None:
+                 use_perception: bool, kinematic_carry: bool = True, *,
+                 sag: SagModel | None = None) -> None:
         self.cell = cell
         self.scene = scene
         self.entry_height_m = entry_height_m
         self.use_perception = use_perception
         self.kinematic_carry = kinematic_carry
+        self.sag = sag
         #: Where the head was when :attr:`shape` was estimated (3,) [m], None if not held.
         self._shape_head: np.ndarray | None = None
         self.stats = PerceptionStats()
@@ -144,7 +161,8 @@ class Perceiver:
             failure = str(exc)
             shape = self.shape
             if shape is None:
-                shape = kinematic_estimate(supports, head, tracker.params.step_m)
+                shape = kinematic_estimate(supports, head, tracker.params.step_m, self.sag,
+                                           self.scene.cable.params.radius_m)
                 failure = f"{failure}; the kinematic estimate through the supports is used"
             elif self.kinematic_carry and holding and head is not None \
                     and self._shape_head is not None:

@@ -27,6 +27,7 @@ from core.errors import ParameterError, PlanningError, SimulationDiverged
 from core.motion.rrt import seed_sampling
 from core.motion.tracking_poses import LEADER_EULER_RAD, SurfacePose, TrackingParams
 from core.planning.layout import Layout
+from core.planning.sag import sag_model_for
 from core.recording.context import RecordingContext
 from core.sim.cell_state import CellState
 from core.sim.scene import ARM_NAMES
@@ -128,7 +129,7 @@ class Router:
         self.planner = ArmPlanner(self.motion, p)
         self.planner.set_parks(first.roles.leader)
         self.perceiver = Perceiver(self.cell, self.scene, self.z_entry, p.use_perception,
-                                   p.features.kinematic_carry)
+                                   p.features.kinematic_carry, sag=sag_model_for(layout.params))
         self._setup_s = time.perf_counter() - t0
 
     # The names the workbench and tests read.
