@@ -66,11 +66,11 @@ def first_commands(primitive, k_ticks: int = 1):
     return cmds
 
 
-def test_stretch_follower_is_opposite():
+def test_stretch_follower_pulls_opposite_and_stands_still():
     cmds = first_commands(Stretch(4.0))
     np.testing.assert_allclose(cmds.leader.velocity_world, 0.0)
     np.testing.assert_allclose(cmds.leader.force_world_N, 4.0 * X)
-    np.testing.assert_allclose(cmds.follower.velocity_world, -cmds.leader.velocity_world)
+    np.testing.assert_allclose(cmds.follower.velocity_world, 0.0)
     np.testing.assert_allclose(cmds.follower.force_world_N, -cmds.leader.force_world_N)
     assert Stretch.mirror is Mirror.STRETCH
 
@@ -133,8 +133,6 @@ def test_hold_nodes_hold_without_force(end):
 
 def test_mirror_maps():
     v = np.array([1.0, 2.0, 3.0])
-    np.testing.assert_array_equal(Mirror.OPPOSITE.velocity(v), -v)
-    np.testing.assert_array_equal(Mirror.OPPOSITE.force(v), -v)
     for maps in (Mirror.SAME_KEEP_STRETCH.velocity, Mirror.SAME_KEEP_STRETCH.force):
         np.testing.assert_array_equal(maps(v), [-1.0, 2.0, 3.0])
     # The stretch: the force opposite, the follower still whatever the leader's velocity.

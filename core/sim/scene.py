@@ -32,7 +32,7 @@ CAMERA = "overhead"
 CAMERA_SIZE_PX: tuple[int, int] = (640, 480)
 #: Height of the overhead camera above the board, in [m]: above the arms working over it. At
 #: 0.45 m (a 65 deg view, the Azure Kinect's narrow depth mode, just framing the board) the
-#: arms' links near the lens hid the whole cable in most looks at a first fixture.
+#: arms' links near the lens could hide the whole cable while the arms worked at a clip.
 CAMERA_HEIGHT_M = 1.2
 FINGER_FORCE_LIMIT_N = 140.0  # Franka Hand peak force, both fingers together
 FINGER_FRICTION = (1.5, 0.02, 0.002)  # rubber pads: sliding, torsional, rolling

@@ -24,9 +24,6 @@ class Mirror(Enum):
     Each member is a pair of diagonals, for the velocity and for the force.
     """
 
-    OPPOSITE = ((-1.0, -1.0, -1.0), (-1.0, -1.0, -1.0))
-    """x2_dot = -x1_dot and f2 = -f1."""
-
     SAME_KEEP_STRETCH = ((-1.0, 1.0, 1.0), (-1.0, 1.0, 1.0))
     """The follower "takes the same motion and forces as the leader" (contact establishment,
     push in), except the along-cable x' component: it stays opposite because the stretching force
