@@ -11,7 +11,7 @@ import sys
 from pathlib import Path
 from typing import TYPE_CHECKING
 
-from core.planning.params import BOUNDS, METHODS, PlanParams, check_shape_bounds
+from core.planning.params import BOUNDS, METHODS, SPAN_MODELS, PlanParams, check_shape_bounds
 
 if TYPE_CHECKING:
     import numpy as np
@@ -32,7 +32,7 @@ def _option(parser: argparse.ArgumentParser, flag: str, field: str, kind: type,
 
 def add_arguments(parser: argparse.ArgumentParser,
                   out_help: str = "write the layout JSON here",
-                  defaults: PlanParams = _DEFAULTS) -> None:
+                  defaults: PlanParams = _DEFAULTS, span_model: bool = True) -> None:
     """Register the plan options (SI units; defaults for a 1 m USB cable).
 
     Args:
@@ -40,6 +40,8 @@ def add_arguments(parser: argparse.ArgumentParser,
         out_help: What ``--out`` writes (commands built on ``plan`` write other documents).
         defaults: The planner defaults that the options and their help state (``route``
             plans with a larger gripper size).
+        span_model: Whether ``--span-model`` is an option (``route`` sets the span model by
+            its ``beam_spans`` switch instead).
     """
     parser.add_argument("shape", type=Path,
                         help="desired shape: .csv .json .svg .png .jpg .dxf")
@@ -56,6 +58,12 @@ def add_arguments(parser: argparse.ArgumentParser,
     parser.add_argument("--method", choices=METHODS, default=_DEFAULTS.method,
                         help="support placement: optimal (dynamic programming) or greedy (the "
                              f"paper's Algorithm 1) [{_DEFAULTS.method}]")
+    if span_model:
+        parser.add_argument("--span-model", choices=SPAN_MODELS, default=_DEFAULTS.span_model,
+                            help="shape cost between supports: chord (the paper's taut "
+                                 "segments) or beam (an elastic rod through pin supports; the "
+                                 f"supports are moved along the shape for it) "
+                                 f"[{_DEFAULTS.span_model}]")
     parser.add_argument("--scale", type=float, default=None,
                         help="metres per pixel (images), per SVG user unit or per unit of a DXF "
                              "without $INSUNITS; for an SVG with absolute width/height units "
@@ -92,6 +100,7 @@ def params_from_args(args: argparse.Namespace) -> PlanParams:
         sag_table=load_sag_table(args.sag_table) if args.sag_table else None,
         scale=_DEFAULTS.scale if args.scale is None else args.scale,
         method=args.method,
+        span_model=getattr(args, "span_model", _DEFAULTS.span_model),
     )
 
 

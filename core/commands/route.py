@@ -31,7 +31,7 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     """The plan options plus the run's outputs."""
     # Both wrists work between two neighbouring fixtures: they need more room than one gripper.
     plan.add_arguments(parser, out_help="write the run's JSON report here (default: stdout)",
-                       defaults=PlanParams(gripper=ROUTE_GRIPPER_M))
+                       defaults=PlanParams(gripper=ROUTE_GRIPPER_M), span_model=False)
     parser.add_argument("--record", type=Path, help="write the run (npz, >= 30 Hz) here")
     parser.add_argument("--rerun", type=Path, metavar="RUN.rrd",
                         help="also write the run for the Rerun viewer (extra clipwright[rerun])")
@@ -63,10 +63,19 @@ def route_params_from_args(args: argparse.Namespace) -> RouteParams:
 
     if args.seed < 0:
         raise ParameterError(f"--seed must be an integer >= 0, got {args.seed}")
-    features = RouteFeatures.paper() if args.paper else RouteFeatures()
     return RouteParams(max_attempts=args.attempts, use_perception=not args.no_perception,
-                       seed=args.seed,
-                       features=features.with_(*args.with_).without(*args.without))
+                       seed=args.seed, features=route_features_from_args(args))
+
+
+def route_features_from_args(args: argparse.Namespace) -> RouteFeatures:
+    """The additions switched by ``--paper``, ``--with`` and ``--without``."""
+    features = RouteFeatures.paper() if args.paper else RouteFeatures()
+    return features.with_(*args.with_).without(*args.without)
+
+
+def route_plan_params(params: PlanParams, features: RouteFeatures) -> PlanParams:
+    """The planner options a route plans with: ``params`` on the span model ``beam_spans`` picks."""
+    return params.replace(span_model="beam" if features.beam_spans else "chord")
 
 
 def layout_from_args(args: argparse.Namespace) -> Layout:
@@ -75,11 +84,12 @@ def layout_from_args(args: argparse.Namespace) -> Layout:
     The shape is read with plan's rules (an explicit ``--scale`` overrides SVG units,
     ``--layer`` picks the DXF path, bounds checked before the work), and every fixture records
     the catalogue's clip for ``--clip`` / ``--cable-diameter``, which the cell then builds.
+    The span model is the beam's unless ``beam_spans`` is off (``--paper``, ``--without``).
     """
     from core.clips.choice import with_clip  # noqa: PLC0415  (heavy modules load only to run)
     from core.planning.planner import plan_fixtures  # noqa: PLC0415
 
-    params = plan.params_from_args(args)
+    params = route_plan_params(plan.params_from_args(args), route_features_from_args(args))
     clip = plan.clip_from_args(args)
     return with_clip(plan_fixtures(plan.load_planned_shape(args, params), params), clip.part)
 

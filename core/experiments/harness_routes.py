@@ -15,7 +15,7 @@ import time
 
 import numpy as np
 
-from core.commands.route import ROUTE_GRIPPER_M
+from core.commands.route import ROUTE_GRIPPER_M, route_plan_params
 from core.errors import ClipwrightError, ParameterError, SceneError
 from core.experiments.harness_paths import harness_path
 from core.planning.params import PlanParams
@@ -95,10 +95,11 @@ def _first_empty(result: RouteResult) -> tuple[str | None, list]:
 
 
 def route_points(name: str, points: np.ndarray, params: RouteParams) -> dict:
-    """Plan ``points`` (N, 2) [m] with the route command's l_g, route it; the table's row."""
+    """Plan ``points`` (N, 2) [m] as the route command does, route it; the table's row."""
     t0 = time.perf_counter()
     try:
-        layout = plan_fixtures(points, PlanParams(gripper=ROUTE_GRIPPER_M))
+        plan_params = route_plan_params(PlanParams(gripper=ROUTE_GRIPPER_M), params.features)
+        layout = plan_fixtures(points, plan_params)
         result = route(layout, params, record=False)
     except SceneError as exc:
         return {"shape": name, "success": False, "failure": "unreachable", "error": str(exc),

@@ -43,7 +43,8 @@ class Doc(msgspec.Struct, forbid_unknown_fields=True, frozen=True, kw_only=True)
 class ParamsDoc(Doc):
     """The planner parameters (:class:`core.planning.params.PlanParams`).
 
-    ``method`` defaults to ``greedy`` for documents written before it existed.
+    ``method`` defaults to ``greedy`` and ``span_model`` to ``chord`` for documents written
+    before they existed.
     """
 
     step: _bounded("step", float)  # type: ignore[valid-type]
@@ -57,6 +58,7 @@ class ParamsDoc(Doc):
     sag_table: Annotated[list[tuple[Finite, Finite]], msgspec.Meta(max_length=1000)] | None = None
     scale: _bounded("scale", float) = 0.001  # type: ignore[valid-type]
     method: Literal["optimal", "greedy"] = "greedy"
+    span_model: Literal["chord", "beam"] = "chord"
 
 
 class FixtureDoc(Doc, omit_defaults=True):

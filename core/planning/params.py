@@ -36,6 +36,9 @@ from core.errors import ParameterError, ShapeError
 GRAVITY_M_S2 = 9.81
 METHODS: tuple[str, ...] = ("optimal", "greedy")
 """Placement methods: ``optimal`` (dynamic programming) and ``greedy`` (the paper's Alg. 1)."""
+SPAN_MODELS: tuple[str, ...] = ("chord", "beam")
+"""Span models of the shape cost: ``chord`` (the paper's taut segments, eq. 3) and ``beam``
+(an elastic rod through pin supports, :mod:`core.planning.beam_spans`)."""
 
 
 class Bound(NamedTuple):
@@ -147,6 +150,9 @@ class PlanParams:
         sag_table: Optional measured (span [m], sag [m]) pairs replacing beam theory.
         scale: Metres per input unit for images and SVG (unused for CSV/JSON in metres).
         method: ``optimal`` (dynamic programming) or ``greedy`` (the paper's Algorithm 1).
+        span_model: ``chord`` (the paper's taut segments) or ``beam``: the supports placed by
+            ``method`` are then moved along the shape to lower the shape cost of an elastic
+            rod through them, which is the layout's J_s (:mod:`core.planning.beam_spans`).
     """
 
     step: float = 0.005
@@ -160,6 +166,7 @@ class PlanParams:
     sag_table: tuple[tuple[float, float], ...] | None = None
     scale: float = 0.001
     method: str = "optimal"
+    span_model: str = "chord"
 
     def __post_init__(self) -> None:
         for name in ("step", "window", "passes", "gripper", "sag_limit", "linear_density",
@@ -167,6 +174,9 @@ class PlanParams:
             object.__setattr__(self, name, check_bound(name, getattr(self, name)))
         if self.method not in METHODS:
             raise ParameterError(f"method must be one of {list(METHODS)}, got {self.method!r}")
+        if self.span_model not in SPAN_MODELS:
+            raise ParameterError(
+                f"span_model must be one of {list(SPAN_MODELS)}, got {self.span_model!r}")
         if self.sag_table is not None:
             object.__setattr__(self, "sag_table", _checked_table(self.sag_table))
 

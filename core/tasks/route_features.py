@@ -67,6 +67,11 @@ class RouteFeatures:
             span behind the clip keeps no more cable than its chord
             (:mod:`core.tasks.routing.taut`; off by default: the span keeps what the push in
             left).
+        beam_spans: ``clipwright route`` and the route suite plan the layout with the beam
+            span model (:mod:`core.planning.beam_spans`: the supports moved along the shape
+            for an elastic rod through pin supports) instead of the paper's taut chords. It
+            acts where the layout is planned; a layout handed to the router is routed as it
+            was planned (its ``params.span_model`` says how).
     """
 
     handover: bool = True
@@ -84,6 +89,7 @@ class RouteFeatures:
     entry_level: bool = True
     stall_exit: bool = True
     draw_taut: bool = False
+    beam_spans: bool = True
 
     @classmethod
     def names(cls) -> tuple[str, ...]:

@@ -1,0 +1,118 @@
+"""The beam span model: the cable as an elastic rod through pin supports, and supports moved on it.
+
+The shape cost of eq. 3 takes the cable between two supports as the taut chord joining them.
+A clip holds the cable's position but hardly its direction: its seat is wider and deeper than
+the cable, so the cable turns in it freely. A stiff cable laid through such clips is an elastic
+rod through pin supports, free of moment at its two ends. In small deflection its centre line
+is the natural cubic spline through the supports (parametrised by the chord lengths between
+them), and a bend at one clip carries into the spans on both sides of it as a bow that no chord
+shows. ``span_model="beam"`` (:class:`core.planning.params.PlanParams`) scores a layout by this
+rod and moves the supports along the shape to lower it.
+
+The move keeps the number of supports, their order and C(d): every two supports at least the
+gripper size apart, every chord within the sag model's longest span. It is a coordinate
+descent over the inner supports on a fixed ladder of steps along the shape, so its cost is a
+bounded number of spline evaluations and its result is deterministic.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+from scipy.interpolate import CubicSpline
+from scipy.spatial import cKDTree
+
+#: Samples of the rod's centre line per metre of support polyline when it is scored.
+_ROD_SAMPLES_PER_M = 2000
+#: Steps along the shape tried for each inner support, longest first, in [m].
+_MOVE_LADDER_M = (0.04, 0.02, 0.01, 0.005)
+#: Most sweeps over the inner supports at one step of the ladder.
+_SWEEPS_PER_STEP = 4
+
+
+def rod_through(supports_xy: np.ndarray) -> np.ndarray:
+    """The elastic rod's centre line through pin supports: the natural cubic spline.
+
+    Args:
+        supports_xy: Support points in order along the cable, in [m].  # (K, 2), K >= 2
+
+    Returns:
+        The centre line sampled densely from the first support to the last, in [m].  # (M, 2)
+    """
+    p = np.asarray(supports_xy, dtype=float)
+    u = np.concatenate([[0.0], np.cumsum(np.linalg.norm(np.diff(p, axis=0), axis=1))])
+    n = max(int(u[-1] * _ROD_SAMPLES_PER_M), 8)
+    if p.shape[0] == 2:
+        return p[0] + np.linspace(0.0, 1.0, n)[:, None] * (p[1] - p[0])
+    return CubicSpline(u, p, bc_type="natural")(np.linspace(0.0, u[-1], n))
+
+
+def rod_deviation(points: np.ndarray, supports: np.ndarray) -> np.ndarray:
+    """Distance of every shape sample to the rod through the supports.
+
+    Args:
+        points: Desired shape samples in [m].  # (N, 2)
+        supports: Sorted sample indices of the supports, both ends included.  # (K,)
+
+    Returns:
+        Each sample's distance to the rod's centre line, in [m].  # (N,)
+    """
+    rod = rod_through(points[np.asarray(supports, dtype=int)])
+    distance, _ = cKDTree(rod).query(points)
+    return distance
+
+
+def rod_cost(points: np.ndarray, supports: np.ndarray, step: float) -> float:
+    """The beam model's shape cost: the integral of :func:`rod_deviation` along the shape, [m^2].
+
+    It has the unit and the meaning of eq. 3's J_s (length times mean deviation), with the
+    rod in place of the chords.
+    """
+    return float(np.trapezoid(rod_deviation(points, supports), dx=step))
+
+
+def refine_on_rod(points: np.ndarray, supports: np.ndarray, step: float, *,
+                  min_gap_m: float, max_span_m: float) -> np.ndarray:
+    """The supports moved along the shape to lower :func:`rod_cost`, C(d) kept.
+
+    Args:
+        points: Desired shape samples in [m], uniform arc-length ``step``.  # (N, 2)
+        supports: Sorted sample indices of the supports, both ends included.  # (K,)
+        step: Arc-length step of ``points``, in [m].
+        min_gap_m: Least distance between any two supports (the gripper size l_g), in [m].
+        max_span_m: Longest chord between consecutive supports (the sag limit's span), in [m].
+
+    Returns:
+        Sorted sample indices (K,), the ends unmoved; the input if no move lowers the cost.
+    """
+    best = np.array(supports, dtype=int)
+    cost = rod_cost(points, best, step)
+    for move_m in _MOVE_LADDER_M:
+        move = max(int(round(move_m / step)), 1)
+        for _ in range(_SWEEPS_PER_STEP):
+            improved = False
+            for k in range(1, best.size - 1):
+                for delta in (-move, move):
+                    trial = best.copy()
+                    trial[k] += delta
+                    if not _keeps_c_d(points, trial, k, min_gap_m, max_span_m):
+                        continue
+                    trial_cost = rod_cost(points, trial, step)
+                    if trial_cost < cost - 1e-12:
+                        best, cost, improved = trial, trial_cost, True
+            if not improved:
+                break
+    return best
+
+
+def _keeps_c_d(points: np.ndarray, supports: np.ndarray, k: int, min_gap_m: float,
+               max_span_m: float) -> bool:
+    """Whether support ``k`` of ``supports`` stays in order, l_g from all others, spans short."""
+    i = supports[k]
+    if not supports[k - 1] < i < supports[k + 1]:
+        return False
+    others = np.delete(points[supports], k, axis=0)
+    if float(np.linalg.norm(others - points[i], axis=1).min()) < min_gap_m:
+        return False
+    chords = np.linalg.norm(points[supports[k]] - points[[supports[k - 1], supports[k + 1]]],
+                            axis=1)
+    return bool(chords.max() <= max_span_m)
