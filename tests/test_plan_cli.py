@@ -138,6 +138,19 @@ def test_hostile_shapes_exit_2_with_one_line(  # noqa: PLR0917
     assert len(err.strip().splitlines()) == 1 and "Traceback" not in err
 
 
+def test_the_beam_span_model_moves_supports_and_is_recorded(tmp_path, capsys):
+    chord, beam = tmp_path / "chord.json", tmp_path / "beam.json"
+    shape = f"{SHAPES}/drawn_stroke.png"
+    assert main(["plan", shape, "--out", str(chord)]) == 0
+    assert main(["plan", shape, "--span-model", "beam", "--out", str(beam)]) == 0
+    assert "beam spans" in capsys.readouterr().out
+    a, b = json.loads(chord.read_text()), json.loads(beam.read_text())
+    assert a["params"]["span_model"] == "chord" and b["params"]["span_model"] == "beam"
+    assert len(a["fixtures"]) == len(b["fixtures"])
+    assert any(fa["position"] != fb["position"]
+               for fa, fb in zip(a["fixtures"], b["fixtures"], strict=True))
+
+
 def test_unknown_method_is_a_usage_error(capsys):
     with pytest.raises(SystemExit) as exc:
         main(["plan", f"{SHAPES}/polyline.csv", "--method", "best"])

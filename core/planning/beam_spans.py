@@ -57,8 +57,17 @@ def rod_deviation(points: np.ndarray, supports: np.ndarray) -> np.ndarray:
         Each sample's distance to the rod's centre line, in [m].  # (N,)
     """
     rod = rod_through(points[np.asarray(supports, dtype=int)])
-    distance, _ = cKDTree(rod).query(points)
-    return distance
+    _, nearest = cKDTree(rod).query(points)
+    # The nearest vertex's two segments hold the nearest point of the polyline.
+    best = np.full(len(points), np.inf)
+    for first in (nearest - 1, nearest):
+        a = rod[np.clip(first, 0, len(rod) - 2)]
+        b = rod[np.clip(first, 0, len(rod) - 2) + 1]
+        ab = b - a
+        t = np.clip(np.einsum("ij,ij->i", points - a, ab) / np.einsum("ij,ij->i", ab, ab),
+                    0.0, 1.0)
+        best = np.minimum(best, np.linalg.norm(points - (a + t[:, None] * ab), axis=1))
+    return best
 
 
 def rod_cost(points: np.ndarray, supports: np.ndarray, step: float) -> float:
@@ -102,6 +111,20 @@ def refine_on_rod(points: np.ndarray, supports: np.ndarray, step: float, *,
             if not improved:
                 break
     return best
+
+
+def moved_on_rod(points: np.ndarray, step: float, supports: np.ndarray,
+                 reasons: dict[int, str], *, min_gap_m: float,
+                 max_span_m: float) -> tuple[np.ndarray, dict[int, str], float]:
+    """:func:`refine_on_rod` for the planner: the moved supports, their reasons, the rod's J_s.
+
+    Each support keeps the reason it was placed for (``reasons`` by sample index; the ends
+    may have none).
+    """
+    moved = refine_on_rod(points, supports, step, min_gap_m=min_gap_m, max_span_m=max_span_m)
+    kept = {int(new): reasons[int(old)] for old, new in zip(supports, moved, strict=True)
+            if int(old) in reasons}
+    return moved, kept, rod_cost(points, moved, step)
 
 
 def _keeps_c_d(points: np.ndarray, supports: np.ndarray, k: int, min_gap_m: float,

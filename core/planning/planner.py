@@ -25,7 +25,7 @@ from typing import NamedTuple
 import numpy as np
 
 from core.errors import ShapeError
-from core.planning.beam_spans import refine_on_rod, rod_cost
+from core.planning.beam_spans import moved_on_rod
 from core.planning.bends import BendApex, find_bend_apexes, smoothing_noise_gain
 from core.planning.curvature import (
     ROC_CAP_M,
@@ -114,8 +114,10 @@ def plan_fixtures(points: np.ndarray, params: PlanParams | None = None) -> Layou
     supports, cost_history, converged = placed.supports, placed.history, placed.converged
     reasons, cost = placed.reasons, placed.cost
     if params.span_model == "beam" and supports.size > 2:
-        supports, reasons, cost, converged = _refined_on_rod(shape, step, supports, reasons,
-                                                             d_max, params)
+        supports, reasons, cost = moved_on_rod(shape, step, supports, reasons,
+                                               min_gap_m=params.gripper,
+                                               max_span_m=d_max * (1.0 + _SPAN_SLACK))
+        converged = cost <= params.cost_threshold
         if not converged:
             warnings.append(f"beam shape cost {cost:.3g} m^2 stays above the threshold "
                             f"{params.cost_threshold:g} m^2 after the supports were moved")
@@ -141,22 +143,6 @@ def plan_fixtures(points: np.ndarray, params: PlanParams | None = None) -> Layou
         plan_s=time.perf_counter() - t0,
         cost_history=tuple(cost_history),
     )
-
-
-def _refined_on_rod(shape: np.ndarray, step: float, supports: np.ndarray,
-                    reasons: dict[int, str], d_max: float,
-                    params: PlanParams) -> tuple[np.ndarray, dict[int, str], float, bool]:
-    """The supports moved on the beam span model (:mod:`core.planning.beam_spans`).
-
-    Each support keeps the reason it was placed for; the cost and the convergence are the
-    beam model's.
-    """
-    moved = refine_on_rod(shape, supports, step, min_gap_m=params.gripper,
-                          max_span_m=d_max * (1.0 + _SPAN_SLACK))
-    kept = {int(new): reasons[int(old)] for old, new in zip(supports, moved, strict=True)
-            if int(old) in reasons}
-    cost = rod_cost(shape, moved, step)
-    return moved, kept, cost, cost <= params.cost_threshold
 
 
 class _Placement(NamedTuple):
