@@ -10,9 +10,13 @@ shows. ``span_model="beam"`` (:class:`core.planning.params.PlanParams`) scores a
 rod and moves the supports along the shape to lower it.
 
 The move keeps the number of supports, their order and C(d): every two supports at least the
-gripper size apart, every chord within the sag model's longest span. It is a coordinate
-descent over the inner supports on a fixed ladder of steps along the shape, so its cost is a
-bounded number of spline evaluations and its result is deterministic.
+gripper size apart, every chord within the sag model's longest span. It also keeps working
+room: no span is shortened below the gripper size plus ``room_m`` (or below its length before
+the move, if that was less). The gripper size is the least spacing at which two arms can still
+work between two clips; a move toward a neighbour spends that margin for a few millimetres of
+shape. It is a coordinate descent over the inner supports on a fixed ladder of steps along
+the shape, so its cost is a bounded number of spline evaluations and its result is
+deterministic.
 """
 
 from __future__ import annotations
@@ -27,6 +31,8 @@ _ROD_SAMPLES_PER_M = 2000
 _MOVE_LADDER_M = (0.04, 0.02, 0.01, 0.005)
 #: Most sweeps over the inner supports at one step of the ladder.
 _SWEEPS_PER_STEP = 4
+#: Room beyond the gripper size below which a move does not shorten a span, in [m].
+ROOM_M = 0.02
 
 
 def rod_through(supports_xy: np.ndarray) -> np.ndarray:
@@ -80,7 +86,7 @@ def rod_cost(points: np.ndarray, supports: np.ndarray, step: float) -> float:
 
 
 def refine_on_rod(points: np.ndarray, supports: np.ndarray, step: float, *,
-                  min_gap_m: float, max_span_m: float) -> np.ndarray:
+                  min_gap_m: float, max_span_m: float, room_m: float = ROOM_M) -> np.ndarray:
     """The supports moved along the shape to lower :func:`rod_cost`, C(d) kept.
 
     Args:
@@ -89,12 +95,16 @@ def refine_on_rod(points: np.ndarray, supports: np.ndarray, step: float, *,
         step: Arc-length step of ``points``, in [m].
         min_gap_m: Least distance between any two supports (the gripper size l_g), in [m].
         max_span_m: Longest chord between consecutive supports (the sag limit's span), in [m].
+        room_m: Working room beyond ``min_gap_m`` a move keeps in every span (module
+            docstring), in [m].
 
     Returns:
         Sorted sample indices (K,), the ends unmoved; the input if no move lowers the cost.
     """
     best = np.array(supports, dtype=int)
     cost = rod_cost(points, best, step)
+    chords = np.linalg.norm(np.diff(points[best], axis=0), axis=1)
+    shortest = np.minimum(chords, min_gap_m + room_m)  # (K - 1,) per span
     for move_m in _MOVE_LADDER_M:
         move = max(int(round(move_m / step)), 1)
         for _ in range(_SWEEPS_PER_STEP):
@@ -103,7 +113,7 @@ def refine_on_rod(points: np.ndarray, supports: np.ndarray, step: float, *,
                 for delta in (-move, move):
                     trial = best.copy()
                     trial[k] += delta
-                    if not _keeps_c_d(points, trial, k, min_gap_m, max_span_m):
+                    if not _keeps_c_d(points, trial, k, min_gap_m, (shortest, max_span_m)):
                         continue
                     trial_cost = rod_cost(points, trial, step)
                     if trial_cost < cost - 1e-12:
@@ -128,8 +138,12 @@ def moved_on_rod(points: np.ndarray, step: float, supports: np.ndarray,
 
 
 def _keeps_c_d(points: np.ndarray, supports: np.ndarray, k: int, min_gap_m: float,
-               max_span_m: float) -> bool:
-    """Whether support ``k`` of ``supports`` stays in order, l_g from all others, spans short."""
+               spans: tuple[np.ndarray, float]) -> bool:
+    """Whether support ``k`` stays in order, l_g from all others, its spans within bounds.
+
+    ``spans`` is the shortest chord each span may have (K - 1,) and the longest of any.
+    """
+    shortest, max_span_m = spans
     i = supports[k]
     if not supports[k - 1] < i < supports[k + 1]:
         return False
@@ -138,4 +152,5 @@ def _keeps_c_d(points: np.ndarray, supports: np.ndarray, k: int, min_gap_m: floa
         return False
     chords = np.linalg.norm(points[supports[k]] - points[[supports[k - 1], supports[k + 1]]],
                             axis=1)
-    return bool(chords.max() <= max_span_m)
+    return bool(chords.max() <= max_span_m
+                and chords[0] >= shortest[k - 1] - 1e-12 and chords[1] >= shortest[k] - 1e-12)
