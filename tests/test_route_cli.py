@@ -71,3 +71,13 @@ def test_feature_flags_turn_additions_on_and_off(argv, on, off):
 def test_an_unknown_feature_is_refused_with_the_valid_names():
     with pytest.raises(ParameterError, match="valid: .*kinematic_carry"):
         RouteFeatures().with_("stretchier")
+
+
+@pytest.mark.parametrize(("argv", "span_model"), [
+    ((), "beam"), (("--paper",), "chord"), (("--without", "beam_spans"), "chord")])
+def test_route_plans_on_the_span_model_its_switch_picks(tmp_path, argv, span_model):
+    shape = tmp_path / "page.svg"
+    shape.write_text(SVG)
+    layout = route.layout_from_args(_args(str(shape), "--scale", "0.001", *argv))
+    assert layout.params.span_model == span_model
+    assert not hasattr(_args("x.csv"), "span_model")  # the switch, not a flag, picks it
