@@ -153,7 +153,8 @@ def run(args: argparse.Namespace) -> int:
     status = "converged" if layout.converged else "not converged"
     print(f"{args.shape}: {layout.length:.3f} m, {len(layout.fixtures)} fixtures ({reasons}); "
           f"J_s = {layout.shape_cost:.3g} m^2 ({status}); longest span {layout.max_span:.3f} m; "
-          f"method {params.method}, {params.span_model} spans; clip {clip.part}; planned in {layout.plan_s * 1e3:.1f} ms")
+          f"method {params.method}, {params.span_model} spans; clip {clip.part}; "
+          f"planned in {layout.plan_s * 1e3:.1f} ms")
     for warning in layout.warnings:
         print(f"warning: {warning}", file=sys.stderr)
     return 0
