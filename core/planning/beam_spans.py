@@ -7,7 +7,8 @@ rod through pin supports, free of moment at its two ends. In small deflection it
 is the natural cubic spline through the supports (parametrised by the chord lengths between
 them), and a bend at one clip carries into the spans on both sides of it as a bow that no chord
 shows. ``span_model="beam"`` (:class:`core.planning.params.PlanParams`) scores a layout by this
-rod and moves the supports along the shape to lower it.
+rod, moves the supports along the shape to lower it, and turns each clip's axis to the rod's
+tangent at its support, so the cable runs straight through the seat it lies in.
 
 The move keeps the number of supports, their order and C(d): every two supports at least the
 gripper size apart, every chord within the sag model's longest span. It also keeps working
@@ -50,6 +51,21 @@ def rod_through(supports_xy: np.ndarray) -> np.ndarray:
     if p.shape[0] == 2:
         return p[0] + np.linspace(0.0, 1.0, n)[:, None] * (p[1] - p[0])
     return CubicSpline(u, p, bc_type="natural")(np.linspace(0.0, u[-1], n))
+
+
+def rod_tangents(supports_xy: np.ndarray) -> np.ndarray:
+    """The rod's unit tangent at each support (K, 2), along the supports' order.
+
+    Args:
+        supports_xy: Support points in order along the cable, in [m].  # (K, 2), K >= 2
+    """
+    p = np.asarray(supports_xy, dtype=float)
+    if p.shape[0] == 2:
+        d = np.repeat((p[1] - p[0])[None], 2, axis=0)
+    else:
+        u = np.concatenate([[0.0], np.cumsum(np.linalg.norm(np.diff(p, axis=0), axis=1))])
+        d = CubicSpline(u, p, bc_type="natural")(u, 1)
+    return d / np.linalg.norm(d, axis=1, keepdims=True)
 
 
 def rod_deviation(points: np.ndarray, supports: np.ndarray) -> np.ndarray:

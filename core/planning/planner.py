@@ -25,7 +25,7 @@ from typing import NamedTuple
 import numpy as np
 
 from core.errors import ShapeError
-from core.planning.beam_spans import moved_on_rod
+from core.planning.beam_spans import moved_on_rod, rod_tangents
 from core.planning.bends import BendApex, find_bend_apexes, smoothing_noise_gain
 from core.planning.curvature import (
     ROC_CAP_M,
@@ -122,7 +122,8 @@ def plan_fixtures(points: np.ndarray, params: PlanParams | None = None) -> Layou
             warnings.append(f"beam shape cost {cost:.3g} m^2 stays above the threshold "
                             f"{params.cost_threshold:g} m^2 after the supports were moved")
 
-    fixtures = _make_fixtures(shape, arc, supports, reasons, curv.kappa_smoothed)
+    tangents = rod_tangents(shape[supports]) if params.span_model == "beam" else None
+    fixtures = _make_fixtures(shape, arc, supports, reasons, curv.kappa_smoothed, tangents)
     chords = np.linalg.norm(np.diff(shape[supports], axis=0), axis=1)
     profile = CurvatureProfile(
         arc_length=arc,
@@ -350,14 +351,21 @@ def _make_fixtures(
     supports: np.ndarray,
     reasons: dict[int, str],
     kappa: np.ndarray,
+    support_tangents: np.ndarray | None = None,
 ) -> tuple[Fixture, ...]:
-    """Fixtures at the inner supports with their opening directions u."""
+    """Fixtures at the inner supports with their opening directions u.
+
+    The clip's axis is the shape's tangent at the support, or ``support_tangents`` (K, 2),
+    one per support with the ends, where the cable lies along another direction there (the
+    beam span model's rod).
+    """
     tangent = np.gradient(shape, axis=0)
     tangent /= np.linalg.norm(tangent, axis=1, keepdims=True)
     fixtures = []
     for k in range(1, supports.size - 1):
         i = int(supports[k])
-        left_normal = np.array([-tangent[i, 1], tangent[i, 0]])
+        t = tangent[i] if support_tangents is None else support_tangents[k]
+        left_normal = np.array([-t[1], t[0]])
         turn = _turn_sign(shape[supports[k - 1]], shape[i], shape[supports[k + 1]])
         if turn == 0.0:
             turn = float(np.sign(kappa[i])) if abs(kappa[i]) > 1.0 / ROC_CAP_M else 0.0
