@@ -11,7 +11,13 @@ from scipy.interpolate import CubicSpline
 from core.commands.route import ROUTE_GRIPPER_M, route_plan_params
 from core.errors import ParameterError
 from core.experiments.harness_paths import harness_path
-from core.planning.beam_spans import refine_on_rod, rod_cost, rod_deviation, rod_through
+from core.planning.beam_spans import (
+    refine_on_rod,
+    rod_cost,
+    rod_deviation,
+    rod_tangents,
+    rod_through,
+)
 from core.planning.params import PlanParams
 from core.planning.planner import plan_fixtures
 from core.shape.curve import resample
@@ -53,6 +59,22 @@ def test_the_rod_is_free_of_moment_at_its_ends():
     assert abs(turn[-1]) < 0.05 * np.abs(turn).max()
 
 
+def test_the_rod_tangent_is_known_on_a_line_and_on_a_symmetric_arch():
+    line = np.array([[0.0, 0.0], [0.1, 0.1], [0.3, 0.3]])
+    assert np.allclose(rod_tangents(line), np.sqrt(0.5))
+    arch = rod_tangents(np.array([[0.0, 0.0], [0.2, 0.05], [0.4, 0.0]]))
+    assert np.allclose(arch[1], [1.0, 0.0])  # the apex of a symmetric arch is level
+    assert arch[0, 1] > 0.0 and np.isclose(arch[2, 1], -arch[0, 1])
+
+
+def test_a_beam_layout_turns_each_clip_to_the_rod():
+    layout = plan_fixtures(harness_path(57), PlanParams(gripper=ROUTE_GRIPPER_M,
+                                                        span_model="beam"))
+    rod = rod_tangents(layout.points[_supports(layout)])
+    for k, fixture in enumerate(layout.fixtures, start=1):
+        assert abs(float(layout.fixture_tangent(fixture) @ rod[k])) == pytest.approx(1.0)
+
+
 def test_a_shape_that_is_a_rod_is_found_again_from_displaced_supports():
     knots = np.array([[0.0, 0.0], [0.15, 0.04], [0.3, -0.03], [0.45, 0.03], [0.6, 0.0]])
     shape = _spline_shape(knots)
@@ -92,8 +114,8 @@ def test_the_span_model_is_checked_and_old_documents_plan_on_chords():
     assert PlanParams(span_model="beam").to_dict()["span_model"] == "beam"
 
 
-def test_a_route_plans_on_the_beam_unless_the_switch_is_off():
+def test_a_route_plans_on_the_beam_only_with_its_switch():
     base = PlanParams(gripper=ROUTE_GRIPPER_M)
-    assert route_plan_params(base, RouteFeatures()).span_model == "beam"
-    assert route_plan_params(base, RouteFeatures().without("beam_spans")).span_model == "chord"
+    assert route_plan_params(base, RouteFeatures()).span_model == "chord"
+    assert route_plan_params(base, RouteFeatures().with_("beam_spans")).span_model == "beam"
     assert route_plan_params(base, RouteFeatures.paper()).span_model == "chord"

@@ -74,7 +74,8 @@ def test_an_unknown_feature_is_refused_with_the_valid_names():
 
 
 @pytest.mark.parametrize(("argv", "span_model"), [
-    ((), "beam"), (("--paper",), "chord"), (("--without", "beam_spans"), "chord")])
+    ((), "chord"), (("--with", "beam_spans"), "beam"),
+    (("--paper", "--with", "beam_spans"), "beam"), (("--paper",), "chord")])
 def test_route_plans_on_the_span_model_its_switch_picks(tmp_path, argv, span_model):
     shape = tmp_path / "page.svg"
     shape.write_text(SVG)

@@ -123,7 +123,8 @@ def plan_fixtures(points: np.ndarray, params: PlanParams | None = None) -> Layou
                             f"{params.cost_threshold:g} m^2 after the supports were moved")
 
     tangents = rod_tangents(shape[supports]) if params.span_model == "beam" else None
-    fixtures = _make_fixtures(shape, arc, supports, reasons, curv.kappa_smoothed, tangents)
+    fixtures = _make_fixtures(shape, arc, supports, reasons, curv.kappa_smoothed,
+                              support_tangents=tangents)
     chords = np.linalg.norm(np.diff(shape[supports], axis=0), axis=1)
     profile = CurvatureProfile(
         arc_length=arc,
@@ -351,6 +352,7 @@ def _make_fixtures(
     supports: np.ndarray,
     reasons: dict[int, str],
     kappa: np.ndarray,
+    *,
     support_tangents: np.ndarray | None = None,
 ) -> tuple[Fixture, ...]:
     """Fixtures at the inner supports with their opening directions u.
