@@ -12,6 +12,7 @@ from core.commands.route import ROUTE_GRIPPER_M, route_plan_params
 from core.errors import ParameterError
 from core.experiments.harness_paths import harness_path
 from core.planning.beam_spans import (
+    ROOM_M,
     refine_on_rod,
     rod_cost,
     rod_deviation,
@@ -102,6 +103,10 @@ def test_moving_the_supports_keeps_c_d_and_never_raises_the_cost(seed):
     p = beam.points[supports]
     gaps = np.linalg.norm(p[:, None] - p[None], axis=2) + np.eye(len(p))
     assert gaps.min() >= ROUTE_GRIPPER_M - 1e-9
+    # Working room: no span shorter than l_g + ROOM_M unless it was already, then no shorter.
+    before = np.linalg.norm(np.diff(chord.points[_supports(chord)], axis=0), axis=1)
+    after = np.linalg.norm(np.diff(p, axis=0), axis=1)
+    assert np.all(after >= np.minimum(before, ROUTE_GRIPPER_M + ROOM_M) - 1e-9)
     assert beam.max_span <= max(chord.max_span, beam.max_span) + 1e-9
     assert beam.shape_cost == pytest.approx(rod_cost(beam.points, supports, _step(beam)))
     assert beam.shape_cost <= rod_cost(chord.points, _supports(chord), _step(chord)) + 1e-12
