@@ -119,8 +119,8 @@ def test_the_span_model_is_checked_and_old_documents_plan_on_chords():
     assert PlanParams(span_model="beam").to_dict()["span_model"] == "beam"
 
 
-def test_a_route_plans_on_the_beam_only_with_its_switch():
+def test_a_route_plans_on_the_beam_unless_its_switch_is_off():
     base = PlanParams(gripper=ROUTE_GRIPPER_M)
-    assert route_plan_params(base, RouteFeatures()).span_model == "chord"
-    assert route_plan_params(base, RouteFeatures().with_("beam_spans")).span_model == "beam"
+    assert route_plan_params(base, RouteFeatures()).span_model == "beam"
+    assert route_plan_params(base, RouteFeatures().without("beam_spans")).span_model == "chord"
     assert route_plan_params(base, RouteFeatures.paper()).span_model == "chord"

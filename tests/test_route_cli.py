@@ -74,7 +74,7 @@ def test_an_unknown_feature_is_refused_with_the_valid_names():
 
 
 @pytest.mark.parametrize(("argv", "span_model"), [
-    ((), "chord"), (("--with", "beam_spans"), "beam"),
+    ((), "beam"), (("--without", "beam_spans"), "chord"),
     (("--paper", "--with", "beam_spans"), "beam"), (("--paper",), "chord")])
 def test_route_plans_on_the_span_model_its_switch_picks(tmp_path, argv, span_model):
     shape = tmp_path / "page.svg"

@@ -50,8 +50,8 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
                              + ", ".join(RouteFeatures.names()))
     parser.add_argument("--with", dest="with_", action="append", default=[], metavar="NAME",
                         choices=RouteFeatures.names(),
-                        help="turn one addition on (repeatable; slack_take_up, draw_taut and "
-                             "beam_spans are off by default)")
+                        help="turn one addition on (repeatable; slack_take_up and draw_taut "
+                             "are off by default)")
 
 
 def route_params_from_args(args: argparse.Namespace) -> RouteParams:
@@ -85,7 +85,7 @@ def layout_from_args(args: argparse.Namespace) -> Layout:
     The shape is read with plan's rules (an explicit ``--scale`` overrides SVG units,
     ``--layer`` picks the DXF path, bounds checked before the work), and every fixture records
     the catalogue's clip for ``--clip`` / ``--cable-diameter``, which the cell then builds.
-    The span model is the beam's with ``--with beam_spans``, else the paper's chords.
+    The span model is the beam's unless ``beam_spans`` is off (``--paper``, ``--without``).
     """
     from core.clips.choice import with_clip  # noqa: PLC0415  (heavy modules load only to run)
     from core.planning.planner import plan_fixtures  # noqa: PLC0415

@@ -18,15 +18,14 @@ MAX_ATTEMPTS = 3
 
 @dataclass(frozen=True)
 class RouteFeatures:
-    """Switches of the mechanisms this project adds to the paper's (on by default but three).
+    """Switches of the mechanisms this project adds to the paper's (on by default but two).
 
     Each is a general mechanism; turning one off gives the ablation without it, and
-    :meth:`paper` turns them all off (the paper's configuration). ``slack_take_up``,
-    ``draw_taut`` and ``beam_spans`` are off by default: on the development shapes the first
-    lost fixtures it was not needed for (its stretch drew the cable through the fixtures
-    behind), the second changed no outcome (the bow it draws at stays: the spans are no longer
-    than the rod through the clips, which bends between them), and the third (below) traded
-    clipped fixtures for shape; :meth:`with_` turns them on.
+    :meth:`paper` turns them all off (the paper's configuration). ``slack_take_up`` and
+    ``draw_taut`` are off by default: on the development shapes the first lost fixtures it was
+    not needed for (its stretch drew the cable through the fixtures behind), and the second
+    changed no outcome (the bow it draws at stays: the spans are no longer than the rod
+    through the clips, which bends between them); :meth:`with_` turns them on.
 
     Attributes:
         handover: Roles per fixture by the least total reach, the cable handed over by laying
@@ -72,10 +71,7 @@ class RouteFeatures:
             span model (:mod:`core.planning.beam_spans`: the supports moved along the shape
             for an elastic rod through pin supports) instead of the paper's taut chords. It
             acts where the layout is planned; a layout handed to the router is routed as it
-            was planned (its ``params.span_model`` says how). Off by default: on
-            development seeds 52-75 it lowered the median shape error of the shapes with
-            every fixture clipped from 9.1 to 6.4 mm but clipped 43 of 55 fixtures against
-            50, so the success rate stayed (13 of 24 against 12; docs/results/route.md).
+            was planned (its ``params.span_model`` says how).
     """
 
     handover: bool = True
@@ -93,7 +89,7 @@ class RouteFeatures:
     entry_level: bool = True
     stall_exit: bool = True
     draw_taut: bool = False
-    beam_spans: bool = False
+    beam_spans: bool = True
 
     @classmethod
     def names(cls) -> tuple[str, ...]:
