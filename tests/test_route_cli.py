@@ -1,6 +1,7 @@
 """``clipwright route`` plans its layout exactly as ``clipwright plan`` does with the same flags."""
 
 import argparse
+import dataclasses
 
 import numpy as np
 import pytest
@@ -82,3 +83,17 @@ def test_route_plans_on_the_span_model_its_switch_picks(tmp_path, argv, span_mod
     layout = route.layout_from_args(_args(str(shape), "--scale", "0.001", *argv))
     assert layout.params.span_model == span_model
     assert not hasattr(_args("x.csv"), "span_model")  # the switch, not a flag, picks it
+
+
+def test_a_run_reports_beam_spans_only_for_a_layout_planned_on_it():
+    from route_layouts import one_fixture_layout  # noqa: PLC0415  (tests/ is on sys.path)
+
+    from core.tasks.route_params import RouteParams  # noqa: PLC0415  (imports the cell)
+    from core.tasks.routing import Router  # noqa: PLC0415
+
+    chord = one_fixture_layout()
+    beam = dataclasses.replace(chord, params=chord.params.replace(span_model="beam"))
+    params = RouteParams(use_perception=False)
+    assert "beam_spans" in params.features.enabled()
+    assert "beam_spans" not in Router(chord, params, record=False)._applied_features()
+    assert "beam_spans" in Router(beam, params, record=False)._applied_features()

@@ -187,7 +187,12 @@ class Router:
                        if self.recorder is not None else None),
             cable_xy=np.array(truth.cable_vertices[:, :2]),
             perception=self.perceiver.stats, believed_clipped=believed,
-            seed=self.params.seed, features=self.params.features.enabled())
+            seed=self.params.seed, features=self._applied_features())
+
+    def _applied_features(self) -> tuple[str, ...]:
+        """The additions this run had: ``beam_spans`` only if the layout was planned on it."""
+        beam = self.layout.params.span_model == "beam"
+        return tuple(f for f in self.params.features.enabled() if f != "beam_spans" or beam)
 
     def grasp_head(self) -> None:
         """The leader comes down on the cable's head past the assistive fixture and grasps it."""
