@@ -6,8 +6,10 @@ Pinocchio and yourdfpy read the original URDF (resolving ``package://`` themselv
 mesh paths, every ``.dae`` visual mesh converted to ``.obj`` with trimesh, and a ``<mujoco>``
 compiler block that keeps visual geoms and every link body (MuJoCo's URDF defaults would drop
 the visuals and fuse the flange and hand into link 7). The cache is keyed by the URDF's content
-hash, lives in ``$CLIPWRIGHT_CACHE/panda`` (default ``~/.cache/clipwright/panda``) and is never
-part of the repository.
+hash and the package's directory (the copy holds absolute paths into it, so a second virtual
+environment gets its own copy), a copy naming a mesh that no longer exists is rebuilt, and it
+lives in ``$CLIPWRIGHT_CACHE/panda`` (default ``~/.cache/clipwright/panda``), never in the
+repository.
 """
 
 from __future__ import annotations
@@ -96,10 +98,11 @@ def mujoco_urdf_path() -> Path:
     """
     source = panda_urdf_path()
     text = source.read_text()
-    digest = hashlib.sha1((_CONVERTER_VERSION + text).encode()).hexdigest()[:12]
+    key = _CONVERTER_VERSION + str(share_dir()) + text
+    digest = hashlib.sha1(key.encode()).hexdigest()[:12]
     out_dir = cache_root() / "panda" / digest
     target = out_dir / "panda_mujoco.urdf"
-    if target.is_file():
+    if target.is_file() and _meshes_exist(target):
         return target
     out_dir.mkdir(parents=True, exist_ok=True)
 
@@ -114,6 +117,12 @@ def mujoco_urdf_path() -> Path:
     resolved = re.sub(r'filename="([^"]+)"', convert, text)
     resolved = re.sub(r"(<robot[^>]*>)", r"\1" + _MUJOCO_BLOCK, resolved, count=1)
     return write_atomic(target, resolved)
+
+
+def _meshes_exist(urdf: Path) -> bool:
+    """Whether every mesh a resolved URDF names is still on disk."""
+    names = re.findall(r'filename="([^"]+)"', urdf.read_text())
+    return all(Path(name).is_file() for name in names)
 
 
 def _dae_to_obj(dae: Path, obj: Path) -> Path:

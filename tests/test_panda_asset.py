@@ -34,6 +34,19 @@ def test_mujoco_urdf_is_cached_with_obj_meshes(tmp_path, monkeypatch):
     assert path.stat().st_mtime_ns == mtime
 
 
+def test_a_cached_copy_naming_a_vanished_mesh_is_rebuilt(tmp_path, monkeypatch):
+    """A copy written from a virtual environment that is gone (its absolute paths dangle)."""
+    monkeypatch.setenv("CLIPWRIGHT_CACHE", str(tmp_path))
+    path = panda_asset.mujoco_urdf_path()
+    text = path.read_text()
+    gone = str(panda_asset.share_dir()).replace("/site-packages/", "/site-packages-gone/")
+    path.write_text(text.replace(str(panda_asset.share_dir()), gone))
+    rebuilt = panda_asset.mujoco_urdf_path()
+    assert rebuilt == path and gone not in rebuilt.read_text()
+    meshes = [m.get("filename") for m in ET.parse(rebuilt).getroot().iter("mesh")]
+    assert all(Path(m).is_file() for m in meshes)
+
+
 def test_mujoco_reads_the_resolved_urdf_with_all_links():
     mujoco = pytest.importorskip("mujoco")
     model = mujoco.MjModel.from_xml_path(str(panda_asset.mujoco_urdf_path()))

@@ -188,3 +188,20 @@ def test_an_invalid_combination_of_valid_values_is_a_planning_failure_for_its_ta
     bench.state.set_half_gripper(False, TAB)
     bench.settle()
     assert bench.state.layout is not None and len(_errors(bench)) == 1
+
+
+def test_the_span_model_replans_and_shows_in_the_fixtures_panel(bench):
+    bench.state.set_shape(SINE, "drawn")
+    bench.settle()
+    chord = bench.state.layout
+    assert chord.params.span_model == "chord" and bench.fixtures_panel.span_model.value == "chord"
+    bench.state.set_params(TAB, span_model="beam")
+    bench.settle()
+    beam = bench.state.layout
+    assert beam.params.span_model == "beam" and bench.fixtures_panel.span_model.value == "beam"
+    assert len(beam.fixtures) == len(chord.fixtures)
+    # On this sine no move pays, but each clip turns to the rod's tangent (about 12 deg here).
+    turns = [float(a.opening @ b.opening) for a, b in zip(chord.fixtures, beam.fixtures,
+                                                          strict=True)]
+    assert max(turns) < 0.99
+    assert not _errors(bench)

@@ -22,7 +22,7 @@ import viser
 from viser import uplot
 
 from core.planning.layout import Layout
-from core.planning.params import BOUNDS
+from core.planning.params import BOUNDS, SPAN_MODELS
 from workbench import shape_edit
 from workbench.board import board_size_m
 from workbench.panels.base import Panel, View
@@ -125,7 +125,7 @@ class FixturesPanel(Panel):
         super().__init__(server, state)
 
     def build(self) -> None:
-        """The sliders, the 0.5 l_g checkbox, the ROC plot and the summary."""
+        """The sliders, the 0.5 l_g checkbox, the span model, the ROC plot and the summary."""
         gui, state = self.server.gui, self.state
         params = state.params.to_dict()
         self.sliders: dict[str, viser.GuiSliderHandle] = {}
@@ -150,6 +150,16 @@ class FixturesPanel(Panel):
         def _(event: viser.GuiEvent) -> None:
             if event.client is not None:
                 state.set_half_gripper(self.half_gripper.value, event.client_id)
+
+        self.span_model = gui.add_dropdown(
+            "Span model", SPAN_MODELS, initial_value=state.params.span_model,
+            hint="chord: the paper's taut segments; beam: an elastic rod through the clips, "
+                 "the fixtures moved along the shape for it")
+
+        @self.span_model.on_update
+        def _(event: viser.GuiEvent) -> None:
+            if event.client is not None:
+                state.set_params(event.client_id, span_model=self.span_model.value)
 
         self.roc = gui.add_uplot(roc_plot_data(None), **roc_plot_options())
         self.summary = gui.add_markdown("No layout yet.")
@@ -184,6 +194,7 @@ class FixturesPanel(Panel):
                 ):
                     handle.value = shown  # another tab, a loaded session: never the typist's own
             self.half_gripper.value = view.snapshot.half_gripper
+            self.span_model.value = view.snapshot.params.span_model
         if not changed & (Change.LAYOUT | Change.FIXTURES):
             return
         layout = view.layout
