@@ -25,27 +25,24 @@ import numpy as np
 from core.commands.route import ROUTE_GRIPPER_M
 from core.experiments.harness_paths import harness_path
 from core.experiments.harness_routes import parse_seeds
-from core.perception.rig import point_to_polyline
 from core.planning.beam_spans import rod_through
 from core.planning.layout import Layout, clip_axis
 from core.planning.params import PlanParams
 from core.planning.planner import plan_fixtures
+from core.shape.curve import point_to_polyline
 from core.tasks.route_features import RouteFeatures
 from core.tasks.route_params import RouteParams
 from core.tasks.route_scene import assistive_fixture
 
 
-def _layout(seed: int) -> Layout:
-    return plan_fixtures(harness_path(seed), PlanParams(gripper=ROUTE_GRIPPER_M))
-
-
-def _routed(seed: int) -> tuple[int, np.ndarray | None]:
-    """The final cable (V, 2) of seed's chord-planned route, None unless every fixture held."""
+def _routed(seed: int) -> tuple[int, Layout, np.ndarray | None]:
+    """Seed's chord layout and final cable (V, 2), None unless every fixture was clipped."""
     from core.tasks.routing import route  # noqa: PLC0415  (the cell loads in the worker)
 
+    layout = plan_fixtures(harness_path(seed), PlanParams(gripper=ROUTE_GRIPPER_M))
     params = RouteParams(seed=seed, features=RouteFeatures().without("beam_spans"))
-    result = route(_layout(seed), params, record=False)
-    return seed, result.cable_xy if all(result.clipped) else None
+    result = route(layout, params, record=False)
+    return seed, layout, result.cable_xy if all(result.clipped) else None
 
 
 def _hermite(p0: np.ndarray, t0: np.ndarray, p1: np.ndarray, t1: np.ndarray) -> np.ndarray:
@@ -84,14 +81,14 @@ def main() -> None:
     parser.add_argument("--jobs", type=int, default=2, help="worker processes [2]")
     args = parser.parse_args()
     with ProcessPoolExecutor(args.jobs) as pool:
-        routed = sorted(pool.map(_routed, parse_seeds(args.seeds)))
+        routed = list(pool.map(_routed, parse_seeds(args.seeds)))
     rows = []
     print("seed span  measured  chord  clamped  rod   (mean error, mm)")
-    for seed, cable in routed:
+    for seed, layout, cable in routed:
         if cable is None:
             print(f"{seed:>4}  not every fixture clipped: left out")
             continue
-        for k, row in enumerate(span_errors(_layout(seed), cable)):
+        for k, row in enumerate(span_errors(layout, cable)):
             rows.append(row)
             print(f"{seed:>4} {k:>4} {row[0]:>9.1f} {row[1]:>6.1f} {row[2]:>8.1f} {row[3]:>5.1f}")
     if len(rows) < 3:

@@ -21,6 +21,7 @@ from core.planning.beam_spans import (
 )
 from core.planning.params import PlanParams
 from core.planning.planner import plan_fixtures
+from core.planning.sag import sag_model_for
 from core.shape.curve import resample
 from core.tasks.route_features import RouteFeatures
 
@@ -107,7 +108,8 @@ def test_moving_the_supports_keeps_c_d_and_never_raises_the_cost(seed):
     before = np.linalg.norm(np.diff(chord.points[_supports(chord)], axis=0), axis=1)
     after = np.linalg.norm(np.diff(p, axis=0), axis=1)
     assert np.all(after >= np.minimum(before, ROUTE_GRIPPER_M + ROOM_M) - 1e-9)
-    assert beam.max_span <= max(chord.max_span, beam.max_span) + 1e-9
+    longest = sag_model_for(beam.params).max_span(beam.params.sag_limit)
+    assert beam.max_span <= longest * (1.0 + 1e-9) or beam.max_span <= chord.max_span
     assert beam.shape_cost == pytest.approx(rod_cost(beam.points, supports, _step(beam)))
     assert beam.shape_cost <= rod_cost(chord.points, _supports(chord), _step(chord)) + 1e-12
 

@@ -19,6 +19,7 @@ from core.errors import ParameterError
 from core.perception.cable_tracker import CableTracker, TrackerParams
 from core.perception.camera import PinholeCamera
 from core.perception.rgbd import RgbdImage, look_renderer, render_rgbd
+from core.shape.curve import nearest_segment, point_to_polyline
 from core.sim import scene
 from core.sim.cable import CableHandle, CableParams, add_cable, configure_cable_options
 
@@ -295,36 +296,8 @@ def height_error(observed_board: np.ndarray, true_board: np.ndarray) -> HeightEr
     """
     obs = np.asarray(observed_board, dtype=float)
     true = np.asarray(true_board, dtype=float)
-    segment, t = _nearest_segment(obs[:, :2], true[:, :2])
+    segment, t = nearest_segment(obs[:, :2], true[:, :2])
     z_true = true[segment, 2] + t * (true[segment + 1, 2] - true[segment, 2])
     dz = obs[:, 2] - z_true
     return HeightError(mean_m=float(np.abs(dz).mean()), max_m=float(np.abs(dz).max()),
                        bias_m=float(dz.mean()))
-
-
-def point_to_polyline(points: np.ndarray, polyline: np.ndarray) -> np.ndarray:
-    """Distance of each point to the nearest point of a polyline.
-
-    Args:
-        points: Query points.  # (N, D)
-        polyline: Vertices, at least 2.  # (M, D)
-
-    Returns:
-        Distances in the points' units.  # (N,)
-    """
-    p = np.asarray(points, dtype=float)
-    polyline = np.asarray(polyline, dtype=float)
-    segment, t = _nearest_segment(p, polyline)
-    nearest = polyline[segment] + t[:, None] * (polyline[segment + 1] - polyline[segment])
-    return np.linalg.norm(p - nearest, axis=1)
-
-
-def _nearest_segment(points: np.ndarray, polyline: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-    """Index (N,) of each point's nearest polyline segment and the fraction (N,) along it."""
-    a, b = polyline[:-1], polyline[1:]
-    ab = b - a
-    denom = np.maximum(np.einsum("sd,sd->s", ab, ab), 1e-300)
-    t = np.clip(np.einsum("nsd,sd->ns", points[:, None] - a[None], ab) / denom, 0.0, 1.0)
-    nearest = a[None] + t[..., None] * ab[None]
-    segment = np.linalg.norm(points[:, None] - nearest, axis=2).argmin(axis=1)
-    return segment, t[np.arange(len(points)), segment]

@@ -26,7 +26,7 @@ import numpy as np
 from scipy.interpolate import CubicSpline
 from scipy.spatial import cKDTree
 
-#: Samples of the rod's centre line per metre of support polyline when it is scored.
+#: Samples of the rod's centre line per metre of support polyline when it is scored (0.5 mm).
 _ROD_SAMPLES_PER_M = 2000
 #: Steps along the shape tried for each inner support, longest first, in [m].
 _MOVE_LADDER_M = (0.04, 0.02, 0.01, 0.005)
@@ -34,6 +34,16 @@ _MOVE_LADDER_M = (0.04, 0.02, 0.01, 0.005)
 _SWEEPS_PER_STEP = 4
 #: Room beyond the gripper size below which a move does not shorten a span, in [m].
 ROOM_M = 0.02
+
+
+def _rod(supports_xy: np.ndarray) -> tuple[CubicSpline, float]:
+    """The natural cubic spline through the supports (K >= 3, (K, 2) [m]) and its last knot.
+
+    The parameter is the cumulative chord length between the supports.
+    """
+    p = np.asarray(supports_xy, dtype=float)
+    u = np.concatenate([[0.0], np.cumsum(np.linalg.norm(np.diff(p, axis=0), axis=1))])
+    return CubicSpline(u, p, bc_type="natural"), float(u[-1])
 
 
 def rod_through(supports_xy: np.ndarray) -> np.ndarray:
@@ -46,11 +56,10 @@ def rod_through(supports_xy: np.ndarray) -> np.ndarray:
         The centre line sampled densely from the first support to the last, in [m].  # (M, 2)
     """
     p = np.asarray(supports_xy, dtype=float)
-    u = np.concatenate([[0.0], np.cumsum(np.linalg.norm(np.diff(p, axis=0), axis=1))])
-    n = max(int(u[-1] * _ROD_SAMPLES_PER_M), 8)
     if p.shape[0] == 2:
-        return p[0] + np.linspace(0.0, 1.0, n)[:, None] * (p[1] - p[0])
-    return CubicSpline(u, p, bc_type="natural")(np.linspace(0.0, u[-1], n))
+        return p
+    spline, length = _rod(p)
+    return spline(np.linspace(0.0, length, max(int(length * _ROD_SAMPLES_PER_M), 8)))
 
 
 def rod_tangents(supports_xy: np.ndarray) -> np.ndarray:
@@ -63,8 +72,8 @@ def rod_tangents(supports_xy: np.ndarray) -> np.ndarray:
     if p.shape[0] == 2:
         d = np.repeat((p[1] - p[0])[None], 2, axis=0)
     else:
-        u = np.concatenate([[0.0], np.cumsum(np.linalg.norm(np.diff(p, axis=0), axis=1))])
-        d = CubicSpline(u, p, bc_type="natural")(u, 1)
+        spline, _ = _rod(p)
+        d = spline(spline.x, 1)
     return d / np.linalg.norm(d, axis=1, keepdims=True)
 
 
@@ -77,19 +86,19 @@ def rod_deviation(points: np.ndarray, supports: np.ndarray) -> np.ndarray:
 
     Returns:
         Each sample's distance to the rod's centre line, in [m].  # (N,)
+
+    Only the two segments at each sample's nearest rod vertex are searched (a k-d tree finds
+    it), not the whole polyline as :func:`core.shape.curve.point_to_polyline` does: the rod is
+    sampled every 0.5 mm, so this misses the true distance by at most half that, and the
+    descent scores many rods per plan, where the whole-polyline search costs N x M.
     """
     rod = rod_through(points[np.asarray(supports, dtype=int)])
     _, nearest = cKDTree(rod).query(points)
-    # The nearest vertex's two segments hold the nearest point of the polyline.
-    best = np.full(len(points), np.inf)
-    for first in (nearest - 1, nearest):
-        a = rod[np.clip(first, 0, len(rod) - 2)]
-        b = rod[np.clip(first, 0, len(rod) - 2) + 1]
-        ab = b - a
-        t = np.clip(np.einsum("ij,ij->i", points - a, ab) / np.einsum("ij,ij->i", ab, ab),
-                    0.0, 1.0)
-        best = np.minimum(best, np.linalg.norm(points - (a + t[:, None] * ab), axis=1))
-    return best
+    first = np.clip(np.stack([nearest - 1, nearest]), 0, len(rod) - 2)  # (2, N) segments
+    a, ab = rod[first], rod[first + 1] - rod[first]  # (2, N, 2)
+    t = np.clip(np.einsum("snd,snd->sn", points - a, ab)
+                / np.maximum(np.einsum("snd,snd->sn", ab, ab), 1e-300), 0.0, 1.0)
+    return np.linalg.norm(points - (a + t[..., None] * ab), axis=2).min(axis=0)
 
 
 def rod_cost(points: np.ndarray, supports: np.ndarray, step: float) -> float:
@@ -117,6 +126,16 @@ def refine_on_rod(points: np.ndarray, supports: np.ndarray, step: float, *,
     Returns:
         Sorted sample indices (K,), the ends unmoved; the input if no move lowers the cost.
     """
+    return _descend(points, supports, step, min_gap_m, (max_span_m, room_m))[0]
+
+
+def _descend(points: np.ndarray, supports: np.ndarray, step: float, min_gap_m: float,
+             limits: tuple[float, float]) -> tuple[np.ndarray, float]:
+    """:func:`refine_on_rod`'s descent: the supports and their rod cost.
+
+    ``limits`` is the longest span and the working room, in [m].
+    """
+    max_span_m, room_m = limits
     best = np.array(supports, dtype=int)
     cost = rod_cost(points, best, step)
     chords = np.linalg.norm(np.diff(points[best], axis=0), axis=1)
@@ -124,19 +143,30 @@ def refine_on_rod(points: np.ndarray, supports: np.ndarray, step: float, *,
     for move_m in _MOVE_LADDER_M:
         move = max(int(round(move_m / step)), 1)
         for _ in range(_SWEEPS_PER_STEP):
-            improved = False
-            for k in range(1, best.size - 1):
-                for delta in (-move, move):
-                    trial = best.copy()
-                    trial[k] += delta
-                    if not _keeps_c_d(points, trial, k, min_gap_m, (shortest, max_span_m)):
-                        continue
-                    trial_cost = rod_cost(points, trial, step)
-                    if trial_cost < cost - 1e-12:
-                        best, cost, improved = trial, trial_cost, True
+            best, cost, improved = _sweep(points, best, cost, step, move=move,
+                                          min_gap_m=min_gap_m, spans=(shortest, max_span_m))
             if not improved:
                 break
-    return best
+    return best, cost
+
+
+def _sweep(points: np.ndarray, supports: np.ndarray, cost: float, step: float, *, move: int,
+           min_gap_m: float, spans: tuple[np.ndarray, float]) -> tuple[np.ndarray, float, bool]:
+    """One pass over the inner supports, each tried ``move`` samples either way, kept if cheaper.
+
+    Returns the supports, their cost and whether any move was kept.
+    """
+    best, improved = supports, False
+    for k in range(1, best.size - 1):
+        for delta in (-move, move):
+            trial = best.copy()
+            trial[k] += delta
+            if not _keeps_c_d(points, trial, k, min_gap_m, spans):
+                continue
+            trial_cost = rod_cost(points, trial, step)
+            if trial_cost < cost - 1e-12:
+                best, cost, improved = trial, trial_cost, True
+    return best, cost, improved
 
 
 def moved_on_rod(points: np.ndarray, step: float, supports: np.ndarray,
@@ -147,10 +177,10 @@ def moved_on_rod(points: np.ndarray, step: float, supports: np.ndarray,
     Each support keeps the reason it was placed for (``reasons`` by sample index; the ends
     may have none).
     """
-    moved = refine_on_rod(points, supports, step, min_gap_m=min_gap_m, max_span_m=max_span_m)
+    moved, cost = _descend(points, supports, step, min_gap_m, (max_span_m, ROOM_M))
     kept = {int(new): reasons[int(old)] for old, new in zip(supports, moved, strict=True)
             if int(old) in reasons}
-    return moved, kept, rod_cost(points, moved, step)
+    return moved, kept, cost
 
 
 def _keeps_c_d(points: np.ndarray, supports: np.ndarray, k: int, min_gap_m: float,

@@ -146,7 +146,8 @@ class PlanParams:
         linear_density: Cable mass per length, in [kg/m].
         bending_stiffness: Cable bending stiffness EI, in [N m^2].
         cost_threshold: Shape cost J_s* at which extra fixtures stop, in [m^2]; the default,
-            4e-3, is a 4 mm mean deviation from the taut chords over a 1 m cable.
+            4e-3, is a 4 mm mean deviation from the taut chords over a 1 m cable. With
+            ``span_model="beam"`` the layout's convergence is judged on the rod's J_s.
         sag_table: Optional measured (span [m], sag [m]) pairs replacing beam theory.
         scale: Metres per input unit for images and SVG (unused for CSV/JSON in metres).
         method: ``optimal`` (dynamic programming) or ``greedy`` (the paper's Algorithm 1).

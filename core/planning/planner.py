@@ -112,17 +112,17 @@ def plan_fixtures(points: np.ndarray, params: PlanParams | None = None) -> Layou
     placed = place(shape, step, apexes, sag_model=sag_model, d_max=d_max, params=params)
     warnings += placed.warnings
     supports, cost_history, converged = placed.supports, placed.history, placed.converged
-    reasons, cost = placed.reasons, placed.cost
+    reasons, cost, tangents = placed.reasons, placed.cost, None
     if params.span_model == "beam" and supports.size > 2:
         supports, reasons, cost = moved_on_rod(shape, step, supports, reasons,
                                                min_gap_m=params.gripper,
                                                max_span_m=d_max * (1.0 + _SPAN_SLACK))
+        tangents = rod_tangents(shape[supports])
         converged = cost <= params.cost_threshold
         if not converged:
             warnings.append(f"beam shape cost {cost:.3g} m^2 stays above the threshold "
                             f"{params.cost_threshold:g} m^2 after the supports were moved")
 
-    tangents = rod_tangents(shape[supports]) if params.span_model == "beam" else None
     fixtures = _make_fixtures(shape, arc, supports, reasons, curv.kappa_smoothed,
                               support_tangents=tangents)
     chords = np.linalg.norm(np.diff(shape[supports], axis=0), axis=1)

@@ -1,4 +1,4 @@
-"""Polylines: arc length, uniform resampling, self-intersection, plane crossings, validation.
+"""Polylines: arc length, resampling, self-intersection, plane crossings, distance, validation.
 
 A desired shape is an open polyline on the harness board (plane M), ``(N, 2)`` in [m], board
 frame (x right, y up). Every loader hands its points to :func:`validate_curve`, so the rest of
@@ -347,3 +347,31 @@ def validate_curve(points: np.ndarray, source: str,
         )
     _refuse_crossing(raw, p, source)
     return p
+
+
+def point_to_polyline(points: np.ndarray, polyline: np.ndarray) -> np.ndarray:
+    """Distance of each point to the nearest point of a polyline (any dimension D).
+
+    Args:
+        points: Query points.  # (N, D)
+        polyline: Vertices, at least 2.  # (M, D)
+
+    Returns:
+        Distances in the points' units.  # (N,)
+    """
+    p = np.asarray(points, dtype=float)
+    polyline = np.asarray(polyline, dtype=float)
+    segment, t = nearest_segment(p, polyline)
+    nearest = polyline[segment] + t[:, None] * (polyline[segment + 1] - polyline[segment])
+    return np.linalg.norm(p - nearest, axis=1)
+
+
+def nearest_segment(points: np.ndarray, polyline: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """Index (N,) of each point's nearest polyline segment and the fraction (N,) along it."""
+    a, b = polyline[:-1], polyline[1:]
+    ab = b - a
+    denom = np.maximum(np.einsum("sd,sd->s", ab, ab), 1e-300)
+    t = np.clip(np.einsum("nsd,sd->ns", points[:, None] - a[None], ab) / denom, 0.0, 1.0)
+    nearest = a[None] + t[..., None] * ab[None]
+    segment = np.linalg.norm(points[:, None] - nearest, axis=2).argmin(axis=1)
+    return segment, t[np.arange(len(points)), segment]

@@ -22,7 +22,7 @@ import numpy as np
 from core import validate
 from core.control.gripper import GripperCommand
 from core.errors import ParameterError
-from core.perception.rig import point_to_polyline
+from core.shape.curve import point_to_polyline
 from core.sim.cell import Cell
 from core.sim.cell_state import ArmCommand
 from core.sim.finger_contacts import harden_grippers

@@ -15,8 +15,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from core.errors import ParameterError
-from core.perception.rig import point_to_polyline
-from core.shape.curve import arc_length, resample
+from core.shape.curve import arc_length, point_to_polyline, resample
 
 
 @dataclass(frozen=True)
