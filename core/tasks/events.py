@@ -23,6 +23,7 @@ EventKind = Literal[
     "handover",
     "levelled",
     "drawn_taut",
+    "straightened",
 ]
 EVENT_KINDS: tuple[str, ...] = get_args(EventKind)
 

@@ -72,6 +72,10 @@ class RouteFeatures:
             for an elastic rod through pin supports) instead of the paper's taut chords. It
             acts where the layout is planned; a layout handed to the router is routed as it
             was planned (its ``params.span_model`` says how).
+        straighten: Before clip fixing the leader moves out along the clip's axis by the
+            length S_t shows between the grasps beyond their chord
+            (:mod:`core.tasks.routing.straighten`; off: the stretch takes up only what the
+            arms' compliance gives).
     """
 
     handover: bool = True
@@ -90,6 +94,7 @@ class RouteFeatures:
     stall_exit: bool = True
     draw_taut: bool = False
     beam_spans: bool = True
+    straighten: bool = True
 
     @classmethod
     def names(cls) -> tuple[str, ...]:

@@ -15,7 +15,7 @@ from typing import TYPE_CHECKING
 from core.errors import PlanningError
 from core.planning.layout import Fixture
 from core.skills.roles import ArmRoles
-from core.tasks.routing import exchange, fixing, taut, tracking
+from core.tasks.routing import exchange, fixing, straighten, taut, tracking
 from core.tasks.routing.goal import FixtureGoal
 from core.tasks.routing.task_planner import ClipFailed, FixtureStatus, GraspMissed, next_skill
 from core.tasks.trajectory import PoseTrajectory
@@ -88,6 +88,7 @@ def attempt_fixture(router: Router, index: int, attempt: int,
         elif skill == "clip_fixing":
             fixing.align(router, goal)
             fixing.relax(router, goal)
+            straighten.straighten(router, goal)
             runner = fixing.fix_clip(router, goal)
             if not runner.succeeded:
                 raise ClipFailed(f"{router.state.fixture}: the clip-fixing skill ended in "

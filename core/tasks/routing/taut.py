@@ -83,14 +83,19 @@ def draw_taut(router: Router, goal: FixtureGoal) -> None:
         length_m = min(excess_length_m(bow_m, chord_m), TAUT_STEP_MAX_M)
         if length_m < TAUT_SPEED_M_S * router.motion.dt_s:  # less than a tick's travel
             break
-        drawn_m += _draw(router, leader, goal, length_m)
+        drawn_m += guarded_draw(router, leader, goal, length_m)
     bow = "not seen" if bow_m is None else f"{bow_m * 1e3:.1f} mm"
     router.event("drawn_taut", f"{router.state.fixture}: the leader drew {drawn_m * 1e3:.0f} mm "
                                f"out along the clip's axis; the span's last bow {bow}")
 
 
-def _draw(router: Router, leader: str, goal: FixtureGoal, length_m: float) -> float:
-    """Move the leader's target ``length_m`` along the clip's axis (force-guarded); [m] drawn."""
+def guarded_draw(router: Router, leader: str, goal: FixtureGoal, length_m: float) -> float:
+    """Move the leader's target ``length_m`` along the clip's axis, force-guarded; [m] drawn.
+
+    The target moves at ``TAUT_SPEED_M_S`` and stops once the estimated pull on the leader
+    along the axis has risen ``TAUT_GUARD_N`` above its value at the start: the cable drawn is
+    taut (or caught), and no more is drawn than perception asked for.
+    """
     motion = router.motion
     axis = np.r_[goal.axis_xy, 0.0]
     axis /= np.linalg.norm(axis)
