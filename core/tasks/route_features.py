@@ -76,6 +76,9 @@ class RouteFeatures:
             length S_t shows between the grasps beyond their chord
             (:mod:`core.tasks.routing.straighten`; off: the stretch takes up only what the
             arms' compliance gives).
+        carry_guard: The leader's carries (shape tracking, the lay down of a handover) stop
+            once its estimated external force exceeds ``CARRY_GUARD_N``, and the attempt ends
+            as a planning failure (off: a carry presses on).
     """
 
     handover: bool = True
@@ -95,6 +98,7 @@ class RouteFeatures:
     draw_taut: bool = False
     beam_spans: bool = True
     straighten: bool = True
+    carry_guard: bool = True
 
     @classmethod
     def names(cls) -> tuple[str, ...]:

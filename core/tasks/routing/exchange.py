@@ -21,7 +21,7 @@ from core.tasks.handover import head_grasp_indices, lay_down_point
 from core.tasks.role_assignment import RoleChoice
 from core.tasks.routing.goal import FixtureGoal
 from core.tasks.routing.paths import continuous_yaw, unit, wrist_turns
-from core.tasks.routing.tracking import come_down, leader_path
+from core.tasks.routing.tracking import carry_guard_N, come_down, leader_path
 from core.tasks.trajectory import PoseTrajectory
 
 if TYPE_CHECKING:
@@ -62,7 +62,8 @@ def hand_over(router: Router, goal: FixtureGoal, choice: RoleChoice) -> None:
     here = router.cell.state().arm(giver).T_board_tcp
     path = router.along_shape(here, down_at, motion.on_board_z(), along)
     planner.check_reach(giver, path)
-    motion.move({giver: PoseTrajectory(path, router.params.speed)})
+    motion.move({giver: PoseTrajectory(path, router.params.speed)},
+                guard_N=carry_guard_N(router))
     motion.open(giver)
     laid = router.cell.state().arm(giver).tcp_position.copy()
     motion.lift(giver, 0.0, to_height=motion.z_free_m)

@@ -13,6 +13,7 @@ from collections.abc import Callable
 
 import numpy as np
 
+from core.errors import PlanningError
 from core.sim.cell import Cell
 from core.sim.cell_state import ArmCommand, CellState
 from core.sim.scene import ARM_NAMES, Scene
@@ -24,6 +25,14 @@ from core.tasks.trajectory import PoseTrajectory
 ON_BOARD_CLEARANCE_M = 0.001
 #: Longest wait for the fingers to open, in [s].
 OPEN_TIMEOUT_S = 1.0
+#: How long a guarded move's force must stay above its guard to stop it, in [s].
+GUARD_S = 0.1
+#: Hold after a guarded move stopped (targets at the TCPs), in [s].
+GUARD_SETTLE_S = 0.3
+
+
+class MoveBlocked(PlanningError):
+    """A guarded move stopped: an arm met a force its path did not plan for."""
 
 
 def sample_rows(rows: np.ndarray, index: float) -> np.ndarray:
@@ -87,15 +96,23 @@ class ArmMotion:
             self.step()
 
     def move(self, trajectories: dict[str, PoseTrajectory],
-             postures: dict[str, np.ndarray] | None = None) -> None:
+             postures: dict[str, np.ndarray] | None = None, *,
+             guard_N: float | None = None) -> None:
         """Run the arms' TCP paths to their ends, then hold there.
 
         ``postures`` gives an arm's joint states (K, 7) [rad], one per pose of its path: its
         elbow is pulled along them in step with the path (a planned joint path).
+
+        With ``guard_N`` (``carry_guard``) the move stops once an arm's estimated external
+        force (the joint-torque observer's, no simulator truth) has stayed above it for
+        ``GUARD_S``: the arms hold where they are and :class:`MoveBlocked` is raised. A Cartesian
+        carry is checked for reach, not for collisions, and pressing on through the other
+        arm or a caught cable tears the cable out of the clips already fixed.
         """
         postures = postures or {}
         start = self.cell.time_s
         duration = max(t.duration_s for t in trajectories.values())
+        over_s = 0.0
         for _ in range(math.ceil(duration / self.dt_s) + 1):
             t = self.cell.time_s - start
             for arm, trajectory in trajectories.items():
@@ -104,7 +121,19 @@ class ArmMotion:
                 if arm in postures:
                     self.cell.set_posture(arm, sample_rows(postures[arm],
                                                            trajectory.index_at(t)))
-            self.step()
+            state = self.step()
+            if guard_N is None:
+                continue
+            force_N = max(float(np.linalg.norm(state.arm(a).wrench_estimate[:3]))
+                          for a in trajectories)
+            over_s = over_s + self.dt_s if force_N > guard_N else 0.0
+            if over_s >= GUARD_S:
+                for arm in trajectories:
+                    self.command(arm, self.cell.state().arm(arm).T_board_tcp)
+                self.idle(GUARD_SETTLE_S)
+                raise MoveBlocked(f"the move was blocked: an arm's estimated external force "
+                                  f"stayed above {guard_N:g} N for {GUARD_S:g} s "
+                                  f"({force_N:.0f} N)")
 
     def move_together(self, paths: dict[str, np.ndarray]) -> None:
         """Move the arms along their pose paths (arm -> (K, 4, 4)) in the same time."""

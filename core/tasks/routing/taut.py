@@ -13,7 +13,8 @@ previous support to the clip) means an excess length of about ``8 h^2 / (3 c)`` 
 arc). The leader draws that much, looks again, and stops once the bow is within
 ``TAUT_BOW_M`` (twice the camera's accuracy) or after ``TAUT_ROUNDS`` rounds. A draw also stops
 early when the estimated wrench on the leader reads a pull of ``TAUT_GUARD_N`` more than when it
-started: the span is taut, or the cable is caught. A failed look ends the draw (the carried
+started (the span is taut, or the cable is caught), or a force of ``BLOCKED_N`` in any direction
+(the arm met something). A failed look ends the draw (the carried
 estimate does not measure a bow). Only perceived and estimated values are read.
 """
 
@@ -39,6 +40,8 @@ TAUT_STEP_MAX_M = 0.02
 TAUT_SPEED_M_S = 0.01
 #: Rise of the estimated pull on the leader along the axis that ends a draw, in [N].
 TAUT_GUARD_N = 1.5
+#: Change of the estimated force on the leader in any direction that ends a draw, in [N].
+BLOCKED_N = 5.0
 #: Hold after a draw (target back at the TCP) before the next look, in [s].
 TAUT_SETTLE_S = 0.3
 
@@ -93,8 +96,9 @@ def guarded_draw(router: Router, leader: str, goal: FixtureGoal, length_m: float
     """Move the leader's target ``length_m`` along the clip's axis, force-guarded; [m] drawn.
 
     The target moves at ``TAUT_SPEED_M_S`` and stops once the estimated pull on the leader
-    along the axis has risen ``TAUT_GUARD_N`` above its value at the start: the cable drawn is
-    taut (or caught), and no more is drawn than perception asked for.
+    along the axis has risen ``TAUT_GUARD_N`` above its value at the start (the cable drawn is
+    taut, or caught), or the estimated force has changed by ``BLOCKED_N`` in any direction (the
+    arm met something): no more is drawn than perception asked for.
     """
     motion = router.motion
     axis = np.r_[goal.axis_xy, 0.0]
@@ -102,17 +106,21 @@ def guarded_draw(router: Router, leader: str, goal: FixtureGoal, length_m: float
     router.cell.fine_near(loaded_clips(router, goal.clip))
     try:
         state = router.cell.state()
-        pull_start_N = float(-state.arm(leader).wrench_estimate[:3] @ axis)
+        f_start_N = np.array(state.arm(leader).wrench_estimate[:3])
+        pull_start_N = float(-f_start_N @ axis)
         T = state.arm(leader).T_board_target.copy()
         step_m = TAUT_SPEED_M_S * motion.dt_s
         twist = np.r_[TAUT_SPEED_M_S * axis, np.zeros(3)]
-        ticks, pull_N = 0, 0.0
-        while ticks < round(length_m / step_m) and pull_N < TAUT_GUARD_N:
+        ticks, pull_N, change_N = 0, 0.0, 0.0
+        while (ticks < round(length_m / step_m) and pull_N < TAUT_GUARD_N
+               and change_N < BLOCKED_N):
             ticks += 1
             T[:3, 3] += step_m * axis
             motion.command(leader, T.copy(), twist)
             state = motion.step()
-            pull_N = float(-state.arm(leader).wrench_estimate[:3] @ axis) - pull_start_N
+            f_N = state.arm(leader).wrench_estimate[:3]
+            pull_N = float(-f_N @ axis) - pull_start_N
+            change_N = float(np.linalg.norm(f_N - f_start_N))
         motion.command(leader, router.cell.state().arm(leader).T_board_tcp)
         motion.idle(TAUT_SETTLE_S)
     finally:

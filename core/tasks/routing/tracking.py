@@ -19,6 +19,7 @@ import numpy as np
 from core.control.robot_model import ARM_DOF
 from core.motion.tracking_poses import LEADER_EULER_RAD, SurfacePose, tracking_poses
 from core.skills.roles import Role
+from core.tasks.route_params import CARRY_GUARD_N
 from core.tasks.routing.goal import FixtureGoal, expected_grasp_xy, grasp_distance
 from core.tasks.routing.paths import turn_z
 from core.tasks.trajectory import PoseTrajectory
@@ -64,7 +65,13 @@ def track_leader(router: Router, goal: FixtureGoal) -> None:
             # The elbow swings to the chosen posture in step with the path.
             blend = np.linspace(0.0, 1.0, len(path))[:, None]
             postures = {leader: (1.0 - blend) * state.q + blend * q_end}
-    router.motion.move({leader: PoseTrajectory(path, router.params.speed)}, postures=postures)
+    router.motion.move({leader: PoseTrajectory(path, router.params.speed)}, postures=postures,
+                       guard_N=carry_guard_N(router))
+
+
+def carry_guard_N(router: Router) -> float | None:
+    """The force guard of the leader's carries, in [N] (None: ``carry_guard`` is off)."""
+    return CARRY_GUARD_N if router.params.features.carry_guard else None
 
 
 def leader_posture(router: Router, goal: FixtureGoal, T_end: np.ndarray) -> np.ndarray | None:
