@@ -17,6 +17,7 @@ from core.planning.layout import Fixture
 from core.skills.roles import ArmRoles
 from core.tasks.routing import exchange, fixing, straighten, taut, tracking
 from core.tasks.routing.goal import FixtureGoal
+from core.tasks.routing.motion import MoveBlocked
 from core.tasks.routing.task_planner import ClipFailed, FixtureStatus, GraspMissed, next_skill
 from core.tasks.trajectory import PoseTrajectory
 
@@ -144,7 +145,9 @@ def finish(router: Router) -> None:
     """The leader lets go of the head; the cable settles.
 
     With the end fixture believed clipped the head is held there and the leader only opens;
-    else it lays the head at the shape's end first.
+    else it lays the head at the shape's end first. With ``carry_guard`` a lay that meets a
+    force it did not plan for stops, and the head is let go where it is: pressing on would
+    tear the cable out of the clips it runs through.
     """
     motion = router.motion
     leader = router.state.roles.leader
@@ -157,7 +160,11 @@ def finish(router: Router) -> None:
         here = router.cell.state().arm(leader).T_board_tcp
         path = router.along_shape(here, points[-1], motion.entry_tcp_z(leader),
                                   points[-1] - points[-2])
-        motion.move({leader: PoseTrajectory(path, router.params.speed)})
+        try:
+            motion.move({leader: PoseTrajectory(path, router.params.speed)},
+                        guard_N=tracking.carry_guard_N(router))
+        except MoveBlocked as exc:
+            router.event("planning_failed", f"laying the end: {exc}; the head is let go there")
     motion.open(leader)
     motion.lift(leader, 0.05)
     where = "past the end fixture" if has_end and end.id in router.state.believed else (
