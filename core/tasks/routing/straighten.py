@@ -11,8 +11,8 @@ the free head, draws out along the clip's axis by it, leaving the stretch a few 
 The draw is force-guarded (:func:`core.tasks.routing.taut.guarded_draw`): it stops once the
 estimated pull on the leader along the axis rises (the segment is taut) or the estimated force
 changes in any direction (the arm met something), so a look that overstates the excess (the
-arms hide the cable next to the grasps, where S_t is bridged) draws no more than the slack. The look is
-repeated once, since a loop straightens by sliding over the board.
+arms hide the cable next to the grasps, where S_t is bridged) draws no more than the slack.
+The look is repeated once, since a loop straightens by sliding over the board.
 """
 
 from __future__ import annotations
