@@ -50,7 +50,7 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
                              + ", ".join(RouteFeatures.names()))
     parser.add_argument("--with", dest="with_", action="append", default=[], metavar="NAME",
                         choices=RouteFeatures.names(),
-                        help="turn one addition on (repeatable; slack_take_up and draw_taut "
+                        help="turn one addition on (repeatable; slack_take_up, draw_taut and carry_guard "
                              "are off by default)")
 
 

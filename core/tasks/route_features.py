@@ -18,14 +18,15 @@ MAX_ATTEMPTS = 3
 
 @dataclass(frozen=True)
 class RouteFeatures:
-    """Switches of the mechanisms this project adds to the paper's (on by default but two).
+    """Switches of the mechanisms this project adds to the paper's (on by default but three).
 
     Each is a general mechanism; turning one off gives the ablation without it, and
-    :meth:`paper` turns them all off (the paper's configuration). ``slack_take_up`` and
-    ``draw_taut`` are off by default: on the development shapes the first lost fixtures it was
-    not needed for (its stretch drew the cable through the fixtures behind), and the second
-    changed no outcome (the bow it draws at stays: the spans are no longer than the rod
-    through the clips, which bends between them); :meth:`with_` turns them on.
+    :meth:`paper` turns them all off (the paper's configuration). ``slack_take_up``,
+    ``draw_taut`` and ``carry_guard`` are off by default: on the development shapes the first
+    lost fixtures it was not needed for (its stretch drew the cable through the fixtures
+    behind), the second changed no outcome (the bow it draws at stays: the spans are no longer
+    than the rod through the clips, which bends between them), and the third stopped carries
+    that would have succeeded (see its attribute); :meth:`with_` turns them on.
 
     Attributes:
         handover: Roles per fixture by the least total reach, the cable handed over by laying
@@ -76,9 +77,11 @@ class RouteFeatures:
             length S_t shows between the grasps beyond their chord
             (:mod:`core.tasks.routing.straighten`; off: the stretch takes up only what the
             arms' compliance gives).
-        carry_guard: The leader's carries (shape tracking, the lay down of a handover) stop
-            once its estimated external force exceeds ``CARRY_GUARD_N``, and the attempt ends
-            as a planning failure (off: a carry presses on).
+        carry_guard: The leader's carries (shape tracking, the lay down of a handover, the
+            lay of the end) stop once its estimated external force exceeds ``CARRY_GUARD_N``,
+            and the attempt ends as a planning failure (off, the default: a carry presses on).
+            Off by default: at 25 N it also stopped carries after a handover that draw the
+            cable through the clips behind and succeed when they press on.
     """
 
     handover: bool = True
@@ -98,7 +101,7 @@ class RouteFeatures:
     draw_taut: bool = False
     beam_spans: bool = True
     straighten: bool = True
-    carry_guard: bool = True
+    carry_guard: bool = False
 
     @classmethod
     def names(cls) -> tuple[str, ...]:
