@@ -50,8 +50,8 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
                              + ", ".join(RouteFeatures.names()))
     parser.add_argument("--with", dest="with_", action="append", default=[], metavar="NAME",
                         choices=RouteFeatures.names(),
-                        help="turn one addition on (repeatable; slack_take_up, draw_taut and carry_guard "
-                             "are off by default)")
+                        help="turn one addition on (repeatable; slack_take_up, draw_taut and "
+                             "carry_guard are off by default)")
 
 
 def route_params_from_args(args: argparse.Namespace) -> RouteParams:
