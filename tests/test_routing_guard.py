@@ -17,8 +17,9 @@ from core.tasks.trajectory import PoseTrajectory, SpeedLimits
 
 @pytest.fixture(scope="module")
 def holding() -> Router:
-    """A router whose leader holds the cable's head past the assistive fixture."""
-    params = RouteParams(use_perception=False, speed=SpeedLimits(0.25, 0.8))
+    """A router with ``carry_guard`` on whose leader holds the head past the assistive fixture."""
+    params = RouteParams(use_perception=False, speed=SpeedLimits(0.25, 0.8),
+                         features=RouteFeatures().with_("carry_guard"))
     router = Router(one_fixture_layout(), params, record=False)
     router.grasp_head()
     return router
@@ -64,7 +65,7 @@ def test_a_blocked_lay_of_the_end_lets_the_head_go_where_it_is(holding: Router,
 
 
 def test_the_carry_guard_switch_sets_the_guard() -> None:
-    on = SimpleNamespace(params=SimpleNamespace(features=RouteFeatures()))
-    off = SimpleNamespace(params=SimpleNamespace(features=RouteFeatures().without("carry_guard")))
+    on = SimpleNamespace(params=SimpleNamespace(features=RouteFeatures().with_("carry_guard")))
+    off = SimpleNamespace(params=SimpleNamespace(features=RouteFeatures()))  # off by default
     assert tracking.carry_guard_N(on) == CARRY_GUARD_N
     assert tracking.carry_guard_N(off) is None
