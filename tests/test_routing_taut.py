@@ -146,3 +146,32 @@ def test_no_draw_when_off_holding_nothing_or_the_look_fails(features, holding, f
     world = _World((1.0, 0.0), excess_m=0.01, fail_looks=fail_looks)
     _run(world, features, holding)
     assert world.moved_m() == 0.0 and not world.fine
+
+
+class _Blocked(_World):
+    """A leader that meets an obstacle beside the axis: a sideways push, no pull along it."""
+
+    def __init__(self, axis_xy, k_side_N_m):
+        super().__init__(axis_xy, excess_m=1.0)
+        self.k_side_N_m = k_side_N_m
+
+    def state(self):
+        state = super().state()
+        arm = state.arm("leader")
+        side = np.r_[-self.axis[1], self.axis[0], 0.0]
+        arm.wrench_estimate = arm.wrench_estimate + np.r_[
+            self.k_side_N_m * self.moved_m() * side, np.zeros(3)]
+        return SimpleNamespace(arm=lambda name: arm)
+
+
+def test_a_sideways_force_ends_a_draw_that_feels_no_pull():
+    world = _Blocked((1.0, 0.0), k_side_N_m=500.0)
+    router = SimpleNamespace(
+        motion=_Motion(world), cell=SimpleNamespace(state=world.state, fine_near=world.fine.append),
+        clips=[None])
+    goal = SimpleNamespace(axis_xy=np.array([1.0, 0.0]), clip=None)
+    drawn_m = taut.guarded_draw(router, "leader", goal, 0.1)
+    # No pull along the axis ever rises; the change of the force in any direction stops it.
+    expected_m = taut.BLOCKED_N / world.k_side_N_m
+    assert drawn_m == pytest.approx(expected_m, abs=2 * taut.TAUT_SPEED_M_S * DT_S)
+    assert drawn_m < 0.1
