@@ -3,7 +3,8 @@
 One concept per module: the fixture goal (:mod:`.goal`), paths along V* (:mod:`.paths`), the
 perceiver (:mod:`.perceiver`), arm motion and planning (:mod:`.motion`, :mod:`.arm_planning`),
 the skill selection (:mod:`.task_planner`), the skills on the cell (:mod:`.tracking`,
-:mod:`.fixing`, :mod:`.exchange`), the fixture loop (:mod:`.fixture_loop`) and the router over
+:mod:`.fixing`, :mod:`.exchange`), the additions around clip fixing (:mod:`.leveling`,
+:mod:`.straighten`, :mod:`.taut`), the fixture loop (:mod:`.fixture_loop`) and the router over
 its state (:mod:`.router`).
 """
 
