@@ -21,28 +21,28 @@ def _arc(radius_m: float, n: int = 400) -> np.ndarray:
 
 def test_excess_of_a_half_circle_is_its_arc_less_its_diameter() -> None:
     r = 0.05
-    excess = st.excess_length_m(_arc(r), np.array([-r, 0.0, 0.005]), np.array([r, 0.0, 0.005]))
+    excess = st.slack_between_m(_arc(r), np.array([-r, 0.0, 0.005]), np.array([r, 0.0, 0.005]))
     assert excess == pytest.approx(math.pi * r - 2 * r, abs=1e-5)
 
 
 def test_excess_of_a_straight_segment_is_zero_whatever_the_grasps_order() -> None:
     line = np.c_[np.linspace(0.0, 0.3, 31), np.zeros(31), np.zeros(31)]
     a, b = np.array([0.05, 0.001, 0.0]), np.array([0.21, -0.001, 0.0])
-    assert st.excess_length_m(line, a, b) == pytest.approx(0.0, abs=1e-9)
-    assert st.excess_length_m(line, b, a) == pytest.approx(0.0, abs=1e-9)
+    assert st.slack_between_m(line, a, b) == pytest.approx(0.0, abs=1e-9)
+    assert st.slack_between_m(line, b, a) == pytest.approx(0.0, abs=1e-9)
 
 
 def test_a_held_point_off_the_perceived_cable_adds_its_gap_beyond_the_hidden_length() -> None:
     line = np.c_[np.linspace(0.0, 0.3, 31), np.zeros(31), np.zeros(31)]
     a, b = np.array([0.1, 0.03, 0.0]), np.array([0.2, 0.0, 0.0])
     expected = 0.1 + (0.03 - st.HIDDEN_M) - float(np.linalg.norm(b - a))
-    assert st.excess_length_m(line, a, b) == pytest.approx(expected, abs=1e-9)
+    assert st.slack_between_m(line, a, b) == pytest.approx(expected, abs=1e-9)
 
 
 def test_a_held_point_far_from_the_perceived_cable_gives_no_excess() -> None:
     line = np.c_[np.linspace(0.0, 0.3, 31), np.zeros(31), np.zeros(31)]
     far = np.array([0.1, st.ON_CABLE_M + 0.01, 0.0])
-    assert st.excess_length_m(line, far, np.array([0.2, 0.0, 0.0])) is None
+    assert st.slack_between_m(line, far, np.array([0.2, 0.0, 0.0])) is None
 
 
 class _FakeRouter:

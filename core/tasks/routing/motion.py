@@ -129,7 +129,7 @@ class ArmMotion:
             over_s = over_s + self.dt_s if force_N > guard_N else 0.0
             if over_s >= GUARD_S:
                 for arm in trajectories:
-                    self.command(arm, self.cell.state().arm(arm).T_board_tcp)
+                    self.command(arm, state.arm(arm).T_board_tcp)
                 self.idle(GUARD_SETTLE_S)
                 raise MoveBlocked(f"the move was blocked: an arm's estimated external force "
                                   f"stayed above {guard_N:g} N for {GUARD_S:g} s "

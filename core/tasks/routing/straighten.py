@@ -42,8 +42,11 @@ ON_CABLE_M = 0.06
 HIDDEN_M = 0.01
 
 
-def excess_length_m(shape: np.ndarray, a: np.ndarray, b: np.ndarray) -> float | None:
+def slack_between_m(shape: np.ndarray, a: np.ndarray, b: np.ndarray) -> float | None:
     """Length of the cable from ``a`` to ``b`` (3,) along ``shape`` (N, 3), less its chord.
+
+    The measured arc, where :func:`core.tasks.routing.taut.excess_length_m` infers the excess
+    from a shallow bow: a loop between the grasps is no shallow bow.
 
     ``a`` and ``b`` are the held points (the grasps hold the cable there, where the camera may
     have lost it): the cable runs from ``a`` to the shape's point nearest it, along the shape,
@@ -84,7 +87,7 @@ def straighten(router: Router, goal: FixtureGoal) -> None:
         T_lead = state.arm(roles.leader).T_board_tcp
         held = [state.arm(a).tcp_position + [0.0, 0.0, router.motion.held_dz[a]]
                 for a in (roles.follower, roles.leader)]
-        excess = excess_length_m(shape, *held)
+        excess = slack_between_m(shape, *held)
         if excess is None or excess <= LEFT_TO_STRETCH_M:
             return
         step_m = min(excess - LEFT_TO_STRETCH_M, MAX_STEP_M)
