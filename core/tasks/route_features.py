@@ -80,8 +80,8 @@ class RouteFeatures:
         carry_guard: The leader's carries (shape tracking, the lay down of a handover, the
             lay of the end) stop once its estimated external force exceeds ``CARRY_GUARD_N``,
             and the attempt ends as a planning failure (off, the default: a carry presses on).
-            Off by default: at 25 N it also stopped carries after a handover that draw the
-            cable through the clips behind and succeed when they press on.
+            Off by default: at 25 N it also stopped carries right after the head was picked
+            up again, on shapes that succeed when the carry presses on.
     """
 
     handover: bool = True
