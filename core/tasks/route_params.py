@@ -26,8 +26,8 @@ ROUTING_SEAT_DEPTH_M = 0.012
 #: Divergence bound of the cable's twist joints in the routing cell, in [rad/s].
 TWIST_MAX_SPEED_RAD_S = 500.0
 #: Estimated external force on an arm that stops a carry (``carry_guard``), in [N]: above
-#: what unobstructed carries and the clip-fixing skill read (its F_max is 30 N on the pushing
-#: arm, which the carry guard does not watch); docs/results/route.md has the measurements.
+#: what unobstructed carries read (the clip-fixing skill keeps its own limit, F_max);
+#: docs/results/route.md has the measurements.
 CARRY_GUARD_N = 25.0
 #: Speed of the leader's slack take-up in the stretch (``slack_take_up``), in [m/s].
 TAKE_UP_SPEED_M_S = 0.01
