@@ -18,6 +18,10 @@ work between two clips; a move toward a neighbour spends that margin for a few m
 shape. It is a coordinate descent over the inner supports on a fixed ladder of steps along
 the shape, so its cost is a bounded number of spline evaluations and its result is
 deterministic.
+
+With ``held=True`` both ends of the rod are held along the shape's tangent there, as by the
+direction-holding assistive fixtures of ``RouteFeatures.end_holders``: the spline's end
+conditions are the shape's end tangents (clamped) instead of no moment (natural).
 """
 
 from __future__ import annotations
@@ -36,53 +40,74 @@ _SWEEPS_PER_STEP = 4
 ROOM_M = 0.02
 
 
-def _rod(supports_xy: np.ndarray) -> tuple[CubicSpline, float]:
-    """The natural cubic spline through the supports (K >= 3, (K, 2) [m]) and its last knot.
+def _rod(supports_xy: np.ndarray,
+         end_tangents: np.ndarray | None = None) -> tuple[CubicSpline, float]:
+    """The cubic spline through the supports ((K, 2) [m]) and its last knot.
 
-    The parameter is the cumulative chord length between the supports.
+    The parameter is the cumulative chord length between the supports. Without
+    ``end_tangents`` the spline is natural (K >= 3: pins at the ends); with them ((2, 2) unit
+    vectors, K >= 2) its ends are clamped along them (held ends).
     """
     p = np.asarray(supports_xy, dtype=float)
     u = np.concatenate([[0.0], np.cumsum(np.linalg.norm(np.diff(p, axis=0), axis=1))])
-    return CubicSpline(u, p, bc_type="natural"), float(u[-1])
+    bc = "natural" if end_tangents is None else ((1, end_tangents[0]), (1, end_tangents[1]))
+    return CubicSpline(u, p, bc_type=bc), float(u[-1])
 
 
-def rod_through(supports_xy: np.ndarray) -> np.ndarray:
+def end_tangents(points: np.ndarray) -> np.ndarray:
+    """The shape's unit tangents (2, 2) at its first and last sample, along the shape.
+
+    Args:
+        points: Desired shape samples in [m].  # (N, 2), N >= 2
+    """
+    p = np.asarray(points, dtype=float)
+    d = np.array([p[1] - p[0], p[-1] - p[-2]])
+    return d / np.linalg.norm(d, axis=1, keepdims=True)
+
+
+def rod_through(supports_xy: np.ndarray, held: np.ndarray | None = None) -> np.ndarray:
     """The elastic rod's centre line through pin supports: the natural cubic spline.
+
+    With ``held`` the spline is clamped at its ends along those tangents.
 
     Args:
         supports_xy: Support points in order along the cable, in [m].  # (K, 2), K >= 2
+        held: The unit tangents the two ends are held along (:func:`end_tangents`), or None
+            for free ends.  # (2, 2)
 
     Returns:
         The centre line sampled densely from the first support to the last, in [m].  # (M, 2)
     """
     p = np.asarray(supports_xy, dtype=float)
-    if p.shape[0] == 2:
+    if p.shape[0] == 2 and held is None:
         return p
-    spline, length = _rod(p)
+    spline, length = _rod(p, held)
     return spline(np.linspace(0.0, length, max(int(length * _ROD_SAMPLES_PER_M), 8)))
 
 
-def rod_tangents(supports_xy: np.ndarray) -> np.ndarray:
+def rod_tangents(supports_xy: np.ndarray, held: np.ndarray | None = None) -> np.ndarray:
     """The rod's unit tangent at each support (K, 2), along the supports' order.
 
     Args:
         supports_xy: Support points in order along the cable, in [m].  # (K, 2), K >= 2
+        held: The ends' held tangents, as for :func:`rod_through`.  # (2, 2)
     """
     p = np.asarray(supports_xy, dtype=float)
-    if p.shape[0] == 2:
+    if p.shape[0] == 2 and held is None:
         d = np.repeat((p[1] - p[0])[None], 2, axis=0)
     else:
-        spline, _ = _rod(p)
+        spline, _ = _rod(p, held)
         d = spline(spline.x, 1)
     return d / np.linalg.norm(d, axis=1, keepdims=True)
 
 
-def rod_deviation(points: np.ndarray, supports: np.ndarray) -> np.ndarray:
+def rod_deviation(points: np.ndarray, supports: np.ndarray, held: bool = False) -> np.ndarray:
     """Distance of every shape sample to the rod through the supports.
 
     Args:
         points: Desired shape samples in [m].  # (N, 2)
         supports: Sorted sample indices of the supports, both ends included.  # (K,)
+        held: The rod's ends are held along the shape's end tangents (module docstring).
 
     Returns:
         Each sample's distance to the rod's centre line, in [m].  # (N,)
@@ -92,7 +117,8 @@ def rod_deviation(points: np.ndarray, supports: np.ndarray) -> np.ndarray:
     sampled every 0.5 mm, so this misses the true distance by at most half that, and the
     descent scores many rods per plan, where the whole-polyline search costs N x M.
     """
-    rod = rod_through(points[np.asarray(supports, dtype=int)])
+    rod = rod_through(points[np.asarray(supports, dtype=int)],
+                      end_tangents(points) if held else None)
     _, nearest = cKDTree(rod).query(points)
     first = np.clip(np.stack([nearest - 1, nearest]), 0, len(rod) - 2)  # (2, N) segments
     a, ab = rod[first], rod[first + 1] - rod[first]  # (2, N, 2)
@@ -101,17 +127,18 @@ def rod_deviation(points: np.ndarray, supports: np.ndarray) -> np.ndarray:
     return np.linalg.norm(points - (a + t[..., None] * ab), axis=2).min(axis=0)
 
 
-def rod_cost(points: np.ndarray, supports: np.ndarray, step: float) -> float:
+def rod_cost(points: np.ndarray, supports: np.ndarray, step: float, held: bool = False) -> float:
     """The beam model's shape cost: the integral of :func:`rod_deviation` along the shape, [m^2].
 
     It has the unit and the meaning of eq. 3's J_s (length times mean deviation), with the
-    rod in place of the chords.
+    rod in place of the chords; ``held`` as for :func:`rod_deviation`.
     """
-    return float(np.trapezoid(rod_deviation(points, supports), dx=step))
+    return float(np.trapezoid(rod_deviation(points, supports, held), dx=step))
 
 
 def refine_on_rod(points: np.ndarray, supports: np.ndarray, step: float, *,
-                  min_gap_m: float, max_span_m: float, room_m: float = ROOM_M) -> np.ndarray:
+                  min_gap_m: float, max_span_m: float, room_m: float = ROOM_M,
+                  held: bool = False) -> np.ndarray:
     """The supports moved along the shape to lower :func:`rod_cost`, C(d) kept.
 
     Args:
@@ -122,36 +149,39 @@ def refine_on_rod(points: np.ndarray, supports: np.ndarray, step: float, *,
         max_span_m: Longest chord between consecutive supports (the sag limit's span), in [m].
         room_m: Working room beyond ``min_gap_m`` a move keeps in every span (module
             docstring), in [m].
+        held: The rod's ends are held along the shape's end tangents (module docstring).
 
     Returns:
         Sorted sample indices (K,), the ends unmoved; the input if no move lowers the cost.
     """
-    return _descend(points, supports, step, min_gap_m, (max_span_m, room_m))[0]
+    return _descend(points, supports, step, min_gap_m, (max_span_m, room_m), held=held)[0]
 
 
 def _descend(points: np.ndarray, supports: np.ndarray, step: float, min_gap_m: float,
-             limits: tuple[float, float]) -> tuple[np.ndarray, float]:
+             limits: tuple[float, float], *, held: bool) -> tuple[np.ndarray, float]:
     """:func:`refine_on_rod`'s descent: the supports and their rod cost.
 
     ``limits`` is the longest span and the working room, in [m].
     """
     max_span_m, room_m = limits
     best = np.array(supports, dtype=int)
-    cost = rod_cost(points, best, step)
+    cost = rod_cost(points, best, step, held)
     chords = np.linalg.norm(np.diff(points[best], axis=0), axis=1)
     shortest = np.minimum(chords, min_gap_m + room_m)  # (K - 1,) per span
     for move_m in _MOVE_LADDER_M:
         move = max(int(round(move_m / step)), 1)
         for _ in range(_SWEEPS_PER_STEP):
             best, cost, improved = _sweep(points, best, cost, step, move=move,
-                                          min_gap_m=min_gap_m, spans=(shortest, max_span_m))
+                                          min_gap_m=min_gap_m, spans=(shortest, max_span_m),
+                                          held=held)
             if not improved:
                 break
     return best, cost
 
 
 def _sweep(points: np.ndarray, supports: np.ndarray, cost: float, step: float, *, move: int,
-           min_gap_m: float, spans: tuple[np.ndarray, float]) -> tuple[np.ndarray, float, bool]:
+           min_gap_m: float, spans: tuple[np.ndarray, float],
+           held: bool) -> tuple[np.ndarray, float, bool]:
     """One pass over the inner supports, each tried ``move`` samples either way, kept if cheaper.
 
     Returns the supports, their cost and whether any move was kept.
@@ -163,7 +193,7 @@ def _sweep(points: np.ndarray, supports: np.ndarray, cost: float, step: float, *
             trial[k] += delta
             if not _keeps_c_d(points, trial, k, min_gap_m, spans):
                 continue
-            trial_cost = rod_cost(points, trial, step)
+            trial_cost = rod_cost(points, trial, step, held)
             if trial_cost < cost - 1e-12:
                 best, cost, improved = trial, trial_cost, True
     return best, cost, improved
@@ -171,13 +201,13 @@ def _sweep(points: np.ndarray, supports: np.ndarray, cost: float, step: float, *
 
 def moved_on_rod(points: np.ndarray, step: float, supports: np.ndarray,
                  reasons: dict[int, str], *, min_gap_m: float,
-                 max_span_m: float) -> tuple[np.ndarray, dict[int, str], float]:
+                 max_span_m: float, held: bool = False) -> tuple[np.ndarray, dict[int, str], float]:
     """:func:`refine_on_rod` for the planner: the moved supports, their reasons, the rod's J_s.
 
     Each support keeps the reason it was placed for (``reasons`` by sample index; the ends
-    may have none).
+    may have none); ``held`` as for :func:`rod_deviation`.
     """
-    moved, cost = _descend(points, supports, step, min_gap_m, (max_span_m, ROOM_M))
+    moved, cost = _descend(points, supports, step, min_gap_m, (max_span_m, ROOM_M), held=held)
     kept = {int(new): reasons[int(old)] for old, new in zip(supports, moved, strict=True)
             if int(old) in reasons}
     return moved, kept, cost

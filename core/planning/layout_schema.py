@@ -58,7 +58,7 @@ class ParamsDoc(Doc):
     sag_table: Annotated[list[tuple[Finite, Finite]], msgspec.Meta(max_length=1000)] | None = None
     scale: _bounded("scale", float) = 0.001  # type: ignore[valid-type]
     method: Literal["optimal", "greedy"] = "greedy"
-    span_model: Literal["chord", "beam"] = "chord"
+    span_model: Literal["chord", "beam", "beam_held"] = "chord"
 
 
 class FixtureDoc(Doc, omit_defaults=True):

@@ -36,9 +36,11 @@ from core.errors import ParameterError, ShapeError
 GRAVITY_M_S2 = 9.81
 METHODS: tuple[str, ...] = ("optimal", "greedy")
 """Placement methods: ``optimal`` (dynamic programming) and ``greedy`` (the paper's Alg. 1)."""
-SPAN_MODELS: tuple[str, ...] = ("chord", "beam")
-"""Span models of the shape cost: ``chord`` (the paper's taut segments, eq. 3) and ``beam``
-(an elastic rod through pin supports, :mod:`core.planning.beam_spans`)."""
+SPAN_MODELS: tuple[str, ...] = ("chord", "beam", "beam_held")
+"""Span models of the shape cost: ``chord`` (the paper's taut segments, eq. 3), ``beam``
+(an elastic rod through pin supports, :mod:`core.planning.beam_spans`) and ``beam_held``
+(that rod with its two ends held along the shape's end tangents, as by direction-holding
+assistive fixtures at the shape's ends)."""
 
 
 class Bound(NamedTuple):
@@ -153,7 +155,8 @@ class PlanParams:
         method: ``optimal`` (dynamic programming) or ``greedy`` (the paper's Algorithm 1).
         span_model: ``chord`` (the paper's taut segments) or ``beam``: the supports placed by
             ``method`` are then moved along the shape to lower the shape cost of an elastic
-            rod through them, which is the layout's J_s (:mod:`core.planning.beam_spans`).
+            rod through them, which is the layout's J_s (:mod:`core.planning.beam_spans`);
+            ``beam_held``: the same with the rod's ends held along the shape's end tangents.
     """
 
     step: float = 0.005

@@ -25,7 +25,7 @@ from typing import NamedTuple
 import numpy as np
 
 from core.errors import ShapeError
-from core.planning.beam_spans import moved_on_rod, rod_tangents
+from core.planning.beam_spans import end_tangents, moved_on_rod, rod_tangents
 from core.planning.bends import BendApex, find_bend_apexes, smoothing_noise_gain
 from core.planning.curvature import (
     ROC_CAP_M,
@@ -113,11 +113,12 @@ def plan_fixtures(points: np.ndarray, params: PlanParams | None = None) -> Layou
     warnings += placed.warnings
     supports, cost_history, converged = placed.supports, placed.history, placed.converged
     reasons, cost, tangents = placed.reasons, placed.cost, None
-    if params.span_model == "beam" and supports.size > 2:
+    held = params.span_model == "beam_held"
+    if params.span_model in ("beam", "beam_held") and supports.size > 2:
         supports, reasons, cost = moved_on_rod(shape, step, supports, reasons,
                                                min_gap_m=params.gripper,
-                                               max_span_m=d_max * (1.0 + _SPAN_SLACK))
-        tangents = rod_tangents(shape[supports])
+                                               max_span_m=d_max * (1.0 + _SPAN_SLACK), held=held)
+        tangents = rod_tangents(shape[supports], end_tangents(shape) if held else None)
         converged = cost <= params.cost_threshold
         if not converged:
             warnings.append(f"beam shape cost {cost:.3g} m^2 stays above the threshold "

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+from collections.abc import Mapping
 from typing import TYPE_CHECKING
 
 import numpy as np
@@ -16,16 +17,21 @@ if TYPE_CHECKING:
 
 
 def check_layout(
-    layout: Layout, board: BoardParams, clip: ClipParams, cable: CableParams | None
+    layout: Layout, board: BoardParams, clip: ClipParams, cable: CableParams | None,
+    clip_by_id: Mapping[str, ClipParams] | None = None,
 ) -> None:
-    """Raise SceneError on an overhanging shape or clip, overlapping clips or a short cable."""
+    """Raise SceneError on an overhanging shape or clip, overlapping clips or a short cable.
+
+    ``clip_by_id`` gives the fixtures whose clip is not ``clip`` theirs, by fixture id.
+    """
     over = board.overhang(layout.points)
     if over > 0.0:
         raise SceneError(
             f"the shape overhangs the {board.length:g} m x {board.width:g} m board by "
             f"{over * 1000:.1f} mm"
         )
-    footprints = [clip_footprint(f, clip) for f in layout.fixtures]
+    clips = clip_by_id or {}
+    footprints = [clip_footprint(f, clips.get(f.id, clip)) for f in layout.fixtures]
     for fixture, corners in zip(layout.fixtures, footprints, strict=True):
         over = board.overhang(corners)
         if over > 0.0:
@@ -37,10 +43,12 @@ def check_layout(
             if _rectangles_overlap(footprints[i], footprints[j]):
                 b = layout.fixtures[j]
                 gap = float(np.linalg.norm(a.position - b.position))
+                ca, cb = clips.get(a.id, clip), clips.get(b.id, clip)
                 raise SceneError(
                     f"fixtures {a.id} and {b.id} overlap: their clips stand {gap * 1000:.1f} mm "
-                    f"apart, closer than their {clip.depth_m * 1000:.0f} x "
-                    f"{clip.width_m * 1000:.0f} mm footprints allow"
+                    f"apart, closer than their {ca.depth_m * 1000:.0f} x "
+                    f"{ca.width_m * 1000:.0f} and {cb.depth_m * 1000:.0f} x "
+                    f"{cb.width_m * 1000:.0f} mm footprints allow"
                 )
     if cable is not None and cable.length_m < layout.length:
         beyond = [f.id for f in layout.fixtures if f.arc_length > cable.length_m]

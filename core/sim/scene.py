@@ -12,6 +12,7 @@ gives Pinocchio, so both models stay the same multibody.
 from __future__ import annotations
 
 import math
+from collections.abc import Mapping
 from dataclasses import dataclass
 
 import mujoco
@@ -155,6 +156,7 @@ def build_scene(
     board: BoardParams | None = None,
     cable: CableParams | None = None,
     clip: ClipParams | None = None,
+    clip_by_id: Mapping[str, ClipParams] | None = None,
     cable_points: np.ndarray | None = None,
     timestep_s: float = 1e-3,
     check_reach: bool = True,
@@ -167,6 +169,8 @@ def build_scene(
         board: Board geometry (default 0.7 m x 0.4 m).
         cable: Cable parameters; None for no cable.
         clip: Clip parameters of every fixture (default the paper's 2 cm clip).
+        clip_by_id: Clip parameters of the fixtures whose clip differs from ``clip``, by
+            fixture id (the routing cell's direction-holding assistive fixtures).
         cable_points: Polyline (N, 3) in [m] to lay the cable along; default straight along x,
             3 cm inside the leader's board edge, centred, its ends drooping onto the table.
         timestep_s: Physics timestep, in [s].
@@ -185,7 +189,7 @@ def build_scene(
     board = board or BoardParams()
     clip = clip or ClipParams()
     if layout is not None:
-        check_layout(layout, board, clip, cable)
+        check_layout(layout, board, clip, cable, clip_by_id)
         if check_reach:
             check_layout_reachable(board, layout)
     spec = mujoco.MjSpec()
@@ -197,8 +201,10 @@ def build_scene(
         add_arm(spec, name, board.base_pose(name))
     fixtures = layout.fixtures if layout is not None else ()
     # A fixture's position is where its clip holds the cable, not the clip's mouth.
+    params = {f.id: (clip_by_id or {}).get(f.id, clip) for f in fixtures}
     clips = tuple(
-        add_clip(spec, f.id, entry_for_hold(f.position, f.opening, clip), f.opening, clip)
+        add_clip(spec, f.id, entry_for_hold(f.position, f.opening, params[f.id]), f.opening,
+                 params[f.id])
         for f in fixtures
     )
     cable_handle = _add_cable_and_grasps(spec, board, cable, cable_points, grasp_equalities)

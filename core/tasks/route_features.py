@@ -77,6 +77,13 @@ class RouteFeatures:
             length S_t shows between the grasps beyond their chord
             (:mod:`core.tasks.routing.straighten`; off: the stretch takes up only what the
             arms' compliance gives).
+        end_holders: The assistive fixtures ``A0`` and ``AE`` are direction holders: clips
+            ``HOLDER_LENGTH_M`` long along the cable with a seat barely deeper than it, so the
+            cable leaves them along the shape's end tangents, and the layout is planned on
+            the rod held there (span model ``beam_held``). A planned clip holds the cable's
+            place but not its direction, so the free ends of the first and the last span bow
+            most (off: ``A0`` and ``AE`` are the planned fixtures' clip; ``turned_start``
+            then turns ``A0``, which it does not do to a holder).
         carry_guard: The leader's carries (shape tracking, the lay down of a handover, the
             lay of the end) stop once its estimated external force exceeds ``CARRY_GUARD_N``,
             and the attempt ends as a planning failure (off, the default: a carry presses on).
@@ -102,6 +109,7 @@ class RouteFeatures:
     beam_spans: bool = True
     straighten: bool = True
     carry_guard: bool = False
+    end_holders: bool = False
 
     @classmethod
     def names(cls) -> tuple[str, ...]:

@@ -2,9 +2,10 @@
 
 The cell is the planned fixtures plus an assistive fixture ``A0`` at the shape's start, as in
 the paper's experiment, and, where there is room, ``AE`` at its end
-(:attr:`RouteParams.end_fixture`). The cable's tail lies on the table behind the start (a
-reserve), the cable passes through ``A0``, and its head lies a few centimetres past it, where
-the leader grasps it first.
+(:attr:`RouteParams.end_fixture`). With ``RouteFeatures.end_holders`` both are direction
+holders (:func:`holder_clip`), which hold the cable along the shape's end tangents. The
+cable's tail lies on the table behind the start (a reserve), the cable passes through ``A0``,
+and its head lies a few centimetres past it, where the leader grasps it first.
 """
 
 from __future__ import annotations
@@ -18,7 +19,7 @@ from core.clips.choice import layout_clip
 from core.planning.layout import Fixture, Layout
 from core.shape.curve import arc_length
 from core.sim.cable import CableParams
-from core.sim.clip import ClipHandle
+from core.sim.clip import ClipHandle, ClipParams
 from core.sim.reach import check_layout_reachable
 from core.sim.scene import BoardParams, Scene, build_scene
 from core.tasks.handover import HEAD_MARGIN_M
@@ -30,6 +31,12 @@ ASSIST_ID = "A0"
 END_ID = "AE"
 #: The largest bend of the taut cable at ``A0``: between its axis and the chord to F1, [rad].
 MAX_ASSIST_BEND_RAD = math.radians(30.0)
+#: Length along the cable of a direction-holding assistive fixture (``end_holders``), in [m].
+#: With its seat ``HOLDER_PLAY_M`` deeper than the cable, the cable's direction in it is held
+#: within atan(play / length), under 3 deg.
+HOLDER_LENGTH_M = 0.03
+#: How far a cable can move across a holder's seat, lips to back wall, in [m].
+HOLDER_PLAY_M = 0.0015
 #: Damping of the cable's twist joints in the routing cell, in [N m s/rad] (see _damp_twist).
 TWIST_DAMPING = 1e-4
 
@@ -106,6 +113,24 @@ def _opening_away(at: np.ndarray, tangent: np.ndarray, toward: np.ndarray | None
     return left
 
 
+def holder_clip(clip: ClipParams) -> ClipParams:
+    """The direction holder made of ``clip``: ``HOLDER_LENGTH_M`` long, ``HOLDER_PLAY_M`` play.
+
+    The lips, the jaws and the contact are ``clip``'s; only its extent along the cable and
+    its seat's depth change, so it snaps in and holds as the planned clips do.
+    """
+    depth = clip.lip_radius_m + clip.cable_diameter_m + HOLDER_PLAY_M
+    return dataclasses.replace(clip, width_m=HOLDER_LENGTH_M, depth_m=depth)
+
+
+def assistive_clips(clip: ClipParams, params: RouteParams) -> dict[str, ClipParams]:
+    """The clips of ``A0`` and ``AE`` where they are not ``clip``: holders with ``end_holders``."""
+    if not params.features.end_holders:
+        return {}
+    holder = holder_clip(clip)
+    return {ASSIST_ID: holder, END_ID: holder}
+
+
 def wants_end_fixture(layout: Layout, params: RouteParams) -> bool:
     """Whether ``AE`` goes in: asked for, and a gripper size l_g from the last fixture."""
     last = layout.fixtures[-1].position if layout.fixtures else layout.points[0]
@@ -130,7 +155,8 @@ def initial_cable_points(layout: Layout, cable: CableParams, clip: ClipHandle,
     head = entry + (params.head_grasp_m + HEAD_MARGIN_M) * axis
     r = cable.radius_m
     # Level through the clip (its slot is only a little taller than the cable), then down.
-    level = np.r_[entry[:2] + 0.02 * back, entry[2]]
+    level = np.r_[entry[:2] + max(0.02, clip.params.outer_half_width_m + 0.005) * back,
+                  entry[2]]
     drop = np.r_[entry[:2] + 0.08 * back, r]
     # Distance along ``back`` from the drop point to the board's edge.
     limits = np.array([board.length, board.width])
@@ -163,14 +189,16 @@ def build_route_scene(layout: Layout, params: RouteParams) -> tuple[Scene, Cable
     cable = cable_for(layout, params)
     check_layout_reachable(build_scene().board, layout)
     end = (assistive_end_fixture(layout),) if wants_end_fixture(layout, params) else ()
-    start = assistive_fixture(layout, params.features.turned_start)
+    features = params.features
+    start = assistive_fixture(layout, features.turned_start and not features.end_holders)
     with_assist = dataclasses.replace(layout, fixtures=(start, *layout.fixtures, *end))
     clip = layout_clip(layout.fixtures, params.clip)  # the layout's clip part, if it records one
-    probe = build_scene(with_assist, cable=None, clip=clip, check_reach=False)
+    assist = assistive_clips(clip, params)
+    probe = build_scene(with_assist, cable=None, clip=clip, clip_by_id=assist, check_reach=False)
     points = initial_cable_points(layout, cable, probe.clips[0], params, probe.board)
-    scene = build_scene(with_assist, cable=cable, clip=clip, cable_points=points,
-                        timestep_s=params.cell.physics_dt_s, check_reach=False,
-                        grasp_equalities=True)
+    scene = build_scene(with_assist, cable=cable, clip=clip, clip_by_id=assist,
+                        cable_points=points, timestep_s=params.cell.physics_dt_s,
+                        check_reach=False, grasp_equalities=True)
     _damp_twist(scene)
     return scene, cable
 

@@ -191,7 +191,7 @@ class Router:
 
     def _applied_features(self) -> tuple[str, ...]:
         """The additions this run had: ``beam_spans`` only if the layout was planned on it."""
-        beam = self.layout.params.span_model == "beam"
+        beam = self.layout.params.span_model in ("beam", "beam_held")
         return tuple(f for f in self.params.features.enabled() if f != "beam_spans" or beam)
 
     def grasp_head(self) -> None:
