@@ -12,6 +12,7 @@ from __future__ import annotations
 
 import dataclasses
 import math
+from collections.abc import Sequence
 
 import numpy as np
 
@@ -20,6 +21,7 @@ from core.planning.layout import Fixture, Layout
 from core.shape.curve import arc_length
 from core.sim.cable import CableParams
 from core.sim.clip import ClipHandle, ClipParams
+from core.sim.layout_check import clip_footprint
 from core.sim.reach import check_layout_reachable
 from core.sim.scene import BoardParams, Scene, build_scene
 from core.tasks.handover import HEAD_MARGIN_M
@@ -33,8 +35,9 @@ END_ID = "AE"
 MAX_ASSIST_BEND_RAD = math.radians(30.0)
 #: Length along the cable of a direction-holding assistive fixture (``end_holders``), in [m].
 #: With its seat ``HOLDER_PLAY_M`` deeper than the cable, the cable's direction in it is held
-#: within atan(play / length), under 3 deg.
-HOLDER_LENGTH_M = 0.03
+#: within atan(play / length), under 2 deg; two of the cell's 25 mm cable elements long, so
+#: one element always lies wholly in it (a discrete rod bends only at its vertices).
+HOLDER_LENGTH_M = 0.05
 #: How far a cable can move across a holder's seat, lips to back wall, in [m].
 HOLDER_PLAY_M = 0.0015
 #: Damping of the cable's twist joints in the routing cell, in [N m s/rad] (see _damp_twist).
@@ -47,7 +50,9 @@ def cable_for(layout: Layout, params: RouteParams) -> CableParams:
     With the end fixture the leader holds the head ``leader_distance_m`` past the end.
     """
     past_end = params.leader_distance_m if wants_end_fixture(layout, params) else 0.0
-    length = params.head_grasp_m + HEAD_MARGIN_M + layout.length + params.reserve_m + past_end
+    assist = holder_clip(params.clip) if params.features.end_holders else params.clip
+    length = (head_grasp_distance(params, assist) + HEAD_MARGIN_M + layout.length
+              + params.reserve_m + past_end)
     segment = params.cable.segment_length_m
     n = max(4, math.ceil(length / segment))
     return params.cable.replace(length_m=n * segment, n_segments=n)
@@ -123,12 +128,26 @@ def holder_clip(clip: ClipParams) -> ClipParams:
     return dataclasses.replace(clip, width_m=HOLDER_LENGTH_M, depth_m=depth)
 
 
-def assistive_clips(clip: ClipParams, params: RouteParams) -> dict[str, ClipParams]:
-    """The clips of ``A0`` and ``AE`` where they are not ``clip``: holders with ``end_holders``."""
+def assistive_clips(fixtures: Sequence[Fixture], clip: ClipParams, params: RouteParams,
+                    board: BoardParams) -> dict[str, ClipParams]:
+    """The clips of ``A0`` and ``AE`` where they are not ``clip``: holders with ``end_holders``.
+
+    A holder that would overhang ``board`` is left out: that fixture keeps ``clip``.
+    """
     if not params.features.end_holders:
         return {}
     holder = holder_clip(clip)
-    return {ASSIST_ID: holder, END_ID: holder}
+    return {f.id: holder for f in fixtures if f.id in (ASSIST_ID, END_ID)
+            and board.overhang(clip_footprint(f, holder)) == 0.0}
+
+
+def head_grasp_distance(params: RouteParams, assist: ClipParams) -> float:
+    """How far past ``A0``'s point the leader grasps the head first, in [m].
+
+    ``head_grasp_m`` past a planned clip's outer edge: a holder, longer along the cable,
+    moves the grasp out by as much as it is longer, so the fingers keep their room.
+    """
+    return params.head_grasp_m + assist.outer_half_width_m - params.clip.outer_half_width_m
 
 
 def wants_end_fixture(layout: Layout, params: RouteParams) -> bool:
@@ -152,7 +171,7 @@ def initial_cable_points(layout: Layout, cable: CableParams, clip: ClipHandle,
     entry = clip.hold_world
     axis = start_axis(clip, layout)
     back = -axis[:2]
-    head = entry + (params.head_grasp_m + HEAD_MARGIN_M) * axis
+    head = entry + (head_grasp_distance(params, clip.params) + HEAD_MARGIN_M) * axis
     r = cable.radius_m
     # Level through the clip (its slot is only a little taller than the cable), then down.
     level = np.r_[entry[:2] + max(0.02, clip.params.outer_half_width_m + 0.005) * back,
@@ -193,7 +212,7 @@ def build_route_scene(layout: Layout, params: RouteParams) -> tuple[Scene, Cable
     start = assistive_fixture(layout, features.turned_start and not features.end_holders)
     with_assist = dataclasses.replace(layout, fixtures=(start, *layout.fixtures, *end))
     clip = layout_clip(layout.fixtures, params.clip)  # the layout's clip part, if it records one
-    assist = assistive_clips(clip, params)
+    assist = assistive_clips(with_assist.fixtures, clip, params, BoardParams())
     probe = build_scene(with_assist, cable=None, clip=clip, clip_by_id=assist, check_reach=False)
     points = initial_cable_points(layout, cable, probe.clips[0], params, probe.board)
     scene = build_scene(with_assist, cable=cable, clip=clip, clip_by_id=assist,

@@ -37,7 +37,7 @@ from core.tasks.grasp import EqualityGrasp, GraspModel
 from core.tasks.recording import Recorder
 from core.tasks.role_assignment import RoleChoice, choose_roles
 from core.tasks.route_params import RouteParams
-from core.tasks.route_scene import build_route_scene, start_axis
+from core.tasks.route_scene import build_route_scene, head_grasp_distance, start_axis
 from core.tasks.routing import fixture_loop, tracking
 from core.tasks.routing.arm_planning import ArmPlanner, park_position
 from core.tasks.routing.goal import FixtureGoal, expected_grasp_xy, fixture_goal, grasp_distance
@@ -314,7 +314,8 @@ class Router:
 
     def _head_grasp_pose(self) -> np.ndarray:
         axis = start_axis(self.assist, self.layout)
-        head = self.assist.hold_world + self.params.head_grasp_m * axis
+        reach = head_grasp_distance(self.params, self.assist.params)
+        head = self.assist.hold_world + reach * axis
         return SurfacePose(head[:2], 0.0, LEADER_EULER_RAD, axis[:2], self.z_entry).T_board_tcp
 
 
