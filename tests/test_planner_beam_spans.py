@@ -13,12 +13,12 @@ from core.errors import ParameterError
 from core.experiments.harness_paths import harness_path
 from core.planning.beam_spans import (
     ROOM_M,
-    end_tangents,
     refine_on_rod,
     rod_cost,
     rod_deviation,
     rod_tangents,
     rod_through,
+    start_tangent,
 )
 from core.planning.params import PlanParams
 from core.planning.planner import plan_fixtures
@@ -129,35 +129,37 @@ def test_a_route_plans_on_the_beam_unless_its_switch_is_off():
     assert route_plan_params(base, RouteFeatures.paper()).span_model == "chord"
 
 
-def test_a_rod_held_at_both_ends_through_two_supports_is_the_hermite_arch():
-    # Ends held at +-a to the chord: the cubic Hermite rises L/8 (m0 - m1) at midspan, L sin(a)/4.
+def test_a_rod_held_at_its_start_through_two_supports_rises_as_the_clamped_free_cubic():
+    # y(0) = y(L) = 0, y'(0) = sin(a), y''(L) = 0: y = m u (1 - 3x/2 + x^2/2), x = u / L, whose
+    # peak, at x = 1 - 1/sqrt(3), is L sin(a) / (3 sqrt(3)).
     a = np.radians(20.0)
-    held = np.array([[np.cos(a), np.sin(a)], [np.cos(a), -np.sin(a)]])
+    held = np.array([np.cos(a), np.sin(a)])
     rod = rod_through(np.array([[0.0, 0.0], [0.4, 0.0]]), held)
-    assert rod[:, 1].max() == pytest.approx(0.4 * np.sin(a) / 4, rel=1e-3)
-    assert np.allclose(rod_tangents(np.array([[0.0, 0.0], [0.4, 0.0]]), held), held)
+    assert rod[:, 1].max() == pytest.approx(0.4 * np.sin(a) / (3 * np.sqrt(3)), rel=1e-3)
+    assert np.allclose(rod_tangents(np.array([[0.0, 0.0], [0.4, 0.0]]), held)[0], held)
 
 
-def test_holding_the_ends_of_a_bent_shape_lowers_its_rod_deviation():
-    # A lead-in along +x, then a 60 deg turn: pinned, the rod's free first span bows across
-    # the lead-in; held along the lead-in, it follows it.
+def test_holding_the_start_of_a_bent_shape_lowers_its_rod_deviation():
+    # A lead-in along +x, then a 60 deg turn: pinned, the rod's first span bows across the
+    # lead-in; held along the lead-in, it follows it more closely.
     corner = np.array([[0.0, 0.0], [0.25, 0.0], [0.25 + 0.25 * np.cos(np.radians(60)),
                                                   0.25 * np.sin(np.radians(60))]])
     shape = resample(corner, STEP)
     supports = np.array([0, 45, len(shape) - 1])
     pinned, held = rod_deviation(shape, supports), rod_deviation(shape, supports, held=True)
-    assert held.mean() < 0.7 * pinned.mean()
+    first = slice(0, supports[1] + 1)  # the span from the held start to the first support
+    assert held[first].mean() < 0.7 * pinned[first].mean()
     assert rod_cost(shape, supports, STEP, held=True) < rod_cost(shape, supports, STEP)
 
 
-def test_end_holders_plan_on_the_held_rod_with_the_clips_along_it():
+def test_a_start_holder_plans_on_the_held_rod_with_the_clips_along_it():
     base = PlanParams(gripper=ROUTE_GRIPPER_M)
-    features = RouteFeatures().with_("end_holders")
+    features = RouteFeatures().with_("start_holder")
     assert route_plan_params(base, features).span_model == "beam_held"
     assert route_plan_params(base, features.without("beam_spans")).span_model == "chord"
     layout = plan_fixtures(harness_path(7), route_plan_params(base, features))
     supports = _supports(layout)
-    tangents = rod_tangents(layout.points[supports], end_tangents(layout.points))[1:-1]
+    tangents = rod_tangents(layout.points[supports], start_tangent(layout.points))[1:-1]
     axes = np.array([[f.opening[1], -f.opening[0]] for f in layout.fixtures])
     assert np.allclose(np.abs(np.sum(tangents * axes, axis=1)), 1.0, atol=1e-6)
     assert layout.shape_cost == pytest.approx(rod_cost(layout.points, supports, _step(layout),

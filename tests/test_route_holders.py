@@ -1,4 +1,4 @@
-"""The direction-holding assistive fixtures (``RouteFeatures.end_holders``)."""
+"""The direction-holding assistive fixture at the shape's start (``RouteFeatures.start_holder``)."""
 
 from __future__ import annotations
 
@@ -29,7 +29,7 @@ from core.tasks.route_scene import (
 )
 from core.tasks.routing.paths import point_at_arc
 
-HELD = RouteParams(features=RouteFeatures().with_("end_holders"))
+HELD = RouteParams(features=RouteFeatures().with_("start_holder"))
 
 
 def test_a_holder_is_the_clip_made_long_and_shallow_so_it_holds_direction():
@@ -42,13 +42,13 @@ def test_a_holder_is_the_clip_made_long_and_shallow_so_it_holds_direction():
     # The lips and jaws are the clip's: it snaps in and holds as the planned clips do.
     assert holder.snap_force_N == pytest.approx(clip.snap_force_N)
     assert holder.retention_N == clip.retention_N
-    # The holders replace A0's and AE's clip, unless they would overhang the board.
+    # The holder replaces A0's clip (not AE's), unless it would overhang the board.
     layout = plan_fixtures(harness_path(7), PlanParams(gripper=ROUTE_GRIPPER_M))
     ends = (assistive_fixture(layout), assistive_end_fixture(layout))
     assert assistive_clips(ends, clip, RouteParams(), BoardParams()) == {}
-    assert set(assistive_clips(ends, clip, HELD, BoardParams())) == {ASSIST_ID, END_ID}
+    assert set(assistive_clips(ends, clip, HELD, BoardParams())) == {ASSIST_ID}
     at_edge = dataclasses.replace(ends[0], position=np.array([0.01, 0.2]))
-    assert set(assistive_clips((at_edge, ends[1]), clip, HELD, BoardParams())) == {END_ID}
+    assert assistive_clips((at_edge, ends[1]), clip, HELD, BoardParams()) == {}
     # The head grasp moves out by what the holder adds to the clip's half length.
     extra = head_grasp_distance(HELD, holder) - HELD.head_grasp_m
     assert extra == pytest.approx((HOLDER_LENGTH_M - clip.width_m) / 2)
@@ -62,11 +62,11 @@ def held_scene():
     return layout, scene
 
 
-def test_the_held_cell_builds_holders_at_both_ends_and_the_planned_clips_unchanged(held_scene):
+def test_the_held_cell_builds_a_holder_at_the_start_and_the_other_clips_unchanged(held_scene):
     layout, scene = held_scene
     by_name = {c.name: c for c in scene.clips}
     assert by_name[ASSIST_ID].params == holder_clip(HELD.clip)
-    assert by_name[END_ID].params == holder_clip(HELD.clip)
+    assert by_name[END_ID].params == HELD.clip
     assert all(by_name[f.id].params == HELD.clip for f in layout.fixtures)
     # A holder is not turned toward F1 (turned_start): it holds the shape's start tangent.
     tangent = layout.points[1] - layout.points[0]

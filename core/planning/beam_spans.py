@@ -19,9 +19,9 @@ shape. It is a coordinate descent over the inner supports on a fixed ladder of s
 the shape, so its cost is a bounded number of spline evaluations and its result is
 deterministic.
 
-With ``held=True`` both ends of the rod are held along the shape's tangent there, as by the
-direction-holding assistive fixtures of ``RouteFeatures.end_holders``: the spline's end
-conditions are the shape's end tangents (clamped) instead of no moment (natural).
+With ``held=True`` the rod's start is held along the shape's start tangent, as by the
+direction-holding assistive fixture of ``RouteFeatures.start_holder``: the spline is clamped
+there instead of free of moment (natural); its last end stays free.
 """
 
 from __future__ import annotations
@@ -41,39 +41,38 @@ ROOM_M = 0.02
 
 
 def _rod(supports_xy: np.ndarray,
-         end_tangents: np.ndarray | None = None) -> tuple[CubicSpline, float]:
+         start_tangent: np.ndarray | None = None) -> tuple[CubicSpline, float]:
     """The cubic spline through the supports ((K, 2) [m]) and its last knot.
 
     The parameter is the cumulative chord length between the supports. Without
-    ``end_tangents`` the spline is natural (K >= 3: pins at the ends); with them ((2, 2) unit
-    vectors, K >= 2) its ends are clamped along them (held ends).
+    ``start_tangent`` the spline is natural (K >= 3: pins at the ends); with it (a (2,) unit
+    vector, K >= 2) its start is clamped along it (a held start), its last end natural.
     """
     p = np.asarray(supports_xy, dtype=float)
     u = np.concatenate([[0.0], np.cumsum(np.linalg.norm(np.diff(p, axis=0), axis=1))])
-    bc = "natural" if end_tangents is None else ((1, end_tangents[0]), (1, end_tangents[1]))
+    bc = "natural" if start_tangent is None else ((1, start_tangent), (2, np.zeros(2)))
     return CubicSpline(u, p, bc_type=bc), float(u[-1])
 
 
-def end_tangents(points: np.ndarray) -> np.ndarray:
-    """The shape's unit tangents (2, 2) at its first and last sample, along the shape.
+def start_tangent(points: np.ndarray) -> np.ndarray:
+    """The shape's unit tangent (2,) at its first sample, along the shape.
 
     Args:
         points: Desired shape samples in [m].  # (N, 2), N >= 2
     """
     p = np.asarray(points, dtype=float)
-    d = np.array([p[1] - p[0], p[-1] - p[-2]])
-    return d / np.linalg.norm(d, axis=1, keepdims=True)
+    return (p[1] - p[0]) / np.linalg.norm(p[1] - p[0])
 
 
 def rod_through(supports_xy: np.ndarray, held: np.ndarray | None = None) -> np.ndarray:
     """The elastic rod's centre line through pin supports: the natural cubic spline.
 
-    With ``held`` the spline is clamped at its ends along those tangents.
+    With ``held`` the spline is clamped at its start along that tangent.
 
     Args:
         supports_xy: Support points in order along the cable, in [m].  # (K, 2), K >= 2
-        held: The unit tangents the two ends are held along (:func:`end_tangents`), or None
-            for free ends.  # (2, 2)
+        held: The unit tangent the start is held along (:func:`start_tangent`), or None
+            for a free start.  # (2,)
 
     Returns:
         The centre line sampled densely from the first support to the last, in [m].  # (M, 2)
@@ -90,7 +89,7 @@ def rod_tangents(supports_xy: np.ndarray, held: np.ndarray | None = None) -> np.
 
     Args:
         supports_xy: Support points in order along the cable, in [m].  # (K, 2), K >= 2
-        held: The ends' held tangents, as for :func:`rod_through`.  # (2, 2)
+        held: The start's held tangent, as for :func:`rod_through`.  # (2,)
     """
     p = np.asarray(supports_xy, dtype=float)
     if p.shape[0] == 2 and held is None:
@@ -107,7 +106,7 @@ def rod_deviation(points: np.ndarray, supports: np.ndarray, held: bool = False) 
     Args:
         points: Desired shape samples in [m].  # (N, 2)
         supports: Sorted sample indices of the supports, both ends included.  # (K,)
-        held: The rod's ends are held along the shape's end tangents (module docstring).
+        held: The rod's start is held along the shape's start tangent (module docstring).
 
     Returns:
         Each sample's distance to the rod's centre line, in [m].  # (N,)
@@ -118,7 +117,7 @@ def rod_deviation(points: np.ndarray, supports: np.ndarray, held: bool = False) 
     descent scores many rods per plan, where the whole-polyline search costs N x M.
     """
     rod = rod_through(points[np.asarray(supports, dtype=int)],
-                      end_tangents(points) if held else None)
+                      start_tangent(points) if held else None)
     _, nearest = cKDTree(rod).query(points)
     first = np.clip(np.stack([nearest - 1, nearest]), 0, len(rod) - 2)  # (2, N) segments
     a, ab = rod[first], rod[first + 1] - rod[first]  # (2, N, 2)
@@ -149,7 +148,7 @@ def refine_on_rod(points: np.ndarray, supports: np.ndarray, step: float, *,
         max_span_m: Longest chord between consecutive supports (the sag limit's span), in [m].
         room_m: Working room beyond ``min_gap_m`` a move keeps in every span (module
             docstring), in [m].
-        held: The rod's ends are held along the shape's end tangents (module docstring).
+        held: The rod's start is held along the shape's start tangent (module docstring).
 
     Returns:
         Sorted sample indices (K,), the ends unmoved; the input if no move lowers the cost.

@@ -39,8 +39,8 @@ METHODS: tuple[str, ...] = ("optimal", "greedy")
 SPAN_MODELS: tuple[str, ...] = ("chord", "beam", "beam_held")
 """Span models of the shape cost: ``chord`` (the paper's taut segments, eq. 3), ``beam``
 (an elastic rod through pin supports, :mod:`core.planning.beam_spans`) and ``beam_held``
-(that rod with its two ends held along the shape's end tangents, as by direction-holding
-assistive fixtures at the shape's ends)."""
+(that rod with its start held along the shape's start tangent, as by a direction-holding
+assistive fixture at the shape's start)."""
 
 
 class Bound(NamedTuple):
@@ -156,7 +156,7 @@ class PlanParams:
         span_model: ``chord`` (the paper's taut segments) or ``beam``: the supports placed by
             ``method`` are then moved along the shape to lower the shape cost of an elastic
             rod through them, which is the layout's J_s (:mod:`core.planning.beam_spans`);
-            ``beam_held``: the same with the rod's ends held along the shape's end tangents.
+            ``beam_held``: the same with the rod's start held along the shape's start tangent.
     """
 
     step: float = 0.005

@@ -25,7 +25,7 @@ from typing import NamedTuple
 import numpy as np
 
 from core.errors import ShapeError
-from core.planning.beam_spans import end_tangents, moved_on_rod, rod_tangents
+from core.planning.beam_spans import moved_on_rod, rod_tangents, start_tangent
 from core.planning.bends import BendApex, find_bend_apexes, smoothing_noise_gain
 from core.planning.curvature import (
     ROC_CAP_M,
@@ -118,7 +118,7 @@ def plan_fixtures(points: np.ndarray, params: PlanParams | None = None) -> Layou
         supports, reasons, cost = moved_on_rod(shape, step, supports, reasons,
                                                min_gap_m=params.gripper,
                                                max_span_m=d_max * (1.0 + _SPAN_SLACK), held=held)
-        tangents = rod_tangents(shape[supports], end_tangents(shape) if held else None)
+        tangents = rod_tangents(shape[supports], start_tangent(shape) if held else None)
         converged = cost <= params.cost_threshold
         if not converged:
             warnings.append(f"beam shape cost {cost:.3g} m^2 stays above the threshold "

@@ -77,13 +77,15 @@ class RouteFeatures:
             length S_t shows between the grasps beyond their chord
             (:mod:`core.tasks.routing.straighten`; off: the stretch takes up only what the
             arms' compliance gives).
-        end_holders: The assistive fixtures ``A0`` and ``AE`` are direction holders: clips
+        start_holder: The assistive fixture ``A0`` is a direction holder: a clip
             ``HOLDER_LENGTH_M`` long along the cable with a seat barely deeper than it, so the
-            cable leaves them along the shape's end tangents, and the layout is planned on
-            the rod held there (span model ``beam_held``). A planned clip holds the cable's
-            place but not its direction, so the free ends of the first and the last span bow
-            most (off: ``A0`` and ``AE`` are the planned fixtures' clip; ``turned_start``
-            then turns ``A0``, which it does not do to a holder).
+            cable leaves it along the shape's start tangent, and the layout is planned on the
+            rod held there (span model ``beam_held``). A planned clip holds the cable's place
+            but not its direction, so the free first span bows (off: ``A0`` is the planned
+            fixtures' clip, and ``turned_start`` turns it, which it does not do to a holder).
+            ``A0`` holds the cable from the start, so nothing has to be pushed into it; a
+            holder at ``AE`` was tried and dropped: on development shapes the skill's push in
+            stalled at every attempt on its 50 mm lips.
         carry_guard: The leader's carries (shape tracking, the lay down of a handover, the
             lay of the end) stop once its estimated external force exceeds ``CARRY_GUARD_N``,
             and the attempt ends as a planning failure (off, the default: a carry presses on).
@@ -109,7 +111,7 @@ class RouteFeatures:
     beam_spans: bool = True
     straighten: bool = True
     carry_guard: bool = False
-    end_holders: bool = False
+    start_holder: bool = False
 
     @classmethod
     def names(cls) -> tuple[str, ...]:

@@ -2,8 +2,8 @@
 
 The cell is the planned fixtures plus an assistive fixture ``A0`` at the shape's start, as in
 the paper's experiment, and, where there is room, ``AE`` at its end
-(:attr:`RouteParams.end_fixture`). With ``RouteFeatures.end_holders`` both are direction
-holders (:func:`holder_clip`), which hold the cable along the shape's end tangents. The
+(:attr:`RouteParams.end_fixture`). With ``RouteFeatures.start_holder`` ``A0`` is a direction
+holder (:func:`holder_clip`), which holds the cable along the shape's start tangent. The
 cable's tail lies on the table behind the start (a reserve), the cable passes through ``A0``,
 and its head lies a few centimetres past it, where the leader grasps it first.
 """
@@ -33,7 +33,7 @@ ASSIST_ID = "A0"
 END_ID = "AE"
 #: The largest bend of the taut cable at ``A0``: between its axis and the chord to F1, [rad].
 MAX_ASSIST_BEND_RAD = math.radians(30.0)
-#: Length along the cable of a direction-holding assistive fixture (``end_holders``), in [m].
+#: Length along the cable of the direction-holding ``A0`` (``start_holder``), in [m].
 #: With its seat ``HOLDER_PLAY_M`` deeper than the cable, the cable's direction in it is held
 #: within atan(play / length), under 2 deg; two of the cell's 25 mm cable elements long, so
 #: one element always lies wholly in it (a discrete rod bends only at its vertices).
@@ -50,7 +50,7 @@ def cable_for(layout: Layout, params: RouteParams) -> CableParams:
     With the end fixture the leader holds the head ``leader_distance_m`` past the end.
     """
     past_end = params.leader_distance_m if wants_end_fixture(layout, params) else 0.0
-    assist = holder_clip(params.clip) if params.features.end_holders else params.clip
+    assist = holder_clip(params.clip) if params.features.start_holder else params.clip
     length = (head_grasp_distance(params, assist) + HEAD_MARGIN_M + layout.length
               + params.reserve_m + past_end)
     segment = params.cable.segment_length_m
@@ -130,15 +130,15 @@ def holder_clip(clip: ClipParams) -> ClipParams:
 
 def assistive_clips(fixtures: Sequence[Fixture], clip: ClipParams, params: RouteParams,
                     board: BoardParams) -> dict[str, ClipParams]:
-    """The clips of ``A0`` and ``AE`` where they are not ``clip``: holders with ``end_holders``.
+    """The clip of ``A0`` where it is not ``clip``: a holder with ``start_holder``.
 
-    A holder that would overhang ``board`` is left out: that fixture keeps ``clip``.
+    A holder that would overhang ``board`` is left out: ``A0`` then keeps ``clip``.
     """
-    if not params.features.end_holders:
+    if not params.features.start_holder:
         return {}
     holder = holder_clip(clip)
-    return {f.id: holder for f in fixtures if f.id in (ASSIST_ID, END_ID)
-            and board.overhang(clip_footprint(f, holder)) == 0.0}
+    return {f.id: holder for f in fixtures
+            if f.id == ASSIST_ID and board.overhang(clip_footprint(f, holder)) == 0.0}
 
 
 def head_grasp_distance(params: RouteParams, assist: ClipParams) -> float:
@@ -209,7 +209,7 @@ def build_route_scene(layout: Layout, params: RouteParams) -> tuple[Scene, Cable
     check_layout_reachable(build_scene().board, layout)
     end = (assistive_end_fixture(layout),) if wants_end_fixture(layout, params) else ()
     features = params.features
-    start = assistive_fixture(layout, features.turned_start and not features.end_holders)
+    start = assistive_fixture(layout, features.turned_start and not features.start_holder)
     with_assist = dataclasses.replace(layout, fixtures=(start, *layout.fixtures, *end))
     clip = layout_clip(layout.fixtures, params.clip)  # the layout's clip part, if it records one
     assist = assistive_clips(with_assist.fixtures, clip, params, BoardParams())
