@@ -92,3 +92,19 @@ def test_further_pick_up_points_step_in_along_the_cable_on_the_board():
     off = _line([0.3, BOARD.width], [0.0, 1.0], 0.3, 0.02)
     assert np.all(off[list(head_grasp_indices(off, BOARD)), 1] <= BOARD.width - LAY_DOWN_EDGE_M
                   + 1e-9)
+
+
+def test_a_pick_up_that_missed_moves_further_in_and_keeps_all_when_every_point_missed():
+    from core.tasks.routing.exchange import untried  # noqa: PLC0415  (the routing package)
+
+    shape = _line([0.3, 0.2], [0.0, 1.0], 0.3, 0.1)
+    candidates = head_grasp_indices(shape, BOARD)
+    assert untried(shape, candidates, ()) == candidates
+    first = tuple(shape[candidates[0], :2])
+    assert untried(shape, candidates, (first,)) == candidates[1:]
+    # A miss 1 cm from a point rules it out: 1 cm toward the head only the first, 1 cm in
+    # from it the first two (each 1 cm away).
+    assert untried(shape, candidates, ((first[0], first[1] + 0.01),)) == candidates[1:]
+    assert untried(shape, candidates, ((first[0], first[1] - 0.01),)) == candidates[2:]
+    every = tuple(tuple(shape[k, :2]) for k in candidates)
+    assert untried(shape, candidates, every) == candidates

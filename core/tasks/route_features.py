@@ -86,6 +86,10 @@ class RouteFeatures:
             ``A0`` holds the cable from the start, so nothing has to be pushed into it; a
             holder at ``AE`` was tried and dropped: on development shapes the skill's push in
             stalled at every attempt on its 50 mm lips.
+        skip_missed: A pick up of the head that closed on nothing is not tried again at that
+            point: the next attempt takes the next point further in along S_t
+            (:func:`core.tasks.routing.exchange.untried`; off: the same S_t gives the same
+            point, and the fingers close on nothing there again).
         carry_guard: The leader's carries (shape tracking, the lay down of a handover, the
             lay of the end) stop once its estimated external force exceeds ``CARRY_GUARD_N``,
             and the attempt ends as a planning failure (off, the default: a carry presses on).
@@ -112,6 +116,7 @@ class RouteFeatures:
     straighten: bool = True
     carry_guard: bool = False
     start_holder: bool = False
+    skip_missed: bool = False
 
     @classmethod
     def names(cls) -> tuple[str, ...]:

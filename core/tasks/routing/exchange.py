@@ -17,7 +17,7 @@ import numpy as np
 
 from core.errors import PlanningError
 from core.motion.tracking_poses import LEADER_EULER_RAD, SurfacePose
-from core.tasks.handover import head_grasp_indices, lay_down_point
+from core.tasks.handover import PICK_UP_STEP_M, head_grasp_indices, lay_down_point
 from core.tasks.role_assignment import RoleChoice
 from core.tasks.routing.goal import FixtureGoal
 from core.tasks.routing.paths import continuous_yaw, unit, wrist_turns
@@ -67,7 +67,8 @@ def hand_over(router: Router, goal: FixtureGoal, choice: RoleChoice) -> None:
     motion.open(giver)
     laid = router.cell.state().arm(giver).tcp_position.copy()
     motion.lift(giver, 0.0, to_height=motion.z_free_m)
-    router.state = dataclasses.replace(router.state, roles=choice.roles, laid_head=laid)
+    router.state = dataclasses.replace(router.state, roles=choice.roles, laid_head=laid,
+                                       missed_picks=())
     laid_mm = np.round(laid[:2] * 1e3).astype(int).tolist()
     router.event("handover", f"{router.state.fixture}: the {giver} arm laid the head down at "
                              f"{laid_mm} mm; the {choice.roles.leader} arm leads (total reach "
@@ -120,6 +121,8 @@ def pick_up_head(router: Router, goal: FixtureGoal) -> None:
     candidates = head_grasp_indices(observed, router.scene.board)
     if not router.params.features.clear_descent:
         candidates = candidates[:1]
+    if router.params.features.skip_missed:
+        candidates = untried(observed, candidates, router.state.missed_picks)
     errors = []
     for k in candidates:
         tangent = observed[k + 1, :2] - observed[k - 1, :2]
@@ -137,8 +140,26 @@ def pick_up_head(router: Router, goal: FixtureGoal) -> None:
         raise PlanningError(f"no pick up of the head at {len(errors)} points: "
                             + " | ".join(errors))
     if not motion.close_gripper(leader, cable_z_m=float(observed[k, 2])):
+        missed = (*router.state.missed_picks, (float(observed[k, 0]), float(observed[k, 1])))
+        router.state = dataclasses.replace(router.state, missed_picks=missed)
         router.let_go_missed(leader, "the head")
     router.event("setup", f"{router.state.fixture}: the {leader} arm holds the head again")
+
+
+def untried(observed: np.ndarray, candidates: tuple[int, ...],
+            missed_xy: tuple[tuple[float, float], ...]) -> tuple[int, ...]:
+    """``candidates`` (indices of S_t (N, 3)) less those within a pick-up step of a miss.
+
+    A pick up that closed on nothing at a point would close on nothing there again: the
+    same S_t gives the same target, so the next attempt goes further in along the cable
+    (``skip_missed``). If every candidate lies near a miss, all are kept.
+    """
+    if not missed_xy:
+        return candidates
+    missed = np.asarray(missed_xy, dtype=float)  # (M, 2)
+    far = tuple(k for k in candidates
+                if np.linalg.norm(missed - observed[k, :2], axis=1).min() >= PICK_UP_STEP_M)
+    return far or candidates
 
 
 def carry_turns(router: Router, goal: FixtureGoal, T_grasp: np.ndarray) -> tuple[float, float]:

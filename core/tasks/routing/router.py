@@ -63,6 +63,8 @@ class RouteState:
         laid_head: Where the head was last laid down (3,) [m]; None before a handover.
         laid_shape: S_t seen right after that lay down (N, 3) [m].
         believed: Ids of the fixtures the router believes clipped.
+        missed_picks: Where pick ups of the head closed on nothing since it was last laid
+            down, (x, y) in [m] (``skip_missed``).
     """
 
     roles: ArmRoles = field(default_factory=ArmRoles)
@@ -71,6 +73,7 @@ class RouteState:
     laid_head: np.ndarray | None = None
     laid_shape: np.ndarray | None = None
     believed: frozenset[str] = frozenset()
+    missed_picks: tuple[tuple[float, float], ...] = ()
 
 
 class Router:
