@@ -84,8 +84,9 @@ class RouteFeatures:
             but not its direction, so the free first span bows (off: ``A0`` is the planned
             fixtures' clip, and ``turned_start`` turns it, which it does not do to a holder).
             ``A0`` holds the cable from the start, so nothing has to be pushed into it; a
-            holder at ``AE`` was tried and dropped: on development shapes the skill's push in
-            stalled at every attempt on its 50 mm lips.
+            holder at ``AE`` was tried and dropped: the skill's push in stalled on its 50 mm
+            lips at all nine attempts on two development shapes (with the clip's jaws and
+            with jaws five times softer).
         skip_missed: A pick up of the head that closed on nothing is not tried again at that
             point: the next attempt takes the next point further in along S_t
             (:func:`core.tasks.routing.exchange.untried`; off: the same S_t gives the same
