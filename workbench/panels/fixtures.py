@@ -154,7 +154,8 @@ class FixturesPanel(Panel):
         self.span_model = gui.add_dropdown(
             "Span model", SPAN_MODELS, initial_value=state.params.span_model,
             hint="chord: the paper's taut segments; beam: an elastic rod through the clips, "
-                 "the fixtures moved along the shape for it")
+                 "the fixtures moved along the shape for it; beam_held: that rod held along "
+                 "the shape at its start (a direction-holding start fixture)")
 
         @self.span_model.on_update
         def _(event: viser.GuiEvent) -> None:
