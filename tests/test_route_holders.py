@@ -50,7 +50,7 @@ def test_a_holder_is_the_clip_made_long_and_shallow_so_it_holds_direction():
     at_edge = dataclasses.replace(ends[0], position=np.array([0.01, 0.2]))
     assert assistive_clips((at_edge, ends[1]), clip, HELD, BoardParams()) == {}
     # The head grasp moves out by what the holder adds to the clip's half length.
-    extra = head_grasp_distance(HELD, holder) - HELD.head_grasp_m
+    extra = head_grasp_distance(HELD, holder, clip) - HELD.head_grasp_m
     assert extra == pytest.approx((HOLDER_LENGTH_M - clip.width_m) / 2)
 
 

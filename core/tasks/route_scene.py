@@ -51,7 +51,7 @@ def cable_for(layout: Layout, params: RouteParams) -> CableParams:
     """
     past_end = params.leader_distance_m if wants_end_fixture(layout, params) else 0.0
     assist = holder_clip(params.clip) if params.features.start_holder else params.clip
-    length = (head_grasp_distance(params, assist) + HEAD_MARGIN_M + layout.length
+    length = (head_grasp_distance(params, assist, params.clip) + HEAD_MARGIN_M + layout.length
               + params.reserve_m + past_end)
     segment = params.cable.segment_length_m
     n = max(4, math.ceil(length / segment))
@@ -141,13 +141,14 @@ def assistive_clips(fixtures: Sequence[Fixture], clip: ClipParams, params: Route
             if f.id == ASSIST_ID and board.overhang(clip_footprint(f, holder)) == 0.0}
 
 
-def head_grasp_distance(params: RouteParams, assist: ClipParams) -> float:
+def head_grasp_distance(params: RouteParams, assist: ClipParams, planned: ClipParams) -> float:
     """How far past ``A0``'s point the leader grasps the head first, in [m].
 
-    ``head_grasp_m`` past a planned clip's outer edge: a holder, longer along the cable,
-    moves the grasp out by as much as it is longer, so the fingers keep their room.
+    ``head_grasp_m`` past a planned clip's outer edge: a holder at ``A0``, longer along the
+    cable than the ``planned`` fixtures' clip, moves the grasp out by as much as it is longer,
+    so the fingers keep their room.
     """
-    return params.head_grasp_m + assist.outer_half_width_m - params.clip.outer_half_width_m
+    return params.head_grasp_m + assist.outer_half_width_m - planned.outer_half_width_m
 
 
 def wants_end_fixture(layout: Layout, params: RouteParams) -> bool:
@@ -158,12 +159,13 @@ def wants_end_fixture(layout: Layout, params: RouteParams) -> bool:
 
 
 def initial_cable_points(layout: Layout, cable: CableParams, clip: ClipHandle,
-                         params: RouteParams, board: BoardParams) -> np.ndarray:
+                         params: RouteParams, board: BoardParams, *,
+                         planned: ClipParams) -> np.ndarray:
     """The cable's start: tail on the table behind the start, through A0, head just past it.
 
     From the head the cable runs back through the assistive fixture, down onto the board, along
     the start's tangent off the board's edge and down onto the table, where the rest of it lies
-    straight.
+    straight. ``clip`` is ``A0``'s, ``planned`` the planned fixtures' clip.
 
     Returns:
         A polyline (K, 3) from the tail to the head, at least the cable's length, in [m].
@@ -171,7 +173,7 @@ def initial_cable_points(layout: Layout, cable: CableParams, clip: ClipHandle,
     entry = clip.hold_world
     axis = start_axis(clip, layout)
     back = -axis[:2]
-    head = entry + (head_grasp_distance(params, clip.params) + HEAD_MARGIN_M) * axis
+    head = entry + (head_grasp_distance(params, clip.params, planned) + HEAD_MARGIN_M) * axis
     r = cable.radius_m
     # Level through the clip (its slot is only a little taller than the cable), then down.
     level = np.r_[entry[:2] + max(0.02, clip.params.outer_half_width_m + 0.005) * back,
@@ -214,7 +216,8 @@ def build_route_scene(layout: Layout, params: RouteParams) -> tuple[Scene, Cable
     clip = layout_clip(layout.fixtures, params.clip)  # the layout's clip part, if it records one
     assist = assistive_clips(with_assist.fixtures, clip, params, BoardParams())
     probe = build_scene(with_assist, cable=None, clip=clip, clip_by_id=assist, check_reach=False)
-    points = initial_cable_points(layout, cable, probe.clips[0], params, probe.board)
+    points = initial_cable_points(layout, cable, probe.clips[0], params, probe.board,
+                                  planned=clip)
     scene = build_scene(with_assist, cable=cable, clip=clip, clip_by_id=assist,
                         cable_points=points, timestep_s=params.cell.physics_dt_s,
                         check_reach=False, grasp_equalities=True)

@@ -317,7 +317,7 @@ class Router:
 
     def _head_grasp_pose(self) -> np.ndarray:
         axis = start_axis(self.assist, self.layout)
-        reach = head_grasp_distance(self.params, self.assist.params)
+        reach = head_grasp_distance(self.params, self.assist.params, self.scene.clips[1].params)
         head = self.assist.hold_world + reach * axis
         return SurfacePose(head[:2], 0.0, LEADER_EULER_RAD, axis[:2], self.z_entry).T_board_tcp
 
