@@ -61,8 +61,9 @@ def add_arguments(parser: argparse.ArgumentParser,
     if span_model:
         parser.add_argument("--span-model", choices=SPAN_MODELS, default=_DEFAULTS.span_model,
                             help="shape cost between supports: chord (the paper's taut "
-                                 "segments) or beam (an elastic rod through pin supports; the "
-                                 f"supports are moved along the shape for it) "
+                                 "segments), beam (an elastic rod through pin supports; the "
+                                 "supports are moved along the shape for it) or beam_held "
+                                 "(that rod held along the shape at its start) "
                                  f"[{_DEFAULTS.span_model}]")
     parser.add_argument("--scale", type=float, default=None,
                         help="metres per pixel (images), per SVG user unit or per unit of a DXF "
