@@ -103,3 +103,13 @@ def test_a_holder_keeps_the_cables_direction_where_a_planned_clip_lets_it_turn()
     held = _turn_under_a_side_pull_deg(HELD.features, 0.1)
     clip = _turn_under_a_side_pull_deg(RouteFeatures().without("turned_start"), 0.1)
     assert held < 8.0 and clip > 15.0
+
+
+@pytest.mark.slow
+def test_a_run_reports_start_holder_only_where_a0_is_a_holder():
+    from core.tasks.routing import Router  # noqa: PLC0415  (the whole cell)
+
+    layout = plan_fixtures(harness_path(7), route_plan_params(
+        PlanParams(gripper=ROUTE_GRIPPER_M), HELD.features))
+    assert "start_holder" in Router(layout, HELD, record=False)._applied_features()
+    assert "start_holder" not in Router(layout, RouteParams(), record=False)._applied_features()

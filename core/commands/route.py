@@ -77,7 +77,7 @@ def route_features_from_args(args: argparse.Namespace) -> RouteFeatures:
 def route_plan_params(params: PlanParams, features: RouteFeatures) -> PlanParams:
     """The planner options a route plans with: ``params`` on the span model the features pick.
 
-    ``beam_spans`` plans on the rod through pins, held at its ends with ``start_holder``.
+    ``beam_spans`` plans on the rod through pins, held at its start with ``start_holder``.
     """
     if not features.beam_spans:
         return params.replace(span_model="chord")

@@ -22,7 +22,7 @@ def check_layout(
 ) -> None:
     """Raise SceneError on an overhanging shape or clip, overlapping clips or a short cable.
 
-    ``clip_by_id`` gives the fixtures whose clip is not ``clip`` theirs, by fixture id.
+    ``clip_by_id`` gives, by fixture id, the clip of each fixture whose clip is not ``clip``.
     """
     over = board.overhang(layout.points)
     if over > 0.0:

@@ -175,7 +175,8 @@ def initial_cable_points(layout: Layout, cable: CableParams, clip: ClipHandle,
     back = -axis[:2]
     head = entry + (head_grasp_distance(params, clip.params, planned) + HEAD_MARGIN_M) * axis
     r = cable.radius_m
-    # Level through the clip (its slot is only a little taller than the cable), then down.
+    # Level through the clip (its slot is only a little taller than the cable) to 5 mm past
+    # its outer edge, at least 2 cm, then down.
     level = np.r_[entry[:2] + max(0.02, clip.params.outer_half_width_m + 0.005) * back,
                   entry[2]]
     drop = np.r_[entry[:2] + 0.08 * back, r]

@@ -150,8 +150,8 @@ def untried(observed: np.ndarray, candidates: tuple[int, ...],
             missed_xy: tuple[tuple[float, float], ...]) -> tuple[int, ...]:
     """``candidates`` (indices of S_t (N, 3)) less those within a pick-up step of a miss.
 
-    A pick up that closed on nothing at a point would close on nothing there again: the
-    same S_t gives the same target, so the next attempt goes further in along the cable
+    The same S_t gives the same target, so a pick up that closed on nothing at a point is
+    likely to close on nothing there again; the next attempt goes further in along the cable
     (``skip_missed``). If every candidate lies near a miss, all are kept.
     """
     if not missed_xy:

@@ -37,7 +37,12 @@ from core.tasks.grasp import EqualityGrasp, GraspModel
 from core.tasks.recording import Recorder
 from core.tasks.role_assignment import RoleChoice, choose_roles
 from core.tasks.route_params import RouteParams
-from core.tasks.route_scene import build_route_scene, head_grasp_distance, start_axis
+from core.tasks.route_scene import (
+    build_route_scene,
+    head_grasp_distance,
+    holder_clip,
+    start_axis,
+)
 from core.tasks.routing import fixture_loop, tracking
 from core.tasks.routing.arm_planning import ArmPlanner, park_position
 from core.tasks.routing.goal import FixtureGoal, expected_grasp_xy, fixture_goal, grasp_distance
@@ -193,9 +198,14 @@ class Router:
             seed=self.params.seed, features=self._applied_features())
 
     def _applied_features(self) -> tuple[str, ...]:
-        """The additions this run had: ``beam_spans`` only if the layout was planned on it."""
-        beam = self.layout.params.span_model in ("beam", "beam_held")
-        return tuple(f for f in self.params.features.enabled() if f != "beam_spans" or beam)
+        """The additions this run had.
+
+        ``beam_spans`` only if the layout was planned on it, ``start_holder`` only if ``A0``
+        is a holder (one that would overhang the board is not built).
+        """
+        applied = {"beam_spans": self.layout.params.span_model in ("beam", "beam_held"),
+                   "start_holder": self.assist.params == holder_clip(self.scene.clips[1].params)}
+        return tuple(f for f in self.params.features.enabled() if applied.get(f, True))
 
     def grasp_head(self) -> None:
         """The leader comes down on the cable's head past the assistive fixture and grasps it."""
