@@ -41,16 +41,16 @@ ROOM_M = 0.02
 
 
 def _rod(supports_xy: np.ndarray,
-         start_tangent: np.ndarray | None = None) -> tuple[CubicSpline, float]:
+         held_along: np.ndarray | None = None) -> tuple[CubicSpline, float]:
     """The cubic spline through the supports ((K, 2) [m]) and its last knot.
 
     The parameter is the cumulative chord length between the supports. Without
-    ``start_tangent`` the spline is natural (K >= 3: pins at the ends); with it (a (2,) unit
+    ``held_along`` the spline is natural (K >= 3: pins at the ends); with it (a (2,) unit
     vector, K >= 2) its start is clamped along it (a held start), its last end natural.
     """
     p = np.asarray(supports_xy, dtype=float)
     u = np.concatenate([[0.0], np.cumsum(np.linalg.norm(np.diff(p, axis=0), axis=1))])
-    bc = "natural" if start_tangent is None else ((1, start_tangent), (2, np.zeros(2)))
+    bc = "natural" if held_along is None else ((1, held_along), (2, np.zeros(2)))
     return CubicSpline(u, p, bc_type=bc), float(u[-1])
 
 
@@ -64,38 +64,38 @@ def start_tangent(points: np.ndarray) -> np.ndarray:
     return (p[1] - p[0]) / np.linalg.norm(p[1] - p[0])
 
 
-def rod_through(supports_xy: np.ndarray, held: np.ndarray | None = None) -> np.ndarray:
+def rod_through(supports_xy: np.ndarray, held_along: np.ndarray | None = None) -> np.ndarray:
     """The elastic rod's centre line through pin supports: the natural cubic spline.
 
-    With ``held`` the spline is clamped at its start along that tangent.
+    With ``held_along`` the spline is clamped at its start along that tangent.
 
     Args:
         supports_xy: Support points in order along the cable, in [m].  # (K, 2), K >= 2
-        held: The unit tangent the start is held along (:func:`start_tangent`), or None
-            for a free start.  # (2,)
+        held_along: The unit tangent the start is held along (:func:`start_tangent`), or
+            None for a free start.  # (2,)
 
     Returns:
         The centre line sampled densely from the first support to the last, in [m].  # (M, 2)
     """
     p = np.asarray(supports_xy, dtype=float)
-    if p.shape[0] == 2 and held is None:
+    if p.shape[0] == 2 and held_along is None:
         return p
-    spline, length = _rod(p, held)
+    spline, length = _rod(p, held_along)
     return spline(np.linspace(0.0, length, max(int(length * _ROD_SAMPLES_PER_M), 8)))
 
 
-def rod_tangents(supports_xy: np.ndarray, held: np.ndarray | None = None) -> np.ndarray:
+def rod_tangents(supports_xy: np.ndarray, held_along: np.ndarray | None = None) -> np.ndarray:
     """The rod's unit tangent at each support (K, 2), along the supports' order.
 
     Args:
         supports_xy: Support points in order along the cable, in [m].  # (K, 2), K >= 2
-        held: The start's held tangent, as for :func:`rod_through`.  # (2,)
+        held_along: The start's held tangent, as for :func:`rod_through`.  # (2,)
     """
     p = np.asarray(supports_xy, dtype=float)
-    if p.shape[0] == 2 and held is None:
+    if p.shape[0] == 2 and held_along is None:
         d = np.repeat((p[1] - p[0])[None], 2, axis=0)
     else:
-        spline, _ = _rod(p, held)
+        spline, _ = _rod(p, held_along)
         d = spline(spline.x, 1)
     return d / np.linalg.norm(d, axis=1, keepdims=True)
 

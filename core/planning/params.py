@@ -41,6 +41,8 @@ SPAN_MODELS: tuple[str, ...] = ("chord", "beam", "beam_held")
 (an elastic rod through pin supports, :mod:`core.planning.beam_spans`) and ``beam_held``
 (that rod with its start held along the shape's start tangent, as by a direction-holding
 assistive fixture at the shape's start)."""
+ROD_SPAN_MODELS: tuple[str, ...] = ("beam", "beam_held")
+"""The span models that plan on the elastic rod (:mod:`core.planning.beam_spans`)."""
 
 
 class Bound(NamedTuple):

@@ -35,7 +35,7 @@ from core.planning.curvature import (
 )
 from core.planning.layout import CurvatureProfile, Fixture, Layout
 from core.planning.optimal import optimal_supports, support_reasons
-from core.planning.params import PlanParams, check_shape_bounds
+from core.planning.params import ROD_SPAN_MODELS, PlanParams, check_shape_bounds
 from core.planning.sag import SagModel, sag_model_for
 from core.planning.shape_cost import chord_deviation, span_cost
 from core.shape.curve import find_self_intersection, jitter_loop, resample, validate_curve
@@ -114,7 +114,7 @@ def plan_fixtures(points: np.ndarray, params: PlanParams | None = None) -> Layou
     supports, cost_history, converged = placed.supports, placed.history, placed.converged
     reasons, cost, tangents = placed.reasons, placed.cost, None
     held = params.span_model == "beam_held"
-    if params.span_model in ("beam", "beam_held") and supports.size > 2:
+    if params.span_model in ROD_SPAN_MODELS and supports.size > 2:
         supports, reasons, cost = moved_on_rod(shape, step, supports, reasons,
                                                min_gap_m=params.gripper,
                                                max_span_m=d_max * (1.0 + _SPAN_SLACK), held=held)

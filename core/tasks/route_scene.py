@@ -209,17 +209,19 @@ def build_route_scene(layout: Layout, params: RouteParams) -> tuple[Scene, Cable
     The reach of the planned fixtures is checked; the assistive fixture needs no arm.
     """
     cable = cable_for(layout, params)
-    check_layout_reachable(build_scene().board, layout)
+    board = BoardParams()  # build_scene's default board, without compiling a cell for it
+    check_layout_reachable(board, layout)
     end = (assistive_end_fixture(layout),) if wants_end_fixture(layout, params) else ()
     features = params.features
     start = assistive_fixture(layout, features.turned_start and not features.start_holder)
     with_assist = dataclasses.replace(layout, fixtures=(start, *layout.fixtures, *end))
     clip = layout_clip(layout.fixtures, params.clip)  # the layout's clip part, if it records one
-    assist = assistive_clips(with_assist.fixtures, clip, params, BoardParams())
-    probe = build_scene(with_assist, cable=None, clip=clip, clip_by_id=assist, check_reach=False)
+    assist = assistive_clips(with_assist.fixtures, clip, params, board)
+    probe = build_scene(with_assist, board=board, cable=None, clip=clip, clip_by_id=assist,
+                        check_reach=False)
     points = initial_cable_points(layout, cable, probe.clips[0], params, probe.board,
                                   planned=clip)
-    scene = build_scene(with_assist, cable=cable, clip=clip, clip_by_id=assist,
+    scene = build_scene(with_assist, board=board, cable=cable, clip=clip, clip_by_id=assist,
                         cable_points=points, timestep_s=params.cell.physics_dt_s,
                         check_reach=False, grasp_equalities=True)
     _damp_twist(scene)

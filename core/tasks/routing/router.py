@@ -27,6 +27,7 @@ from core.errors import ParameterError, PlanningError, SimulationDiverged
 from core.motion.rrt import seed_sampling
 from core.motion.tracking_poses import LEADER_EULER_RAD, SurfacePose, TrackingParams
 from core.planning.layout import Layout
+from core.planning.params import ROD_SPAN_MODELS
 from core.planning.sag import sag_model_for
 from core.recording.context import RecordingContext
 from core.sim.cell_state import CellState
@@ -203,7 +204,7 @@ class Router:
         ``beam_spans`` only if the layout was planned on it, ``start_holder`` only if ``A0``
         is a holder (one that would overhang the board is not built).
         """
-        applied = {"beam_spans": self.layout.params.span_model in ("beam", "beam_held"),
+        applied = {"beam_spans": self.layout.params.span_model in ROD_SPAN_MODELS,
                    "start_holder": self.assist.params == holder_clip(self.scene.clips[1].params)}
         return tuple(f for f in self.params.features.enabled() if applied.get(f, True))
 
