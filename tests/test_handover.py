@@ -10,10 +10,13 @@ from core.sim.scene import BoardParams
 from core.tasks.handover import (
     HEAD_MARGIN_M,
     LAY_DOWN_EDGE_M,
+    LAY_MIN_M,
+    LAY_SLACK_M,
     PICK_UP_INSET_M,
     PICK_UP_STEP_M,
     head_grasp_index,
     head_grasp_indices,
+    held_reach,
     lay_down_point,
 )
 
@@ -47,6 +50,32 @@ def test_lay_down_shortens_for_the_board_edge_then_gives_up_midway():
                                   board=BOARD, reach_m=0.14)
     np.testing.assert_allclose(point, [0.645, 0.15])
     np.testing.assert_allclose(along, np.array([0.03, -0.1]) / np.hypot(0.03, 0.1))
+
+
+def test_held_reach_is_the_cable_held_from_the_support_less_the_slack():
+    # S_t leaves the support at (0.1, 0.2) along +x for 0.1 m, then turns up +y for 0.2 m;
+    # the hand holds it 0.15 m up the turn: 0.25 m of cable from the support.
+    run = _line([0.1, 0.2], [1.0, 0.0], 0.05, 0.1)
+    rise = _line([0.2, 0.2], [0.0, 1.0], 0.0, 0.2)[1:]
+    observed = np.r_[run, rise]
+    reach = held_reach(observed, [0.1, 0.2], [0.2, 0.35])
+    assert reach == pytest.approx(0.25 - LAY_SLACK_M, abs=1e-9)
+    # A hand next to the support holds almost nothing: the shortest lay.
+    assert held_reach(observed, [0.1, 0.2], [0.11, 0.2]) == LAY_MIN_M
+
+
+def test_lay_down_keeps_the_laid_line_clear_of_other_clips():
+    # Reaches 0.4, 0.333, 0.267, 0.2 m from x = 0.1 past a clip 2.5 cm beside the axis at
+    # x = 0.4: the full reach's end is 10 cm clear of it but its line passes 2.5 cm from it;
+    # the next two end within 7 cm of it; the half reach stops 10 cm short. Without the
+    # line's clearance the full reach is taken.
+    clip = np.array([[0.4, 0.225]])
+    point, _ = lay_down_point([0.1, 0.2], [1.0, 0.0], [0.6, 0.25], clip, board=BOARD,
+                              reach_m=0.4, line_clearance_m=0.03)
+    np.testing.assert_allclose(point, [0.3, 0.2])
+    point, _ = lay_down_point([0.1, 0.2], [1.0, 0.0], [0.6, 0.25], clip, board=BOARD,
+                              reach_m=0.4)
+    np.testing.assert_allclose(point, [0.5, 0.2])
 
 
 def test_lay_down_keeps_clear_of_other_clips():

@@ -28,6 +28,15 @@ PICK_UP_INSET_M = 0.12
 PICK_UP_STEP_M = 0.02
 #: Lay-down distances tried, from ``reach_m`` down to this fraction of it.
 SHORTEST_REACH = 0.5
+#: Cable left slack when the head is laid at the held length (``lay_at_length``), in [m]:
+#: S_t's arc length is read at its vertices, and a lay past the held length would draw the
+#: cable out through the support.
+LAY_SLACK_M = 0.02
+#: Shortest lay-down distance at the held length, in [m].
+LAY_MIN_M = 0.05
+#: Least distance of another clip's entry from the laid cable's line (``lay_at_length``), in
+#: [m]: a clip's half-length and the cable's radius, and a margin.
+LAY_LINE_CLEARANCE_M = 0.03
 REACHES_TRIED = 4
 
 
@@ -39,6 +48,7 @@ def lay_down_point(
     *,
     board: BoardParams,
     reach_m: float,
+    line_clearance_m: float = 0.0,
 ) -> tuple[np.ndarray, np.ndarray]:
     """Where the head is laid down (2,) and the cable's direction there (2,), in [m].
 
@@ -46,7 +56,8 @@ def lay_down_point(
     an angle to it, the stiff cable stores the bend around the clip and springs back when let
     go, away from where the pick up looks for it. The distance is the
     longest of ``reach_m`` and shorter ones (down to half) that keeps the head
-    ``LAY_DOWN_EDGE_M`` inside the board and ``LAY_DOWN_CLEARANCE_M`` from the other clips;
+    ``LAY_DOWN_EDGE_M`` inside the board and ``LAY_DOWN_CLEARANCE_M`` from the other clips,
+    and the line from the support to it ``line_clearance_m`` from them;
     if none does, it is laid midway toward ``goal_xy``.
 
     Args:
@@ -56,6 +67,8 @@ def lay_down_point(
         other_clips_xy: Entries of the clips other than the support. # (K, 2)
         board: The board.
         reach_m: The longest lay-down distance from the support, in [m].
+        line_clearance_m: Least distance of the other clips from the laid line, in [m]
+            (0: not checked).
 
     Raises:
         ParameterError: A zero axis, a goal on the support or a reach that is not positive.
@@ -75,11 +88,42 @@ def lay_down_point(
     others = np.asarray(other_clips_xy, dtype=float).reshape(-1, 2)
     for reach in np.linspace(reach_m, SHORTEST_REACH * reach_m, REACHES_TRIED):
         x = support + reach * axis
-        clear = others.size == 0 or np.linalg.norm(others - x, axis=1).min() >= (
-            LAY_DOWN_CLEARANCE_M)
+        clear = others.size == 0 or (
+            np.linalg.norm(others - x, axis=1).min() >= LAY_DOWN_CLEARANCE_M
+            and _segment_distance(others, support, x).min() >= line_clearance_m)
         if board.inside(x, LAY_DOWN_EDGE_M)[0] and clear:
             return x, axis
     return support + 0.5 * span, span / length
+
+
+def held_reach(observed: np.ndarray, support_xy: np.ndarray, grasp_xy: np.ndarray) -> float:
+    """The lay-down distance at the held length (``lay_at_length``), in [m].
+
+    The held length is S_t's arc length from its point nearest the support to its point
+    nearest the grasp, less ``LAY_SLACK_M``, at least ``LAY_MIN_M``. Laid straight out of the
+    support at that distance, the cable lies as long as it is between the support and the
+    hand; laid closer, the stiff cable buckles into a loop, which springs out when the hand
+    opens and carries the head far from where it was laid.
+
+    Args:
+        observed: S_t, tail to head, in [m].  # (N, 2+)
+        support_xy: The previous support.  # (2,)
+        grasp_xy: The giving hand's grasp (its TCP).  # (2,)
+    """
+    p = np.asarray(observed, dtype=float)[:, :2]
+    if p.ndim != 2 or len(p) < 2:
+        raise ParameterError(f"observed must be a (N >= 2, 2+) polyline, got {p.shape}")
+    arc = arc_length(p)
+    s_support = arc[int(np.argmin(np.linalg.norm(p - np.asarray(support_xy)[:2], axis=1)))]
+    s_grasp = arc[int(np.argmin(np.linalg.norm(p - np.asarray(grasp_xy)[:2], axis=1)))]
+    return max(float(s_grasp - s_support) - LAY_SLACK_M, LAY_MIN_M)
+
+
+def _segment_distance(points: np.ndarray, a: np.ndarray, b: np.ndarray) -> np.ndarray:
+    """Distance of each of ``points`` (K, 2) from the segment ``a``-``b``, (K,) [m]."""
+    ab = b - a
+    t = np.clip((points - a) @ ab / max(float(ab @ ab), 1e-18), 0.0, 1.0)
+    return np.linalg.norm(points - (a + t[:, None] * ab), axis=1)
 
 
 def head_grasp_index(observed: np.ndarray, board: BoardParams) -> int:

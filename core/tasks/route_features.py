@@ -93,6 +93,11 @@ class RouteFeatures:
             point: the next attempt takes the next point further in along S_t
             (:func:`core.tasks.routing.exchange.untried`; off: the same S_t gives the same
             point, and the fingers close on nothing there again).
+        lay_at_length: In a handover the head is laid straight out of the previous support by
+            the length of cable the leader holds from it on S_t, less a slack
+            (:func:`core.tasks.handover.held_reach`), the laid line clear of the other clips
+            (off: at ``handover_reach_m``, where a longer held cable buckles into a loop that
+            springs out when the hand opens and carries the head off).
         carry_guard: The leader's carries (shape tracking, the lay down of a handover, the
             lay of the end) stop once its estimated external force exceeds ``CARRY_GUARD_N``,
             and the attempt ends as a planning failure (off, the default: a carry presses on).
@@ -120,6 +125,7 @@ class RouteFeatures:
     carry_guard: bool = False
     start_holder: bool = False
     skip_missed: bool = False
+    lay_at_length: bool = False
 
     @classmethod
     def names(cls) -> tuple[str, ...]:

@@ -17,7 +17,13 @@ import numpy as np
 
 from core.errors import PlanningError
 from core.motion.tracking_poses import LEADER_EULER_RAD, SurfacePose
-from core.tasks.handover import PICK_UP_STEP_M, head_grasp_indices, lay_down_point
+from core.tasks.handover import (
+    LAY_LINE_CLEARANCE_M,
+    PICK_UP_STEP_M,
+    head_grasp_indices,
+    held_reach,
+    lay_down_point,
+)
 from core.tasks.role_assignment import RoleChoice
 from core.tasks.routing.goal import FixtureGoal
 from core.tasks.routing.paths import continuous_yaw, unit, wrist_turns
@@ -33,12 +39,22 @@ LAID_HEAD_TOLERANCE_M = 0.06
 
 
 def lay_down_target(router: Router, goal: FixtureGoal) -> tuple[np.ndarray, np.ndarray]:
-    """Where the head is laid down and its direction (:func:`handover.lay_down_point`)."""
+    """Where the head is laid down and its direction (:func:`handover.lay_down_point`).
+
+    At ``handover_reach_m`` from the previous support, or with ``lay_at_length`` at the
+    length of cable the leader holds from it on the perceived S_t
+    (:func:`handover.held_reach`), the laid line kept clear of the other clips.
+    """
     index = router.clips.index(goal.clip)
     previous = router.assist if index == 0 else router.clips[index - 1]
     others = np.array([c.entry_world[:2] for c in router.scene.clips if c is not previous])
+    reach, clearance = router.params.handover_reach_m, 0.0
+    if router.params.features.lay_at_length:
+        grasp = router.cell.state().arm(router.state.roles.leader).tcp_position
+        reach = held_reach(router.perceive(), goal.previous_xy, grasp)
+        clearance = LAY_LINE_CLEARANCE_M
     return lay_down_point(goal.previous_xy, previous.axis_world[:2], goal.mouth[:2], others,
-                          board=router.scene.board, reach_m=router.params.handover_reach_m)
+                          board=router.scene.board, reach_m=reach, line_clearance_m=clearance)
 
 
 def hand_over(router: Router, goal: FixtureGoal, choice: RoleChoice) -> None:
