@@ -78,6 +78,23 @@ def test_lay_down_keeps_the_laid_line_clear_of_other_clips():
     np.testing.assert_allclose(point, [0.5, 0.2])
 
 
+def test_a_clip_on_the_axis_turns_the_laid_line_toward_the_goal_side():
+    # A clip on the axis 0.2 m out: the axis's line runs through it; turned 10 deg toward
+    # the goal (on the +y side) the line passes it 3.5 cm off and ends 10.8 cm from it.
+    clip = np.array([[0.3, 0.2]])
+    point, along = lay_down_point([0.1, 0.2], [1.0, 0.0], [0.5, 0.3], clip, board=BOARD,
+                                  reach_m=0.3, line_clearance_m=0.03,
+                                  turns_rad=(np.deg2rad(10.0),))
+    turned = np.array([np.cos(np.deg2rad(10.0)), np.sin(np.deg2rad(10.0))])
+    np.testing.assert_allclose(along, turned)
+    np.testing.assert_allclose(point, np.array([0.1, 0.2]) + 0.3 * turned)
+    # With the goal on the -y side the line turns the other way.
+    _, along = lay_down_point([0.1, 0.2], [1.0, 0.0], [0.5, 0.1], clip, board=BOARD,
+                              reach_m=0.3, line_clearance_m=0.03,
+                              turns_rad=(np.deg2rad(10.0),))
+    np.testing.assert_allclose(along, turned * [1.0, -1.0])
+
+
 def test_lay_down_keeps_clear_of_other_clips():
     # A clip at the full reach: 0.1167 and 0.0933 m end within 7 cm of it, 0.07 m does not.
     point, _ = lay_down_point([0.2, 0.2], [1.0, 0.0], [0.4, 0.25], np.array([[0.34, 0.2]]),

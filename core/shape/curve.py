@@ -60,6 +60,12 @@ class Crossing(NamedTuple):
     point: np.ndarray
 
 
+def rotated(v: np.ndarray, angle_rad: float) -> np.ndarray:
+    """The board-plane vector ``v`` (2,) turned by ``angle_rad`` (counter-clockwise), (2,)."""
+    c, s = math.cos(angle_rad), math.sin(angle_rad)
+    return np.array([c * v[0] - s * v[1], s * v[0] + c * v[1]])
+
+
 def arc_length(points: np.ndarray) -> np.ndarray:
     """Cumulative arc length along a polyline.
 

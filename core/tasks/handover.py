@@ -11,7 +11,7 @@ from __future__ import annotations
 import numpy as np
 
 from core.errors import ParameterError
-from core.shape.curve import arc_length
+from core.shape.curve import arc_length, rotated
 from core.sim.scene import BoardParams
 
 #: Free cable beyond the leader's grasp at the head, in [m].
@@ -37,6 +37,10 @@ LAY_MIN_M = 0.05
 #: Least distance of another clip's entry from the laid cable's line (``lay_at_length``), in
 #: [m]: a clip's half-length and the cable's radius, and a margin.
 LAY_LINE_CLEARANCE_M = 0.03
+#: Turns of the laid line off the support's axis tried at each distance (``lay_at_length``),
+#: toward the goal's side first, in [rad]: where a clip stands on the axis within the held
+#: length, a line turned a little past it still lays the cable out straight.
+LAY_TURNS_RAD = tuple(np.deg2rad((10.0, 20.0, 30.0)))
 REACHES_TRIED = 4
 
 
@@ -49,6 +53,7 @@ def lay_down_point(
     board: BoardParams,
     reach_m: float,
     line_clearance_m: float = 0.0,
+    turns_rad: tuple[float, ...] = (),
 ) -> tuple[np.ndarray, np.ndarray]:
     """Where the head is laid down (2,) and the cable's direction there (2,), in [m].
 
@@ -57,7 +62,8 @@ def lay_down_point(
     go, away from where the pick up looks for it. The distance is the
     longest of ``reach_m`` and shorter ones (down to half) that keeps the head
     ``LAY_DOWN_EDGE_M`` inside the board and ``LAY_DOWN_CLEARANCE_M`` from the other clips,
-    and the line from the support to it ``line_clearance_m`` from them;
+    and the line from the support to it ``line_clearance_m`` from them; at each distance the
+    axis first, then the axis turned by each of ``turns_rad``, toward the goal's side first;
     if none does, it is laid midway toward ``goal_xy``.
 
     Args:
@@ -69,6 +75,7 @@ def lay_down_point(
         reach_m: The longest lay-down distance from the support, in [m].
         line_clearance_m: Least distance of the other clips from the laid line, in [m]
             (0: not checked).
+        turns_rad: Turns of the laid line off the axis tried after it, in [rad] (> 0).
 
     Raises:
         ParameterError: A zero axis, a goal on the support or a reach that is not positive.
@@ -86,13 +93,17 @@ def lay_down_point(
     if axis @ span < 0.0:
         axis = -axis
     others = np.asarray(other_clips_xy, dtype=float).reshape(-1, 2)
+    side = 1.0 if axis[0] * span[1] - axis[1] * span[0] >= 0.0 else -1.0  # the goal's side
+    directions = [axis] + [rotated(axis, sign * side * t) for t in turns_rad
+                           for sign in (1.0, -1.0)]
     for reach in np.linspace(reach_m, SHORTEST_REACH * reach_m, REACHES_TRIED):
-        x = support + reach * axis
-        clear = others.size == 0 or (
-            np.linalg.norm(others - x, axis=1).min() >= LAY_DOWN_CLEARANCE_M
-            and _segment_distance(others, support, x).min() >= line_clearance_m)
-        if board.inside(x, LAY_DOWN_EDGE_M)[0] and clear:
-            return x, axis
+        for direction in directions:
+            x = support + reach * direction
+            clear = others.size == 0 or (
+                np.linalg.norm(others - x, axis=1).min() >= LAY_DOWN_CLEARANCE_M
+                and _segment_distance(others, support, x).min() >= line_clearance_m)
+            if board.inside(x, LAY_DOWN_EDGE_M)[0] and clear:
+                return x, direction
     return support + 0.5 * span, span / length
 
 

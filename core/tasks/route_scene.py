@@ -18,7 +18,7 @@ import numpy as np
 
 from core.clips.choice import layout_clip
 from core.planning.layout import Fixture, Layout
-from core.shape.curve import arc_length
+from core.shape.curve import arc_length, rotated
 from core.sim.cable import CableParams
 from core.sim.clip import ClipHandle, ClipParams
 from core.sim.layout_check import clip_footprint
@@ -91,9 +91,7 @@ def turned_toward(direction: np.ndarray, target: np.ndarray, max_angle_rad: floa
     d = np.asarray(direction, dtype=float) / np.linalg.norm(direction)
     t = np.asarray(target, dtype=float)
     angle = math.atan2(d[0] * t[1] - d[1] * t[0], d @ t)  # signed, from d to t
-    turn = math.copysign(max(abs(angle) - max_angle_rad, 0.0), angle)
-    c, s = math.cos(turn), math.sin(turn)
-    return np.array([c * d[0] - s * d[1], s * d[0] + c * d[1]])
+    return rotated(d, math.copysign(max(abs(angle) - max_angle_rad, 0.0), angle))
 
 
 def assistive_end_fixture(layout: Layout) -> Fixture:

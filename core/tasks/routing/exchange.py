@@ -19,6 +19,7 @@ from core.errors import PlanningError
 from core.motion.tracking_poses import LEADER_EULER_RAD, SurfacePose
 from core.tasks.handover import (
     LAY_LINE_CLEARANCE_M,
+    LAY_TURNS_RAD,
     PICK_UP_STEP_M,
     head_grasp_indices,
     held_reach,
@@ -43,18 +44,21 @@ def lay_down_target(router: Router, goal: FixtureGoal) -> tuple[np.ndarray, np.n
 
     At ``handover_reach_m`` from the previous support, or with ``lay_at_length`` at the
     length of cable the leader holds from it on the perceived S_t
-    (:func:`handover.held_reach`), the laid line kept clear of the other clips.
+    (:func:`handover.held_reach`), the laid line kept clear of the other clips and turned a
+    little off the axis where a clip stands on it.
     """
     index = router.clips.index(goal.clip)
     previous = router.assist if index == 0 else router.clips[index - 1]
     others = np.array([c.entry_world[:2] for c in router.scene.clips if c is not previous])
-    reach, clearance = router.params.handover_reach_m, 0.0
-    if router.params.features.lay_at_length:
-        grasp = router.cell.state().arm(router.state.roles.leader).tcp_position
-        reach = held_reach(router.perceive(), goal.previous_xy, grasp)
-        clearance = LAY_LINE_CLEARANCE_M
+    if not router.params.features.lay_at_length:
+        return lay_down_point(goal.previous_xy, previous.axis_world[:2], goal.mouth[:2],
+                              others, board=router.scene.board,
+                              reach_m=router.params.handover_reach_m)
+    grasp = router.cell.state().arm(router.state.roles.leader).tcp_position
     return lay_down_point(goal.previous_xy, previous.axis_world[:2], goal.mouth[:2], others,
-                          board=router.scene.board, reach_m=reach, line_clearance_m=clearance)
+                          board=router.scene.board,
+                          reach_m=held_reach(router.perceive(), goal.previous_xy, grasp),
+                          line_clearance_m=LAY_LINE_CLEARANCE_M, turns_rad=LAY_TURNS_RAD)
 
 
 def hand_over(router: Router, goal: FixtureGoal, choice: RoleChoice) -> None:
