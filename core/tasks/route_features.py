@@ -98,6 +98,10 @@ class RouteFeatures:
             (:func:`core.tasks.handover.held_reach`), the laid line clear of the other clips
             (off: at ``handover_reach_m``, where a longer held cable buckles into a loop that
             springs out when the hand opens and carries the head off).
+        grasp_search: A follower grasp whose goal the planner cannot reach is tried again up to
+            three times 2 cm farther back along the cable within the attempt (off: the
+            attempt ends as a planning failure, and the next one hands over or grasps 2 cm
+            farther).
         carry_guard: The leader's carries (shape tracking, the lay down of a handover, the
             lay of the end) stop once its estimated external force exceeds ``CARRY_GUARD_N``,
             and the attempt ends as a planning failure (off, the default: a carry presses on).
@@ -126,6 +130,7 @@ class RouteFeatures:
     start_holder: bool = False
     skip_missed: bool = False
     lay_at_length: bool = False
+    grasp_search: bool = False
 
     @classmethod
     def names(cls) -> tuple[str, ...]:

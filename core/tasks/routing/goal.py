@@ -115,13 +115,14 @@ def fixture_goal(clips: tuple[ClipHandle, ...], assist: ClipHandle, index: int, 
     return FixtureGoal(clip, previous_xy, mouth, axis, line, reach, leader)
 
 
-def grasp_distance(goal: FixtureGoal, params: RouteParams, attempt: int) -> float:
-    """The follower's l_p from psi_i at ``attempt``, in [m].
+def grasp_distance(goal: FixtureGoal, params: RouteParams, attempt: int,
+                   extra_m: float = 0.0) -> float:
+    """The follower's l_p from psi_i at ``attempt``, ``extra_m`` farther, in [m].
 
     Later attempts grasp a little farther from the clip (a new pose to plan for), but never
     onto the previous support's clip.
     """
-    l_p = params.grasp_distance_m + 0.02 * (attempt - 1)
+    l_p = params.grasp_distance_m + 0.02 * (attempt - 1) + extra_m
     room = float(np.linalg.norm(goal.mouth[:2] - goal.previous_xy)) - PREVIOUS_CLEARANCE_M
     return max(min(l_p, room), MIN_LEADER_DISTANCE_M)
 

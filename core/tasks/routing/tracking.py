@@ -17,6 +17,7 @@ from typing import TYPE_CHECKING
 import numpy as np
 
 from core.control.robot_model import ARM_DOF
+from core.errors import PlanningError
 from core.motion.tracking_poses import LEADER_EULER_RAD, SurfacePose, tracking_poses
 from core.skills.roles import Role
 from core.tasks.route_params import CARRY_GUARD_N
@@ -33,6 +34,9 @@ APPROACH_YAWS_RAD = (0.0, math.radians(20.0), math.radians(-20.0), math.radians(
                      math.radians(-40.0))
 #: IK solutions of the leader's pose at a fixture scored for the follower's room.
 LEADER_POSTURES = 8
+#: Step and number of the farther grasps the follower tries (``grasp_search``), in [m].
+GRASP_SEARCH_STEP_M = 0.02
+GRASP_SEARCH_STEPS = 3
 
 
 def leader_path(router: Router, goal: FixtureGoal, T_from: np.ndarray) -> np.ndarray:
@@ -113,15 +117,47 @@ def move_follower_to_grasp(router: Router, index: int, goal: FixtureGoal,
                            attempt: int) -> float:
     """Shape tracking, follower: plan to its pose on S_t at l_p from psi_i, then descend.
 
+    With ``grasp_search`` a grasp whose goal the planner cannot reach (most often the
+    follower's hand or approach meets the leader's arm, which stands past the clip) is tried
+    again ``GRASP_SEARCH_STEP_M`` farther back along the cable, up to ``GRASP_SEARCH_STEPS``
+    times, never onto the previous support (:func:`grasp_distance`).
+
     Returns:
         The perceived height of the cable at the grasp, in [m].
+
+    Raises:
+        PlanningError: No grasp distance tried gave a reachable goal.
     """
     router.status("shape tracking: follower")
     observed = router.perceive()
+    distances = [grasp_distance(goal, router.params, attempt)]
+    if router.params.features.grasp_search:
+        for k in range(1, GRASP_SEARCH_STEPS + 1):
+            d = grasp_distance(goal, router.params, attempt, extra_m=k * GRASP_SEARCH_STEP_M)
+            if d > distances[-1] + 1e-9:
+                distances.append(d)
+    errors = []
+    for l_p in distances[:-1]:
+        try:
+            return _follower_grasp_at(router, index, goal, attempt, observed=observed, l_p=l_p)
+        except PlanningError as exc:
+            errors.append(f"l_p {l_p * 1e3:.0f} mm: {exc}")
+    try:
+        return _follower_grasp_at(router, index, goal, attempt, observed=observed,
+                                  l_p=distances[-1])
+    except PlanningError as exc:
+        if not errors:
+            raise
+        errors.append(f"l_p {distances[-1] * 1e3:.0f} mm: {exc}")
+        raise PlanningError("; ".join(errors)) from exc
+
+
+def _follower_grasp_at(router: Router, index: int, goal: FixtureGoal, attempt: int, *,
+                       observed: np.ndarray, l_p: float) -> float:
+    """The follower to its grasp on S_t ``observed`` (N, 3) at ``l_p`` [m] from psi_i."""
     desired = np.array([goal.previous_xy, goal.mouth[:2],
                         goal.mouth[:2] + 2.0 * goal.reach_m * goal.line_xy])
-    tracking = dataclasses.replace(router.tracking,
-                                   grasp_distance_m=grasp_distance(goal, router.params, attempt),
+    tracking = dataclasses.replace(router.tracking, grasp_distance_m=l_p,
                                    leader_distance_m=goal.reach_m)
     supports = np.array([goal.previous_xy, goal.mouth[:2]])
     above = tracking_poses(desired, observed[:, :2], supports, 1, params=tracking,
