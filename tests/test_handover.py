@@ -62,6 +62,8 @@ def test_held_reach_is_the_cable_held_from_the_support_less_the_slack():
     assert reach == pytest.approx(0.25 - LAY_SLACK_M, abs=1e-9)
     # A hand next to the support holds almost nothing: the shortest lay.
     assert held_reach(observed, [0.1, 0.2], [0.11, 0.2]) == LAY_MIN_M
+    with pytest.raises(ParameterError, match="polyline"):
+        held_reach(np.zeros(4), [0.1, 0.2], [0.2, 0.35])
 
 
 def test_lay_down_keeps_the_laid_line_clear_of_other_clips():

@@ -121,9 +121,10 @@ def held_reach(observed: np.ndarray, support_xy: np.ndarray, grasp_xy: np.ndarra
         support_xy: The previous support.  # (2,)
         grasp_xy: The giving hand's grasp (its TCP).  # (2,)
     """
-    p = np.asarray(observed, dtype=float)[:, :2]
-    if p.ndim != 2 or len(p) < 2:
+    p = np.asarray(observed, dtype=float)
+    if p.ndim != 2 or p.shape[1] < 2 or len(p) < 2:
         raise ParameterError(f"observed must be a (N >= 2, 2+) polyline, got {p.shape}")
+    p = p[:, :2]
     arc = arc_length(p)
     s_support = arc[int(np.argmin(np.linalg.norm(p - np.asarray(support_xy)[:2], axis=1)))]
     s_grasp = arc[int(np.argmin(np.linalg.norm(p - np.asarray(grasp_xy)[:2], axis=1)))]
