@@ -17,6 +17,7 @@ from core.shape.curve import (
     find_self_intersection,
     plane_crossings,
     resample,
+    rotated,
     validate_curve,
 )
 
@@ -327,3 +328,21 @@ def test_validate_curve_runs_the_callers_check_before_the_curve_checks():
     with pytest.raises(ShapeError, match="refused by the caller"):  # a crossing, not reached
         validate_curve([[0, 0], [2, 2], [2, 0], [0, 2]], "c.csv", check=refuse)
     assert seen == [(4, 2)]
+
+
+def test_rotated_turns_counter_clockwise_and_keeps_the_length():
+    np.testing.assert_allclose(rotated(np.array([1.0, 0.0]), math.pi / 2), [0.0, 1.0],
+                               atol=1e-15)
+    np.testing.assert_allclose(rotated(np.array([0.0, 2.0]), -math.pi / 2), [2.0, 0.0],
+                               atol=1e-15)
+
+
+@given(st.floats(-10.0, 10.0), st.floats(-10.0, 10.0), st.floats(-math.pi, math.pi))
+@settings(max_examples=50, deadline=None)
+def test_rotated_is_an_isometry_that_turns_by_the_angle(x, y, angle):
+    v = np.array([x, y])
+    w = rotated(v, angle)
+    assert np.linalg.norm(w) == pytest.approx(np.linalg.norm(v), abs=1e-9)
+    if np.linalg.norm(v) > 1e-6:
+        turned = math.atan2(v[0] * w[1] - v[1] * w[0], v @ w)
+        assert math.remainder(turned - angle, 2.0 * math.pi) == pytest.approx(0.0, abs=1e-9)
