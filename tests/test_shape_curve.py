@@ -15,6 +15,7 @@ from core.shape.curve import (
     arc_length,
     drop_repeats,
     find_self_intersection,
+    nearest_arc,
     plane_crossings,
     resample,
     rotated,
@@ -346,3 +347,12 @@ def test_rotated_is_an_isometry_that_turns_by_the_angle(x, y, angle):
     if np.linalg.norm(v) > 1e-6:
         turned = math.atan2(v[0] * w[1] - v[1] * w[0], v @ w)
         assert math.remainder(turned - angle, 2.0 * math.pi) == pytest.approx(0.0, abs=1e-9)
+
+
+def test_nearest_arc_is_the_arc_length_of_the_nearest_vertex():
+    # An L: 0.1 m along +x, then 0.2 m up +y, 1 cm steps; z is ignored.
+    shape = np.r_[np.c_[np.linspace(0, 0.1, 11), np.zeros(11)],
+                  np.c_[np.full(20, 0.1), np.linspace(0.01, 0.2, 20)]]
+    assert nearest_arc(shape, [0.03, 0.004]) == pytest.approx(0.03)
+    assert nearest_arc(shape, [0.13, 0.152]) == pytest.approx(0.25)
+    assert nearest_arc(np.c_[shape, np.ones(len(shape))], [0.13, 0.152, 5.0]) == pytest.approx(0.25)

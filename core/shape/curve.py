@@ -82,6 +82,13 @@ def arc_length(points: np.ndarray) -> np.ndarray:
     return np.concatenate([[0.0], np.cumsum(seg)])
 
 
+def nearest_arc(shape: np.ndarray, xy: np.ndarray) -> float:
+    """Arc length (m) of the vertex of ``shape`` (N, 2+) nearest ``xy`` in the board plane."""
+    p = np.asarray(shape, dtype=float)[:, :2]
+    arc = arc_length(p)
+    return float(arc[int(np.argmin(np.linalg.norm(p - np.asarray(xy, dtype=float)[:2], axis=1)))])
+
+
 def resample(points: np.ndarray, step: float) -> np.ndarray:
     """Resample a polyline uniformly in arc length by linear interpolation.
 

@@ -11,7 +11,7 @@ from __future__ import annotations
 import numpy as np
 
 from core.errors import ParameterError
-from core.shape.curve import arc_length, rotated
+from core.shape.curve import arc_length, nearest_arc, point_to_polyline, rotated
 from core.sim.scene import BoardParams
 
 #: Free cable beyond the leader's grasp at the head, in [m].
@@ -101,7 +101,9 @@ def lay_down_point(
             x = support + reach * direction
             clear = others.size == 0 or (
                 np.linalg.norm(others - x, axis=1).min() >= LAY_DOWN_CLEARANCE_M
-                and _segment_distance(others, support, x).min() >= line_clearance_m)
+                and (line_clearance_m == 0.0
+                     or point_to_polyline(others, np.array([support, x])).min()
+                     >= line_clearance_m))
             if board.inside(x, LAY_DOWN_EDGE_M)[0] and clear:
                 return x, direction
     return support + 0.5 * span, span / length
@@ -124,18 +126,8 @@ def held_reach(observed: np.ndarray, support_xy: np.ndarray, grasp_xy: np.ndarra
     p = np.asarray(observed, dtype=float)
     if p.ndim != 2 or p.shape[1] < 2 or len(p) < 2:
         raise ParameterError(f"observed must be a (N >= 2, 2+) polyline, got {p.shape}")
-    p = p[:, :2]
-    arc = arc_length(p)
-    s_support = arc[int(np.argmin(np.linalg.norm(p - np.asarray(support_xy)[:2], axis=1)))]
-    s_grasp = arc[int(np.argmin(np.linalg.norm(p - np.asarray(grasp_xy)[:2], axis=1)))]
-    return max(float(s_grasp - s_support) - LAY_SLACK_M, LAY_MIN_M)
-
-
-def _segment_distance(points: np.ndarray, a: np.ndarray, b: np.ndarray) -> np.ndarray:
-    """Distance of each of ``points`` (K, 2) from the segment ``a``-``b``, (K,) [m]."""
-    ab = b - a
-    t = np.clip((points - a) @ ab / max(float(ab @ ab), 1e-18), 0.0, 1.0)
-    return np.linalg.norm(points - (a + t[:, None] * ab), axis=1)
+    held = nearest_arc(p, grasp_xy) - nearest_arc(p, support_xy)
+    return max(held - LAY_SLACK_M, LAY_MIN_M)
 
 
 def head_grasp_index(observed: np.ndarray, board: BoardParams) -> int:

@@ -14,10 +14,10 @@ from dataclasses import dataclass
 import numpy as np
 
 from core.motion.tracking_poses import LEADER_EULER_RAD, SurfacePose
-from core.shape.curve import arc_length
+from core.shape.curve import arc_length, nearest_arc
 from core.sim.clip import ClipHandle
 from core.tasks.route_params import RouteParams
-from core.tasks.routing.paths import nearest_arc, point_at_arc, unit
+from core.tasks.routing.paths import point_at_arc, unit
 
 #: The leader's ``x'_1`` never comes closer to the mouth than this, in [m].
 MIN_LEADER_DISTANCE_M = 0.035

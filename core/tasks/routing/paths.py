@@ -12,7 +12,7 @@ import math
 import numpy as np
 
 from core.motion.tracking_poses import LEADER_EULER_RAD, SurfacePose
-from core.shape.curve import arc_length
+from core.shape.curve import arc_length, nearest_arc
 
 #: Spacing of the leader's poses along V*, in [m].
 PATH_STEP_M = 0.01
@@ -65,12 +65,6 @@ def continuous_yaw(poses: np.ndarray) -> np.ndarray:
         if out[k - 1][:3, 0] @ out[k][:3, 0] < 0.0:
             out[k] = out[k] @ flip
     return out
-
-
-def nearest_arc(shape: np.ndarray, xy: np.ndarray) -> float:
-    """Arc length (m) of ``shape``'s (N, 2) vertex nearest ``xy``."""
-    arc = arc_length(shape)
-    return float(arc[int(np.argmin(np.linalg.norm(shape - np.asarray(xy)[:2], axis=1)))])
 
 
 def point_at_arc(shape: np.ndarray, s_m: float) -> tuple[np.ndarray, np.ndarray]:

@@ -136,20 +136,15 @@ def move_follower_to_grasp(router: Router, index: int, goal: FixtureGoal,
             d = grasp_distance(goal, router.params, attempt, extra_m=k * GRASP_SEARCH_STEP_M)
             if d > distances[-1] + 1e-9:
                 distances.append(d)
-    errors = []
-    for l_p in distances[:-1]:
+    failures: list[tuple[float, PlanningError]] = []
+    for l_p in distances:
         try:
             return _follower_grasp_at(router, index, goal, attempt, observed=observed, l_p=l_p)
         except PlanningError as exc:
-            errors.append(f"l_p {l_p * 1e3:.0f} mm: {exc}")
-    try:
-        return _follower_grasp_at(router, index, goal, attempt, observed=observed,
-                                  l_p=distances[-1])
-    except PlanningError as exc:
-        if not errors:
-            raise
-        errors.append(f"l_p {distances[-1] * 1e3:.0f} mm: {exc}")
-        raise PlanningError("; ".join(errors)) from exc
+            failures.append((l_p, exc))
+    if len(failures) == 1:
+        raise failures[0][1]
+    raise PlanningError("; ".join(f"l_p {l_p * 1e3:.0f} mm: {exc}" for l_p, exc in failures))
 
 
 def _follower_grasp_at(router: Router, index: int, goal: FixtureGoal, attempt: int, *,
