@@ -77,11 +77,13 @@ def route_features_from_args(args: argparse.Namespace) -> RouteFeatures:
 def route_plan_params(params: PlanParams, features: RouteFeatures) -> PlanParams:
     """The planner options a route plans with: ``params`` on the span model the features pick.
 
-    ``beam_spans`` plans on the rod through pins, held at its start with ``start_holder``.
+    ``beam_spans`` plans on the rod through pins, held at its start with ``start_holder``;
+    ``end_on_rod`` (with ``end_fixture``) plans the end holder ``AE`` on that rod.
     """
     if not features.beam_spans:
         return params.replace(span_model="chord")
-    return params.replace(span_model="beam_held" if features.start_holder else "beam")
+    return params.replace(span_model="beam_held" if features.start_holder else "beam",
+                          end_holder=features.end_on_rod and features.end_fixture)
 
 
 def layout_from_args(args: argparse.Namespace) -> Layout:

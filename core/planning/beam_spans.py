@@ -22,9 +22,19 @@ deterministic.
 With ``held=True`` the rod's start is held along the shape's start tangent, as by the
 direction-holding assistive fixture of ``RouteFeatures.start_holder``: the spline is clamped
 there instead of free of moment (natural); its last end stays free.
+
+With a free end (``free_end_m`` > 0, the planned end holder of ``PlanParams.end_holder``) the
+last support is not the shape's end but a holder the descent places up to that far before it:
+past its last support the rod carries no load, so it runs on straight along its tangent there,
+and the shape's samples beyond the holder are scored against that straight tail. A pin at the
+very end lets the last span bow from the bend at the last fixture to an end free of moment;
+a holder a few centimetres in lets the rod leave the last fixture straighter and lay its
+unloaded tail along the shape's end.
 """
 
 from __future__ import annotations
+
+from typing import NamedTuple
 
 import numpy as np
 from scipy.interpolate import CubicSpline
@@ -38,6 +48,10 @@ _MOVE_LADDER_M = (0.04, 0.02, 0.01, 0.005)
 _SWEEPS_PER_STEP = 4
 #: Room beyond the gripper size below which a move does not shorten a span, in [m].
 ROOM_M = 0.02
+#: How far before the shape's end a planned end holder may stand, in [m]: the head's free tail
+#: past it is then at most about the leader's grasp past a clip (0.07 m) plus a centimetre, a
+#: length the leader lays straight along the holder's axis before it lets go.
+END_PULL_MAX_M = 0.08
 
 
 def _rod(supports_xy: np.ndarray,
@@ -100,24 +114,40 @@ def rod_tangents(supports_xy: np.ndarray, held_along: np.ndarray | None = None) 
     return d / np.linalg.norm(d, axis=1, keepdims=True)
 
 
+def with_straight_tail(rod: np.ndarray, length_m: float) -> np.ndarray:
+    """``rod`` (M, 2) [m] run on straight along its last segment by ``length_m`` (plus 1 cm).
+
+    Past its last support a rod carries no load, so its centre line is the tangent line there;
+    the extra centimetre keeps a sample at the shape's very end off the tail's end point.
+    """
+    t = rod[-1] - rod[-2]
+    end = rod[-1] + (length_m + 0.01) * t / np.linalg.norm(t)
+    return np.vstack([rod, end[None]])
+
+
 def rod_deviation(points: np.ndarray, supports: np.ndarray, held: bool = False) -> np.ndarray:
     """Distance of every shape sample to the rod through the supports.
 
     Args:
         points: Desired shape samples in [m].  # (N, 2)
-        supports: Sorted sample indices of the supports, both ends included.  # (K,)
+        supports: Sorted sample indices of the supports, the start included; the last is
+            the shape's end or, for a free end, a holder before it (module docstring).  # (K,)
         held: The rod's start is held along the shape's start tangent (module docstring).
 
     Returns:
-        Each sample's distance to the rod's centre line, in [m].  # (N,)
+        Each sample's distance to the rod's centre line (with its straight tail past a last
+        support before the shape's end), in [m].  # (N,)
 
     Only the two segments at each sample's nearest rod vertex are searched (a k-d tree finds
     it), not the whole polyline as :func:`core.shape.curve.point_to_polyline` does: the rod is
     sampled every 0.5 mm, so this misses the true distance by at most half that, and the
     descent scores many rods per plan, where the whole-polyline search costs N x M.
     """
-    rod = rod_through(points[np.asarray(supports, dtype=int)],
-                      start_tangent(points) if held else None)
+    supports = np.asarray(supports, dtype=int)
+    rod = rod_through(points[supports], start_tangent(points) if held else None)
+    if supports[-1] < len(points) - 1:  # a free end: the unloaded tail runs on straight
+        rod = with_straight_tail(rod, float(np.linalg.norm(
+            np.diff(points[supports[-1]:], axis=0), axis=1).sum()))
     _, nearest = cKDTree(rod).query(points)
     first = np.clip(np.stack([nearest - 1, nearest]), 0, len(rod) - 2)  # (2, N) segments
     a, ab = rod[first], rod[first + 1] - rod[first]  # (2, N, 2)
@@ -137,7 +167,7 @@ def rod_cost(points: np.ndarray, supports: np.ndarray, step: float, held: bool =
 
 def refine_on_rod(points: np.ndarray, supports: np.ndarray, step: float, *,
                   min_gap_m: float, max_span_m: float, room_m: float = ROOM_M,
-                  held: bool = False) -> np.ndarray:
+                  held: bool = False, free_end_m: float = 0.0) -> np.ndarray:
     """The supports moved along the shape to lower :func:`rod_cost`, C(d) kept.
 
     Args:
@@ -149,29 +179,45 @@ def refine_on_rod(points: np.ndarray, supports: np.ndarray, step: float, *,
         room_m: Working room beyond ``min_gap_m`` a move keeps in every span (module
             docstring), in [m].
         held: The rod's start is held along the shape's start tangent (module docstring).
+        free_end_m: How far before the shape's end the last support may move (a planned end
+            holder, module docstring), in [m]; 0 keeps it at the end.
 
     Returns:
-        Sorted sample indices (K,), the ends unmoved; the input if no move lowers the cost.
+        Sorted sample indices (K,), the start unmoved and the last support within
+        ``free_end_m`` of the end; the input if no move lowers the cost.
     """
-    return _descend(points, supports, step, min_gap_m, (max_span_m, room_m), held=held)[0]
+    return _descend(points, supports, step, _limits(points, supports, step, min_gap_m,
+                                                    (max_span_m, room_m, free_end_m)), held)[0]
 
 
-def _descend(points: np.ndarray, supports: np.ndarray, step: float, min_gap_m: float,
-             limits: tuple[float, float], *, held: bool) -> tuple[np.ndarray, float]:
-    """:func:`refine_on_rod`'s descent: the supports and their rod cost.
+class _Limits(NamedTuple):
+    """What a move must keep: C(d), the working room per span, the end holder's range."""
 
-    ``limits`` is the longest span and the working room, in [m].
-    """
-    max_span_m, room_m = limits
+    min_gap_m: float  # least distance between any two supports
+    max_span_m: float  # longest chord between consecutive supports
+    shortest_m: np.ndarray  # (K - 1,) least chord per span
+    lowest_end: int  # the least sample index the last support may take
+
+
+def _limits(points: np.ndarray, supports: np.ndarray, step: float, min_gap_m: float,
+            spans: tuple[float, float, float]) -> _Limits:
+    """The limits of a descent from ``supports``; ``spans``: longest, room, free end [m]."""
+    max_span_m, room_m, free_end_m = spans
+    chords = np.linalg.norm(np.diff(points[np.asarray(supports, dtype=int)], axis=0), axis=1)
+    last = len(points) - 1
+    return _Limits(min_gap_m, max_span_m, np.minimum(chords, min_gap_m + room_m),
+                   last - int(np.floor(free_end_m / step + 1e-9)))
+
+
+def _descend(points: np.ndarray, supports: np.ndarray, step: float, limits: _Limits,
+             held: bool) -> tuple[np.ndarray, float]:
+    """:func:`refine_on_rod`'s descent: the supports and their rod cost."""
     best = np.array(supports, dtype=int)
     cost = rod_cost(points, best, step, held)
-    chords = np.linalg.norm(np.diff(points[best], axis=0), axis=1)
-    shortest = np.minimum(chords, min_gap_m + room_m)  # (K - 1,) per span
     for move_m in _MOVE_LADDER_M:
         move = max(int(round(move_m / step)), 1)
         for _ in range(_SWEEPS_PER_STEP):
-            best, cost, improved = _sweep(points, best, cost, step, move=move,
-                                          min_gap_m=min_gap_m, spans=(shortest, max_span_m),
+            best, cost, improved = _sweep(points, best, cost, step, move=move, limits=limits,
                                           held=held)
             if not improved:
                 break
@@ -179,18 +225,19 @@ def _descend(points: np.ndarray, supports: np.ndarray, step: float, min_gap_m: f
 
 
 def _sweep(points: np.ndarray, supports: np.ndarray, cost: float, step: float, *, move: int,
-           min_gap_m: float, spans: tuple[np.ndarray, float],
-           held: bool) -> tuple[np.ndarray, float, bool]:
-    """One pass over the inner supports, each tried ``move`` samples either way, kept if cheaper.
+           limits: _Limits, held: bool) -> tuple[np.ndarray, float, bool]:
+    """One pass over the movable supports, each tried ``move`` samples either way, kept if cheaper.
 
+    The inner supports move; the last one too where it may stand before the shape's end.
     Returns the supports, their cost and whether any move was kept.
     """
     best, improved = supports, False
-    for k in range(1, best.size - 1):
+    movable = best.size if limits.lowest_end < len(points) - 1 else best.size - 1
+    for k in range(1, movable):
         for delta in (-move, move):
             trial = best.copy()
             trial[k] += delta
-            if not _keeps_c_d(points, trial, k, min_gap_m, spans):
+            if not _keeps_c_d(points, trial, k, limits):
                 continue
             trial_cost = rod_cost(points, trial, step, held)
             if trial_cost < cost - 1e-12:
@@ -199,33 +246,36 @@ def _sweep(points: np.ndarray, supports: np.ndarray, cost: float, step: float, *
 
 
 def moved_on_rod(points: np.ndarray, step: float, supports: np.ndarray,
-                 reasons: dict[int, str], *, min_gap_m: float,
-                 max_span_m: float, held: bool = False) -> tuple[np.ndarray, dict[int, str], float]:
+                 reasons: dict[int, str], *, min_gap_m: float, max_span_m: float,
+                 held: bool = False,
+                 free_end_m: float = 0.0) -> tuple[np.ndarray, dict[int, str], float]:
     """:func:`refine_on_rod` for the planner: the moved supports, their reasons, the rod's J_s.
 
     Each support keeps the reason it was placed for (``reasons`` by sample index; the ends
-    may have none); ``held`` as for :func:`rod_deviation`.
+    may have none); ``held`` as for :func:`rod_deviation`, ``free_end_m`` as for
+    :func:`refine_on_rod`.
     """
-    moved, cost = _descend(points, supports, step, min_gap_m, (max_span_m, ROOM_M), held=held)
+    limits = _limits(points, supports, step, min_gap_m, (max_span_m, ROOM_M, free_end_m))
+    moved, cost = _descend(points, supports, step, limits, held)
     kept = {int(new): reasons[int(old)] for old, new in zip(supports, moved, strict=True)
             if int(old) in reasons}
     return moved, kept, cost
 
 
-def _keeps_c_d(points: np.ndarray, supports: np.ndarray, k: int, min_gap_m: float,
-               spans: tuple[np.ndarray, float]) -> bool:
+def _keeps_c_d(points: np.ndarray, supports: np.ndarray, k: int, limits: _Limits) -> bool:
     """Whether support ``k`` stays in order, l_g from all others, its spans within bounds.
 
-    ``spans`` is the shortest chord each span may have (K - 1,) and the longest of any.
+    The last support stays between ``limits.lowest_end`` and the shape's end.
     """
-    shortest, max_span_m = spans
     i = supports[k]
-    if not supports[k - 1] < i < supports[k + 1]:
+    last = k == supports.size - 1
+    after = len(points) if last else supports[k + 1]
+    if not supports[k - 1] < i < after or (last and i < limits.lowest_end):
         return False
     others = np.delete(points[supports], k, axis=0)
-    if float(np.linalg.norm(others - points[i], axis=1).min()) < min_gap_m:
+    if float(np.linalg.norm(others - points[i], axis=1).min()) < limits.min_gap_m:
         return False
-    chords = np.linalg.norm(points[supports[k]] - points[[supports[k - 1], supports[k + 1]]],
-                            axis=1)
-    return bool(chords.max() <= max_span_m
-                and chords[0] >= shortest[k - 1] - 1e-12 and chords[1] >= shortest[k] - 1e-12)
+    near = supports[[k - 1]] if last else supports[[k - 1, k + 1]]
+    chords = np.linalg.norm(points[i] - points[near], axis=1)
+    least = limits.shortest_m[k - 1:k + 1]
+    return bool(chords.max() <= limits.max_span_m and np.all(chords >= least - 1e-12))

@@ -77,6 +77,23 @@ class Fixture:
         return msgspec.to_builtins(self.to_doc())
 
 
+#: Id of the assistive holder at the shape's end (``PlanParams.end_holder``, the cell's ``AE``).
+END_HOLDER_ID = "AE"
+
+
+def end_holder_fixture(position: np.ndarray, arc_length: float, axis: np.ndarray) -> Fixture:
+    """The assistive holder at the shape's end: at ``position`` [m] (2,), its axis ``axis`` (2,).
+
+    Its opening is the axis's left normal, its ``reason`` ``sag`` (it supports the cable).
+    The rule of the start's holder (opening away from the next fixture) is not used: near a
+    board edge it can turn the mouth toward the edge, where the follower's pose in front of it
+    is out of reach.
+    """
+    t = np.asarray(axis, dtype=float) / np.linalg.norm(axis)
+    return Fixture(END_HOLDER_ID, np.asarray(position, dtype=float)[:2], float(arc_length),
+                   np.array([-t[1], t[0]]), "sag")
+
+
 @dataclass(frozen=True)
 class CurvatureProfile:
     """Radius of curvature along the shape, before and after smoothing.
@@ -118,6 +135,8 @@ class Layout:
         warnings: Human-readable warnings (binding constraints, unmet threshold).
         plan_s: Wall time the planner took, in [s].
         cost_history: J_s after the initial fixtures and after each added fixture, in [m^2].
+        end_holder: The assistive holder planned at the shape's end (``PlanParams.end_holder``,
+            id ``AE``), or None: a cell that has one then puts it at the shape's end.
     """
 
     points: np.ndarray
@@ -131,6 +150,7 @@ class Layout:
     warnings: tuple[str, ...] = ()
     plan_s: float = 0.0
     cost_history: tuple[float, ...] = ()
+    end_holder: Fixture | None = None
 
     def __post_init__(self) -> None:
         object.__setattr__(self, "points", frozen_array(self.points))
@@ -179,6 +199,7 @@ class Layout:
             max_span=float(self.max_span),
             warnings=list(self.warnings),
             timing=schema.TimingDoc(plan_s=float(self.plan_s)),
+            end_holder=None if self.end_holder is None else self.end_holder.to_doc(),
         )
 
     def to_dict(self) -> dict:
@@ -222,6 +243,7 @@ class Layout:
         try:
             params = PlanParams.from_dict(msgspec.to_builtins(doc.params))
             fixtures = tuple(_fixture(f, k) for k, f in enumerate(doc.fixtures))
+            end_holder = None if doc.end_holder is None else _fixture(doc.end_holder, -1)
         except ClipwrightError as exc:
             raise InputError(f"malformed layout document: {exc}") from None
         curv = doc.curvature
@@ -238,6 +260,7 @@ class Layout:
             warnings=tuple(doc.warnings),
             plan_s=doc.timing.plan_s,
             cost_history=tuple(doc.cost_history),
+            end_holder=end_holder,
         )
 
     @classmethod
@@ -258,9 +281,10 @@ class Layout:
 
 
 def _fixture(doc: schema.FixtureDoc, k: int) -> Fixture:
-    """A fixture from its document; its opening must be a direction."""
+    """A fixture from its document (``k`` its index, -1 the end holder); opening a direction."""
     if float(np.hypot(*doc.opening)) < 1e-9:
-        raise InputError(f"fixture {doc.id}: opening must be non-zero - at `$.fixtures[{k}]`")
+        where = "$.end_holder" if k < 0 else f"$.fixtures[{k}]"
+        raise InputError(f"fixture {doc.id}: opening must be non-zero - at `{where}`")
     return Fixture(doc.id, np.array(doc.position), doc.arc_length, np.array(doc.opening),
                    doc.reason, doc.clip)
 

@@ -59,6 +59,7 @@ class ParamsDoc(Doc):
     scale: _bounded("scale", float) = 0.001  # type: ignore[valid-type]
     method: Literal["optimal", "greedy"] = "greedy"
     span_model: Literal["chord", "beam", "beam_held"] = "chord"
+    end_holder: bool = False
 
 
 class FixtureDoc(Doc, omit_defaults=True):
@@ -108,6 +109,7 @@ class LayoutDoc(Doc, tag_field="schema", tag=SCHEMA, kw_only=True):
     max_span: NonNegative
     warnings: Annotated[list[str], msgspec.Meta(max_length=10_000)] = []
     timing: TimingDoc = TimingDoc()
+    end_holder: FixtureDoc | None = None
 
 
 def json_schema() -> dict:

@@ -159,6 +159,11 @@ class PlanParams:
             ``method`` are then moved along the shape to lower the shape cost of an elastic
             rod through them, which is the layout's J_s (:mod:`core.planning.beam_spans`);
             ``beam_held``: the same with the rod's start held along the shape's start tangent.
+        end_holder: Plan an assistive holder at the shape's end (the layout's
+            ``end_holder``). On a rod span model the descent places it up to
+            :data:`core.planning.beam_spans.END_PULL_MAX_M` before the end, where the rod, run
+            on straight past it, lies closest to the shape, with its axis along the rod's
+            tangent there; on ``chord`` it stands at the end along the shape's end tangent.
     """
 
     step: float = 0.005
@@ -173,6 +178,7 @@ class PlanParams:
     scale: float = 0.001
     method: str = "optimal"
     span_model: str = "chord"
+    end_holder: bool = False
 
     def __post_init__(self) -> None:
         for name in ("step", "window", "passes", "gripper", "sag_limit", "linear_density",
@@ -183,6 +189,8 @@ class PlanParams:
         if self.span_model not in SPAN_MODELS:
             raise ParameterError(
                 f"span_model must be one of {list(SPAN_MODELS)}, got {self.span_model!r}")
+        if not isinstance(self.end_holder, bool):
+            raise ParameterError(f"end_holder must be true or false, got {self.end_holder!r}")
         if self.sag_table is not None:
             object.__setattr__(self, "sag_table", _checked_table(self.sag_table))
 

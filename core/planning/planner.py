@@ -25,7 +25,7 @@ from typing import NamedTuple
 import numpy as np
 
 from core.errors import ShapeError
-from core.planning.beam_spans import moved_on_rod, rod_tangents, start_tangent
+from core.planning.beam_spans import END_PULL_MAX_M, moved_on_rod, rod_tangents, start_tangent
 from core.planning.bends import BendApex, find_bend_apexes, smoothing_noise_gain
 from core.planning.curvature import (
     ROC_CAP_M,
@@ -33,7 +33,7 @@ from core.planning.curvature import (
     robust_sigma,
     roc_from_curvature,
 )
-from core.planning.layout import CurvatureProfile, Fixture, Layout
+from core.planning.layout import CurvatureProfile, Fixture, Layout, end_holder_fixture
 from core.planning.optimal import optimal_supports, support_reasons
 from core.planning.params import ROD_SPAN_MODELS, PlanParams, check_shape_bounds
 from core.planning.sag import SagModel, sag_model_for
@@ -117,7 +117,8 @@ def plan_fixtures(points: np.ndarray, params: PlanParams | None = None) -> Layou
     if params.span_model in ROD_SPAN_MODELS and supports.size > 2:
         supports, reasons, cost = moved_on_rod(shape, step, supports, reasons,
                                                min_gap_m=params.gripper,
-                                               max_span_m=d_max * (1.0 + _SPAN_SLACK), held=held)
+                                               max_span_m=d_max * (1.0 + _SPAN_SLACK), held=held,
+                                               free_end_m=END_PULL_MAX_M * params.end_holder)
         tangents = rod_tangents(shape[supports], start_tangent(shape) if held else None)
         converged = cost <= params.cost_threshold
         if not converged:
@@ -145,7 +146,16 @@ def plan_fixtures(points: np.ndarray, params: PlanParams | None = None) -> Layou
         warnings=tuple(warnings),
         plan_s=time.perf_counter() - t0,
         cost_history=tuple(cost_history),
+        end_holder=_end_holder(shape, arc, supports, tangents) if params.end_holder else None,
     )
+
+
+def _end_holder(shape: np.ndarray, arc: np.ndarray, supports: np.ndarray,
+                tangents: np.ndarray | None) -> Fixture:
+    """The end holder at the last support, along the rod's tangent there (else the shape's)."""
+    i = int(supports[-1])
+    axis = shape[-1] - shape[-2] if tangents is None else tangents[-1]
+    return end_holder_fixture(shape[i], float(arc[i]), axis)
 
 
 class _Placement(NamedTuple):

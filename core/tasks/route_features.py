@@ -18,12 +18,12 @@ MAX_ATTEMPTS = 3
 
 @dataclass(frozen=True)
 class RouteFeatures:
-    """Switches of the mechanisms this project adds to the paper's (on by default but seven).
+    """Switches of the mechanisms this project adds to the paper's (on by default but eight).
 
     Each is a general mechanism; turning one off gives the ablation without it, and
     :meth:`paper` turns them all off (the paper's configuration). ``slack_take_up``,
     ``draw_taut``, ``carry_guard``, ``start_holder``, ``skip_missed``, ``lay_at_length`` and
-    ``grasp_search`` are off by default: on the development shapes the first lost fixtures it
+    ``grasp_search`` (and ``end_on_rod``, until its development run) are off by default: on the development shapes the first lost fixtures it
     was not needed for (its stretch drew the cable through the fixtures behind), the second
     changed no outcome (the bow it draws at stays: the spans are no longer than the rod
     through the clips, which bends between them), the third stopped carries that would have
@@ -102,6 +102,13 @@ class RouteFeatures:
             three times 2 cm farther back along the cable within the attempt (off: the
             attempt ends as a planning failure, and the next one hands over or grasps 2 cm
             farther).
+        end_on_rod: With ``beam_spans`` and ``end_fixture``, ``AE`` is a support planned on
+            the rod (``PlanParams.end_holder``): placed up to
+            :data:`core.planning.beam_spans.END_PULL_MAX_M` before the shape's end where the
+            rod, run on straight past it, lies closest to the shape, its axis along the rod's
+            tangent there, the other fixtures moved with it (off: ``AE`` pins the rod at the
+            shape's end, along the shape's end tangent, and the last span bows from the bend
+            at the last fixture to an end free of moment).
         carry_guard: The leader's carries (shape tracking, the lay down of a handover, the
             lay of the end) stop once its estimated external force exceeds ``CARRY_GUARD_N``,
             and the attempt ends as a planning failure (off, the default: a carry presses on).
@@ -131,6 +138,7 @@ class RouteFeatures:
     skip_missed: bool = False
     lay_at_length: bool = False
     grasp_search: bool = False
+    end_on_rod: bool = False
 
     @classmethod
     def names(cls) -> tuple[str, ...]:

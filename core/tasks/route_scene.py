@@ -17,7 +17,7 @@ from collections.abc import Sequence
 import numpy as np
 
 from core.clips.choice import layout_clip
-from core.planning.layout import Fixture, Layout
+from core.planning.layout import END_HOLDER_ID, Fixture, Layout, end_holder_fixture
 from core.shape.curve import arc_length, rotated
 from core.sim.cable import CableParams
 from core.sim.clip import ClipHandle, ClipParams
@@ -30,7 +30,7 @@ from core.tasks.route_params import RouteParams
 #: Id of the assistive fixture at the shape's start.
 ASSIST_ID = "A0"
 #: Id of the assistive fixture at the shape's end (see RouteParams.end_fixture).
-END_ID = "AE"
+END_ID = END_HOLDER_ID
 #: The largest bend of the taut cable at ``A0``: between its axis and the chord to F1, [rad].
 MAX_ASSIST_BEND_RAD = math.radians(30.0)
 #: Length along the cable of the direction-holding ``A0`` (``start_holder``), in [m].
@@ -97,14 +97,13 @@ def turned_toward(direction: np.ndarray, target: np.ndarray, max_angle_rad: floa
 def assistive_end_fixture(layout: Layout) -> Fixture:
     """The fixture at the shape's end that holds the head after release (``end_fixture``).
 
-    Its opening is the end's left normal; its ``reason`` is ``sag``: it supports the cable.
-    The rule of :func:`assistive_fixture` (away from the last planned fixture) is not used:
-    near a board edge it can turn the mouth toward the edge, where the follower's pose in
-    front of it is out of reach.
+    The layout's planned ``end_holder`` where it has one (``RouteFeatures.end_on_rod``), else
+    a holder at the shape's end along its end tangent (:func:`end_holder_fixture`).
     """
+    if layout.end_holder is not None:
+        return layout.end_holder
     p = layout.points
-    t = (p[-1] - p[-2]) / np.linalg.norm(p[-1] - p[-2])
-    return Fixture(END_ID, p[-1], layout.length, np.array([-t[1], t[0]]), "sag")
+    return end_holder_fixture(p[-1], layout.length, p[-1] - p[-2])
 
 
 def _opening_away(at: np.ndarray, tangent: np.ndarray, toward: np.ndarray | None) -> np.ndarray:
@@ -153,7 +152,7 @@ def wants_end_fixture(layout: Layout, params: RouteParams) -> bool:
     """Whether ``AE`` goes in: asked for, and a gripper size l_g from the last fixture."""
     last = layout.fixtures[-1].position if layout.fixtures else layout.points[0]
     return params.end_fixture and bool(
-        np.linalg.norm(layout.points[-1] - last) >= layout.params.gripper)
+        np.linalg.norm(assistive_end_fixture(layout).position - last) >= layout.params.gripper)
 
 
 def initial_cable_points(layout: Layout, cable: CableParams, clip: ClipHandle,
