@@ -211,8 +211,15 @@ def _limits(points: np.ndarray, supports: np.ndarray, step: float, min_gap_m: fl
 
 def _descend(points: np.ndarray, supports: np.ndarray, step: float, limits: _Limits,
              held: bool) -> tuple[np.ndarray, float]:
-    """:func:`refine_on_rod`'s descent: the supports and their rod cost."""
+    """:func:`refine_on_rod`'s descent: the supports and their rod cost.
+
+    With a free end it first descends with the end held where it is, then goes on with the
+    end free: a descent keeps only moves that lower the cost, so the layout is never costlier
+    than the one with the end pinned.
+    """
     best = np.array(supports, dtype=int)
+    if limits.lowest_end < len(points) - 1:
+        best, _ = _descend(points, best, step, limits._replace(lowest_end=len(points) - 1), held)
     cost = rod_cost(points, best, step, held)
     for move_m in _MOVE_LADDER_M:
         move = max(int(round(move_m / step)), 1)

@@ -28,12 +28,12 @@ from core.errors import ShapeError
 from core.planning.beam_spans import END_PULL_MAX_M, moved_on_rod, rod_tangents, start_tangent
 from core.planning.bends import BendApex, find_bend_apexes, smoothing_noise_gain
 from core.planning.curvature import (
-    ROC_CAP_M,
     curvature_profile,
     robust_sigma,
     roc_from_curvature,
 )
-from core.planning.layout import CurvatureProfile, Fixture, Layout, end_holder_fixture
+from core.planning.layout import CurvatureProfile, Layout
+from core.planning.openings import end_holder_at, fixtures_at_supports
 from core.planning.optimal import optimal_supports, support_reasons
 from core.planning.params import ROD_SPAN_MODELS, PlanParams, check_shape_bounds
 from core.planning.sag import SagModel, sag_model_for
@@ -44,8 +44,6 @@ from core.shape.curve import find_self_intersection, jitter_loop, resample, vali
 _CANDIDATES_PER_SPAN = 24
 #: Relative slack on the sag limit so a span exactly at d_max is not split for rounding.
 _SPAN_SLACK = 1e-9
-#: A turn at a support below this angle counts as straight when choosing the opening side.
-_STRAIGHT_TURN_SIN = np.sin(np.deg2rad(1.0))
 
 
 @dataclass
@@ -125,7 +123,7 @@ def plan_fixtures(points: np.ndarray, params: PlanParams | None = None) -> Layou
             warnings.append(f"beam shape cost {cost:.3g} m^2 stays above the threshold "
                             f"{params.cost_threshold:g} m^2 after the supports were moved")
 
-    fixtures = _make_fixtures(shape, arc, supports, reasons, curv.kappa_smoothed,
+    fixtures = fixtures_at_supports(shape, arc, supports, reasons, curv.kappa_smoothed,
                               support_tangents=tangents)
     chords = np.linalg.norm(np.diff(shape[supports], axis=0), axis=1)
     profile = CurvatureProfile(
@@ -146,16 +144,8 @@ def plan_fixtures(points: np.ndarray, params: PlanParams | None = None) -> Layou
         warnings=tuple(warnings),
         plan_s=time.perf_counter() - t0,
         cost_history=tuple(cost_history),
-        end_holder=_end_holder(shape, arc, supports, tangents) if params.end_holder else None,
+        end_holder=end_holder_at(shape, arc, supports, tangents) if params.end_holder else None,
     )
-
-
-def _end_holder(shape: np.ndarray, arc: np.ndarray, supports: np.ndarray,
-                tangents: np.ndarray | None) -> Fixture:
-    """The end holder at the last support, along the rod's tangent there (else the shape's)."""
-    i = int(supports[-1])
-    axis = shape[-1] - shape[-2] if tangents is None else tangents[-1]
-    return end_holder_fixture(shape[i], float(arc[i]), axis)
 
 
 class _Placement(NamedTuple):
@@ -355,54 +345,3 @@ def _add_shape_error_fixtures(sup: _Supports, params: PlanParams) -> tuple[list[
             sup.add(k, "sag")
         history.append(sum(costs.values()))
     return history, True, ""
-
-
-def _make_fixtures(
-    shape: np.ndarray,
-    arc: np.ndarray,
-    supports: np.ndarray,
-    reasons: dict[int, str],
-    kappa: np.ndarray,
-    *,
-    support_tangents: np.ndarray | None = None,
-) -> tuple[Fixture, ...]:
-    """Fixtures at the inner supports with their opening directions u.
-
-    The clip's axis is the shape's tangent at the support, or ``support_tangents`` (K, 2),
-    one per support with the ends, where the cable lies along another direction there (the
-    beam span model's rod).
-    """
-    tangent = np.gradient(shape, axis=0)
-    tangent /= np.linalg.norm(tangent, axis=1, keepdims=True)
-    fixtures = []
-    for k in range(1, supports.size - 1):
-        i = int(supports[k])
-        t = tangent[i] if support_tangents is None else support_tangents[k]
-        left_normal = np.array([-t[1], t[0]])
-        turn = _turn_sign(shape[supports[k - 1]], shape[i], shape[supports[k + 1]])
-        if turn == 0.0:
-            turn = float(np.sign(kappa[i])) if abs(kappa[i]) > 1.0 / ROC_CAP_M else 0.0
-        # A taut bend loads the clip toward its centre of curvature, so the back wall (along -u)
-        # goes there and u points away from it; straight spots default to the left normal.
-        opening = -turn * left_normal if turn != 0.0 else left_normal
-        fixtures.append(
-            Fixture(
-                id=f"F{len(fixtures) + 1}",
-                position=shape[i],
-                arc_length=float(arc[i]),
-                opening=opening,
-                reason=reasons[i],
-            )
-        )
-    return tuple(fixtures)
-
-
-def _turn_sign(prev: np.ndarray, here: np.ndarray, nxt: np.ndarray) -> float:
-    """+1 for a left turn of the support polyline at ``here``, -1 right, 0 nearly straight."""
-    a, b = here - prev, nxt - here
-    norm = float(np.linalg.norm(a) * np.linalg.norm(b))
-    if norm == 0.0:
-        return 0.0
-    cross = float(a[0] * b[1] - a[1] * b[0]) / norm
-    return 0.0 if abs(cross) < _STRAIGHT_TURN_SIN else float(np.sign(cross))
-
