@@ -151,6 +151,18 @@ def test_the_beam_span_model_moves_supports_and_is_recorded(tmp_path, capsys):
                for fa, fb in zip(a["fixtures"], b["fixtures"], strict=True))
 
 
+def test_an_end_holder_is_planned_and_recorded(tmp_path, capsys):
+    out = tmp_path / "held.json"
+    shape = f"{SHAPES}/drawn_stroke.png"
+    assert main(["plan", shape, "--span-model", "beam", "--end-holder", "--out", str(out)]) == 0
+    assert "end holder AE at" in capsys.readouterr().out
+    doc = json.loads(out.read_text())
+    assert doc["params"]["end_holder"] is True and doc["end_holder"]["id"] == "AE"
+    assert doc["shape"]["length"] - 0.08 - 1e-9 <= doc["end_holder"]["arc_length"]
+    assert main(["plan", shape, "--out", str(out)]) == 0
+    assert json.loads(out.read_text())["end_holder"] is None
+
+
 def test_unknown_method_is_a_usage_error(capsys):
     with pytest.raises(SystemExit) as exc:
         main(["plan", f"{SHAPES}/polyline.csv", "--method", "best"])

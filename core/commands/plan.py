@@ -40,8 +40,8 @@ def add_arguments(parser: argparse.ArgumentParser,
         out_help: What ``--out`` writes (commands built on ``plan`` write other documents).
         defaults: The planner defaults that the options and their help state (``route``
             plans with a larger gripper size).
-        span_model: Whether ``--span-model`` is an option (``route`` sets the span model by
-            its ``beam_spans`` switch instead).
+        span_model: Whether ``--span-model`` and ``--end-holder`` are options (``route`` sets
+            them by its ``beam_spans`` and ``end_on_rod`` switches instead).
     """
     parser.add_argument("shape", type=Path,
                         help="desired shape: .csv .json .svg .png .jpg .dxf")
@@ -65,6 +65,11 @@ def add_arguments(parser: argparse.ArgumentParser,
                                  "supports are moved along the shape for it) or beam_held "
                                  "(that rod held along the shape at its start) "
                                  f"[{_DEFAULTS.span_model}]")
+        parser.add_argument("--end-holder", action="store_true",
+                            help="plan an assistive holder AE at the shape's end: on a beam "
+                                 "span model it is placed up to 8 cm before the end where the "
+                                 "rod, run on straight past it, lies closest to the shape "
+                                 "[off]")
     parser.add_argument("--scale", type=float, default=None,
                         help="metres per pixel (images), per SVG user unit or per unit of a DXF "
                              "without $INSUNITS; for an SVG with absolute width/height units "
@@ -102,6 +107,7 @@ def params_from_args(args: argparse.Namespace) -> PlanParams:
         scale=_DEFAULTS.scale if args.scale is None else args.scale,
         method=args.method,
         span_model=getattr(args, "span_model", _DEFAULTS.span_model),
+        end_holder=getattr(args, "end_holder", _DEFAULTS.end_holder),
     )
 
 
@@ -156,6 +162,10 @@ def run(args: argparse.Namespace) -> int:
           f"J_s = {layout.shape_cost:.3g} m^2 ({status}); longest span {layout.max_span:.3f} m; "
           f"method {params.method}, {params.span_model} spans; clip {clip.part}; "
           f"planned in {layout.plan_s * 1e3:.1f} ms")
+    if layout.end_holder is not None:
+        end = layout.end_holder
+        print(f"end holder {end.id} at {end.arc_length:.3f} m along the shape "
+              f"({(layout.length - end.arc_length) * 1e3:.0f} mm before its end)")
     for warning in layout.warnings:
         print(f"warning: {warning}", file=sys.stderr)
     return 0
