@@ -162,6 +162,16 @@ class FixturesPanel(Panel):
             if event.client is not None:
                 state.set_params(event.client_id, span_model=self.span_model.value)
 
+        self.end_holder = gui.add_checkbox(
+            "End holder AE", initial_value=state.params.end_holder,
+            hint="Plan the assistive holder at the shape's end; on a beam span model it is a "
+                 "support of the rod, up to 8 cm before the end where the rod lies closest")
+
+        @self.end_holder.on_update
+        def _(event: viser.GuiEvent) -> None:
+            if event.client is not None:
+                state.set_params(event.client_id, end_holder=self.end_holder.value)
+
         self.roc = gui.add_uplot(roc_plot_data(None), **roc_plot_options())
         self.summary = gui.add_markdown("No layout yet.")
 
@@ -196,6 +206,7 @@ class FixturesPanel(Panel):
                     handle.value = shown  # another tab, a loaded session: never the typist's own
             self.half_gripper.value = view.snapshot.half_gripper
             self.span_model.value = view.snapshot.params.span_model
+            self.end_holder.value = view.snapshot.params.end_holder
         if not changed & (Change.LAYOUT | Change.FIXTURES):
             return
         layout = view.layout
