@@ -205,3 +205,17 @@ def test_the_span_model_replans_and_shows_in_the_fixtures_panel(bench):
                                                           strict=True)]
     assert max(turns) < 0.99
     assert not _errors(bench)
+
+
+def test_the_end_holder_is_planned_and_shows_in_the_fixtures_panel(bench):
+    bench.state.set_shape(SINE, "drawn")
+    bench.state.set_params(TAB, span_model="beam")
+    bench.settle()
+    assert bench.state.layout.end_holder is None and not bench.fixtures_panel.end_holder.value
+    bench.state.set_params(TAB, end_holder=True)
+    bench.settle()
+    layout = bench.state.layout
+    assert layout.params.end_holder and bench.fixtures_panel.end_holder.value
+    assert layout.end_holder.id == "AE"
+    assert layout.length - 0.08 - 1e-9 <= layout.end_holder.arc_length <= layout.length
+    assert not _errors(bench)
