@@ -22,14 +22,14 @@ class RouteFeatures:
 
     Each is a general mechanism; turning one off gives the ablation without it, and
     :meth:`paper` turns them all off (the paper's configuration). ``slack_take_up``,
-    ``draw_taut``, ``carry_guard``, ``start_holder``, ``skip_missed``, ``lay_at_length`` and
-    ``grasp_search`` are off by default: on the development shapes the first lost fixtures it
-    was not needed for (its stretch drew the cable through the fixtures behind), the second
+    ``draw_taut``, ``carry_guard``, ``start_holder``, ``skip_missed``, ``lay_at_length``,
+    ``grasp_search`` and ``end_on_rod`` are off by default: on the development shapes the
+    first lost fixtures it was not needed for (its stretch drew the cable through the fixtures
+    behind), the second
     changed no outcome (the bow it draws at stays: the spans are no longer than the rod
     through the clips, which bends between them), the third stopped carries that would have
-    succeeded (see its attribute), and the last four did not succeed clearly more often than
-    the default (the results document); ``end_on_rod`` is off until its development run
-    decides it. :meth:`with_` turns them on.
+    succeeded (see its attribute), and the last five did not succeed clearly more often than
+    the default (the results document); :meth:`with_` turns them on.
 
     Attributes:
         handover: Roles per fixture by the least total reach, the cable handed over by laying
