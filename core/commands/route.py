@@ -78,12 +78,14 @@ def route_plan_params(params: PlanParams, features: RouteFeatures) -> PlanParams
     """The planner options a route plans with: ``params`` on the span model the features pick.
 
     ``beam_spans`` plans on the rod through pins, held at its start with ``start_holder``;
-    ``end_on_rod`` (with ``end_fixture``) plans the end holder ``AE`` on that rod.
+    ``end_on_rod`` (with ``end_fixture``) plans the end holder ``AE`` on that rod, and
+    ``start_on_rod`` the start's ``A0`` (not with ``start_holder``, which holds it in place).
     """
     if not features.beam_spans:
         return params.replace(span_model="chord")
     return params.replace(span_model="beam_held" if features.start_holder else "beam",
-                          end_holder=features.end_on_rod and features.end_fixture)
+                          end_holder=features.end_on_rod and features.end_fixture,
+                          start_on_rod=features.start_on_rod and not features.start_holder)
 
 
 def layout_from_args(args: argparse.Namespace) -> Layout:

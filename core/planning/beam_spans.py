@@ -23,13 +23,15 @@ With ``held=True`` the rod's start is held along the shape's start tangent, as b
 direction-holding assistive fixture of ``RouteFeatures.start_holder``: the spline is clamped
 there instead of free of moment (natural); its last end stays free.
 
-With a free end (``free_end_m`` > 0, the planned end holder of ``PlanParams.end_holder``) the
+With a free end (``free_m[1]`` > 0, the planned end holder of ``PlanParams.end_holder``) the
 last support is not the shape's end but a holder the descent places up to that far before it:
 past its last support the rod carries no load, so it runs on straight along its tangent there,
 and the shape's samples beyond the holder are scored against that straight tail. A pin at the
 very end lets the last span bow from the bend at the last fixture to an end free of moment;
 a holder a few centimetres in lets the rod leave the last fixture straighter and lay its
-unloaded tail along the shape's end.
+unloaded tail along the shape's end. A free start (``free_m[0]`` > 0, ``PlanParams.start_on_rod``)
+is the same at the start's holder ``A0``: the cable's lead-in from the reserve runs straight
+through it, and the samples before it are scored against that straight line.
 """
 
 from __future__ import annotations
@@ -40,6 +42,9 @@ import numpy as np
 from scipy.interpolate import CubicSpline
 from scipy.spatial import cKDTree
 
+from core.errors import ParameterError
+from core.shape.curve import arc_length
+
 #: Samples of the rod's centre line per metre of support polyline when it is scored (0.5 mm).
 _ROD_SAMPLES_PER_M = 2000
 #: Steps along the shape tried for each inner support, longest first, in [m].
@@ -48,10 +53,11 @@ _MOVE_LADDER_M = (0.04, 0.02, 0.01, 0.005)
 _SWEEPS_PER_STEP = 4
 #: Room beyond the gripper size below which a move does not shorten a span, in [m].
 ROOM_M = 0.02
-#: How far before the shape's end a planned end holder may stand, in [m]: the head's free tail
-#: past it is then at most about the leader's grasp past a clip (0.07 m) plus a centimetre, a
-#: length the leader lays straight along the holder's axis before it lets go.
-END_PULL_MAX_M = 0.08
+#: How far in from the shape's end a planned holder may stand, in [m]: the free tail past the
+#: end holder is then at most about the leader's grasp past a clip (0.07 m) plus a centimetre,
+#: a length the leader lays straight along the holder's axis before it lets go; the start's
+#: lead-in is laid straight through its holder from the reserve.
+HOLDER_RANGE_M = 0.08
 
 
 def _rod(supports_xy: np.ndarray,
@@ -146,8 +152,9 @@ def rod_deviation(points: np.ndarray, supports: np.ndarray, held: bool = False) 
     supports = np.asarray(supports, dtype=int)
     rod = rod_through(points[supports], start_tangent(points) if held else None)
     if supports[-1] < len(points) - 1:  # a free end: the unloaded tail runs on straight
-        rod = with_straight_tail(rod, float(np.linalg.norm(
-            np.diff(points[supports[-1]:], axis=0), axis=1).sum()))
+        rod = with_straight_tail(rod, float(arc_length(points[supports[-1]:])[-1]))
+    if supports[0] > 0:  # a free start: so does the lead-in before the first support
+        rod = with_straight_tail(rod[::-1], float(arc_length(points[:supports[0] + 1])[-1]))[::-1]
     _, nearest = cKDTree(rod).query(points)
     first = np.clip(np.stack([nearest - 1, nearest]), 0, len(rod) - 2)  # (2, N) segments
     a, ab = rod[first], rod[first + 1] - rod[first]  # (2, N, 2)
@@ -167,7 +174,7 @@ def rod_cost(points: np.ndarray, supports: np.ndarray, step: float, held: bool =
 
 def refine_on_rod(points: np.ndarray, supports: np.ndarray, step: float, *,
                   min_gap_m: float, max_span_m: float, room_m: float = ROOM_M,
-                  held: bool = False, free_end_m: float = 0.0) -> np.ndarray:
+                  held: bool = False, free_m: tuple[float, float] = (0.0, 0.0)) -> np.ndarray:
     """The supports moved along the shape to lower :func:`rod_cost`, C(d) kept.
 
     Args:
@@ -179,47 +186,59 @@ def refine_on_rod(points: np.ndarray, supports: np.ndarray, step: float, *,
         room_m: Working room beyond ``min_gap_m`` a move keeps in every span (module
             docstring), in [m].
         held: The rod's start is held along the shape's start tangent (module docstring).
-        free_end_m: How far before the shape's end the last support may move (a planned end
-            holder, module docstring), in [m]; 0 keeps it at the end.
+        free_m: How far past the shape's start the first support and before its end the last
+            may move (planned holders, module docstring), in [m]; 0 keeps that end in place.
+            A held start cannot move.
 
     Returns:
-        Sorted sample indices (K,), the start unmoved and the last support within
-        ``free_end_m`` of the end; the input if no move lowers the cost.
+        Sorted sample indices (K,), the first and last supports within ``free_m`` of the
+        shape's ends; the input if no move lowers the cost.
+
+    Raises:
+        ParameterError: A held start is asked to move.
     """
-    return _descend(points, supports, step, _limits(points, supports, step, min_gap_m,
-                                                    (max_span_m, room_m, free_end_m)), held)[0]
+    limits = _limits(points, supports, step, min_gap_m, (max_span_m, room_m), free_m=free_m,
+                     held=held)
+    return _descend(points, supports, step, limits, held)[0]
 
 
 class _Limits(NamedTuple):
-    """What a move must keep: C(d), the working room per span, the end holder's range."""
+    """What a move must keep: C(d), the working room per span, the holders' ranges."""
 
     min_gap_m: float  # least distance between any two supports
     max_span_m: float  # longest chord between consecutive supports
     shortest_m: np.ndarray  # (K - 1,) least chord per span
+    highest_start: int  # the largest sample index the first support may take
     lowest_end: int  # the least sample index the last support may take
+
+    def pinned(self, n: int) -> _Limits:
+        """These limits with both ends at the shape's ends (``n`` samples)."""
+        return self._replace(highest_start=0, lowest_end=n - 1)
 
 
 def _limits(points: np.ndarray, supports: np.ndarray, step: float, min_gap_m: float,
-            spans: tuple[float, float, float]) -> _Limits:
-    """The limits of a descent from ``supports``; ``spans``: longest, room, free end [m]."""
-    max_span_m, room_m, free_end_m = spans
+            spans: tuple[float, float], *, free_m: tuple[float, float], held: bool) -> _Limits:
+    """The limits of a descent from ``supports``; ``spans``: longest and room [m]."""
+    max_span_m, room_m = spans
+    if held and free_m[0] > 0.0:
+        raise ParameterError("a rod held at the shape's start cannot have its start moved")
     chords = np.linalg.norm(np.diff(points[np.asarray(supports, dtype=int)], axis=0), axis=1)
-    last = len(points) - 1
+    reach = [int(np.floor(f / step + 1e-9)) for f in free_m]
     return _Limits(min_gap_m, max_span_m, np.minimum(chords, min_gap_m + room_m),
-                   last - int(np.floor(free_end_m / step + 1e-9)))
+                   reach[0], len(points) - 1 - reach[1])
 
 
 def _descend(points: np.ndarray, supports: np.ndarray, step: float, limits: _Limits,
              held: bool) -> tuple[np.ndarray, float]:
     """:func:`refine_on_rod`'s descent: the supports and their rod cost.
 
-    With a free end it first descends with the end held where it is, then goes on with the
-    end free: a descent keeps only moves that lower the cost, so the layout is never costlier
-    than the one with the end pinned.
+    With a free end it first descends with both ends where they are, then goes on with them
+    free: a descent keeps only moves that lower the cost, so the layout is never costlier than
+    the one with the ends pinned.
     """
     best = np.array(supports, dtype=int)
-    if limits.lowest_end < len(points) - 1:
-        best, _ = _descend(points, best, step, limits._replace(lowest_end=len(points) - 1), held)
+    if limits.highest_start > 0 or limits.lowest_end < len(points) - 1:
+        best, _ = _descend(points, best, step, limits.pinned(len(points)), held)
     cost = rod_cost(points, best, step, held)
     for move_m in _MOVE_LADDER_M:
         move = max(int(round(move_m / step)), 1)
@@ -235,12 +254,13 @@ def _sweep(points: np.ndarray, supports: np.ndarray, cost: float, step: float, *
            limits: _Limits, held: bool) -> tuple[np.ndarray, float, bool]:
     """One pass over the movable supports, each tried ``move`` samples either way, kept if cheaper.
 
-    The inner supports move; the last one too where it may stand before the shape's end.
+    The inner supports move; the first and the last too where they may stand inside the shape.
     Returns the supports, their cost and whether any move was kept.
     """
     best, improved = supports, False
-    movable = best.size if limits.lowest_end < len(points) - 1 else best.size - 1
-    for k in range(1, movable):
+    first = 0 if limits.highest_start > 0 else 1
+    stop = best.size if limits.lowest_end < len(points) - 1 else best.size - 1
+    for k in range(first, stop):
         for delta in (-move, move):
             trial = best.copy()
             trial[k] += delta
@@ -254,15 +274,16 @@ def _sweep(points: np.ndarray, supports: np.ndarray, cost: float, step: float, *
 
 def moved_on_rod(points: np.ndarray, step: float, supports: np.ndarray,
                  reasons: dict[int, str], *, min_gap_m: float, max_span_m: float,
-                 held: bool = False,
-                 free_end_m: float = 0.0) -> tuple[np.ndarray, dict[int, str], float]:
+                 held: bool = False, free_m: tuple[float, float] = (0.0, 0.0),
+                 ) -> tuple[np.ndarray, dict[int, str], float]:
     """:func:`refine_on_rod` for the planner: the moved supports, their reasons, the rod's J_s.
 
     Each support keeps the reason it was placed for (``reasons`` by sample index; the ends
-    may have none); ``held`` as for :func:`rod_deviation`, ``free_end_m`` as for
+    may have none); ``held`` as for :func:`rod_deviation`, ``free_m`` as for
     :func:`refine_on_rod`.
     """
-    limits = _limits(points, supports, step, min_gap_m, (max_span_m, ROOM_M, free_end_m))
+    limits = _limits(points, supports, step, min_gap_m, (max_span_m, ROOM_M), free_m=free_m,
+                     held=held)
     moved, cost = _descend(points, supports, step, limits, held)
     kept = {int(new): reasons[int(old)] for old, new in zip(supports, moved, strict=True)
             if int(old) in reasons}
@@ -272,17 +293,20 @@ def moved_on_rod(points: np.ndarray, step: float, supports: np.ndarray,
 def _keeps_c_d(points: np.ndarray, supports: np.ndarray, k: int, limits: _Limits) -> bool:
     """Whether support ``k`` stays in order, l_g from all others, its spans within bounds.
 
-    The last support stays between ``limits.lowest_end`` and the shape's end.
+    The first support stays within ``limits.highest_start`` of the shape's start, the last
+    between ``limits.lowest_end`` and the shape's end.
     """
     i = supports[k]
-    last = k == supports.size - 1
+    first, last = k == 0, k == supports.size - 1
+    before = -1 if first else supports[k - 1]
     after = len(points) if last else supports[k + 1]
-    if not supports[k - 1] < i < after or (last and i < limits.lowest_end):
+    if not before < i < after or (first and i > limits.highest_start) or (
+            last and i < limits.lowest_end):
         return False
     others = np.delete(points[supports], k, axis=0)
     if float(np.linalg.norm(others - points[i], axis=1).min()) < limits.min_gap_m:
         return False
-    near = supports[[k - 1]] if last else supports[[k - 1, k + 1]]
-    chords = np.linalg.norm(points[i] - points[near], axis=1)
-    least = limits.shortest_m[k - 1:k + 1]
+    near = [j for j in (k - 1, k + 1) if 0 <= j < supports.size]
+    chords = np.linalg.norm(points[i] - points[supports[near]], axis=1)
+    least = limits.shortest_m[[min(j, k) for j in near]]  # span j-k is number min(j, k)
     return bool(chords.max() <= limits.max_span_m and np.all(chords >= least - 1e-12))

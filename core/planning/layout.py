@@ -77,8 +77,27 @@ class Fixture:
         return msgspec.to_builtins(self.to_doc())
 
 
+#: Id of the assistive holder at the shape's start (the paper's assistive fixture, ``A0``).
+START_HOLDER_ID = "A0"
 #: Id of the assistive holder at the shape's end (``PlanParams.end_holder``, the cell's ``AE``).
 END_HOLDER_ID = "AE"
+
+
+def start_holder_fixture(position: np.ndarray, arc_length: float, axis: np.ndarray,
+                         toward: np.ndarray | None) -> Fixture:
+    """The assistive holder at the shape's start: at ``position`` [m] (2,), its axis ``axis``.
+
+    Its opening is the axis's normal on the side away from ``toward`` (the first planned
+    fixture, [m] (2,); the left normal if None): the cable is pulled toward that fixture,
+    which loads the back wall; opening toward it, the leader's pull on the way to F1 would
+    draw the cable out through the mouth. Its ``reason`` is ``sag``: it supports the cable.
+    """
+    at = np.asarray(position, dtype=float)[:2]
+    t = np.asarray(axis, dtype=float) / np.linalg.norm(axis)
+    left = np.array([-t[1], t[0]])
+    if toward is not None and left @ (np.asarray(toward, dtype=float)[:2] - at) > 0.0:
+        left = -left
+    return Fixture(START_HOLDER_ID, at, float(arc_length), left, "sag")
 
 
 def end_holder_fixture(position: np.ndarray, arc_length: float, axis: np.ndarray) -> Fixture:
@@ -135,6 +154,8 @@ class Layout:
         warnings: Human-readable warnings (binding constraints, unmet threshold).
         plan_s: Wall time the planner took, in [s].
         cost_history: J_s after the initial fixtures and after each added fixture, in [m^2].
+        start_holder: The assistive holder ``A0`` planned on the rod at the shape's start
+            (``PlanParams.start_on_rod``), or None: the cell puts ``A0`` at the shape's start.
         end_holder: The assistive holder planned at the shape's end (``PlanParams.end_holder``,
             id ``AE``), or None: a cell that has one then puts it at the shape's end.
     """
@@ -151,6 +172,7 @@ class Layout:
     plan_s: float = 0.0
     cost_history: tuple[float, ...] = ()
     end_holder: Fixture | None = None
+    start_holder: Fixture | None = None
 
     def __post_init__(self) -> None:
         object.__setattr__(self, "points", frozen_array(self.points))
@@ -200,6 +222,7 @@ class Layout:
             warnings=list(self.warnings),
             timing=schema.TimingDoc(plan_s=float(self.plan_s)),
             end_holder=None if self.end_holder is None else self.end_holder.to_doc(),
+            start_holder=None if self.start_holder is None else self.start_holder.to_doc(),
         )
 
     def to_dict(self) -> dict:
@@ -244,6 +267,7 @@ class Layout:
             params = PlanParams.from_dict(msgspec.to_builtins(doc.params))
             fixtures = tuple(_fixture(f, k) for k, f in enumerate(doc.fixtures))
             end_holder = None if doc.end_holder is None else _fixture(doc.end_holder, -1)
+            start_holder = None if doc.start_holder is None else _fixture(doc.start_holder, -2)
         except ClipwrightError as exc:
             raise InputError(f"malformed layout document: {exc}") from None
         curv = doc.curvature
@@ -261,6 +285,7 @@ class Layout:
             plan_s=doc.timing.plan_s,
             cost_history=tuple(doc.cost_history),
             end_holder=end_holder,
+            start_holder=start_holder,
         )
 
     @classmethod
@@ -281,9 +306,9 @@ class Layout:
 
 
 def _fixture(doc: schema.FixtureDoc, k: int) -> Fixture:
-    """A fixture from its document (``k`` its index, -1 the end holder); opening a direction."""
+    """A fixture from its document (``k``: its index, -1 the end, -2 the start holder)."""
     if float(np.hypot(*doc.opening)) < 1e-9:
-        where = "$.end_holder" if k < 0 else f"$.fixtures[{k}]"
+        where = {-1: "$.end_holder", -2: "$.start_holder"}.get(k, f"$.fixtures[{k}]")
         raise InputError(f"fixture {doc.id}: opening must be non-zero - at `{where}`")
     return Fixture(doc.id, np.array(doc.position), doc.arc_length, np.array(doc.opening),
                    doc.reason, doc.clip)

@@ -60,6 +60,7 @@ class ParamsDoc(Doc):
     method: Literal["optimal", "greedy"] = "greedy"
     span_model: Literal["chord", "beam", "beam_held"] = "chord"
     end_holder: bool = False
+    start_on_rod: bool = False
 
 
 class FixtureDoc(Doc, omit_defaults=True):
@@ -110,6 +111,7 @@ class LayoutDoc(Doc, tag_field="schema", tag=SCHEMA, kw_only=True):
     warnings: Annotated[list[str], msgspec.Meta(max_length=10_000)] = []
     timing: TimingDoc = TimingDoc()
     end_holder: FixtureDoc | None = None
+    start_holder: FixtureDoc | None = None
 
 
 def json_schema() -> dict:

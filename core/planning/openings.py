@@ -12,7 +12,7 @@ from __future__ import annotations
 import numpy as np
 
 from core.planning.curvature import ROC_CAP_M
-from core.planning.layout import Fixture, end_holder_fixture
+from core.planning.layout import Fixture, end_holder_fixture, start_holder_fixture
 
 #: A turn at a support below this angle counts as straight when choosing the opening side.
 _STRAIGHT_TURN_SIN = np.sin(np.deg2rad(1.0))
@@ -68,6 +68,19 @@ def end_holder_at(shape: np.ndarray, arc: np.ndarray, supports: np.ndarray,
     i = int(supports[-1])
     axis = shape[-1] - shape[-2] if tangents is None else tangents[-1]
     return end_holder_fixture(shape[i], float(arc[i]), axis)
+
+
+def start_holder_at(shape: np.ndarray, arc: np.ndarray, supports: np.ndarray,
+                    tangents: np.ndarray | None, fixtures: tuple[Fixture, ...]) -> Fixture:
+    """The start's holder ``A0`` at the first support (``PlanParams.start_on_rod``).
+
+    Its axis is ``tangents[0]`` (the rod's) or, without them, the shape's start tangent; its
+    opening faces away from the first fixture (:func:`start_holder_fixture`).
+    """
+    i = int(supports[0])
+    axis = shape[1] - shape[0] if tangents is None else tangents[0]
+    toward = fixtures[0].position if fixtures else None
+    return start_holder_fixture(shape[i], float(arc[i]), axis, toward)
 
 
 def _turn_sign(prev: np.ndarray, here: np.ndarray, nxt: np.ndarray) -> float:

@@ -161,9 +161,13 @@ class PlanParams:
             ``beam_held``: the same with the rod's start held along the shape's start tangent.
         end_holder: Plan an assistive holder at the shape's end (the layout's
             ``end_holder``). On a rod span model the descent places it up to
-            :data:`core.planning.beam_spans.END_PULL_MAX_M` before the end, where the rod, run
+            :data:`core.planning.beam_spans.HOLDER_RANGE_M` before the end, where the rod, run
             on straight past it, lies closest to the shape, with its axis along the rod's
             tangent there; on ``chord`` it stands at the end along the shape's end tangent.
+        start_on_rod: Plan the start's assistive holder ``A0`` on the rod the same way (the
+            layout's ``start_holder``): up to that far past the start, the lead-in running
+            straight through it. Only on the ``beam`` span model (``beam_held`` holds the
+            start where it is).
     """
 
     step: float = 0.005
@@ -179,6 +183,7 @@ class PlanParams:
     method: str = "optimal"
     span_model: str = "chord"
     end_holder: bool = False
+    start_on_rod: bool = False
 
     def __post_init__(self) -> None:
         for name in ("step", "window", "passes", "gripper", "sag_limit", "linear_density",
@@ -189,8 +194,12 @@ class PlanParams:
         if self.span_model not in SPAN_MODELS:
             raise ParameterError(
                 f"span_model must be one of {list(SPAN_MODELS)}, got {self.span_model!r}")
-        if not isinstance(self.end_holder, bool):
-            raise ParameterError(f"end_holder must be true or false, got {self.end_holder!r}")
+        for name in ("end_holder", "start_on_rod"):
+            if not isinstance(getattr(self, name), bool):
+                raise ParameterError(f"{name} must be true or false, got {getattr(self, name)!r}")
+        if self.start_on_rod and self.span_model != "beam":
+            raise ParameterError("start_on_rod plans A0 on the rod: it needs span_model 'beam', "
+                                 f"got {self.span_model!r}")
         if self.sag_table is not None:
             object.__setattr__(self, "sag_table", _checked_table(self.sag_table))
 

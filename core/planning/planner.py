@@ -25,7 +25,7 @@ from typing import NamedTuple
 import numpy as np
 
 from core.errors import ShapeError
-from core.planning.beam_spans import END_PULL_MAX_M, moved_on_rod, rod_tangents, start_tangent
+from core.planning.beam_spans import HOLDER_RANGE_M, moved_on_rod, rod_tangents, start_tangent
 from core.planning.bends import BendApex, find_bend_apexes, smoothing_noise_gain
 from core.planning.curvature import (
     curvature_profile,
@@ -33,7 +33,7 @@ from core.planning.curvature import (
     roc_from_curvature,
 )
 from core.planning.layout import CurvatureProfile, Layout
-from core.planning.openings import end_holder_at, fixtures_at_supports
+from core.planning.openings import end_holder_at, fixtures_at_supports, start_holder_at
 from core.planning.optimal import optimal_supports, support_reasons
 from core.planning.params import ROD_SPAN_MODELS, PlanParams, check_shape_bounds
 from core.planning.sag import SagModel, sag_model_for
@@ -116,7 +116,8 @@ def plan_fixtures(points: np.ndarray, params: PlanParams | None = None) -> Layou
         supports, reasons, cost = moved_on_rod(shape, step, supports, reasons,
                                                min_gap_m=params.gripper,
                                                max_span_m=d_max * (1.0 + _SPAN_SLACK), held=held,
-                                               free_end_m=END_PULL_MAX_M * params.end_holder)
+                                               free_m=(HOLDER_RANGE_M * params.start_on_rod,
+                                                       HOLDER_RANGE_M * params.end_holder))
         tangents = rod_tangents(shape[supports], start_tangent(shape) if held else None)
         converged = cost <= params.cost_threshold
         if not converged:
@@ -145,6 +146,8 @@ def plan_fixtures(points: np.ndarray, params: PlanParams | None = None) -> Layou
         plan_s=time.perf_counter() - t0,
         cost_history=tuple(cost_history),
         end_holder=end_holder_at(shape, arc, supports, tangents) if params.end_holder else None,
+        start_holder=(start_holder_at(shape, arc, supports, tangents, fixtures)
+                      if params.start_on_rod else None),
     )
 
 

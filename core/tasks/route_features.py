@@ -18,18 +18,18 @@ MAX_ATTEMPTS = 3
 
 @dataclass(frozen=True)
 class RouteFeatures:
-    """Switches of the mechanisms this project adds to the paper's (on by default but eight).
+    """Switches of the mechanisms this project adds to the paper's (on by default but nine).
 
     Each is a general mechanism; turning one off gives the ablation without it, and
     :meth:`paper` turns them all off (the paper's configuration). ``slack_take_up``,
     ``draw_taut``, ``carry_guard``, ``start_holder``, ``skip_missed``, ``lay_at_length``,
-    ``grasp_search`` and ``end_on_rod`` are off by default: on the development shapes the
-    first lost fixtures it was not needed for (its stretch drew the cable through the fixtures
-    behind), the second
-    changed no outcome (the bow it draws at stays: the spans are no longer than the rod
-    through the clips, which bends between them), the third stopped carries that would have
-    succeeded (see its attribute), and the last five did not succeed clearly more often than
-    the default (the results document); :meth:`with_` turns them on.
+    ``grasp_search``, ``end_on_rod`` and ``start_on_rod`` are off by default: on the
+    development shapes the first lost fixtures it was not needed for (its stretch drew the
+    cable through the fixtures behind), the second changed no outcome (the bow it draws at
+    stays: the spans are no longer than the rod through the clips, which bends between them),
+    the third stopped carries that would have succeeded (see its attribute), and the next
+    five did not succeed clearly more often than the default (the results document);
+    ``start_on_rod`` awaits its development run. :meth:`with_` turns them on.
 
     Attributes:
         handover: Roles per fixture by the least total reach, the cable handed over by laying
@@ -105,11 +105,17 @@ class RouteFeatures:
             farther).
         end_on_rod: With ``beam_spans`` and ``end_fixture``, ``AE`` is a support planned on
             the rod (``PlanParams.end_holder``): placed up to
-            :data:`core.planning.beam_spans.END_PULL_MAX_M` before the shape's end where the
+            :data:`core.planning.beam_spans.HOLDER_RANGE_M` before the shape's end where the
             rod, run on straight past it, lies closest to the shape, its axis along the rod's
             tangent there, the other fixtures moved with it (off: ``AE`` pins the rod at the
             shape's end, along the shape's end tangent, and the last span bows from the bend
             at the last fixture to an end free of moment).
+        start_on_rod: With ``beam_spans``, ``A0`` is a support planned on the rod as
+            ``end_on_rod`` plans ``AE`` (``PlanParams.start_on_rod``): up to
+            :data:`core.planning.beam_spans.HOLDER_RANGE_M` past the shape's start, the
+            cable's lead-in from the reserve running straight through it along the rod's
+            tangent (off: ``A0`` at the shape's start). Not with ``start_holder``, which holds
+            the start where it is.
         carry_guard: The leader's carries (shape tracking, the lay down of a handover, the
             lay of the end) stop once its estimated external force exceeds ``CARRY_GUARD_N``,
             and the attempt ends as a planning failure (off, the default: a carry presses on).
@@ -140,6 +146,7 @@ class RouteFeatures:
     lay_at_length: bool = False
     grasp_search: bool = False
     end_on_rod: bool = False
+    start_on_rod: bool = False
 
     @classmethod
     def names(cls) -> tuple[str, ...]:

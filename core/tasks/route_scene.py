@@ -17,7 +17,14 @@ from collections.abc import Sequence
 import numpy as np
 
 from core.clips.choice import layout_clip
-from core.planning.layout import END_HOLDER_ID, Fixture, Layout, end_holder_fixture
+from core.planning.layout import (
+    END_HOLDER_ID,
+    START_HOLDER_ID,
+    Fixture,
+    Layout,
+    end_holder_fixture,
+    start_holder_fixture,
+)
 from core.shape.curve import arc_length, rotated
 from core.sim.cable import CableParams
 from core.sim.clip import ClipHandle, ClipParams
@@ -28,7 +35,7 @@ from core.tasks.handover import HEAD_MARGIN_M
 from core.tasks.route_params import RouteParams
 
 #: Id of the assistive fixture at the shape's start.
-ASSIST_ID = "A0"
+ASSIST_ID = START_HOLDER_ID
 #: Id of the assistive fixture at the shape's end (see RouteParams.end_fixture).
 END_ID = END_HOLDER_ID
 #: The largest bend of the taut cable at ``A0``: between its axis and the chord to F1, [rad].
@@ -61,25 +68,24 @@ def cable_for(layout: Layout, params: RouteParams) -> CableParams:
 def assistive_fixture(layout: Layout, turned: bool = True) -> Fixture:
     """The fixture at the shape's start that holds the cable on M_fixture (paper's experiment).
 
-    Its axis is the start's tangent, turned toward the first planned fixture as far as needed
-    for the taut cable to bend at most ``MAX_ASSIST_BEND_RAD`` there (``turned``, the
-    ``RouteFeatures.turned_start`` switch): stretched for F1's clip fixing, the cable runs
-    straight from ``A0`` to F1, and a sharp bend at the clip's edge lets a cable element longer
-    than the clip lever out through the lips.
-
-    Its opening is the axis's normal on the side away from the first planned fixture (the left
-    normal if there is none): the cable is pulled toward that fixture, which loads the back
-    wall; opening toward it, the leader's pull on the way to F1 would draw the cable out
-    through the mouth. Its ``reason`` is ``sag``: it supports the cable.
+    The layout's planned ``start_holder`` where it has one (``RouteFeatures.start_on_rod``).
+    Else it stands at the shape's start, its axis the start's tangent, turned toward the first
+    planned fixture as far as needed for the taut cable to bend at most
+    ``MAX_ASSIST_BEND_RAD`` there (``turned``, the ``RouteFeatures.turned_start`` switch):
+    stretched for F1's clip fixing, the cable runs straight from ``A0`` to F1, and a sharp bend
+    at the clip's edge lets a cable element longer than the clip lever out through the lips.
+    Its opening faces away from the first planned fixture (:func:`start_holder_fixture`).
     """
+    if layout.start_holder is not None:
+        return layout.start_holder
     p = layout.points
     if not layout.fixtures:
-        return Fixture(ASSIST_ID, p[0], 0.0, _opening_away(p[0], p[1] - p[0], None), "sag")
+        return start_holder_fixture(p[0], 0.0, p[1] - p[0], None)
     toward = layout.fixtures[0].position
     axis = p[1] - p[0]
     if turned:  # RouteFeatures.turned_start
         axis = turned_toward(axis, toward - p[0], MAX_ASSIST_BEND_RAD)
-    return Fixture(ASSIST_ID, p[0], 0.0, _opening_away(p[0], axis, toward), "sag")
+    return start_holder_fixture(p[0], 0.0, axis, toward)
 
 
 def turned_toward(direction: np.ndarray, target: np.ndarray, max_angle_rad: float) -> np.ndarray:
@@ -104,15 +110,6 @@ def assistive_end_fixture(layout: Layout) -> Fixture:
         return layout.end_holder
     p = layout.points
     return end_holder_fixture(p[-1], layout.length, p[-1] - p[-2])
-
-
-def _opening_away(at: np.ndarray, tangent: np.ndarray, toward: np.ndarray | None) -> np.ndarray:
-    """The unit normal (2,) of ``tangent`` at ``at`` [m] pointing away from ``toward`` [m]."""
-    t = tangent / np.linalg.norm(tangent)
-    left = np.array([-t[1], t[0]])
-    if toward is not None and left @ (np.asarray(toward) - at) > 0.0:
-        return -left
-    return left
 
 
 def holder_clip(clip: ClipParams) -> ClipParams:
