@@ -159,8 +159,13 @@ def test_an_end_holder_is_planned_and_recorded(tmp_path, capsys):
     doc = json.loads(out.read_text())
     assert doc["params"]["end_holder"] is True and doc["end_holder"]["id"] == "AE"
     assert doc["shape"]["length"] - 0.08 - 1e-9 <= doc["end_holder"]["arc_length"]
+    assert main(["plan", shape, "--span-model", "beam", "--start-on-rod", "--out", str(out)]) == 0
+    assert "start holder A0 at" in capsys.readouterr().out
+    doc = json.loads(out.read_text())
+    assert doc["start_holder"]["id"] == "A0" and doc["end_holder"] is None
+    assert 0.0 <= doc["start_holder"]["arc_length"] <= 0.08 + 1e-9
     assert main(["plan", shape, "--out", str(out)]) == 0
-    assert json.loads(out.read_text())["end_holder"] is None
+    assert json.loads(out.read_text())["start_holder"] is None
 
 
 def test_unknown_method_is_a_usage_error(capsys):

@@ -177,8 +177,10 @@ def test_a_planned_start_holder_opens_away_from_f1_along_the_rod():
     assert assistive_fixture(routed) is routed.start_holder
 
 
-def test_a_start_on_the_rod_needs_the_beam():
-    with pytest.raises(ParameterError, match="needs span_model 'beam'"):
-        PlanParams(start_on_rod=True)
+def test_off_the_free_rod_the_start_holder_stands_at_the_start():
+    for model in ("chord", "beam_held"):
+        layout = plan_fixtures(harness_path(5), BASE.replace(span_model=model, start_on_rod=True))
+        assert layout.start_holder.arc_length == 0.0
+        assert np.allclose(layout.start_holder.position, layout.points[0])
     with pytest.raises(ParameterError, match="start_on_rod must be true or false"):
         PlanParams(span_model="beam", start_on_rod=1)

@@ -218,4 +218,7 @@ def test_the_end_holder_is_planned_and_shows_in_the_fixtures_panel(bench):
     assert layout.params.end_holder and bench.fixtures_panel.end_holder.value
     assert layout.end_holder.id == "AE"
     assert layout.length - 0.08 - 1e-9 <= layout.end_holder.arc_length <= layout.length
+    bench.state.set_params(TAB, start_on_rod=True)
+    bench.settle()
+    assert bench.state.layout.start_holder.id == "A0" and bench.fixtures_panel.start_on_rod.value
     assert not _errors(bench)

@@ -40,8 +40,9 @@ def add_arguments(parser: argparse.ArgumentParser,
         out_help: What ``--out`` writes (commands built on ``plan`` write other documents).
         defaults: The planner defaults that the options and their help state (``route``
             plans with a larger gripper size).
-        span_model: Whether ``--span-model`` and ``--end-holder`` are options (``route`` sets
-            them by its ``beam_spans`` and ``end_on_rod`` switches instead).
+        span_model: Whether ``--span-model``, ``--end-holder`` and ``--start-on-rod`` are
+            options (``route`` sets them by its ``beam_spans``, ``end_on_rod`` and
+            ``start_on_rod`` switches instead).
     """
     parser.add_argument("shape", type=Path,
                         help="desired shape: .csv .json .svg .png .jpg .dxf")
@@ -70,6 +71,10 @@ def add_arguments(parser: argparse.ArgumentParser,
                                  "span model it is placed up to 8 cm before the end where the "
                                  "rod, run on straight past it, lies closest to the shape "
                                  "[off]")
+        parser.add_argument("--start-on-rod", action="store_true",
+                            help="plan the start's assistive holder A0 the same way on the "
+                                 "beam span model: up to 8 cm past the start, the lead-in "
+                                 "straight through it [off]")
     parser.add_argument("--scale", type=float, default=None,
                         help="metres per pixel (images), per SVG user unit or per unit of a DXF "
                              "without $INSUNITS; for an SVG with absolute width/height units "
@@ -108,6 +113,7 @@ def params_from_args(args: argparse.Namespace) -> PlanParams:
         method=args.method,
         span_model=getattr(args, "span_model", _DEFAULTS.span_model),
         end_holder=getattr(args, "end_holder", _DEFAULTS.end_holder),
+        start_on_rod=getattr(args, "start_on_rod", _DEFAULTS.start_on_rod),
     )
 
 
@@ -162,6 +168,9 @@ def run(args: argparse.Namespace) -> int:
           f"J_s = {layout.shape_cost:.3g} m^2 ({status}); longest span {layout.max_span:.3f} m; "
           f"method {params.method}, {params.span_model} spans; clip {clip.part}; "
           f"planned in {layout.plan_s * 1e3:.1f} ms")
+    if layout.start_holder is not None:
+        print(f"start holder {layout.start_holder.id} at {layout.start_holder.arc_length:.3f} m "
+              "along the shape")
     if layout.end_holder is not None:
         end = layout.end_holder
         print(f"end holder {end.id} at {end.arc_length:.3f} m along the shape "

@@ -165,9 +165,9 @@ class PlanParams:
             on straight past it, lies closest to the shape, with its axis along the rod's
             tangent there; on ``chord`` it stands at the end along the shape's end tangent.
         start_on_rod: Plan the start's assistive holder ``A0`` on the rod the same way (the
-            layout's ``start_holder``): up to that far past the start, the lead-in running
-            straight through it. Only on the ``beam`` span model (``beam_held`` holds the
-            start where it is).
+            layout's ``start_holder``): on the ``beam`` span model up to that far past the
+            start, the lead-in running straight through it; on ``chord`` and ``beam_held``
+            (which holds the rod's start where it is) it stands at the start.
     """
 
     step: float = 0.005
@@ -197,9 +197,7 @@ class PlanParams:
         for name in ("end_holder", "start_on_rod"):
             if not isinstance(getattr(self, name), bool):
                 raise ParameterError(f"{name} must be true or false, got {getattr(self, name)!r}")
-        if self.start_on_rod and self.span_model != "beam":
-            raise ParameterError("start_on_rod plans A0 on the rod: it needs span_model 'beam', "
-                                 f"got {self.span_model!r}")
+
         if self.sag_table is not None:
             object.__setattr__(self, "sag_table", _checked_table(self.sag_table))
 

@@ -112,12 +112,14 @@ def plan_fixtures(points: np.ndarray, params: PlanParams | None = None) -> Layou
     supports, cost_history, converged = placed.supports, placed.history, placed.converged
     reasons, cost, tangents = placed.reasons, placed.cost, None
     held = params.span_model == "beam_held"
+    # How far the planned holders may move in from the shape's ends (a held start stays).
+    free_m = (HOLDER_RANGE_M * (params.start_on_rod and not held),
+              HOLDER_RANGE_M * params.end_holder)
     if params.span_model in ROD_SPAN_MODELS and supports.size > 2:
         supports, reasons, cost = moved_on_rod(shape, step, supports, reasons,
                                                min_gap_m=params.gripper,
                                                max_span_m=d_max * (1.0 + _SPAN_SLACK), held=held,
-                                               free_m=(HOLDER_RANGE_M * params.start_on_rod,
-                                                       HOLDER_RANGE_M * params.end_holder))
+                                               free_m=free_m)
         tangents = rod_tangents(shape[supports], start_tangent(shape) if held else None)
         converged = cost <= params.cost_threshold
         if not converged:

@@ -172,6 +172,16 @@ class FixturesPanel(Panel):
             if event.client is not None:
                 state.set_params(event.client_id, end_holder=self.end_holder.value)
 
+        self.start_on_rod = gui.add_checkbox(
+            "Start holder A0 on the rod", initial_value=state.params.start_on_rod,
+            hint="On the beam span model, plan the start's assistive holder as a support of "
+                 "the rod: up to 8 cm past the start, the lead-in straight through it")
+
+        @self.start_on_rod.on_update
+        def _(event: viser.GuiEvent) -> None:
+            if event.client is not None:
+                state.set_params(event.client_id, start_on_rod=self.start_on_rod.value)
+
         self.roc = gui.add_uplot(roc_plot_data(None), **roc_plot_options())
         self.summary = gui.add_markdown("No layout yet.")
 
@@ -207,6 +217,7 @@ class FixturesPanel(Panel):
             self.half_gripper.value = view.snapshot.half_gripper
             self.span_model.value = view.snapshot.params.span_model
             self.end_holder.value = view.snapshot.params.end_holder
+            self.start_on_rod.value = view.snapshot.params.start_on_rod
         if not changed & (Change.LAYOUT | Change.FIXTURES):
             return
         layout = view.layout
