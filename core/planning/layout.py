@@ -154,10 +154,10 @@ class Layout:
         warnings: Human-readable warnings (binding constraints, unmet threshold).
         plan_s: Wall time the planner took, in [s].
         cost_history: J_s after the initial fixtures and after each added fixture, in [m^2].
-        start_holder: The assistive holder ``A0`` planned on the rod at the shape's start
-            (``PlanParams.start_on_rod``), or None: the cell puts ``A0`` at the shape's start.
         end_holder: The assistive holder planned at the shape's end (``PlanParams.end_holder``,
             id ``AE``), or None: a cell that has one then puts it at the shape's end.
+        start_holder: The assistive holder ``A0`` planned on the rod at the shape's start
+            (``PlanParams.start_on_rod``), or None: the cell puts ``A0`` at the shape's start.
     """
 
     points: np.ndarray
