@@ -125,7 +125,7 @@ class FixturesPanel(Panel):
         super().__init__(server, state)
 
     def build(self) -> None:
-        """The sliders, the 0.5 l_g checkbox, the span model, the ROC plot and the summary."""
+        """The sliders, the 0.5 l_g checkbox, the span model, the holders, ROC plot, summary."""
         gui, state = self.server.gui, self.state
         params = state.params.to_dict()
         self.sliders: dict[str, viser.GuiSliderHandle] = {}
@@ -162,28 +162,29 @@ class FixturesPanel(Panel):
             if event.client is not None:
                 state.set_params(event.client_id, span_model=self.span_model.value)
 
-        self.end_holder = gui.add_checkbox(
-            "End holder AE", initial_value=state.params.end_holder,
-            hint="Plan the assistive holder at the shape's end; on a beam span model it is a "
-                 "support of the rod, up to 8 cm before the end where the rod lies closest")
-
-        @self.end_holder.on_update
-        def _(event: viser.GuiEvent) -> None:
-            if event.client is not None:
-                state.set_params(event.client_id, end_holder=self.end_holder.value)
-
-        self.start_on_rod = gui.add_checkbox(
-            "Start holder A0 on the rod", initial_value=state.params.start_on_rod,
-            hint="On the beam span model, plan the start's assistive holder as a support of "
-                 "the rod: up to 8 cm past the start, the lead-in straight through it")
-
-        @self.start_on_rod.on_update
-        def _(event: viser.GuiEvent) -> None:
-            if event.client is not None:
-                state.set_params(event.client_id, start_on_rod=self.start_on_rod.value)
+        self.end_holder = self._flag(
+            "End holder AE", "end_holder",
+            "Plan the assistive holder at the shape's end; on a beam span model it is a "
+            "support of the rod, up to 8 cm before the end where the rod lies closest")
+        self.start_on_rod = self._flag(
+            "Start holder A0 on the rod", "start_on_rod",
+            "On the beam span model, plan the start's assistive holder as a support of the "
+            "rod: up to 8 cm past the start, the lead-in straight through it")
 
         self.roc = gui.add_uplot(roc_plot_data(None), **roc_plot_options())
         self.summary = gui.add_markdown("No layout yet.")
+
+    def _flag(self, label: str, field: str, hint: str) -> viser.GuiCheckboxHandle:
+        """A checkbox for the boolean planner parameter ``field``, set from any tab."""
+        initial = getattr(self.state.params, field)
+        handle = self.server.gui.add_checkbox(label, initial_value=initial, hint=hint)
+
+        @handle.on_update
+        def _(event: viser.GuiEvent) -> None:
+            if event.client is not None:
+                self.state.set_params(event.client_id, **{field: handle.value})
+
+        return handle
 
     def _on_slider(self, spec: SliderSpec, handle: viser.GuiSliderHandle) -> Callable:
         def callback(event: viser.GuiEvent) -> None:
