@@ -27,9 +27,9 @@ class RouteFeatures:
     development shapes the first lost fixtures it was not needed for (its stretch drew the
     cable through the fixtures behind), the second changed no outcome (the bow it draws at
     stays: the spans are no longer than the rod through the clips, which bends between them),
-    the third stopped carries that would have succeeded (see its attribute), and the next
-    five did not succeed clearly more often than the default (the results document);
-    ``start_on_rod`` awaits its development run. :meth:`with_` turns them on.
+    the third stopped carries that would have succeeded (see its attribute), the next five
+    did not succeed clearly more often than the default, and the last lost shapes at once
+    (the results document); :meth:`with_` turns them on.
 
     Attributes:
         handover: Roles per fixture by the least total reach, the cable handed over by laying
@@ -115,7 +115,8 @@ class RouteFeatures:
             :data:`core.planning.beam_spans.HOLDER_RANGE_M` past the shape's start, the
             cable's lead-in from the reserve running straight through it along the rod's
             tangent (off: ``A0`` at the shape's start). Not with ``start_holder``, which holds
-            the start where it is.
+            the start where it is. Off by default: moved in, ``A0`` shortens the first span to
+            the descent's least, where the arms' goals at F1 collided on development shapes.
         carry_guard: The leader's carries (shape tracking, the lay down of a handover, the
             lay of the end) stop once its estimated external force exceeds ``CARRY_GUARD_N``,
             and the attempt ends as a planning failure (off, the default: a carry presses on).
