@@ -43,8 +43,8 @@ class Doc(msgspec.Struct, forbid_unknown_fields=True, frozen=True, kw_only=True)
 class ParamsDoc(Doc):
     """The planner parameters (:class:`core.planning.params.PlanParams`).
 
-    ``method`` defaults to ``greedy`` and ``span_model`` to ``chord`` for documents written
-    before they existed.
+    ``method`` defaults to ``greedy``, ``span_model`` to ``chord`` and the holder options to
+    false for documents written before they existed.
     """
 
     step: _bounded("step", float)  # type: ignore[valid-type]
@@ -98,7 +98,11 @@ class TimingDoc(Doc):
 
 
 class LayoutDoc(Doc, tag_field="schema", tag=SCHEMA, kw_only=True):
-    """A ``clipwright.layout/1`` document."""
+    """A ``clipwright.layout/1`` document.
+
+    ``end_holder`` and ``start_holder`` are the assistive holders the planner placed (null when
+    it was not asked to, as in documents written before they existed).
+    """
 
     shape: ShapeDoc
     params: ParamsDoc

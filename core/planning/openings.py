@@ -59,7 +59,7 @@ def fixtures_at_supports(
 
 
 def end_holder_at(shape: np.ndarray, arc: np.ndarray, supports: np.ndarray,
-                tangents: np.ndarray | None) -> Fixture:
+                  tangents: np.ndarray | None) -> Fixture:
     """The end holder at the last support (``PlanParams.end_holder``).
 
     Its axis is ``tangents[-1]`` (the rod's, one per support) or, without them, the shape's end
@@ -91,4 +91,3 @@ def _turn_sign(prev: np.ndarray, here: np.ndarray, nxt: np.ndarray) -> float:
         return 0.0
     cross = float(a[0] * b[1] - a[1] * b[0]) / norm
     return 0.0 if abs(cross) < _STRAIGHT_TURN_SIN else float(np.sign(cross))
-

@@ -197,7 +197,6 @@ class PlanParams:
         for name in ("end_holder", "start_on_rod"):
             if not isinstance(getattr(self, name), bool):
                 raise ParameterError(f"{name} must be true or false, got {getattr(self, name)!r}")
-
         if self.sag_table is not None:
             object.__setattr__(self, "sag_table", _checked_table(self.sag_table))
 

@@ -127,7 +127,7 @@ def plan_fixtures(points: np.ndarray, params: PlanParams | None = None) -> Layou
                             f"{params.cost_threshold:g} m^2 after the supports were moved")
 
     fixtures = fixtures_at_supports(shape, arc, supports, reasons, curv.kappa_smoothed,
-                              support_tangents=tangents)
+                                    support_tangents=tangents)
     chords = np.linalg.norm(np.diff(shape[supports], axis=0), axis=1)
     profile = CurvatureProfile(
         arc_length=arc,
