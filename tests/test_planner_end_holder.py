@@ -11,7 +11,6 @@ from core.commands.route import ROUTE_GRIPPER_M, route_plan_params
 from core.errors import InputError, ParameterError
 from core.experiments.harness_paths import harness_path
 from core.planning.beam_spans import (
-    HOLDER_RANGE_M,
     refine_on_rod,
     rod_cost,
     rod_deviation,
@@ -19,7 +18,7 @@ from core.planning.beam_spans import (
     with_straight_tail,
 )
 from core.planning.layout import END_HOLDER_ID, Layout
-from core.planning.params import PlanParams
+from core.planning.params import HOLDER_RANGE_M, PlanParams
 from core.planning.planner import plan_fixtures
 from core.shape.curve import resample
 from core.tasks.route_features import RouteFeatures

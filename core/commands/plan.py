@@ -11,7 +11,14 @@ import sys
 from pathlib import Path
 from typing import TYPE_CHECKING
 
-from core.planning.params import BOUNDS, METHODS, SPAN_MODELS, PlanParams, check_shape_bounds
+from core.planning.params import (
+    BOUNDS,
+    HOLDER_RANGE_M,
+    METHODS,
+    SPAN_MODELS,
+    PlanParams,
+    check_shape_bounds,
+)
 
 if TYPE_CHECKING:
     import numpy as np
@@ -68,13 +75,13 @@ def add_arguments(parser: argparse.ArgumentParser,
                                  f"[{_DEFAULTS.span_model}]")
         parser.add_argument("--end-holder", action="store_true",
                             help="plan an assistive holder AE at the shape's end: on a beam "
-                                 "span model it is placed up to 8 cm before the end where the "
-                                 "rod, run on straight past it, lies closest to the shape "
-                                 "[off]")
+                                 f"span model it is placed up to {HOLDER_RANGE_M * 100:g} cm "
+                                 "before the end where the rod, run on straight past it, lies "
+                                 "closest to the shape [off]")
         parser.add_argument("--start-on-rod", action="store_true",
                             help="plan the start's assistive holder A0 the same way on the "
-                                 "beam span model: up to 8 cm past the start, the lead-in "
-                                 "straight through it [off]")
+                                 f"beam span model: up to {HOLDER_RANGE_M * 100:g} cm past the "
+                                 "start, the lead-in straight through it [off]")
     parser.add_argument("--scale", type=float, default=None,
                         help="metres per pixel (images), per SVG user unit or per unit of a DXF "
                              "without $INSUNITS; for an SVG with absolute width/height units "

@@ -53,11 +53,6 @@ _MOVE_LADDER_M = (0.04, 0.02, 0.01, 0.005)
 _SWEEPS_PER_STEP = 4
 #: Room beyond the gripper size below which a move does not shorten a span, in [m].
 ROOM_M = 0.02
-#: How far in from the shape's end a planned holder may stand, in [m]: the free tail past the
-#: end holder is then at most about the leader's grasp past a clip (0.07 m) plus a centimetre,
-#: a length the leader lays straight along the holder's axis before it lets go; the start's
-#: lead-in is laid straight through its holder from the reserve.
-HOLDER_RANGE_M = 0.08
 
 
 def _rod(supports_xy: np.ndarray,

@@ -60,6 +60,13 @@ class Bound(NamedTuple):
 MAX_SAMPLES = 200_000
 """Most samples a resampled shape may have (its length / step)."""
 
+#: How far in from the shape's ends a planned holder may stand (``end_holder``,
+#: ``start_on_rod``), in [m]: the free tail past the end holder is then at most about the
+#: leader's grasp past a clip (0.07 m) plus a centimetre, a length the leader lays straight
+#: along the holder's axis before it lets go; the start's lead-in is laid straight through its
+#: holder from the reserve.
+HOLDER_RANGE_M = 0.08
+
 BOUNDS: MappingProxyType[str, Bound] = MappingProxyType({
     "step": Bound(1e-5, 0.1, "m"),
     "window": Bound(1, 501, "samples"),
@@ -161,7 +168,7 @@ class PlanParams:
             ``beam_held``: the same with the rod's start held along the shape's start tangent.
         end_holder: Plan an assistive holder at the shape's end (the layout's
             ``end_holder``). On a rod span model the descent places it up to
-            :data:`core.planning.beam_spans.HOLDER_RANGE_M` before the end, where the rod, run
+            :data:`HOLDER_RANGE_M` before the end, where the rod, run
             on straight past it, lies closest to the shape, with its axis along the rod's
             tangent there; on ``chord`` it stands at the end along the shape's end tangent.
         start_on_rod: Plan the start's assistive holder ``A0`` on the rod the same way (the

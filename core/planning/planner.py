@@ -25,7 +25,7 @@ from typing import NamedTuple
 import numpy as np
 
 from core.errors import ShapeError
-from core.planning.beam_spans import HOLDER_RANGE_M, moved_on_rod, rod_tangents, start_tangent
+from core.planning.beam_spans import moved_on_rod, rod_tangents, start_tangent
 from core.planning.bends import BendApex, find_bend_apexes, smoothing_noise_gain
 from core.planning.curvature import (
     curvature_profile,
@@ -35,7 +35,7 @@ from core.planning.curvature import (
 from core.planning.layout import CurvatureProfile, Layout
 from core.planning.openings import end_holder_at, fixtures_at_supports, start_holder_at
 from core.planning.optimal import optimal_supports, support_reasons
-from core.planning.params import ROD_SPAN_MODELS, PlanParams, check_shape_bounds
+from core.planning.params import HOLDER_RANGE_M, ROD_SPAN_MODELS, PlanParams, check_shape_bounds
 from core.planning.sag import SagModel, sag_model_for
 from core.planning.shape_cost import chord_deviation, span_cost
 from core.shape.curve import find_self_intersection, jitter_loop, resample, validate_curve

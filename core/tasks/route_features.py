@@ -105,14 +105,14 @@ class RouteFeatures:
             farther).
         end_on_rod: With ``beam_spans`` and ``end_fixture``, ``AE`` is a support planned on
             the rod (``PlanParams.end_holder``): placed up to
-            :data:`core.planning.beam_spans.HOLDER_RANGE_M` before the shape's end where the
+            :data:`core.planning.params.HOLDER_RANGE_M` before the shape's end where the
             rod, run on straight past it, lies closest to the shape, its axis along the rod's
             tangent there, the other fixtures moved with it (off: ``AE`` pins the rod at the
             shape's end, along the shape's end tangent, and the last span bows from the bend
             at the last fixture to an end free of moment).
         start_on_rod: With ``beam_spans``, ``A0`` is a support planned on the rod as
             ``end_on_rod`` plans ``AE`` (``PlanParams.start_on_rod``): up to
-            :data:`core.planning.beam_spans.HOLDER_RANGE_M` past the shape's start, the
+            :data:`core.planning.params.HOLDER_RANGE_M` past the shape's start, the
             cable's lead-in from the reserve running straight through it along the rod's
             tangent (off: ``A0`` at the shape's start). Not with ``start_holder``, which holds
             the start where it is. Off by default: moved in, ``A0`` shortens the first span to

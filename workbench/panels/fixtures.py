@@ -22,7 +22,7 @@ import viser
 from viser import uplot
 
 from core.planning.layout import Layout
-from core.planning.params import BOUNDS, SPAN_MODELS
+from core.planning.params import BOUNDS, HOLDER_RANGE_M, SPAN_MODELS
 from workbench import shape_edit
 from workbench.board import board_size_m
 from workbench.panels.base import Panel, View
@@ -165,11 +165,13 @@ class FixturesPanel(Panel):
         self.end_holder = self._flag(
             "End holder AE", "end_holder",
             "Plan the assistive holder at the shape's end; on a beam span model it is a "
-            "support of the rod, up to 8 cm before the end where the rod lies closest")
+            f"support of the rod, up to {HOLDER_RANGE_M * 100:g} cm before the end where the rod "
+            "lies closest")
         self.start_on_rod = self._flag(
             "Start holder A0 on the rod", "start_on_rod",
             "On the beam span model, plan the start's assistive holder as a support of the "
-            "rod: up to 8 cm past the start, the lead-in straight through it")
+            f"rod: up to {HOLDER_RANGE_M * 100:g} cm past the start, the lead-in straight through "
+            "it")
 
         self.roc = gui.add_uplot(roc_plot_data(None), **roc_plot_options())
         self.summary = gui.add_markdown("No layout yet.")
