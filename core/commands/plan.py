@@ -13,6 +13,7 @@ from typing import TYPE_CHECKING
 
 from core.planning.params import (
     BOUNDS,
+    COUNT_ON_ROD_HALVINGS,
     HOLDER_RANGE_M,
     METHODS,
     SPAN_MODELS,
@@ -47,9 +48,9 @@ def add_arguments(parser: argparse.ArgumentParser,
         out_help: What ``--out`` writes (commands built on ``plan`` write other documents).
         defaults: The planner defaults that the options and their help state (``route``
             plans with a larger gripper size).
-        span_model: Whether ``--span-model``, ``--end-holder`` and ``--start-on-rod`` are
-            options (``route`` sets them by its ``beam_spans``, ``end_on_rod`` and
-            ``start_on_rod`` switches instead).
+        span_model: Whether ``--span-model``, ``--end-holder``, ``--start-on-rod`` and
+            ``--count-on-rod`` are options (``route`` sets them by its ``beam_spans``,
+            ``end_on_rod``, ``start_on_rod`` and ``count_on_rod`` switches instead).
     """
     parser.add_argument("shape", type=Path,
                         help="desired shape: .csv .json .svg .png .jpg .dxf")
@@ -82,6 +83,11 @@ def add_arguments(parser: argparse.ArgumentParser,
                             help="plan the start's assistive holder A0 the same way on the "
                                  f"beam span model: up to {HOLDER_RANGE_M * 100:g} cm past the "
                                  "start, the lead-in straight through it [off]")
+        parser.add_argument("--count-on-rod", action="store_true",
+                            help="on a beam span model, add shape-error fixtures until the "
+                                 "rod (not the chords) meets J_s*: the chord placement is "
+                                 f"repeated at half the threshold, at most "
+                                 f"{COUNT_ON_ROD_HALVINGS} times [off]")
     parser.add_argument("--scale", type=float, default=None,
                         help="metres per pixel (images), per SVG user unit or per unit of a DXF "
                              "without $INSUNITS; for an SVG with absolute width/height units "
@@ -121,6 +127,7 @@ def params_from_args(args: argparse.Namespace) -> PlanParams:
         span_model=getattr(args, "span_model", _DEFAULTS.span_model),
         end_holder=getattr(args, "end_holder", _DEFAULTS.end_holder),
         start_on_rod=getattr(args, "start_on_rod", _DEFAULTS.start_on_rod),
+        count_on_rod=getattr(args, "count_on_rod", _DEFAULTS.count_on_rod),
     )
 
 

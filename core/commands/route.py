@@ -78,14 +78,16 @@ def route_plan_params(params: PlanParams, features: RouteFeatures) -> PlanParams
     """The planner options a route plans with: ``params`` on the span model the features pick.
 
     ``beam_spans`` plans on the rod through pins, held at its start with ``start_holder``;
-    ``end_on_rod`` (with ``end_fixture``) plans the end holder ``AE`` on that rod, and
-    ``start_on_rod`` the start's ``A0`` (not with ``start_holder``, which holds it in place).
+    ``end_on_rod`` (with ``end_fixture``) plans the end holder ``AE`` on that rod,
+    ``start_on_rod`` the start's ``A0`` (not with ``start_holder``, which holds it in place),
+    and ``count_on_rod`` adds fixtures until the rod meets J_s*.
     """
     if not features.beam_spans:
         return params.replace(span_model="chord")
     return params.replace(span_model="beam_held" if features.start_holder else "beam",
                           end_holder=features.end_on_rod and features.end_fixture,
-                          start_on_rod=features.start_on_rod and not features.start_holder)
+                          start_on_rod=features.start_on_rod and not features.start_holder,
+                          count_on_rod=features.count_on_rod)
 
 
 def layout_from_args(args: argparse.Namespace) -> Layout:

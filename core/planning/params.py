@@ -67,6 +67,10 @@ MAX_SAMPLES = 200_000
 #: holder from the reserve.
 HOLDER_RANGE_M = 0.08
 
+#: How often ``count_on_rod`` halves the chord threshold, down to a sixteenth of J_s*: a bound
+#: on the work, as each halving plans the layout again.
+COUNT_ON_ROD_HALVINGS = 4
+
 BOUNDS: MappingProxyType[str, Bound] = MappingProxyType({
     "step": Bound(1e-5, 0.1, "m"),
     "window": Bound(1, 501, "samples"),
@@ -175,6 +179,11 @@ class PlanParams:
             layout's ``start_holder``): on the ``beam`` span model up to that far past the
             start, the lead-in running straight through it; on ``chord`` and ``beam_held``
             (which holds the rod's start where it is) it stands at the start.
+        count_on_rod: On a rod span model, meet J_s* on the rod: while the rod's J_s after
+            the supports were moved stays above ``cost_threshold``, the placement is repeated
+            with the chord threshold halved (at most :data:`COUNT_ON_ROD_HALVINGS` times) and
+            the layout of least rod J_s kept. The chords underrate a rod's bow past a bend, so
+            a layout that meets J_s* on its chords can bow far from the shape as a rod.
     """
 
     step: float = 0.005
@@ -191,6 +200,7 @@ class PlanParams:
     span_model: str = "chord"
     end_holder: bool = False
     start_on_rod: bool = False
+    count_on_rod: bool = False
 
     def __post_init__(self) -> None:
         for name in ("step", "window", "passes", "gripper", "sag_limit", "linear_density",
@@ -201,7 +211,7 @@ class PlanParams:
         if self.span_model not in SPAN_MODELS:
             raise ParameterError(
                 f"span_model must be one of {list(SPAN_MODELS)}, got {self.span_model!r}")
-        for name in ("end_holder", "start_on_rod"):
+        for name in ("end_holder", "start_on_rod", "count_on_rod"):
             if not isinstance(getattr(self, name), bool):
                 raise ParameterError(f"{name} must be true or false, got {getattr(self, name)!r}")
         if self.sag_table is not None:

@@ -19,6 +19,7 @@ short enough that its sag stays within the limit J_d.
 from __future__ import annotations
 
 import time
+from collections.abc import Callable
 from dataclasses import dataclass, field
 from typing import NamedTuple
 
@@ -35,7 +36,13 @@ from core.planning.curvature import (
 from core.planning.layout import CurvatureProfile, Layout
 from core.planning.openings import end_holder_at, fixtures_at_supports, start_holder_at
 from core.planning.optimal import optimal_supports, support_reasons
-from core.planning.params import HOLDER_RANGE_M, ROD_SPAN_MODELS, PlanParams, check_shape_bounds
+from core.planning.params import (
+    COUNT_ON_ROD_HALVINGS,
+    HOLDER_RANGE_M,
+    ROD_SPAN_MODELS,
+    PlanParams,
+    check_shape_bounds,
+)
 from core.planning.sag import SagModel, sag_model_for
 from core.planning.shape_cost import chord_deviation, span_cost
 from core.shape.curve import find_self_intersection, jitter_loop, resample, validate_curve
@@ -95,7 +102,7 @@ def plan_fixtures(points: np.ndarray, params: PlanParams | None = None) -> Layou
     step = float(np.linalg.norm(np.diff(shape, axis=0), axis=1).mean())
     n = shape.shape[0]
     arc = np.arange(n, dtype=float) * step
-    warnings: list[str] = []
+    held = params.span_model == "beam_held"
 
     curv = curvature_profile(shape, step, params.window, params.passes)
     _check_crossing(curv.spline_points, step)
@@ -107,24 +114,24 @@ def plan_fixtures(points: np.ndarray, params: PlanParams | None = None) -> Layou
     sag_model = sag_model_for(params)
     d_max = sag_model.max_span(params.sag_limit)
     place = _place_optimal if params.method == "optimal" else _place_greedy
-    placed = place(shape, step, apexes, sag_model=sag_model, d_max=d_max, params=params)
-    warnings += placed.warnings
-    supports, cost_history, converged = placed.supports, placed.history, placed.converged
-    reasons, cost, tangents = placed.reasons, placed.cost, None
-    held = params.span_model == "beam_held"
-    # How far the planned holders may move in from the shape's ends (a held start stays).
-    free_m = (HOLDER_RANGE_M * (params.start_on_rod and not held),
-              HOLDER_RANGE_M * params.end_holder)
+
+    def placed_with(p: PlanParams) -> _Placement:
+        return place(shape, step, apexes, sag_model=sag_model, d_max=d_max, params=p)
+
+    placed = placed_with(params)
+    supports, reasons, cost, tangents = placed.supports, placed.reasons, placed.cost, None
     if params.span_model in ROD_SPAN_MODELS and supports.size > 2:
-        supports, reasons, cost = moved_on_rod(shape, step, supports, reasons,
-                                               min_gap_m=params.gripper,
-                                               max_span_m=d_max * (1.0 + _SPAN_SLACK), held=held,
-                                               free_m=free_m)
+        placed, (supports, reasons, cost) = _rod_placement(shape, step, placed, placed_with,
+                                                           d_max=d_max, params=params)
         tangents = rod_tangents(shape[supports], start_tangent(shape) if held else None)
+    warnings = list(placed.warnings)
+    converged = placed.converged
+    if tangents is not None:
         converged = cost <= params.cost_threshold
         if not converged:
             warnings.append(f"beam shape cost {cost:.3g} m^2 stays above the threshold "
                             f"{params.cost_threshold:g} m^2 after the supports were moved")
+    cost_history = placed.history
 
     fixtures = fixtures_at_supports(shape, arc, supports, reasons, curv.kappa_smoothed,
                                     support_tangents=tangents)
@@ -151,6 +158,38 @@ def plan_fixtures(points: np.ndarray, params: PlanParams | None = None) -> Layou
         start_holder=(start_holder_at(shape, arc, supports, tangents, fixtures)
                       if params.start_on_rod else None),
     )
+
+
+def _rod_placement(shape: np.ndarray, step: float, placed: _Placement,
+                   placed_with: Callable[[PlanParams], _Placement], *, d_max: float,
+                   params: PlanParams) -> tuple[_Placement, tuple[np.ndarray, dict, float]]:
+    """The chord placement moved on the rod: the placement used and (supports, reasons, J_s).
+
+    With ``count_on_rod``, while the rod's J_s stays above J_s* the placement is planned
+    again (``placed_with``) with the chord threshold halved, and the one of least rod J_s is
+    kept; its warnings say at which chord threshold it was placed.
+    """
+    held = params.span_model == "beam_held"
+    # How far the planned holders may move in from the shape's ends (a held start stays).
+    free_m = (HOLDER_RANGE_M * (params.start_on_rod and not held),
+              HOLDER_RANGE_M * params.end_holder)
+
+    def on_rod(p: _Placement) -> tuple[np.ndarray, dict, float]:
+        return moved_on_rod(shape, step, p.supports, p.reasons, min_gap_m=params.gripper,
+                            max_span_m=d_max * (1.0 + _SPAN_SLACK), held=held, free_m=free_m)
+
+    best, moved = placed, on_rod(placed)
+    threshold = params.cost_threshold
+    for _ in range(COUNT_ON_ROD_HALVINGS * params.count_on_rod):
+        if moved[2] <= params.cost_threshold:
+            break
+        threshold /= 2
+        again = placed_with(params.replace(cost_threshold=threshold))
+        if again.supports.size > 2 and (tried := on_rod(again))[2] < moved[2]:
+            note = (f"placed on the chords at the threshold {threshold:.3g} m^2 for the rod "
+                    f"to come nearer J_s* (count_on_rod)")
+            best, moved = again._replace(warnings=[*again.warnings, note]), tried
+    return best, moved
 
 
 class _Placement(NamedTuple):

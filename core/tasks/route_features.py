@@ -117,6 +117,11 @@ class RouteFeatures:
             tangent (off: ``A0`` at the shape's start). Not with ``start_holder``, which holds
             the start where it is. Off by default: moved in, ``A0`` shortens the first span to
             the descent's least, where the arms' goals at F1 collided on development shapes.
+        count_on_rod: With ``beam_spans``, the shape-error fixtures are counted on the rod
+            (``PlanParams.count_on_rod``): while the rod's J_s after the supports were moved
+            stays above J_s*, the layout is placed again on the chords at half the threshold
+            (at most four times), and the layout of least rod J_s is kept (off: J_s* is met on
+            the chords, whose taut segments underrate the rod's bow past a bend).
         carry_guard: The leader's carries (shape tracking, the lay down of a handover, the
             lay of the end) stop once its estimated external force exceeds ``CARRY_GUARD_N``,
             and the attempt ends as a planning failure (off, the default: a carry presses on).
@@ -148,6 +153,7 @@ class RouteFeatures:
     grasp_search: bool = False
     end_on_rod: bool = False
     start_on_rod: bool = False
+    count_on_rod: bool = False
 
     @classmethod
     def names(cls) -> tuple[str, ...]:
