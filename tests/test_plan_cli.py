@@ -211,3 +211,12 @@ def test_route_help_imports_neither_the_cell_nor_the_planner():
         "except SystemExit:\n    pass")
     assert not {m.split(".")[0] for m in loaded} & (HEAVY | {"numba", "trimesh"})
     assert "core.tasks.routing" not in loaded and "core.planning.planner" not in loaded
+
+
+def test_count_on_rod_is_an_option_recorded_in_the_layout(tmp_path):
+    out = tmp_path / "counted.json"
+    shape = f"{SHAPES}/drawn_stroke.png"
+    assert main(["plan", shape, "--span-model", "beam", "--count-on-rod", "--out", str(out)]) == 0
+    assert json.loads(out.read_text())["params"]["count_on_rod"] is True
+    assert main(["plan", shape, "--span-model", "beam", "--out", str(out)]) == 0
+    assert json.loads(out.read_text())["params"]["count_on_rod"] is False

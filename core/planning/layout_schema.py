@@ -43,8 +43,8 @@ class Doc(msgspec.Struct, forbid_unknown_fields=True, frozen=True, kw_only=True)
 class ParamsDoc(Doc):
     """The planner parameters (:class:`core.planning.params.PlanParams`).
 
-    ``method`` defaults to ``greedy``, ``span_model`` to ``chord`` and the holder options to
-    false for documents written before they existed.
+    ``method`` defaults to ``greedy``, ``span_model`` to ``chord`` and the holder options and
+    ``count_on_rod`` to false for documents written before they existed.
     """
 
     step: _bounded("step", float)  # type: ignore[valid-type]
@@ -61,6 +61,7 @@ class ParamsDoc(Doc):
     span_model: Literal["chord", "beam", "beam_held"] = "chord"
     end_holder: bool = False
     start_on_rod: bool = False
+    count_on_rod: bool = False
 
 
 class FixtureDoc(Doc, omit_defaults=True):

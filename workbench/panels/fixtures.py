@@ -172,6 +172,10 @@ class FixturesPanel(Panel):
             "On the beam span model, plan the start's assistive holder as a support of the "
             f"rod: up to {HOLDER_RANGE_M * 100:g} cm past the start, the lead-in straight through "
             "it")
+        self.count_on_rod = self._flag(
+            "Count fixtures on the rod", "count_on_rod",
+            "On a beam span model, add shape-error fixtures until the rod, not the taut "
+            "chords, meets the shape cost threshold J_s*")
 
         self.roc = gui.add_uplot(roc_plot_data(None), **roc_plot_options())
         self.summary = gui.add_markdown("No layout yet.")
@@ -221,6 +225,7 @@ class FixturesPanel(Panel):
             self.span_model.value = view.snapshot.params.span_model
             self.end_holder.value = view.snapshot.params.end_holder
             self.start_on_rod.value = view.snapshot.params.start_on_rod
+            self.count_on_rod.value = view.snapshot.params.count_on_rod
         if not changed & (Change.LAYOUT | Change.FIXTURES):
             return
         layout = view.layout
