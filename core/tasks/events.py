@@ -24,6 +24,7 @@ EventKind = Literal[
     "levelled",
     "drawn_taut",
     "straightened",
+    "unseated",
 ]
 EVENT_KINDS: tuple[str, ...] = get_args(EventKind)
 

@@ -122,6 +122,11 @@ class RouteFeatures:
             stays above J_s*, the layout is placed again on the chords at half the threshold
             (at most four times), and the layout of least rod J_s is kept (off: J_s* is met on
             the chords, whose taut segments underrate the rod's bow past a bend).
+        reseat: Once the leader has carried the head to a fixture, a successful look checks
+            the fixtures believed clipped behind it, and one whose clip S_t does not run
+            through is routed again (each at most once) before the router goes on
+            (:mod:`core.tasks.routing.maintenance`; off: a cable drawn out of a clip after its
+            fixing stays out).
         carry_guard: The leader's carries (shape tracking, the lay down of a handover, the
             lay of the end) stop once its estimated external force exceeds ``CARRY_GUARD_N``,
             and the attempt ends as a planning failure (off, the default: a carry presses on).
@@ -154,6 +159,7 @@ class RouteFeatures:
     end_on_rod: bool = False
     start_on_rod: bool = False
     count_on_rod: bool = False
+    reseat: bool = False
 
     @classmethod
     def names(cls) -> tuple[str, ...]:

@@ -15,24 +15,39 @@ from typing import TYPE_CHECKING
 from core.errors import PlanningError
 from core.planning.layout import Fixture
 from core.skills.roles import ArmRoles
-from core.tasks.routing import exchange, fixing, straighten, taut, tracking
+from core.tasks.routing import exchange, fixing, maintenance, straighten, taut, tracking
 from core.tasks.routing.goal import FixtureGoal
 from core.tasks.routing.motion import MoveBlocked
-from core.tasks.routing.task_planner import ClipFailed, FixtureStatus, GraspMissed, next_skill
+from core.tasks.routing.task_planner import (
+    ClipFailed,
+    FixtureStatus,
+    GraspMissed,
+    Unseated,
+    next_skill,
+)
 from core.tasks.trajectory import PoseTrajectory
 
 if TYPE_CHECKING:
     from core.tasks.routing.router import Router
 
 
-def route_fixture(router: Router, index: int, fixture: Fixture) -> None:
-    """Route the cable through ``fixture`` in up to ``max_attempts`` attempts."""
+def route_fixture(router: Router, index: int, fixture: Fixture) -> int | None:
+    """Route the cable through ``fixture`` in up to ``max_attempts`` attempts.
+
+    Returns:
+        None, or (``reseat``) the index of a fixture behind seen out of its seat, which the
+        router routes again before it comes back to this one.
+    """
     unplannable: ArmRoles | None = None
+    lost = None
     for attempt in range(1, router.params.max_attempts + 1):
         router.state = dataclasses.replace(router.state, fixture=fixture.id, attempt=attempt)
         try:
             attempt_fixture(router, index, attempt, unplannable)
             believe_clipped(router, fixture.id, "the clip-fixing skill succeeded")
+            break
+        except Unseated as exc:
+            lost = exc.index
             break
         except GraspMissed as exc:
             router.event("grasp_missed", str(exc))
@@ -54,6 +69,7 @@ def route_fixture(router: Router, index: int, fixture: Fixture) -> None:
         router.event("fixture_failed",
                      f"{fixture.id}: given up after {router.params.max_attempts} attempts")
     router.state = dataclasses.replace(router.state, fixture=None, attempt=0)
+    return lost
 
 
 def believe_clipped(router: Router, fixture_id: str, why: str) -> None:
@@ -80,6 +96,7 @@ def attempt_fixture(router: Router, index: int, attempt: int,
         router.event("skill", f"{router.state.fixture}: {skill}")
         if skill == "shape_tracking":
             tracking.track_leader(router, goal)
+            maintenance.check_behind(router, index)
             grasp_z = tracking.move_follower_to_grasp(router, index, goal, attempt)
             status = dataclasses.replace(status, head_at_pose=True, follower_at_pose=True)
         elif skill == "grasp":

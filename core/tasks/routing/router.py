@@ -71,6 +71,8 @@ class RouteState:
         believed: Ids of the fixtures the router believes clipped.
         missed_picks: Where pick ups of the head closed on nothing since it was last laid
             down, (x, y) in [m] (``skip_missed``).
+        reseated: Ids of the fixtures seen out of their seats and routed again (``reseat``;
+            each at most once).
     """
 
     roles: ArmRoles = field(default_factory=ArmRoles)
@@ -80,6 +82,7 @@ class RouteState:
     laid_shape: np.ndarray | None = None
     believed: frozenset[str] = frozenset()
     missed_picks: tuple[tuple[float, float], ...] = ()
+    reseated: frozenset[str] = frozenset()
 
 
 class Router:
@@ -169,8 +172,8 @@ class Router:
         self.sample(self.cell.state())
         try:
             self.grasp_head()
-            for index, fixture in enumerate(self.route_fixtures):
-                fixture_loop.route_fixture(self, index, fixture)
+            for index in range(len(self.route_fixtures)):
+                self.route_at(index)
                 if self.progress is not None:
                     self.progress.update(1)
             fixture_loop.finish(self)
@@ -180,6 +183,16 @@ class Router:
         finally:
             self.perceiver.close()
         return self._score(finished, time.perf_counter() - t0)
+
+    def route_at(self, index: int) -> None:
+        """Route fixture ``index``; first again any fixture behind it seen out of its seat.
+
+        With ``reseat`` (:mod:`core.tasks.routing.maintenance`) a fixture seen out is routed
+        again (recursively, as each is routed again at most once), then ``index`` is.
+        """
+        while (lost := fixture_loop.route_fixture(self, index, self.route_fixtures[index])) \
+                is not None:
+            self.route_at(lost)
 
     def _score(self, finished: bool, wall_s: float) -> RouteResult:
         """The run's result: the simulator's seat test and shape error, after the run."""
@@ -201,10 +214,12 @@ class Router:
     def _applied_features(self) -> tuple[str, ...]:
         """The additions this run had.
 
-        ``beam_spans`` only if the layout was planned on it, ``start_holder`` only if ``A0``
-        is a holder (one that would overhang the board is not built).
+        ``beam_spans`` (and ``count_on_rod``) only if the layout was planned on it,
+        ``start_holder`` only if ``A0`` is a holder (one that would overhang the board is not
+        built).
         """
-        applied = {"beam_spans": self.layout.params.span_model in ROD_SPAN_MODELS,
+        rod = self.layout.params.span_model in ROD_SPAN_MODELS
+        applied = {"beam_spans": rod, "count_on_rod": rod and self.layout.params.count_on_rod,
                    "start_holder": self.assist.params == holder_clip(self.scene.clips[1].params)}
         return tuple(f for f in self.params.features.enabled() if applied.get(f, True))
 

@@ -55,3 +55,15 @@ class GraspMissed(Exception):
 
 class ClipFailed(Exception):
     """Internal: the clip-fixing skill ended in Error (the router retries the fixture)."""
+
+
+class Unseated(Exception):
+    """Internal: a fixture believed clipped behind the current one was seen out of its seat.
+
+    Attributes:
+        index: The fixture's index along the route (the router routes it again).
+    """
+
+    def __init__(self, index: int) -> None:
+        super().__init__(f"fixture {index} was seen out of its seat")
+        self.index = index
