@@ -72,5 +72,5 @@ def test_the_switch_is_validated_recorded_and_set_by_the_route_feature():
     del doc["params"]["count_on_rod"]
     assert not Layout.from_dict(doc).params.count_on_rod
     base = PlanParams(gripper=ROUTE_GRIPPER_M)
-    assert route_plan_params(base, RouteFeatures().with_("count_on_rod")).count_on_rod
-    assert not route_plan_params(base, RouteFeatures()).count_on_rod
+    assert route_plan_params(base, RouteFeatures()).count_on_rod  # on by default
+    assert not route_plan_params(base, RouteFeatures().without("count_on_rod")).count_on_rod
