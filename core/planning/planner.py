@@ -9,7 +9,10 @@ Pipeline (README "Fixture planning"; docs/architecture.md maps it to the paper):
 4. spans whose sag exceeds the limit are split by evenly spaced ``sag`` fixtures (the paper only
    checks C(d); a layout that users can build must satisfy it);
 5. extra ``shape_error`` fixtures by the greedy shape cost until J_s <= J_s*, each the point of
-   largest deviation of the costliest span that keeps C(d) and lowers J_s.
+   largest deviation of the costliest span that keeps C(d) and lowers J_s;
+6. (beyond the paper) on a rod span model the supports moved along the shape to lower the
+   rod's J_s (:mod:`core.planning.beam_spans`); with ``count_on_rod`` steps 5-6 are repeated
+   at half the chord threshold while the rod's J_s stays above J_s*.
 
 C(d): every two supports (fixtures and the shape's two ends, which a gripper or the assistive
 fixture holds) at least the gripper size l_g apart, and every chord between consecutive supports
