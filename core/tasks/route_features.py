@@ -29,7 +29,9 @@ class RouteFeatures:
     at stays: the spans are no longer than the rod through the clips, which bends between
     them), the third stopped carries that would have succeeded (see its attribute), the next
     five did not succeed clearly more often than the default, the next lost shapes at once,
-    and the last is evaluated in the results document; :meth:`with_` turns them on.
+    and the last lost fixtures where it acted (routing a fixture again meant carrying the
+    head back, often through a handover, which drew other clips out); :meth:`with_` turns
+    them on.
 
     Attributes:
         handover: Roles per fixture by the least total reach, the cable handed over by laying
@@ -126,7 +128,8 @@ class RouteFeatures:
             the fixtures believed clipped behind it, and one whose clip S_t does not run
             through is routed again (each at most once) before the router goes on
             (:mod:`core.tasks.routing.maintenance`; off: a cable drawn out of a clip after its
-            fixing stays out).
+            fixing stays out). Off by default: on the development shapes where it acted the
+            fixture routed again was lost again or cost others.
         carry_guard: The leader's carries (shape tracking, the lay down of a handover, the
             lay of the end) stop once its estimated external force exceeds ``CARRY_GUARD_N``,
             and the attempt ends as a planning failure (off, the default: a carry presses on).
