@@ -4,8 +4,8 @@ A clip holds the cable across its slot but lets it slide along, and a pull at an
 draw a seated cable back out between the lips: the follower's release, or the leader's carry
 to the next fixture (most after a handover's pick up, which draws the cable through the clips
 behind). The router would go on believing the fixture clipped. With ``reseat``, once the
-leader has carried the head to the next fixture (the follower away, the camera's view of the
-clips behind clear of it), a look checks every fixture believed clipped behind it: a
+leader has carried the head to the next fixture (the follower is away from the clips behind
+after its release), a look checks every fixture believed clipped behind it: a
 successful look whose S_t does not cross that clip's middle plane inside its slot behind the
 lips (it lies in front of the mouth, on top of the clip, or away from it) un-believes the
 fixture, and the router routes it again before it goes on. A carried estimate is never used

@@ -11,7 +11,8 @@ tracking (:mod:`~core.tasks.routing.tracking`), the follower's grasp, clip fixin
 (:mod:`~core.tasks.routing.fixing`), release. With ``handover`` the roles are chosen per
 fixture and the cable changes hands (:mod:`~core.tasks.routing.exchange`). A missed grasp, a
 skill Error or a planning failure is retried up to ``max_attempts`` times, then the next
-fixture is tried. The router reads S_t from the perceiver only; the simulator's truth scores
+fixture is tried; with ``reseat`` a fixture behind seen out of its seat is routed again first
+(:mod:`~core.tasks.routing.maintenance`). The router reads S_t from the perceiver only; the simulator's truth scores
 the run afterwards (:class:`RouteResult`).
 """
 
