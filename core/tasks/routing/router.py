@@ -12,8 +12,8 @@ tracking (:mod:`~core.tasks.routing.tracking`), the follower's grasp, clip fixin
 fixture and the cable changes hands (:mod:`~core.tasks.routing.exchange`). A missed grasp, a
 skill Error or a planning failure is retried up to ``max_attempts`` times, then the next
 fixture is tried; with ``reseat`` a fixture behind seen out of its seat is routed again first
-(:mod:`~core.tasks.routing.maintenance`). The router reads S_t from the perceiver only; the simulator's truth scores
-the run afterwards (:class:`RouteResult`).
+(:mod:`~core.tasks.routing.maintenance`). The router reads S_t from the perceiver only; the
+simulator's truth scores the run afterwards (:class:`RouteResult`).
 """
 
 from __future__ import annotations
