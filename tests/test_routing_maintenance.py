@@ -9,7 +9,7 @@ import pytest
 
 from core.sim.clip import ClipHandle, ClipParams
 from core.tasks.route_features import RouteFeatures
-from core.tasks.routing import fixture_loop, maintenance
+from core.tasks.routing import fixing, fixture_loop, maintenance
 from core.tasks.routing.router import Router, RouteState
 from core.tasks.routing.task_planner import Unseated
 
@@ -106,3 +106,27 @@ def test_the_router_routes_a_lost_fixture_again_then_comes_back(monkeypatch):
     router.route_at = lambda i: Router.route_at(router, i)
     router.route_at(2)
     assert calls == [2, 0, 2]
+
+
+class _ReleasingRouter:
+    """What :func:`fixing.release_tension` uses: the follower's gripper, moves, the cell."""
+
+    def __init__(self, fine_hold: bool) -> None:
+        self.params = SimpleNamespace(features=RouteFeatures(fine_hold=fine_hold))
+        self.calls: list[object] = []
+        gripper = SimpleNamespace(width_m=0.0)
+        self.cell = SimpleNamespace(
+            state=lambda: SimpleNamespace(arm=lambda _: SimpleNamespace(gripper=gripper)),
+            fine_near=self.calls.append)
+        self.motion = SimpleNamespace(
+            grasp=SimpleNamespace(params=SimpleNamespace(open_width_m=0.08)),
+            open=lambda arm: self.calls.append(("open", arm)),
+            lift=lambda arm, dz: self.calls.append(("lift", arm, dz)))
+
+
+@pytest.mark.parametrize("fine_hold", [False, True])
+def test_the_physics_goes_coarse_after_the_release_unless_fine_hold(fine_hold):
+    router = _ReleasingRouter(fine_hold)
+    fixing.release_tension(router, "follower")
+    assert router.calls[:2] == [("open", "follower"), ("lift", "follower", 0.05)]
+    assert (None in router.calls) is not fine_hold

@@ -18,19 +18,20 @@ MAX_ATTEMPTS = 3
 
 @dataclass(frozen=True)
 class RouteFeatures:
-    """Switches of the mechanisms this project adds to the paper's (on by default but ten).
+    """Switches of the mechanisms this project adds to the paper's (on by default but eleven).
 
     Each is a general mechanism; turning one off gives the ablation without it, and
     :meth:`paper` turns them all off (the paper's configuration). ``slack_take_up``,
     ``draw_taut``, ``carry_guard``, ``start_holder``, ``skip_missed``, ``lay_at_length``,
-    ``grasp_search``, ``end_on_rod``, ``start_on_rod`` and ``reseat`` are off by default:
-    on the development shapes the first lost fixtures it was not needed for (its stretch drew
-    the cable through the fixtures behind), the second changed no outcome (the bow it draws
-    at stays: the spans are no longer than the rod through the clips, which bends between
-    them), the third stopped carries that would have succeeded (see its attribute), the next
+    ``grasp_search``, ``end_on_rod``, ``start_on_rod``, ``reseat`` and ``fine_hold`` are off
+    by default: on the development shapes the first lost fixtures it was not needed for (its
+    stretch drew the cable through the fixtures behind), the second changed no outcome (the
+    bow it draws at stays: the spans are no longer than the rod through the clips, which bends
+    between them), the third stopped carries that would have succeeded (see its attribute), the next
     five did not succeed clearly more often than the default, the next lost shapes at once,
-    and the last lost fixtures where it acted (routing a fixture again meant carrying the
-    head back, often through a handover, which drew other clips out); :meth:`with_` turns
+    the next lost fixtures where it acted (routing a fixture again meant carrying the
+    head back, often through a handover, which drew other clips out), and the last, a
+    simulation setting, awaits its evaluation (the results document); :meth:`with_` turns
     them on.
 
     Attributes:
@@ -130,6 +131,11 @@ class RouteFeatures:
             (:mod:`core.tasks.routing.maintenance`; off: a cable drawn out of a clip after its
             fixing stays out). Off by default: on the development shapes where it acted the
             fixture routed again was lost again or cost others.
+        fine_hold: After a clip fixing the fine physics step stays on near the clips it
+            loaded (``A0`` and the clips up to it) once the follower has let go, through the
+            carries that follow (off: the coarse step, at which a seated cable leaves a clip at
+            a lower pull). A simulation setting, not a robot mechanism; it about doubles the
+            wall time of a run.
         carry_guard: The leader's carries (shape tracking, the lay down of a handover, the
             lay of the end) stop once its estimated external force exceeds ``CARRY_GUARD_N``,
             and the attempt ends as a planning failure (off, the default: a carry presses on).
@@ -163,6 +169,7 @@ class RouteFeatures:
     start_on_rod: bool = False
     count_on_rod: bool = True
     reseat: bool = False
+    fine_hold: bool = False
 
     @classmethod
     def names(cls) -> tuple[str, ...]:

@@ -198,14 +198,17 @@ def release_tension(router: Router, follower: str) -> None:
 
     At the coarse step a seated cable leaves a routing clip at a lower pull than at the fine
     step, and right after a clip fixing the stretched cable still loads the clips behind it, so
-    the switch waits until the follower has let go.
+    the switch waits until the follower has let go. With ``fine_hold`` it never comes: the
+    fine step stays on near the clips the fixing loaded, through the carries that follow,
+    until the next fixing sets its own.
     """
     motion = router.motion
     if router.cell.state().arm(follower).gripper.width_m < (
             motion.grasp.params.open_width_m - 0.005):
         motion.open(follower)
     motion.lift(follower, 0.05)
-    router.cell.fine_near(None)
+    if not router.params.features.fine_hold:
+        router.cell.fine_near(None)
 
 
 def seated_in_perceived_shape(router: Router, clip: ClipHandle) -> bool:
