@@ -31,8 +31,8 @@ class RouteFeatures:
     five did not succeed clearly more often than the default, the next lost shapes at once,
     the next lost fixtures where it acted (routing a fixture again meant carrying the
     head back, often through a handover, which drew other clips out), and the last, a
-    simulation setting, awaits its evaluation (the results document); :meth:`with_` turns
-    them on.
+    simulation setting, clipped more fixtures but did not succeed clearly more often (the
+    results document); :meth:`with_` turns them on.
 
     Attributes:
         handover: Roles per fixture by the least total reach, the cable handed over by laying
