@@ -134,8 +134,8 @@ class RouteFeatures:
         fine_hold: After a clip fixing the fine physics step stays on near the clips it
             loaded (``A0`` and the clips up to it) once the follower has let go, through the
             carries that follow (off: the coarse step, at which a seated cable leaves a clip at
-            a lower pull). A simulation setting, not a robot mechanism; on the development
-            runs it took about a third more wall time.
+            a lower pull). A simulation setting, not a robot mechanism; it costs wall time,
+            the fine step being a quarter of the coarse one (the results document).
         carry_guard: The leader's carries (shape tracking, the lay down of a handover, the
             lay of the end) stop once its estimated external force exceeds ``CARRY_GUARD_N``,
             and the attempt ends as a planning failure (off, the default: a carry presses on).
