@@ -54,7 +54,7 @@ def test_counting_on_the_rod_never_raises_its_cost(seed):
         assert np.array_equal(_positions(counted), _positions(plain))
 
 
-def test_on_chords_or_off_it_changes_nothing():
+def test_on_the_chord_span_model_it_changes_nothing():
     chord = PlanParams(gripper=ROUTE_GRIPPER_M)
     a = plan_fixtures(_turn(), chord)
     b = plan_fixtures(_turn(), chord.replace(count_on_rod=True))

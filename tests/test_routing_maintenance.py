@@ -11,7 +11,7 @@ from core.sim.clip import ClipHandle, ClipParams
 from core.tasks.route_features import RouteFeatures
 from core.tasks.routing import fixing, fixture_loop, maintenance
 from core.tasks.routing.router import Router, RouteState
-from core.tasks.routing.task_planner import Unseated
+from core.tasks.routing.task_planner import SeenOutOfSeat
 
 
 def _clip(name: str, x_m: float) -> ClipHandle:
@@ -61,7 +61,7 @@ SEATED = -ClipParams().hold_depth_m
 
 def test_a_fixture_seen_in_front_of_its_mouth_is_unbelieved_and_routed_again():
     router = _FakeRouter(_cable((SEATED, 0.01, 0.0)))
-    with pytest.raises(Unseated) as exc:
+    with pytest.raises(SeenOutOfSeat) as exc:
         maintenance.check_behind(router, 2)
     assert exc.value.index == 1
     assert router.state.believed == {"F1"} and router.state.reseated == {"F2"}

@@ -22,7 +22,7 @@ from core.tasks.routing.task_planner import (
     ClipFailed,
     FixtureStatus,
     GraspMissed,
-    Unseated,
+    SeenOutOfSeat,
     next_skill,
 )
 from core.tasks.trajectory import PoseTrajectory
@@ -46,7 +46,7 @@ def route_fixture(router: Router, index: int, fixture: Fixture) -> int | None:
             attempt_fixture(router, index, attempt, unplannable)
             believe_clipped(router, fixture.id, "the clip-fixing skill succeeded")
             break
-        except Unseated as exc:
+        except SeenOutOfSeat as exc:
             lost = exc.index
             break
         except GraspMissed as exc:

@@ -18,7 +18,7 @@ from __future__ import annotations
 import dataclasses
 from typing import TYPE_CHECKING
 
-from core.tasks.routing.task_planner import Unseated
+from core.tasks.routing.task_planner import SeenOutOfSeat
 
 if TYPE_CHECKING:
     from core.tasks.routing.router import Router
@@ -28,8 +28,9 @@ def check_behind(router: Router, index: int) -> None:
     """Look at the fixtures believed clipped before ``index``; raise on one seen out.
 
     Raises:
-        Unseated: A successful look shows S_t out of the seat of fixture ``Unseated.index``
-            (the first along the route), which is no longer believed clipped.
+        SeenOutOfSeat: A successful look shows the perceived S_t (never the simulator's
+            cable) out of the seat of fixture ``SeenOutOfSeat.index`` (the first along the
+            route), which is no longer believed clipped.
     """
     if not router.params.features.reseat:
         return
@@ -48,4 +49,4 @@ def check_behind(router: Router, index: int) -> None:
                 state, believed=state.believed - {fixture}, reseated=state.reseated | {fixture})
             router.event("unseated", f"{fixture}: S_t runs out of the clip's seat; it is "
                                      f"routed again before {router.route_fixtures[index].id}")
-            raise Unseated(k)
+            raise SeenOutOfSeat(k)

@@ -57,8 +57,11 @@ class ClipFailed(Exception):
     """Internal: the clip-fixing skill ended in Error (the router retries the fixture)."""
 
 
-class Unseated(Exception):
+class SeenOutOfSeat(Exception):
     """Internal: a fixture believed clipped behind the current one was seen out of its seat.
+
+    Seen: on the perceived S_t (:func:`core.tasks.routing.maintenance.check_behind`), not the
+    simulator's clip state, which only scores the run.
 
     Attributes:
         index: The fixture's index along the route (the router routes it again).
