@@ -136,6 +136,12 @@ class RouteFeatures:
             carries that follow (off: the coarse step, at which a seated cable leaves a clip at
             a lower pull). A simulation setting, not a robot mechanism; it costs wall time,
             the fine step being a quarter of the coarse one (the results document).
+        give_way: When the pick up of the head finds no move at its first point, the other
+            arm, empty-handed, moves behind the board's edge on its own side and high up, and
+            the points are tried again from the first (off: the points further in are tried
+            with the other arm where it parked, over the board's edge, where the leader's
+            wrist can meet it on a reach across the board; the points further in lie nearer
+            the previous support, whose clip the closing fingers can meet).
         carry_guard: The leader's carries (shape tracking, the lay down of a handover, the
             lay of the end) stop once its estimated external force exceeds ``CARRY_GUARD_N``,
             and the attempt ends as a planning failure (off, the default: a carry presses on).
@@ -170,6 +176,7 @@ class RouteFeatures:
     count_on_rod: bool = True
     reseat: bool = False
     fine_hold: bool = False
+    give_way: bool = False
 
     @classmethod
     def names(cls) -> tuple[str, ...]:

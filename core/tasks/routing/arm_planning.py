@@ -29,21 +29,27 @@ BOARD_GEOM = "board"
 #: Where an arm parks: TCP distance in front of its base toward the board and height, in [m].
 PARK_REACH_M = 0.3
 PARK_HEIGHT_M = 0.3
+#: Where an idle arm gives way to the other's pick up (``give_way``): TCP distance in front of
+#: its base and height, in [m]; behind the board's edge on its own side, above the other's wrist.
+GIVE_WAY_REACH_M = 0.15
+GIVE_WAY_HEIGHT_M = 0.45
 #: Spacing of the joint path's states run as TCP poses, in [rad].
 PATH_STEP_RAD = 0.05
 
 
-def park_position(scene: Scene, arm: str) -> tuple[float, float, float]:
+def park_position(scene: Scene, arm: str, reach_m: float = PARK_REACH_M,
+                  height_m: float = PARK_HEIGHT_M) -> tuple[float, float, float]:
     """Where ``arm`` waits, TCP in [m]: high, just in front of its base, out of the other's way.
 
-    ``PARK_REACH_M`` from the base toward the board's middle and ``PARK_HEIGHT_M`` up: over
-    the board's edge on the arm's own side, where the other arm's far reaches do not come.
+    ``reach_m`` from the base toward the board's middle and ``height_m`` up: by default over
+    the board's edge on the arm's own side, where the other arm's reaches mostly do not come;
+    with ``GIVE_WAY_REACH_M`` and ``GIVE_WAY_HEIGHT_M`` behind that edge and higher.
     """
     b = scene.board
     base = scene.arms[arm].T_board_base[:2, 3]
     toward = np.array([b.length / 2, b.width / 2]) - base
-    x, y = base + PARK_REACH_M * toward / np.linalg.norm(toward)
-    return (float(x), float(y), PARK_HEIGHT_M)
+    x, y = base + reach_m * toward / np.linalg.norm(toward)
+    return (float(x), float(y), height_m)
 
 
 def nearest_free(checker: CollisionChecker, q: np.ndarray, lo: np.ndarray, hi: np.ndarray,
@@ -196,6 +202,22 @@ class ArmPlanner:
                 errors.append(f"{label}: the fingers would come down on {', '.join(blocked)}")
                 return None
         return move
+
+    def give_way(self, arm: str, yaws_rad: tuple[float, ...]) -> None:
+        """Move the empty-handed ``arm`` behind the board's edge on its side, high up.
+
+        Parked over the board's edge, an arm can still stand where the other's wrist passes
+        when that one reaches across the whole board (a head laid near the far edge); the
+        give-way pose (:func:`park_position` at ``GIVE_WAY_REACH_M``, ``GIVE_WAY_HEIGHT_M``)
+        leaves it the board.
+
+        Raises:
+            PlanningError: No collision-free IK goal there, or no path to it.
+        """
+        state = self.motion.cell.state().arm(arm)
+        T = state.T_board_tcp.copy()
+        T[:3, 3] = park_position(self.motion.scene, arm, GIVE_WAY_REACH_M, GIVE_WAY_HEIGHT_M)
+        self.plan_and_move(arm, T, yaws_rad)
 
     def check_reach(self, arm: str, poses: np.ndarray) -> None:
         """Raise PlanningError if ``arm`` has no IK solution along ``poses`` (K, 4, 4)."""

@@ -28,7 +28,12 @@ from core.tasks.handover import (
 from core.tasks.role_assignment import RoleChoice
 from core.tasks.routing.goal import FixtureGoal
 from core.tasks.routing.paths import continuous_yaw, unit, wrist_turns
-from core.tasks.routing.tracking import carry_guard_N, come_down, leader_path
+from core.tasks.routing.tracking import (
+    APPROACH_YAWS_RAD,
+    carry_guard_N,
+    come_down,
+    leader_path,
+)
 from core.tasks.trajectory import PoseTrajectory
 
 if TYPE_CHECKING:
@@ -143,27 +148,63 @@ def pick_up_head(router: Router, goal: FixtureGoal) -> None:
         candidates = candidates[:1]
     if router.params.features.skip_missed:
         candidates = untried(observed, candidates, router.state.missed_picks)
-    errors = []
-    for k in candidates:
-        tangent = observed[k + 1, :2] - observed[k - 1, :2]
-        z = motion.grasp_z(observed[k, 2])
-        target = SurfacePose(observed[k, :2], z - router.z_entry, LEADER_EULER_RAD,
-                             unit(tangent), router.z_entry).T_board_tcp
-        approach = target.copy()
-        approach[2, 3] = motion.z_free_m
-        try:
-            come_down(router, "leader", approach, target, carry_turns(router, goal, target))
-            break
-        except PlanningError as exc:
-            errors.append(str(exc))
-    else:
-        raise PlanningError(f"no pick up of the head at {len(errors)} points: "
-                            + " | ".join(errors))
+    k = come_down_at_head(router, goal, observed, candidates)
     if not motion.close_gripper(leader, cable_z_m=float(observed[k, 2])):
         missed = (*router.state.missed_picks, (float(observed[k, 0]), float(observed[k, 1])))
         router.state = dataclasses.replace(router.state, missed_picks=missed)
         router.let_go_missed(leader, "the head")
     router.event("setup", f"{router.state.fixture}: the {leader} arm holds the head again")
+
+
+def come_down_at_head(router: Router, goal: FixtureGoal, observed: np.ndarray,
+                      candidates: tuple[int, ...]) -> int:
+    """Bring the leader down at the first of ``candidates`` (indices of S_t) it can reach.
+
+    With ``give_way``, when the first point has no move, the other arm (empty-handed) first
+    moves behind the board's edge on its side (:meth:`ArmPlanner.give_way`) and the points are
+    tried again from the first: a parked arm can stand where the leader's wrist passes on its
+    way across the board, and the points further in lie nearer the previous support.
+
+    Returns:
+        The index of S_t the leader came down at.
+
+    Raises:
+        PlanningError: No point could be reached.
+    """
+    errors: list[str] = []
+    order = list(candidates)
+    while order:
+        k = order.pop(0)
+        tangent = observed[k + 1, :2] - observed[k - 1, :2]
+        target = SurfacePose(observed[k, :2], router.motion.grasp_z(observed[k, 2])
+                             - router.z_entry, LEADER_EULER_RAD, unit(tangent),
+                             router.z_entry).T_board_tcp
+        approach = target.copy()
+        approach[2, 3] = router.motion.z_free_m
+        try:
+            come_down(router, "leader", approach, target, carry_turns(router, goal, target))
+            return k
+        except PlanningError as exc:
+            errors.append(str(exc))
+        if k == candidates[0] and len(errors) == 1 and give_way(router):
+            order = list(candidates)
+    raise PlanningError(f"no pick up of the head at {len(errors)} points: "
+                        + " | ".join(errors))
+
+
+def give_way(router: Router) -> bool:
+    """With ``give_way``, move the empty-handed follower out of the leader's way; True if moved."""
+    other = router.state.roles.follower
+    if not router.params.features.give_way or router.motion.holding(other):
+        return False
+    try:
+        router.planner.give_way(other, APPROACH_YAWS_RAD)
+    except PlanningError as exc:
+        router.event("planning_failed", f"the {other} arm could not give way: {exc}")
+        return False
+    router.event("gave_way", f"{router.state.fixture}: the {other} arm moved behind the "
+                             "board's edge on its side for the pick up of the head")
+    return True
 
 
 def untried(observed: np.ndarray, candidates: tuple[int, ...],
