@@ -99,10 +99,14 @@ def test_the_other_arm_gives_way_once_per_pick_up(monkeypatch: pytest.MonkeyPatc
 def test_the_give_way_pose_is_behind_the_board_edge_high_up() -> None:
     layout = plan_fixtures(load_shape("assets/shapes/route_demo.csv", scale=1.0),
                            PlanParams(gripper=0.13))
-    router = Router(layout, RouteParams(use_perception=False), record=False)
+    features = RouteFeatures().with_("give_way")
+    router = Router(layout, RouteParams(use_perception=False, features=features), record=False)
     board = router.scene.board
-    for arm in ("leader", "follower"):
-        router.planner.give_way(arm, APPROACH_YAWS_RAD)
+    other = router.state.roles.follower
+    assert exchange.give_way(router)  # the empty-handed follower moves, and says so
+    assert router.events[-1].kind == "gave_way"
+    router.planner.give_way(router.state.roles.leader, APPROACH_YAWS_RAD)
+    for arm in (other, router.state.roles.leader):
         tcp = router.cell.state().arm(arm).tcp_position
         assert tcp[2] == pytest.approx(GIVE_WAY_HEIGHT_M, abs=0.01)
         assert not 0.0 <= tcp[1] <= board.width  # behind the board's edge on its own side

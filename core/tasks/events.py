@@ -25,6 +25,7 @@ EventKind = Literal[
     "drawn_taut",
     "straightened",
     "unseated",
+    "gave_way",
 ]
 EVENT_KINDS: tuple[str, ...] = get_args(EventKind)
 
