@@ -26,7 +26,7 @@ def _router(give_way: bool, follower_holds: bool = False) -> SimpleNamespace:
     """The parts of a Router that the pick up's descent and ``give_way`` use."""
     events: list[tuple[str, str]] = []
     moved: list[str] = []
-    features = RouteFeatures().with_("give_way") if give_way else RouteFeatures()
+    features = RouteFeatures().switched(("give_way",), give_way)
     return SimpleNamespace(
         params=SimpleNamespace(features=features),
         state=SimpleNamespace(roles=SimpleNamespace(leader="follower", follower="leader"),
