@@ -18,21 +18,21 @@ MAX_ATTEMPTS = 3
 
 @dataclass(frozen=True)
 class RouteFeatures:
-    """Switches of the mechanisms this project adds to the paper's (on by default but twelve).
+    """Switches of the mechanisms this project adds to the paper's (on by default but eleven).
 
     Each is a general mechanism; turning one off gives the ablation without it, and
     :meth:`paper` turns them all off (the paper's configuration). ``slack_take_up``,
     ``draw_taut``, ``carry_guard``, ``start_holder``, ``skip_missed``, ``lay_at_length``,
-    ``grasp_search``, ``end_on_rod``, ``start_on_rod``, ``reseat``, ``fine_hold`` and
-    ``give_way`` are off by default: on the development shapes the first lost fixtures it was
-    not needed for (its stretch drew the cable through the fixtures behind), the second changed
-    no outcome (the bow it draws at stays: the spans are no longer than the rod through the
-    clips, which bends between them), the third stopped carries that would have succeeded (see
-    its attribute), the next five did not succeed clearly more often than the default, the next
-    lost shapes at once, the next lost fixtures where it acted (routing a fixture again meant
-    carrying the head back, often through a handover, which drew other clips out), the next, a
-    simulation setting, clipped more fixtures but did not succeed clearly more often, and
-    ``give_way`` waits for its held-out run (the results document); :meth:`with_` turns them on.
+    ``grasp_search``, ``end_on_rod``, ``start_on_rod``, ``reseat`` and ``fine_hold`` are off by
+    default: on the development shapes the first lost fixtures it was not needed for (its
+    stretch drew the cable through the fixtures behind), the second changed no outcome (the bow
+    it draws at stays: the spans are no longer than the rod through the clips, which bends
+    between them), the third stopped carries that would have succeeded (see its attribute), the
+    next five did not succeed clearly more often than the default, the next lost shapes at once,
+    the next lost fixtures where it acted (routing a fixture again meant carrying the head back,
+    often through a handover, which drew other clips out), and the last, a simulation setting,
+    clipped more fixtures but did not succeed clearly more often (the results document);
+    :meth:`with_` turns them on.
 
     Attributes:
         handover: Roles per fixture by the least total reach, the cable handed over by laying
@@ -141,8 +141,7 @@ class RouteFeatures:
             the points are tried again from the first (off: the points further in are tried
             with the other arm where it parked, over the board's edge, where the leader's
             wrist can meet it on a reach across the board; the points further in lie nearer
-            the previous support, whose clip the closing fingers can meet). Off until its
-            held-out run with the final code is reported (the results document).
+            the previous support, whose clip the closing fingers can meet).
         carry_guard: The leader's carries (shape tracking, the lay down of a handover, the
             lay of the end) stop once its estimated external force exceeds ``CARRY_GUARD_N``,
             and the attempt ends as a planning failure (off, the default: a carry presses on).
@@ -177,7 +176,7 @@ class RouteFeatures:
     count_on_rod: bool = True
     reseat: bool = False
     fine_hold: bool = False
-    give_way: bool = False
+    give_way: bool = True
 
     @classmethod
     def names(cls) -> tuple[str, ...]:
