@@ -142,6 +142,13 @@ class RouteFeatures:
             with the other arm where it parked, over the board's edge, where the leader's
             wrist can meet it on a reach across the board; the points further in lie nearer
             the previous support, whose clip the closing fingers can meet).
+        snug_push: Push in's seat check demands the travel from first contact to the snug
+            seat: ``lip_clear_m + snug_depth_m`` past ``x_c`` along -u (off: ``snug_depth_m``,
+            :attr:`RouteParams.skill`). ``x_c`` is recorded as the cable first presses on
+            the lips, its axis ``lip_clear_m`` in front of the lip line, so the shorter
+            margin ends the push with the axis short of where the cable clears the resting
+            lips, the jaws still on it, and a jolt (the follower's release, the next carry)
+            can draw it back out.
         carry_guard: The leader's carries (shape tracking, the lay down of a handover, the
             lay of the end) stop once its estimated external force exceeds ``CARRY_GUARD_N``,
             and the attempt ends as a planning failure (off, the default: a carry presses on).
@@ -177,6 +184,7 @@ class RouteFeatures:
     reseat: bool = False
     fine_hold: bool = False
     give_way: bool = True
+    snug_push: bool = False
 
     @classmethod
     def names(cls) -> tuple[str, ...]:

@@ -119,21 +119,23 @@ def relax(router: Router, goal: FixtureGoal) -> None:
 
 
 def skill_params(router: Router, clip: ClipHandle) -> ClipFixingParams:
-    """The skill's parameters at ``clip``: ``slack_take_up``, ``stall_exit``, ``seat_look``.
+    """The skill's parameters at ``clip``, as ``snug_push``, ``slack_take_up``, ``stall_exit`` set.
 
-    The seat test is :func:`seated_in_perceived_shape`'s, but the crossing must lie behind
-    where a snugly seated cable rests (the lip's and the cable's radius behind the lip line)
-    by the camera's accuracy, on two looks in a row: a cable still between the lips may slip
-    out later.
+    With ``seat_look`` push in also ends on S_t in the seat, by the test of
+    :func:`seated_in_perceived_shape`, but the crossing must lie behind where a snugly seated
+    cable rests (the lip's and the cable's radius behind the lip line) by the camera's
+    accuracy, on two looks in a row: a cable still between the lips may slip out later.
     """
     features, skill = router.params.features, router.params.skill
+    p = clip.params
+    if features.snug_push:
+        skill = skill.replace(seat_margin_m=p.lip_clear_m + p.snug_depth_m)
     if features.slack_take_up:
         skill = skill.replace(take_up_speed_m_s=TAKE_UP_SPEED_M_S, take_up_max_m=TAKE_UP_MAX_M)
     if features.stall_exit:
         skill = skill.replace(stall_s=STALL_S)
     if not features.seat_look:
         return skill
-    p = clip.params
     seen = ShapeInSeat(p.snug_depth_m + SEEN_SEATED_MARGIN_M, p.depth_m, p.slot_half_height_m)
     return skill.replace(seen_seat=seen, seen_seat_s=1.5 * SEAT_LOOK_S)
 
