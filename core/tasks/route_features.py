@@ -149,6 +149,13 @@ class RouteFeatures:
             margin ends the push with the axis short of where the cable clears the resting
             lips, the jaws still on it, and a jolt (the follower's release, the next carry)
             can draw it back out.
+        firm_push: Push in's force f_p is sized from the clip and the arms' stiffness:
+            ``snap_force_N / 2 + k_max * seat_margin_m`` per arm, never below ``f_p_N`` of
+            :attr:`RouteParams.skill` (off: that ``f_p_N``). The target stands still while
+            the arms push, so each arm's impedance spring takes back K d of the push as its
+            TCP advances d, and K_c(t) rises with that very error; at the ceiling ``k_max``
+            this push still carries the cable the seat margin past ``x_c`` with its share of
+            the passage force of both lips to spare.
         carry_guard: The leader's carries (shape tracking, the lay down of a handover, the
             lay of the end) stop once its estimated external force exceeds ``CARRY_GUARD_N``,
             and the attempt ends as a planning failure (off, the default: a carry presses on).
@@ -185,6 +192,7 @@ class RouteFeatures:
     fine_hold: bool = False
     give_way: bool = True
     snug_push: bool = False
+    firm_push: bool = False
 
     @classmethod
     def names(cls) -> tuple[str, ...]:

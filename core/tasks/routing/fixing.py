@@ -18,14 +18,14 @@ from typing import TYPE_CHECKING
 import numpy as np
 
 from core.motion.tracking_poses import LEADER_EULER_RAD, SurfacePose
-from core.sim.clip import ClipHandle
+from core.sim.clip import ClipHandle, ClipParams
 from core.sim.scene import ARM_NAMES
 from core.skills.cell_plant import CellPlant
 from core.skills.clip_fixing import ClipFixingParams, start_clip_fixing
 from core.skills.runner import SkillRunner
 from core.skills.task import ClipTask
 from core.skills.triggers import ShapeInSeat
-from core.tasks.route_params import STALL_S, TAKE_UP_MAX_M, TAKE_UP_SPEED_M_S
+from core.tasks.route_params import STALL_S, TAKE_UP_MAX_M, TAKE_UP_SPEED_M_S, RouteParams
 from core.tasks.routing.goal import FixtureGoal
 from core.tasks.routing.leveling import EntryLeveller
 from core.tasks.routing.paths import continuous_yaw, unit
@@ -119,7 +119,7 @@ def relax(router: Router, goal: FixtureGoal) -> None:
 
 
 def skill_params(router: Router, clip: ClipHandle) -> ClipFixingParams:
-    """The skill's parameters at ``clip``, as ``snug_push``, ``slack_take_up``, ``stall_exit`` set.
+    """The skill's parameters at ``clip``: ``snug_push``, ``firm_push``, ``slack_take_up``, ...
 
     With ``seat_look`` push in also ends on S_t in the seat, by the test of
     :func:`seated_in_perceived_shape`, but the crossing must lie behind where a snugly seated
@@ -130,6 +130,9 @@ def skill_params(router: Router, clip: ClipHandle) -> ClipFixingParams:
     p = clip.params
     if features.snug_push:
         skill = skill.replace(seat_margin_m=p.lip_clear_m + p.snug_depth_m)
+    if features.firm_push:
+        skill = skill.replace(f_p_N=max(skill.f_p_N,
+                                        firm_push_N(router.params, p, skill.seat_margin_m)))
     if features.slack_take_up:
         skill = skill.replace(take_up_speed_m_s=TAKE_UP_SPEED_M_S, take_up_max_m=TAKE_UP_MAX_M)
     if features.stall_exit:
@@ -138,6 +141,19 @@ def skill_params(router: Router, clip: ClipHandle) -> ClipFixingParams:
         return skill
     seen = ShapeInSeat(p.snug_depth_m + SEEN_SEATED_MARGIN_M, p.depth_m, p.slot_half_height_m)
     return skill.replace(seen_seat=seen, seen_seat_s=1.5 * SEAT_LOOK_S)
+
+
+def firm_push_N(params: RouteParams, clip: ClipParams, seat_margin_m: float) -> float:
+    """Push in's force per arm by ``firm_push``, in [N].
+
+    The clip's passage share of one arm (half :attr:`ClipParams.snap_force_N`) plus what the
+    arm's impedance spring takes back at its translational stiffness ceiling (the adaptive
+    law's ``k_max``, or the fixed stiffness) once the TCP is ``seat_margin_m`` past the
+    standing target.
+    """
+    cell = params.cell
+    stiffness = cell.adaptive.k_max if params.adaptive_stiffness else cell.stiffness
+    return clip.snap_force_N / 2.0 + float(np.max(stiffness[:3])) * seat_margin_m
 
 
 def fix_clip(router: Router, goal: FixtureGoal) -> SkillRunner:
