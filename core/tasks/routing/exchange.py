@@ -173,6 +173,7 @@ def come_down_at_head(router: Router, goal: FixtureGoal, observed: np.ndarray,
     """
     errors: list[str] = []
     order = list(candidates)
+    may_give_way = True  # at most once, and only after the first point had no move
     while order:
         k = order.pop(0)
         tangent = observed[k + 1, :2] - observed[k - 1, :2]
@@ -186,8 +187,10 @@ def come_down_at_head(router: Router, goal: FixtureGoal, observed: np.ndarray,
             return k
         except PlanningError as exc:
             errors.append(str(exc))
-        if k == candidates[0] and len(errors) == 1 and give_way(router):
-            order = list(candidates)
+        if may_give_way:
+            may_give_way = False
+            if give_way(router):
+                order = list(candidates)
     raise PlanningError(f"no pick up of the head at {len(errors)} points: "
                         + " | ".join(errors))
 
