@@ -8,6 +8,7 @@ import numpy as np
 import pytest
 
 from core.errors import ParameterError, PerceptionError
+from core.perception import cable_tracker
 from core.perception.cable_tracker import CableTracker, TrackerParams
 from core.perception.camera import PinholeCamera
 from core.perception.rig import CableRig, Occluder, point_to_polyline, sine_layout, tracking_error
@@ -124,6 +125,24 @@ def test_no_cable_in_view_is_an_error():
     stub = _draw(cam, _arc()[:10])  # a 2 cm piece
     with pytest.raises(PerceptionError, match="shorter than min_length_m"):
         tracker.observe(stub)
+
+
+def test_a_path_with_no_consistent_depth_is_a_failed_look(monkeypatch):
+    """Every height dropped as an outlier is a PerceptionError (the router carries S_t on).
+
+    On a routed shape the six-pixel trace of a cable piece at the board's edge rose 25 mm
+    along its length; with every height rejected the gap filling had nothing to interpolate
+    from and raised a ParameterError, which ended the run instead of failing the look.
+    """
+    cam = _overhead()
+    curve = _arc()
+    depth = np.full((cam.height_px, cam.width_px), cam.T_board_camera[2, 3] - RADIUS_M)
+    obs = CableTracker(cam).observe(_draw(cam, curve), depth_m=depth)
+    assert np.isfinite(obs.points_board).all()
+    monkeypatch.setattr(cable_tracker, "reject_outliers",
+                        lambda heights, tolerance: np.full_like(heights, np.nan))
+    with pytest.raises(PerceptionError, match="no consistent depth under the traced cable"):
+        CableTracker(cam).observe(_draw(cam, curve), depth_m=depth)
 
 
 def test_bad_inputs_are_rejected():

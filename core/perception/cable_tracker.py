@@ -306,6 +306,11 @@ class CableTracker:
         heights = centre_line_heights(self.camera, path_px, surface, plane_board,
                                       self.params.radius_m)
         heights = reject_outliers(heights, self.params.height_outlier_m)
+        if not np.isfinite(heights).any():
+            raise PerceptionError(
+                "no consistent depth under the traced cable path: every height strays more "
+                f"than height_outlier_m = {self.params.height_outlier_m:g} m from its "
+                "neighbours' median")
         heights = fill_gaps(arc_length(plane_board), heights)
         return self.camera.pixels_to_plane(path_px, heights)
 
