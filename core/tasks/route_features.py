@@ -18,21 +18,22 @@ MAX_ATTEMPTS = 3
 
 @dataclass(frozen=True)
 class RouteFeatures:
-    """Switches of the mechanisms this project adds to the paper's (on by default but eleven).
+    """Switches of the mechanisms this project adds to the paper's (on by default but thirteen).
 
     Each is a general mechanism; turning one off gives the ablation without it, and
     :meth:`paper` turns them all off (the paper's configuration). ``slack_take_up``,
     ``draw_taut``, ``carry_guard``, ``start_holder``, ``skip_missed``, ``lay_at_length``,
-    ``grasp_search``, ``end_on_rod``, ``start_on_rod``, ``reseat`` and ``fine_hold`` are off by
-    default: on the development shapes the first lost fixtures it was not needed for (its
-    stretch drew the cable through the fixtures behind), the second changed no outcome (the bow
-    it draws at stays: the spans are no longer than the rod through the clips, which bends
-    between them), the third stopped carries that would have succeeded (see its attribute), the
-    next five did not succeed clearly more often than the default, the next lost shapes at once,
-    the next lost fixtures where it acted (routing a fixture again meant carrying the head back,
-    often through a handover, which drew other clips out), and the last, a simulation setting,
-    clipped more fixtures but did not succeed clearly more often (the results document);
-    :meth:`with_` turns them on.
+    ``grasp_search``, ``end_on_rod``, ``start_on_rod``, ``reseat``, ``fine_hold``,
+    ``snug_push`` and ``firm_push`` are off by default: on the development shapes the first
+    lost fixtures it was not needed for (its stretch drew the cable through the fixtures
+    behind), the second changed no outcome (the bow it draws at stays: the spans are no longer
+    than the rod through the clips, which bends between them), the third stopped carries that
+    would have succeeded (see its attribute), the next five did not succeed clearly more often
+    than the default, the next lost shapes at once, the next lost fixtures where it acted
+    (routing a fixture again meant carrying the head back, often through a handover, which drew
+    other clips out), the next, a simulation setting, clipped more fixtures but did not succeed
+    clearly more often, and the last two did not succeed clearly more often (the results
+    document); :meth:`with_` turns them on.
 
     Attributes:
         handover: Roles per fixture by the least total reach, the cable handed over by laying
