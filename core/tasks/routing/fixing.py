@@ -119,7 +119,7 @@ def relax(router: Router, goal: FixtureGoal) -> None:
 
 
 def skill_params(router: Router, clip: ClipHandle) -> ClipFixingParams:
-    """The skill's parameters at ``clip``: ``snug_push``, ``firm_push``, ``slack_take_up``, ...
+    """The skill's parameters at ``clip``, as the push, stretch, stall and seat switches set them.
 
     With ``seat_look`` push in also ends on S_t in the seat, by the test of
     :func:`seated_in_perceived_shape`, but the crossing must lie behind where a snugly seated
