@@ -157,6 +157,13 @@ class RouteFeatures:
             TCP advances d, and K_c(t) rises with that very error; at the ceiling ``k_max``
             this push still carries the cable the seat margin past ``x_c`` with its share of
             the passage force of both lips to spare.
+        seen_level: The entry levelling uses only the crossings of S_t the camera saw (off:
+            every point of S_t, the tracker's bridges across an occlusion and the chord to the
+            head included); a look without a seen crossing in front of the mouth says nothing
+            and the levelling looks again. On a first attempt the arms hide the cable by the
+            clip, and the bridge drawn straight between the visible pieces crossed the clip's
+            plane behind its lip line, which ended the levelling with the cable millimetres
+            below the mouth's middle.
         carry_guard: The leader's carries (shape tracking, the lay down of a handover, the
             lay of the end) stop once its estimated external force exceeds ``CARRY_GUARD_N``,
             and the attempt ends as a planning failure (off, the default: a carry presses on).
@@ -194,6 +201,7 @@ class RouteFeatures:
     give_way: bool = True
     snug_push: bool = False
     firm_push: bool = False
+    seen_level: bool = False
 
     @classmethod
     def names(cls) -> tuple[str, ...]:

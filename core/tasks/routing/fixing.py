@@ -174,8 +174,10 @@ def fix_clip(router: Router, goal: FixtureGoal) -> SkillRunner:
     shape = router.perceive()
     router.cell.fine_near(loaded_clips(router, goal.clip))
     looked_s = router.cell.time_s
-    look = router.params.features.seat_look
-    leveller = EntryLeveller(goal.clip, plant) if router.params.features.entry_level else None
+    features = router.params.features
+    look = features.seat_look
+    leveller = (EntryLeveller(goal.clip, plant, seen_only=features.seen_level)
+                if features.entry_level else None)
     try:
         while not runner.done:
             router.motion.node = runner.node
@@ -203,7 +205,8 @@ def loaded_clips(router: Router, clip: ClipHandle) -> tuple[int, ...]:
 def level_look(router: Router, leveller: EntryLeveller, t_s: float) -> np.ndarray:
     """One look of the entry levelling at ``t_s`` [s]; S_t (N, 3) [m] as perceived or carried."""
     shape, failure = router.look()
-    step_m = leveller.level(t_s, None if failure is not None else shape)
+    step_m = leveller.level(t_s, None if failure is not None else shape,
+                            router.perceiver.observed)
     if step_m is not None:
         router.event("levelled", f"{router.state.fixture}: S_t crossed the clip's plane "
                                  f"{leveller.last_error_m * 1e3:+.1f} mm from the entry "

@@ -36,14 +36,22 @@ LEVEL_STEP_MAX_M = 0.003
 LEVEL_FRONT_M = (0.002, 0.05)
 
 
-def entry_height_error(clip: ClipHandle, centreline: np.ndarray) -> float | None:
+def entry_height_error(clip: ClipHandle, centreline: np.ndarray,
+                       observed: np.ndarray | None = None) -> float | None:
     """Height [m] of ``centreline``'s crossing of ``clip``'s middle plane above its entry.
 
     The crossing nearest the lip line among those :data:`LEVEL_FRONT_M` in front of it; None
-    if the centre line does not cross there. Pure geometry of the clip's planned pose and the
-    given centre line (V, 3) [m].
+    if the centre line does not cross there. With ``observed`` (V,) only crossings on
+    segments whose both ends the camera saw count. Pure geometry of the clip's planned pose
+    and the given centre line (V, 3) [m].
     """
-    crossings = plane_crossings(clip.to_clip(centreline), axis=1)  # (K, 3): depth x, 0, z
+    local = clip.to_clip(centreline)
+    crossings = plane_crossings(local, axis=1)  # (K, 3): depth x, 0, z
+    if observed is not None:
+        level = local[:, 1]
+        starts = np.flatnonzero((level[:-1] <= 0.0) != (level[1:] <= 0.0))
+        seen = np.asarray(observed, dtype=bool)
+        crossings = crossings[seen[starts] & seen[starts + 1]]
     near, far = LEVEL_FRONT_M
     front = crossings[(crossings[:, 0] > near) & (crossings[:, 0] < far)]
     if not len(front):
@@ -57,11 +65,16 @@ class EntryLeveller:
     Args:
         clip: The clip being fixed.
         plant: The skill's plant, whose targets the moves shift.
+        seen_only: Use only the crossings the camera saw (``seen_level``): a tracker's bridge
+            across the arms' occlusion runs straight and at one height, and can cross the
+            clip's plane far from where the cable does. A look without a seen crossing then
+            says nothing and the levelling goes on; without it such a look ends it.
     """
 
-    def __init__(self, clip: ClipHandle, plant: CellPlant) -> None:
+    def __init__(self, clip: ClipHandle, plant: CellPlant, *, seen_only: bool = False) -> None:
         self.clip = clip
         self.plant = plant
+        self.seen_only = seen_only
         self.looks = 0
         self.done = False
         self.last_error_m: float | None = None
@@ -73,17 +86,22 @@ class EntryLeveller:
             return False
         return self._last_s is None or t_s - self._last_s >= LEVEL_PERIOD_S - 1e-9
 
-    def level(self, t_s: float, shape: np.ndarray | None) -> float | None:
+    def level(self, t_s: float, shape: np.ndarray | None,
+              observed: np.ndarray | None = None) -> float | None:
         """Take the look made at ``t_s`` (None: it failed); the move made [m], or None.
 
         The look's height error is kept in :attr:`last_error_m`. Ends the levelling when the
-        crossing is within :data:`LEVEL_TOLERANCE_M` or gone.
+        crossing is within :data:`LEVEL_TOLERANCE_M` or gone (with ``seen_only``, gone from
+        the points ``observed`` (V,) marks as seen: the levelling goes on).
         """
         self.looks += 1
         self._last_s = t_s
         if shape is None:
             return None
-        error_m = self.last_error_m = entry_height_error(self.clip, shape)
+        error_m = self.last_error_m = entry_height_error(
+            self.clip, shape, observed if self.seen_only else None)
+        if error_m is None and self.seen_only:
+            return None  # the crossing was not seen: the next look may see it
         if error_m is None or abs(error_m) <= LEVEL_TOLERANCE_M:
             self.done = True
             return None

@@ -124,16 +124,25 @@ def bridge_to(path: np.ndarray, head: np.ndarray, step_m: float) -> np.ndarray:
     hanging from the hand) is cut at its point nearest the head first.
     """
     path = np.asarray(path, dtype=float)
-    gaps = np.linalg.norm(path[:, :2] - np.asarray(head)[:2], axis=1)
-    nearest = int(np.argmin(gaps))
-    if gaps[nearest] <= 2.0 * step_m:
-        path = path[: nearest + 1]
+    path = path[:bridge_kept(path, head, step_m)]
     end = np.r_[head[:2], path[-1, 2]]
     gap = float(np.linalg.norm(end - path[-1]))
     if gap <= step_m:
         return path.copy()
     t = np.linspace(0.0, 1.0, math.ceil(gap / step_m) + 1)[1:]
     return np.vstack([path, path[-1] + t[:, None] * (end - path[-1])])
+
+
+def bridge_kept(path: np.ndarray, head: np.ndarray, step_m: float) -> int:
+    """How many of ``path``'s (N, 3) first points :func:`bridge_to` keeps before its bridge.
+
+    All of them, or (a path passing within two steps of ``head`` (3,) before its end) those up
+    to its point nearest the head.
+    """
+    path = np.asarray(path, dtype=float)
+    gaps = np.linalg.norm(path[:, :2] - np.asarray(head)[:2], axis=1)
+    nearest = int(np.argmin(gaps))
+    return nearest + 1 if gaps[nearest] <= 2.0 * step_m else len(path)
 
 
 def carry_with_grasp(path: np.ndarray, support: np.ndarray, head_from: np.ndarray,

@@ -35,7 +35,7 @@ from core.perception.rgbd import look_renderer, render_rgbd
 from core.planning.sag import SagModel
 from core.sim.cell import Cell
 from core.sim.scene import CAMERA, CAMERA_SIZE_PX, Scene
-from core.tasks.routing.paths import bridge_to, carry_with_grasp
+from core.tasks.routing.paths import bridge_kept, bridge_to, carry_with_grasp
 
 #: Margin inside the board's edges within which the camera's S_t is taken, in [m].
 BOARD_INSET_M = 0.012
@@ -113,6 +113,9 @@ class Perceiver:
         self.stats = PerceptionStats()
         #: The last S_t, tail to head, board frame (N, 3) [m]; None before the first look.
         self.shape: np.ndarray | None = None
+        #: Which points of :attr:`shape` the camera saw in the last look (N,): False on a
+        #: tracker's bridge across an occlusion, the chord to the head, a carried estimate.
+        self.observed: np.ndarray | None = None
         self._renderer: mujoco.Renderer | None = None
         self._tracker: CableTracker | None = None
 
@@ -144,6 +147,7 @@ class Perceiver:
         """
         if not self.use_perception:
             self.shape = self._oracle_read_true_cable()
+            self.observed = np.ones(len(self.shape), dtype=bool)
             return self.shape, None
         tracker = self._ensure_tracker()
         self.stats = dataclasses.replace(self.stats, looks=self.stats.looks + 1)
@@ -154,6 +158,7 @@ class Perceiver:
                 region_board=self.board_region(), depth_m=frame.depth_m,
             )
             shape = observation.points_board[::-1]
+            observed = np.array(observation.observed[::-1], dtype=bool)
             failure = None
         except PerceptionError as exc:
             self.stats = dataclasses.replace(self.stats, failures=self.stats.failures + 1,
@@ -167,9 +172,13 @@ class Perceiver:
             elif self.kinematic_carry and holding and head is not None \
                     and self._shape_head is not None:
                 shape = carry_with_grasp(shape, supports[-1], self._shape_head, head)
+            observed = np.zeros(len(shape), dtype=bool)
         if holding and head is not None:
+            kept = bridge_kept(shape, head, tracker.params.step_m)
             shape = bridge_to(shape, head, tracker.params.step_m)
+            observed = np.r_[observed[:kept], np.zeros(len(shape) - kept, dtype=bool)]
         self.shape = np.array(shape)
+        self.observed = observed
         self._shape_head = np.array(head, dtype=float) if holding and head is not None else None
         return self.shape, failure
 
