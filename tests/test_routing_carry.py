@@ -76,6 +76,7 @@ class _BlindTracker:
 
         class _Obs:
             points_board = self.seen.pop(0)[::-1]
+            observed = np.ones(len(points_board), dtype=bool)
 
         return _Obs()
 
@@ -95,11 +96,13 @@ def test_a_failed_look_carries_the_last_estimate_moved_with_the_grasp(monkeypatc
     perceiver._tracker, perceiver._renderer = _BlindTracker([seen]), object()
     supports = np.array([[0.0, 0.0, 0.03]])
     first, failure = perceiver.look(np.array([0.2, 0.0, 0.1]), True, supports)
-    assert failure is None
+    assert failure is None and perceiver.observed.shape == (len(first),)
+    assert perceiver.observed.all()  # the seen path ends at the head: no bridge
     np.testing.assert_allclose(first[-1, :2], [0.2, 0.0])
     # The leader carries the head a quarter turn about the support; the camera sees nothing.
     carried, failure = perceiver.look(np.array([0.0, 0.2, 0.1]), True, supports)
     assert failure is not None and perceiver.stats.carried == 1
+    assert perceiver.observed.shape == (len(carried),) and not perceiver.observed.any()
     np.testing.assert_allclose(carried[-1, :2], [0.0, 0.2], atol=1e-9)
     middle = carried[np.argmin(np.abs(np.linalg.norm(carried[:, :2], axis=1) - 0.1))]
     if carry:  # the span turned with the grasp: its middle lies on the new chord
@@ -126,3 +129,21 @@ def test_the_kinematic_estimate_sags_each_span_by_the_beam_law():
             assert out[np.argmin(np.abs(out[:, 0] - end)), 2] == pytest.approx(0.03)
     floored = kinematic_estimate(supports[:1], np.array([0.6, 0.0, 0.03]), 0.005, beam, 0.002)
     assert floored[:, 2].min() == pytest.approx(0.002)  # a long span lies on the board
+
+
+def test_the_bridge_to_the_head_is_marked_unseen(monkeypatch):
+    import core.tasks.routing.perceiver as perceiver_module
+    from core.tasks.routing.perceiver import Perceiver
+
+    monkeypatch.setattr(perceiver_module, "render_rgbd",
+                        lambda *a: type("F", (), {"rgb": None, "depth_m": None})())
+    perceiver = Perceiver(cell=type("Cell", (), {"data": None})(), scene=None,
+                          entry_height_m=0.03, use_perception=True)
+    monkeypatch.setattr(perceiver, "board_region", lambda: None)
+    seen = _line([0.0, 0.0, 0.03], [0.2, 0.0, 0.03])
+    perceiver._tracker, perceiver._renderer = _BlindTracker([seen]), object()
+    shape, failure = perceiver.look(np.array([0.3, 0.0, 0.1]), True, seen[:1])
+    assert failure is None
+    bridged = shape[:, 0] > 0.2 + 1e-9  # past the seen end, on the chord to the head
+    assert bridged.sum() >= 5
+    np.testing.assert_array_equal(perceiver.observed, ~bridged)

@@ -107,3 +107,46 @@ def test_a_failed_look_moves_nothing_and_counts():
 def test_the_switch_is_on_by_default_and_named():
     assert RouteFeatures().entry_level and "entry_level" in RouteFeatures.names()
     assert not RouteFeatures().without("entry_level").entry_level
+
+
+def _bridged_look(clip, true_height_m):
+    """S_t seen 10 mm in front at ``true_height_m`` but its middle a straight bridge behind.
+
+    The points within 30 mm of the clip's plane are replaced by a chord 25 mm behind the lip
+    line at the entry height, as the tracker draws across the arms' occlusion; they are
+    marked unseen.
+    """
+    line = _line(clip, 0.01, true_height_m)
+    along = (line - clip.entry_world) @ clip.axis_world
+    hidden = np.abs(along) < 0.03
+    line[hidden] = (clip.entry_world - 0.025 * clip.opening_world
+                    + along[hidden, None] * clip.axis_world)
+    return line, ~hidden
+
+
+def test_entry_height_error_can_take_only_seen_crossings():
+    clip = _clip()
+    seen_line = _line(clip, 0.01, -0.003)
+    assert leveling.entry_height_error(clip, seen_line, np.ones(41, bool)) == pytest.approx(
+        -0.003)
+    assert leveling.entry_height_error(clip, seen_line, np.zeros(41, bool)) is None
+    line, observed = _bridged_look(clip, -0.003)
+    # The bridge crosses the plane behind the lip line: no crossing in front either way.
+    assert leveling.entry_height_error(clip, line) is None
+    assert leveling.entry_height_error(clip, line, observed) is None
+
+
+@pytest.mark.parametrize("seen_only", [False, True])
+def test_an_unseen_crossing_ends_the_levelling_unless_seen_only(seen_only):
+    clip = _clip()
+    plant = _Plant()
+    leveller = leveling.EntryLeveller(clip, plant, seen_only=seen_only)
+    line, observed = _bridged_look(clip, -0.004)
+    assert leveller.level(0.0, line, observed) is None
+    assert leveller.done is not seen_only
+    assert leveller.due(leveling.LEVEL_PERIOD_S) is seen_only
+    if seen_only:  # the next look sees the crossing 4 mm low: the arms go up a bounded step
+        step = leveller.level(leveling.LEVEL_PERIOD_S, _line(clip, 0.01, -0.004),
+                              np.ones(41, bool))
+        assert step == pytest.approx(leveling.LEVEL_STEP_MAX_M)
+        assert plant.z_m == pytest.approx(leveling.LEVEL_STEP_MAX_M)
