@@ -201,7 +201,7 @@ class RouteFeatures:
     give_way: bool = True
     snug_push: bool = False
     firm_push: bool = False
-    seen_level: bool = False
+    seen_level: bool = True
 
     @classmethod
     def names(cls) -> tuple[str, ...]:
