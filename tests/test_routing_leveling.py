@@ -109,17 +109,17 @@ def test_the_switch_is_on_by_default_and_named():
     assert not RouteFeatures().without("entry_level").entry_level
 
 
-def _bridged_look(clip, true_height_m):
-    """S_t seen 10 mm in front at ``true_height_m`` but its middle a straight bridge behind.
+def _bridged_look(clip, true_height_m, bridge_depth_m=-0.025):
+    """S_t seen 10 mm in front at ``true_height_m`` but its middle a straight bridge.
 
-    The points within 30 mm of the clip's plane are replaced by a chord 25 mm behind the lip
-    line at the entry height, as the tracker draws across the arms' occlusion; they are
-    marked unseen.
+    The points within 30 mm of the clip's plane are replaced by a chord ``bridge_depth_m`` in
+    front of the lip line (behind it if negative) at the entry height, as the tracker draws
+    across the arms' occlusion; they are marked unseen.
     """
     line = _line(clip, 0.01, true_height_m)
     along = (line - clip.entry_world) @ clip.axis_world
     hidden = np.abs(along) < 0.03
-    line[hidden] = (clip.entry_world - 0.025 * clip.opening_world
+    line[hidden] = (clip.entry_world + bridge_depth_m * clip.opening_world
                     + along[hidden, None] * clip.axis_world)
     return line, ~hidden
 
@@ -130,9 +130,9 @@ def test_entry_height_error_can_take_only_seen_crossings():
     assert leveling.entry_height_error(clip, seen_line, np.ones(41, bool)) == pytest.approx(
         -0.003)
     assert leveling.entry_height_error(clip, seen_line, np.zeros(41, bool)) is None
-    line, observed = _bridged_look(clip, -0.003)
-    # The bridge crosses the plane behind the lip line: no crossing in front either way.
-    assert leveling.entry_height_error(clip, line) is None
+    # A bridge in front of the mouth at the entry height: taken, it reads the cable level.
+    line, observed = _bridged_look(clip, -0.003, bridge_depth_m=0.01)
+    assert leveling.entry_height_error(clip, line) == pytest.approx(0.0, abs=1e-12)
     assert leveling.entry_height_error(clip, line, observed) is None
 
 

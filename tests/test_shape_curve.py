@@ -16,6 +16,7 @@ from core.shape.curve import (
     drop_repeats,
     find_self_intersection,
     nearest_arc,
+    plane_crossing_segments,
     plane_crossings,
     resample,
     rotated,
@@ -300,6 +301,7 @@ def test_plane_crossings_of_a_zigzag_are_interpolated_in_order():
     zigzag = np.array([[0.0, -1.0, 0.0], [1.0, 1.0, 2.0], [2.0, -3.0, 4.0], [3.0, -1.0, 0.0]])
     crossings = plane_crossings(zigzag, axis=1)
     np.testing.assert_allclose(crossings, [[0.5, 0.0, 1.0], [1.25, 0.0, 2.5]])
+    np.testing.assert_array_equal(plane_crossing_segments(zigzag, axis=1), [0, 1])
     # Vertices on the plane count with the <= 0 side: z leaves 0 at the start, returns at the end.
     on_plane = plane_crossings(zigzag, axis=2)
     np.testing.assert_allclose(on_plane, [[0.0, -1.0, 0.0], [3.0, -1.0, 0.0]])

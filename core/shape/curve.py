@@ -130,13 +130,28 @@ def plane_crossings(points: np.ndarray, axis: int) -> np.ndarray:
         points' order.  # (K, D)
     """
     points = np.asarray(points, dtype=float)
+    i = plane_crossing_segments(points, axis)
+    level = points[:, axis]
+    w = (level[i] / (level[i] - level[i + 1]))[:, None]
+    return points[i] + w * (points[i + 1] - points[i])
+
+
+def plane_crossing_segments(points: np.ndarray, axis: int) -> np.ndarray:
+    """Indices i of the segments (i, i + 1) that :func:`plane_crossings` crosses on, in order.
+
+    Args:
+        points: Polyline vertices.  # (N, D)
+        axis: The coordinate whose zero level is the plane.
+
+    Returns:
+        The first vertex of each crossing segment.  # (K,)
+    """
+    points = np.asarray(points, dtype=float)
     if points.ndim != 2 or not 0 <= axis < points.shape[1]:
         raise ShapeError(f"expected (N, D) points and 0 <= axis < D, got shape {points.shape} "
                          f"and axis {axis}")
     level = points[:, axis]
-    i = np.flatnonzero((level[:-1] <= 0.0) != (level[1:] <= 0.0))
-    w = (level[i] / (level[i] - level[i + 1]))[:, None]
-    return points[i] + w * (points[i + 1] - points[i])
+    return np.flatnonzero((level[:-1] <= 0.0) != (level[1:] <= 0.0))
 
 
 def drop_repeats(points: np.ndarray) -> np.ndarray:

@@ -17,7 +17,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from core.shape.curve import plane_crossings
+from core.shape.curve import plane_crossing_segments, plane_crossings
 from core.sim.clip import ClipHandle
 from core.skills.cell_plant import CellPlant
 
@@ -48,8 +48,7 @@ def entry_height_error(clip: ClipHandle, centreline: np.ndarray,
     local = clip.to_clip(centreline)
     crossings = plane_crossings(local, axis=1)  # (K, 3): depth x, 0, z
     if observed is not None:
-        level = local[:, 1]
-        starts = np.flatnonzero((level[:-1] <= 0.0) != (level[1:] <= 0.0))
+        starts = plane_crossing_segments(local, axis=1)
         seen = np.asarray(observed, dtype=bool)
         crossings = crossings[seen[starts] & seen[starts + 1]]
     near, far = LEVEL_FRONT_M
