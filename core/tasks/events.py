@@ -26,6 +26,7 @@ EventKind = Literal[
     "straightened",
     "unseated",
     "gave_way",
+    "stall_search",
 ]
 EVENT_KINDS: tuple[str, ...] = get_args(EventKind)
 

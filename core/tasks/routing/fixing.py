@@ -24,10 +24,10 @@ from core.skills.cell_plant import CellPlant
 from core.skills.clip_fixing import ClipFixingParams, start_clip_fixing
 from core.skills.runner import SkillRunner
 from core.skills.task import ClipTask
-from core.skills.triggers import ShapeInSeat
+from core.skills.triggers import ShapeInSeat, Stalled
 from core.tasks.route_params import STALL_S, TAKE_UP_MAX_M, TAKE_UP_SPEED_M_S, RouteParams
 from core.tasks.routing.goal import FixtureGoal
-from core.tasks.routing.leveling import EntryLeveller
+from core.tasks.routing.leveling import LEVEL_STEP_MAX_M, EntryLeveller
 from core.tasks.routing.paths import continuous_yaw, unit
 
 if TYPE_CHECKING:
@@ -45,6 +45,10 @@ SEEN_SEATED_MARGIN_M = 0.002
 #: How often S_t is perceived while the skill pushes in, for its seen-seat exit, in [s] of
 #: simulated time.
 SEAT_LOOK_S = 0.5
+#: Height moves of the stall search (``stall_search``), each from the last, in [m]: up by the
+#: levelling's largest step first (the held segment sags between the grasps, so a jam is
+#: most often against the lower jaw), then as far below the starting height.
+STALL_SEARCH_STEPS_M = (LEVEL_STEP_MAX_M, -2.0 * LEVEL_STEP_MAX_M)
 
 
 def align(router: Router, goal: FixtureGoal) -> None:
@@ -161,40 +165,85 @@ def fix_clip(router: Router, goal: FixtureGoal) -> SkillRunner:
 
     The push needs the fine physics step at this clip; the stretch and push also pull on the
     cable where it is seated in the assistive fixture and the clips already fixed. The fine step
-    stays on until the follower has let go (:func:`release_tension`).
+    stays on until the follower has let go (:func:`release_tension`). With ``stall_search`` a
+    push that stalls in front of the seat runs the skill again at other heights
+    (:data:`STALL_SEARCH_STEPS_M`); the last run is returned.
     """
     router.status("clip fixing")
     task = ClipTask.on_board(np.eye(4), goal.clip.entry_world, goal.clip.opening_world[:2],
                              goal.axis_xy)
-    runner = start_clip_fixing(task, skill_params(router, goal.clip))
-    router.skill_runs.append(runner)
     plant_config = dataclasses.replace(router.params.plant,
                                        adaptive=router.params.adaptive_stiffness)
     plant = CellPlant(router.cell, task, plant_config, roles=router.state.roles)
     shape = router.perceive()
     router.cell.fine_near(loaded_clips(router, goal.clip))
-    looked_s = router.cell.time_s
-    features = router.params.features
-    look = features.seat_look
-    leveller = (EntryLeveller(goal.clip, plant, seen_only=features.seen_level)
-                if features.entry_level else None)
+    steps = list(STALL_SEARCH_STEPS_M) if router.params.features.stall_search else []
     try:
-        while not runner.done:
-            router.motion.node = runner.node
-            t_s = router.cell.time_s
-            if leveller is not None and runner.node == "establish_contact" and leveller.due(t_s):
-                shape = level_look(router, leveller, t_s)
-            if look and runner.node == "push_in" and t_s - looked_s >= SEAT_LOOK_S:
-                shape = router.perceive()
-                looked_s = t_s
-            measurement = dataclasses.replace(plant.measure(), shape_world=shape)
-            plant.apply(runner.step(measurement))
-            router.sample(router.cell.state())
+        runner = run_skill(router, goal, task, plant, shape)
+        while steps and stalled_out_of_seat(router, goal, runner):
+            step_m = steps.pop(0)
+            router.event("stall_search", f"{router.state.fixture}: push in stalled with S_t "
+                                         f"out of the seat; the skill again, both arms moved "
+                                         f"{step_m * 1e3:+.1f} mm")
+            runner = run_skill(router, goal, task, plant, router.perceive(), shift_m=step_m)
     except BaseException:
         router.cell.fine_near(None)
         raise
     router.motion.node = runner.node
     return runner
+
+
+def run_skill(router: Router, goal: FixtureGoal, task: ClipTask, plant: CellPlant,
+              shape: np.ndarray, *, shift_m: float | None = None) -> SkillRunner:
+    """One run of the skill on ``plant`` from S_t ``shape`` (N, 3) [m], to its end.
+
+    ``shift_m`` [m] moves both arms' targets up (or down) after the first tick past the
+    stretch, as the entry levelling does: a hold begun at a node's first tick takes an arm's
+    target back to its TCP.
+    """
+    runner = start_clip_fixing(task, skill_params(router, goal.clip))
+    router.skill_runs.append(runner)
+    looked_s = router.cell.time_s
+    features = router.params.features
+    look = features.seat_look
+    leveller = (EntryLeveller(goal.clip, plant, seen_only=features.seen_level)
+                if features.entry_level else None)
+    while not runner.done:
+        router.motion.node = runner.node
+        t_s = router.cell.time_s
+        if leveller is not None and runner.node == "establish_contact" and leveller.due(t_s):
+            shape = level_look(router, leveller, t_s)
+        if look and runner.node == "push_in" and t_s - looked_s >= SEAT_LOOK_S:
+            shape = router.perceive()
+            looked_s = t_s
+        measurement = dataclasses.replace(plant.measure(), shape_world=shape)
+        node = runner.node
+        plant.apply(runner.step(measurement))
+        if shift_m is not None and node in ("establish_contact", "push_in"):
+            plant.offset(np.array([0.0, 0.0, shift_m]))
+            shift_m = None
+        router.sample(router.cell.state())
+    return runner
+
+
+def stalled_out_of_seat(router: Router, goal: FixtureGoal, runner: SkillRunner) -> bool:
+    """Whether ``runner``'s Error came from a stalled push with S_t seen out of the seat.
+
+    A failed look says nothing (the Error stands); a cable S_t shows seated is left for the
+    seat look after the Error, as another push would only press it on the back wall and pull
+    on the cable behind.
+    """
+    transitions = runner.transitions
+    if runner.succeeded or not transitions:
+        return False
+    last = transitions[-1]
+    stalled = Stalled(router.params.skill.stall_speed_m_s).description
+    if (last.source, last.target) != ("push_in", "error") or stalled not in last.trigger:
+        return False
+    shape, failure = router.look()
+    if failure is not None:
+        return False
+    return not goal.clip.centreline_in_seat(shape, behind_m=SEEN_SEATED_MARGIN_M)
 
 
 def loaded_clips(router: Router, clip: ClipHandle) -> tuple[int, ...]:
