@@ -1,0 +1,139 @@
+"""``stall_search``: a push that stalls in front of the seat is tried again at other heights."""
+
+from __future__ import annotations
+
+from types import SimpleNamespace
+
+import numpy as np
+import pytest
+
+from core.sim.clip import ClipHandle, ClipParams
+from core.skills.clip_fixing import clip_fixing_graph
+from core.skills.trace import Transition
+from core.tasks.route_features import RouteFeatures
+from core.tasks.route_params import RouteParams, routing_clip
+from core.tasks.routing import fixing
+from core.tasks.routing.leveling import LEVEL_STEP_MAX_M
+
+Z_M = 0.024
+
+
+def _clip() -> ClipHandle:
+    """A clip at (0.3, 0.2) opening along -y, its seat's axis along +x."""
+    u, z = np.array([0.0, -1.0, 0.0]), np.array([0.0, 0.0, 1.0])
+    T = np.eye(4)
+    T[:3, 0], T[:3, 1], T[:3, 2], T[:3, 3] = u, np.cross(z, u), z, (0.3, 0.2, Z_M)
+    return ClipHandle("F1", ClipParams(), T, (), ("a", "b"))
+
+
+def _cable(depth_m: float) -> np.ndarray:
+    """S_t along +x crossing the clip's middle plane ``depth_m`` in front of the lip line."""
+    x = np.linspace(0.0, 0.6, 601)
+    return np.c_[x, np.full_like(x, 0.2 - depth_m), np.full_like(x, Z_M)]
+
+
+def _stall_trigger() -> str:
+    """The description of the skill graph's stall edge, as a runner records it."""
+    skill = RouteParams().skill.replace(stall_s=1.0)
+    (edge,) = [e for e in clip_fixing_graph(skill).edges
+               if e.source == "push_in" and e.target == "error" and e.hold_s == 1.0]
+    return edge.trigger.description
+
+
+def _runner(source: str, trigger: str, *, succeeded: bool = False):
+    last = Transition(t_s=7.0, source=source, target="success" if succeeded else "error",
+                      trigger=trigger, values={})
+    return SimpleNamespace(succeeded=succeeded, transitions=[last])
+
+
+class _Router:
+    """What :func:`fixing.stalled_out_of_seat` reads: params and a look."""
+
+    def __init__(self, shape: np.ndarray, failure: str | None = None) -> None:
+        self.params = RouteParams(features=RouteFeatures(stall_search=True))
+        self.shape, self.failure, self.looks = shape, failure, 0
+
+    def look(self):
+        self.looks += 1
+        return self.shape, self.failure
+
+
+GOAL = SimpleNamespace(clip=_clip(), axis_xy=np.array([1.0, 0.0]))
+IN_FRONT = _cable(0.004)
+SEATED = _cable(-routing_clip().hold_depth_m)
+
+
+def test_the_search_visits_one_level_step_above_and_below_the_first_height():
+    heights = np.cumsum(fixing.STALL_SEARCH_STEPS_M)
+    assert heights.tolist() == pytest.approx([LEVEL_STEP_MAX_M, -LEVEL_STEP_MAX_M])
+
+
+def test_a_stall_with_the_cable_seen_in_front_of_the_mouth_is_searched():
+    router = _Router(IN_FRONT)
+    assert fixing.stalled_out_of_seat(router, GOAL, _runner("push_in", _stall_trigger()))
+    assert router.looks == 1
+
+
+@pytest.mark.parametrize(("shape", "failure"), [(SEATED, None), (IN_FRONT, "no cable in view")])
+def test_a_seen_seat_or_a_failed_look_leaves_the_error_standing(shape, failure):
+    router = _Router(shape, failure)
+    assert not fixing.stalled_out_of_seat(router, GOAL, _runner("push_in", _stall_trigger()))
+    assert router.looks == 1
+
+
+@pytest.mark.parametrize(("source", "trigger", "succeeded"), [
+    ("push_in", "t > 15 s", False),            # the skill's time limit, not a stall
+    ("establish_contact", "t > 15 s", False),  # no contact: nothing jammed
+    ("push_in", "seated", True),
+])
+def test_other_ends_are_not_searched_and_cost_no_look(source, trigger, succeeded):
+    router = _Router(IN_FRONT)
+    runner = _runner(source, trigger, succeeded=succeeded)
+    assert not fixing.stalled_out_of_seat(router, GOAL, runner)
+    assert router.looks == 0
+
+
+class _FixRouter(SimpleNamespace):
+    """What :func:`fixing.fix_clip` reads around its skill runs."""
+
+    def status(self, text: str) -> None:
+        self.statuses.append(text)
+
+    def perceive(self):
+        return IN_FRONT
+
+    def event(self, kind: str, detail: str) -> None:
+        self.events.append(kind)
+
+
+def _fix_router(stall_search: bool) -> _FixRouter:
+    features = RouteFeatures(stall_search=stall_search)
+    cell = SimpleNamespace(fine_near=lambda clips: None)
+    return _FixRouter(params=RouteParams(features=features), cell=cell, statuses=[], events=[],
+                      motion=SimpleNamespace(node=""), state=SimpleNamespace(roles=None,
+                                                                             fixture="F1"),
+                      clips=(GOAL.clip,))
+
+
+@pytest.mark.parametrize(("stall_search", "stalls", "shifts"), [
+    (True, 5, [None, *fixing.STALL_SEARCH_STEPS_M]),   # searched to the end, then the Error
+    (True, 1, [None, fixing.STALL_SEARCH_STEPS_M[0]]),  # the second run got in
+    (False, 5, [None]),                                 # off: the first Error ends it
+])
+def test_fix_clip_runs_the_skill_again_per_step_until_a_run_ends_otherwise(
+        monkeypatch, stall_search, stalls, shifts):
+    runs: list[float | None] = []
+    monkeypatch.setattr(fixing, "CellPlant", lambda *a, **k: "plant")
+
+    def run_skill(router, goal, task, plant, shape, *, shift_m=None):
+        runs.append(shift_m)
+        return SimpleNamespace(node="error", stalled=len(runs) <= stalls)
+
+    monkeypatch.setattr(fixing, "run_skill", run_skill)
+    monkeypatch.setattr(fixing, "stalled_out_of_seat", lambda r, g, runner: runner.stalled)
+    router = _fix_router(stall_search)
+    runner = fixing.fix_clip(router, GOAL)
+    assert [r is None for r in runs] == [s is None for s in shifts]
+    assert [r for r in runs if r is not None] == pytest.approx([s for s in shifts if s is not None])
+    assert router.events.count("stall_search") == len(shifts) - 1
+    assert runner.node == "error"
