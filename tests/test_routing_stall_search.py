@@ -130,10 +130,53 @@ def test_fix_clip_runs_the_skill_again_per_step_until_a_run_ends_otherwise(
         return SimpleNamespace(node="error", stalled=len(runs) <= stalls)
 
     monkeypatch.setattr(fixing, "run_skill", run_skill)
+    backs: list[str] = []
+    monkeypatch.setattr(fixing, "back_off", lambda router, goal: backs.append(goal.clip.name))
     monkeypatch.setattr(fixing, "stalled_out_of_seat", lambda r, g, runner: runner.stalled)
     router = _fix_router(stall_search)
     runner = fixing.fix_clip(router, GOAL)
     assert [r is None for r in runs] == [s is None for s in shifts]
     assert [r for r in runs if r is not None] == pytest.approx([s for s in shifts if s is not None])
     assert router.events.count("stall_search") == len(shifts) - 1
+    assert len(backs) == len(shifts) - 1  # each run again starts from the backed-off grasps
     assert runner.node == "error"
+
+
+class _Motion:
+    def __init__(self) -> None:
+        self.moves: list[dict] = []
+
+    def move_together(self, paths: dict) -> None:
+        self.moves.append(paths)
+
+
+def _pose(x_m: float, y_m: float) -> np.ndarray:
+    T = np.eye(4)
+    T[:3, 3] = (x_m, y_m, Z_M + 0.001)
+    return T
+
+
+def _back_off(poses: dict[str, np.ndarray]) -> list[dict]:
+    arms = {a: SimpleNamespace(T_board_tcp=T) for a, T in poses.items()}
+    motion = _Motion()
+    router = SimpleNamespace(cell=SimpleNamespace(state=lambda: SimpleNamespace(
+        arm=lambda a: arms[a])), motion=motion)
+    fixing.back_off(router, GOAL)
+    return motion.moves
+
+
+def test_back_off_brings_grasps_past_the_lip_line_to_where_a_straight_segment_touches_it():
+    """Known answer: the clip opens along -y from y = 0.2, so a grasp's depth is 0.2 - y."""
+    lip_clear = GOAL.clip.params.lip_clear_m
+    poses = {"leader": _pose(0.22, 0.2 + 0.03), "follower": _pose(0.38, 0.2 - 0.01)}
+    (paths,) = _back_off(poses)
+    # The leader stood 30 mm past the lip line: it moves to lip_clear in front, x and z kept.
+    start, end = paths["leader"]
+    assert np.allclose(start, poses["leader"])
+    assert end[:3, 3] == pytest.approx([0.22, 0.2 - lip_clear, Z_M + 0.001])
+    # The follower stood 10 mm in front already: it does not move.
+    assert "follower" not in paths
+
+
+def test_back_off_moves_nothing_when_both_grasps_are_in_front():
+    assert _back_off({a: _pose(0.3, 0.19) for a in ("leader", "follower")}) == []

@@ -166,8 +166,8 @@ def fix_clip(router: Router, goal: FixtureGoal) -> SkillRunner:
     The push needs the fine physics step at this clip; the stretch and push also pull on the
     cable where it is seated in the assistive fixture and the clips already fixed. The fine step
     stays on until the follower has let go (:func:`release_tension`). With ``stall_search`` a
-    push that stalls in front of the seat runs the skill again at other heights
-    (:data:`STALL_SEARCH_STEPS_M`); the last run is returned.
+    push that stalls in front of the seat backs off (:func:`back_off`) and runs the skill
+    again at other heights (:data:`STALL_SEARCH_STEPS_M`); the last run is returned.
     """
     router.status("clip fixing")
     task = ClipTask.on_board(np.eye(4), goal.clip.entry_world, goal.clip.opening_world[:2],
@@ -185,6 +185,7 @@ def fix_clip(router: Router, goal: FixtureGoal) -> SkillRunner:
             router.event("stall_search", f"{router.state.fixture}: push in stalled with S_t "
                                          f"out of the seat; the skill again, both arms moved "
                                          f"{step_m * 1e3:+.1f} mm")
+            back_off(router, goal)
             runner = run_skill(router, goal, task, plant, router.perceive(), shift_m=step_m)
     except BaseException:
         router.cell.fine_near(None)
@@ -224,6 +225,30 @@ def run_skill(router: Router, goal: FixtureGoal, task: ClipTask, plant: CellPlan
             shift_m = None
         router.sample(router.cell.state())
     return runner
+
+
+def back_off(router: Router, goal: FixtureGoal) -> None:
+    """Both TCPs back along u to where a straight held segment just touches the resting lips.
+
+    The contact force along u builds only as the held segment wraps around the clip's front,
+    so a stalled push stands with the grasps past the lip line and the cable pressed onto a
+    jaw by its wrap; a move of the arms' height would not move the cable there. Moving the
+    grasps back to ``lip_clear_m`` in front of the lip line takes the wrap off (an arm already
+    in front stays where it is); the next run establishes contact again from there.
+    """
+    u = np.r_[goal.clip.opening_world[:2], 0.0]
+    lip_line = float(goal.clip.entry_world[:2] @ u[:2])
+    state = router.cell.state()
+    moves = {}
+    for arm in ARM_NAMES:
+        T = state.arm(arm).T_board_tcp
+        back_m = lip_line + goal.clip.params.lip_clear_m - float(T[:3, 3] @ u)
+        if back_m > 0.0:
+            to = T.copy()
+            to[:3, 3] += back_m * u
+            moves[arm] = np.array([T, to])
+    if moves:
+        router.motion.move_together(moves)
 
 
 def stalled_out_of_seat(router: Router, goal: FixtureGoal, runner: SkillRunner) -> bool:
