@@ -26,10 +26,10 @@ def _clip() -> ClipHandle:
     return ClipHandle("F1", ClipParams(), T, (), ("a", "b"))
 
 
-def _cable(depth_m: float) -> np.ndarray:
+def _cable(depth_m: float, height_m: float = 0.0) -> np.ndarray:
     """S_t along +x crossing the clip's middle plane ``depth_m`` in front of the lip line."""
     x = np.linspace(0.0, 0.6, 601)
-    return np.c_[x, np.full_like(x, 0.2 - depth_m), np.full_like(x, Z_M)]
+    return np.c_[x, np.full_like(x, 0.2 - depth_m), np.full_like(x, Z_M + height_m)]
 
 
 def _stall_trigger() -> str:
@@ -47,11 +47,14 @@ def _runner(source: str, trigger: str, *, succeeded: bool = False):
 
 
 class _Router:
-    """What :func:`fixing.stalled_out_of_seat` reads: params and a look."""
+    """What :func:`fixing.stalled_in_front` reads: params, a look and what it saw."""
 
-    def __init__(self, shape: np.ndarray, failure: str | None = None) -> None:
+    def __init__(self, shape: np.ndarray, failure: str | None = None,
+                 observed: np.ndarray | None = None) -> None:
         self.params = RouteParams(features=RouteFeatures(stall_search=True))
         self.shape, self.failure, self.looks = shape, failure, 0
+        seen = np.ones(len(shape), dtype=bool) if observed is None else observed
+        self.perceiver = SimpleNamespace(observed=seen)
 
     def look(self):
         self.looks += 1
@@ -59,7 +62,7 @@ class _Router:
 
 
 GOAL = SimpleNamespace(clip=_clip(), axis_xy=np.array([1.0, 0.0]))
-IN_FRONT = _cable(0.004)
+IN_FRONT = _cable(0.004, -0.003)
 SEATED = _cable(-routing_clip().hold_depth_m)
 
 
@@ -68,16 +71,28 @@ def test_the_search_visits_one_level_step_above_and_below_the_first_height():
     assert heights.tolist() == pytest.approx([LEVEL_STEP_MAX_M, -LEVEL_STEP_MAX_M])
 
 
-def test_a_stall_with_the_cable_seen_in_front_of_the_mouth_is_searched():
+def test_a_stall_with_the_cable_seen_in_front_of_the_mouth_gives_its_height():
     router = _Router(IN_FRONT)
-    assert fixing.stalled_out_of_seat(router, GOAL, _runner("push_in", _stall_trigger()))
+    height = fixing.stalled_in_front(router, GOAL, _runner("push_in", _stall_trigger()))
+    assert height == pytest.approx(-0.003)
     assert router.looks == 1
 
 
-@pytest.mark.parametrize(("shape", "failure"), [(SEATED, None), (IN_FRONT, "no cable in view")])
-def test_a_seen_seat_or_a_failed_look_leaves_the_error_standing(shape, failure):
-    router = _Router(shape, failure)
-    assert not fixing.stalled_out_of_seat(router, GOAL, _runner("push_in", _stall_trigger()))
+def _unseen_by_the_clip() -> np.ndarray:
+    """The camera saw S_t but around the clip (x within 50 mm of 0.3 m): a bridge there."""
+    x = IN_FRONT[:, 0]
+    return np.abs(x - 0.3) > 0.05
+
+
+@pytest.mark.parametrize(("shape", "failure", "observed"), [
+    (SEATED, None, None),                          # seen seated: the seat look decides
+    (IN_FRONT, "no cable in view", None),          # a failed look says nothing
+    (IN_FRONT, None, _unseen_by_the_clip()),       # a bridge's crossing is not a measurement
+    (_cable(0.06), None, None),                    # crossing far off the mouth: not a jam
+])
+def test_no_seen_crossing_in_front_leaves_the_error_standing(shape, failure, observed):
+    router = _Router(shape, failure, observed)
+    assert fixing.stalled_in_front(router, GOAL, _runner("push_in", _stall_trigger())) is None
     assert router.looks == 1
 
 
@@ -89,7 +104,7 @@ def test_a_seen_seat_or_a_failed_look_leaves_the_error_standing(shape, failure):
 def test_other_ends_are_not_searched_and_cost_no_look(source, trigger, succeeded):
     router = _Router(IN_FRONT)
     runner = _runner(source, trigger, succeeded=succeeded)
-    assert not fixing.stalled_out_of_seat(router, GOAL, runner)
+    assert fixing.stalled_in_front(router, GOAL, runner) is None
     assert router.looks == 0
 
 
@@ -115,24 +130,29 @@ def _fix_router(stall_search: bool) -> _FixRouter:
                       clips=(GOAL.clip,))
 
 
-@pytest.mark.parametrize(("stall_search", "stalls", "shifts"), [
-    (True, 5, [None, *fixing.STALL_SEARCH_STEPS_M]),   # searched to the end, then the Error
-    (True, 1, [None, fixing.STALL_SEARCH_STEPS_M[0]]),  # the second run got in
-    (False, 5, [None]),                                 # off: the first Error ends it
+UP, DOWN = fixing.STALL_SEARCH_STEPS_M
+
+
+@pytest.mark.parametrize(("stall_search", "heights", "shifts"), [
+    (True, [-0.003] * 5, [None, UP, DOWN]),      # seen low: up, then as far below the start
+    (True, [0.002] * 5, [None, -UP, -DOWN]),     # seen high: down first
+    (True, [0.0, 0.002, 0.0], [None, UP, DOWN]),  # seen level: up first (sag); the side stays
+    (True, [-0.003, None], [None, UP]),          # the second run got in (or was not seen)
+    (False, [-0.003] * 5, [None]),               # off: the first Error ends it
 ])
 def test_fix_clip_runs_the_skill_again_per_step_until_a_run_ends_otherwise(
-        monkeypatch, stall_search, stalls, shifts):
+        monkeypatch, stall_search, heights, shifts):
     runs: list[float | None] = []
     monkeypatch.setattr(fixing, "CellPlant", lambda *a, **k: "plant")
 
     def run_skill(router, goal, task, plant, shape, *, shift_m=None):
         runs.append(shift_m)
-        return SimpleNamespace(node="error", stalled=len(runs) <= stalls)
+        return SimpleNamespace(node="error", height=heights[len(runs) - 1])
 
     monkeypatch.setattr(fixing, "run_skill", run_skill)
     backs: list[str] = []
     monkeypatch.setattr(fixing, "back_off", lambda router, goal: backs.append(goal.clip.name))
-    monkeypatch.setattr(fixing, "stalled_out_of_seat", lambda r, g, runner: runner.stalled)
+    monkeypatch.setattr(fixing, "stalled_in_front", lambda r, g, runner: runner.height)
     router = _fix_router(stall_search)
     runner = fixing.fix_clip(router, GOAL)
     assert [r is None for r in runs] == [s is None for s in shifts]

@@ -165,17 +165,17 @@ class RouteFeatures:
             plane behind its lip line, which ended the levelling with the cable millimetres
             below the mouth's middle.
         stall_search: When push in stalls in contact (``stall_exit``) and a successful look
-            shows S_t not in the clip's seat, both grasps back off to where the held segment
-            just touches the lips (:func:`core.tasks.routing.fixing.back_off`) and the skill
-            runs again with both arms' targets moved up, then (stalled again) as far below the
-            first height (:data:`core.tasks.routing.fixing.STALL_SEARCH_STEPS_M`), before the
-            Error ends the attempt (off: the first stall's Error ends it). The mouth's gap is
+            sees S_t cross the clip's middle plane in front of the mouth (on points the camera
+            saw, as ``seen_level``) and not in the seat, both grasps back off to where the held
+            segment just touches the lips (:func:`core.tasks.routing.fixing.back_off`) and the
+            skill runs again with both arms' targets moved a levelling step toward the mouth's
+            middle from the side S_t was seen on, then (stalled again) as far past the first
+            height (:data:`core.tasks.routing.fixing.STALL_SEARCH_STEPS_M`), before the Error
+            ends the attempt (off: the first stall's Error ends it). The mouth's gap is
             narrower than the cable, so a cable that meets the clip a lip radius off the
-            mouth's middle jams against a jaw's round, and where the arms hide the cable in
-            front of the mouth the levelling cannot measure its height. The contact force
-            builds only as the held segment wraps around the clip's front, which presses the
-            cable onto the jaw, so the grasps back off first; the held segment sags between the
-            grasps, so the search goes up first.
+            mouth's middle jams against a jaw's round; the contact force builds only as the
+            held segment wraps around the clip's front, which presses the cable onto the jaw and
+            keeps it there when the arms alone move up or down, so the grasps back off first.
         carry_guard: The leader's carries (shape tracking, the lay down of a handover, the
             lay of the end) stop once its estimated external force exceeds ``CARRY_GUARD_N``,
             and the attempt ends as a planning failure (off, the default: a carry presses on).

@@ -27,7 +27,7 @@ from core.skills.task import ClipTask
 from core.skills.triggers import ShapeInSeat, Stalled
 from core.tasks.route_params import STALL_S, TAKE_UP_MAX_M, TAKE_UP_SPEED_M_S, RouteParams
 from core.tasks.routing.goal import FixtureGoal
-from core.tasks.routing.leveling import LEVEL_STEP_MAX_M, EntryLeveller
+from core.tasks.routing.leveling import LEVEL_STEP_MAX_M, EntryLeveller, entry_height_error
 from core.tasks.routing.paths import continuous_yaw, unit
 
 if TYPE_CHECKING:
@@ -45,9 +45,9 @@ SEEN_SEATED_MARGIN_M = 0.002
 #: How often S_t is perceived while the skill pushes in, for its seen-seat exit, in [s] of
 #: simulated time.
 SEAT_LOOK_S = 0.5
-#: Height moves of the stall search (``stall_search``), each from the last, in [m]: up by the
-#: levelling's largest step first (the held segment sags between the grasps, so a jam is
-#: most often against the lower jaw), then as far below the starting height.
+#: Height moves of the stall search (``stall_search``), each from the last, in [m]: by the
+#: levelling's largest step toward the mouth's middle from the side S_t was seen on (up when
+#: seen level: the held segment sags between the grasps), then as far past the first height.
 STALL_SEARCH_STEPS_M = (LEVEL_STEP_MAX_M, -2.0 * LEVEL_STEP_MAX_M)
 
 
@@ -178,13 +178,17 @@ def fix_clip(router: Router, goal: FixtureGoal) -> SkillRunner:
     shape = router.perceive()
     router.cell.fine_near(loaded_clips(router, goal.clip))
     steps = list(STALL_SEARCH_STEPS_M) if router.params.features.stall_search else []
+    side = 1.0
     try:
         runner = run_skill(router, goal, task, plant, shape)
-        while steps and stalled_out_of_seat(router, goal, runner):
-            step_m = steps.pop(0)
+        while steps and (height_m := stalled_in_front(router, goal, runner)) is not None:
+            if len(steps) == len(STALL_SEARCH_STEPS_M) and height_m > 0.0:
+                side = -1.0  # seen above the mouth's middle: the search goes down first
+            step_m = side * steps.pop(0)
             router.event("stall_search", f"{router.state.fixture}: push in stalled with S_t "
-                                         f"out of the seat; the skill again, both arms moved "
-                                         f"{step_m * 1e3:+.1f} mm")
+                                         f"seen {height_m * 1e3:+.1f} mm off the mouth's "
+                                         f"middle, in front of it; the skill again, both arms "
+                                         f"moved {step_m * 1e3:+.1f} mm")
             back_off(router, goal)
             runner = run_skill(router, goal, task, plant, router.perceive(), shift_m=step_m)
     except BaseException:
@@ -251,24 +255,27 @@ def back_off(router: Router, goal: FixtureGoal) -> None:
         router.motion.move_together(moves)
 
 
-def stalled_out_of_seat(router: Router, goal: FixtureGoal, runner: SkillRunner) -> bool:
-    """Whether ``runner``'s Error came from a stalled push with S_t seen out of the seat.
+def stalled_in_front(router: Router, goal: FixtureGoal, runner: SkillRunner) -> float | None:
+    """The height [m] at which S_t is seen in front of the mouth after a stalled push, or None.
 
-    A failed look says nothing (the Error stands); a cable S_t shows seated is left for the
-    seat look after the Error, as another push would only press it on the back wall and pull
-    on the cable behind.
+    None unless ``runner``'s Error came from push in's stall edge and a successful look sees
+    S_t cross the clip's middle plane in front of the mouth
+    (:func:`~core.tasks.routing.leveling.entry_height_error` on the points the camera saw) and
+    not in the seat. A failed look, a crossing bridged across the arms' occlusion or a seat
+    S_t shows leave the Error standing, for the seat look after it: another push on a seated
+    cable would only press it on the back wall and pull on the cable behind.
     """
     transitions = runner.transitions
     if runner.succeeded or not transitions:
-        return False
+        return None
     last = transitions[-1]
     stalled = Stalled(router.params.skill.stall_speed_m_s).description
     if (last.source, last.target) != ("push_in", "error") or stalled not in last.trigger:
-        return False
+        return None
     shape, failure = router.look()
-    if failure is not None:
-        return False
-    return not goal.clip.centreline_in_seat(shape, behind_m=SEEN_SEATED_MARGIN_M)
+    if failure is not None or goal.clip.centreline_in_seat(shape, behind_m=SEEN_SEATED_MARGIN_M):
+        return None
+    return entry_height_error(goal.clip, shape, router.perceiver.observed)
 
 
 def loaded_clips(router: Router, clip: ClipHandle) -> tuple[int, ...]:
