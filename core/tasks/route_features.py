@@ -176,6 +176,16 @@ class RouteFeatures:
             mouth's middle jams against a jaw's round; the contact force builds only as the
             held segment wraps around the clip's front, which presses the cable onto the jaw and
             keeps it there when the arms alone move up or down, so the grasps back off first.
+        early_seat: With ``seat_look``, S_t seen in the clip's seat also ends contact
+            establishment in Success, and looks for it come every ``SEAT_LOOK_S`` from the
+            start of contact establishment; the seat test then counts only crossings between
+            vertices the camera saw (off: the seen seat ends push in only, on every point of
+            S_t). The routing clip's lips give less than F_c along u, so the cable can pass
+            them and seat while contact is still being established; the approach then pushes a
+            seated cable on until the back wall reads contact and the push's travel is spent,
+            drawing on the cable behind, where a clip already fixed can let it go. Before
+            contact the arms hide the clip more, and a bridge across them can cross the clip's
+            plane in the seat: so only seen crossings count.
         carry_guard: The leader's carries (shape tracking, the lay down of a handover, the
             lay of the end) stop once its estimated external force exceeds ``CARRY_GUARD_N``,
             and the attempt ends as a planning failure (off, the default: a carry presses on).
@@ -215,6 +225,7 @@ class RouteFeatures:
     firm_push: bool = False
     seen_level: bool = True
     stall_search: bool = False
+    early_seat: bool = False
 
     @classmethod
     def names(cls) -> tuple[str, ...]:

@@ -144,7 +144,8 @@ def skill_params(router: Router, clip: ClipHandle) -> ClipFixingParams:
     if not features.seat_look:
         return skill
     seen = ShapeInSeat(p.snug_depth_m + SEEN_SEATED_MARGIN_M, p.depth_m, p.slot_half_height_m)
-    return skill.replace(seen_seat=seen, seen_seat_s=1.5 * SEAT_LOOK_S)
+    return skill.replace(seen_seat=seen, seen_seat_s=1.5 * SEAT_LOOK_S,
+                         seen_seat_in_contact=features.early_seat)
 
 
 def firm_push_N(params: RouteParams, clip: ClipParams, seat_margin_m: float) -> float:
@@ -210,18 +211,21 @@ def run_skill(router: Router, goal: FixtureGoal, task: ClipTask, plant: CellPlan
     router.skill_runs.append(runner)
     looked_s = router.cell.time_s
     features = router.params.features
-    look = features.seat_look
+    look_nodes = ("push_in",) + (("establish_contact",) if features.early_seat else ())
+    observed = seen_mask(router)
     leveller = (EntryLeveller(goal.clip, plant, seen_only=features.seen_level)
                 if features.entry_level else None)
     while not runner.done:
         router.motion.node = runner.node
         t_s = router.cell.time_s
         if leveller is not None and runner.node == "establish_contact" and leveller.due(t_s):
-            shape = level_look(router, leveller, t_s)
-        if look and runner.node == "push_in" and t_s - looked_s >= SEAT_LOOK_S:
-            shape = router.perceive()
+            shape, observed = level_look(router, leveller, t_s), seen_mask(router)
+        elif (features.seat_look and runner.node in look_nodes
+              and t_s - looked_s >= SEAT_LOOK_S):
+            shape, observed = router.perceive(), seen_mask(router)
             looked_s = t_s
-        measurement = dataclasses.replace(plant.measure(), shape_world=shape)
+        measurement = dataclasses.replace(plant.measure(), shape_world=shape,
+                                          shape_observed=observed)
         node = runner.node
         plant.apply(runner.step(measurement))
         if shift_m is not None and node in ("establish_contact", "push_in"):
@@ -253,6 +257,13 @@ def back_off(router: Router, goal: FixtureGoal) -> None:
             moves[arm] = np.array([T, to])
     if moves:
         router.motion.move_together(moves)
+
+
+def seen_mask(router: Router) -> np.ndarray | None:
+    """The last look's observed mask (V,) for the skill's seat test (``early_seat``), or None."""
+    if not router.params.features.early_seat:
+        return None
+    return router.perceiver.observed
 
 
 def stalled_in_front(router: Router, goal: FixtureGoal, runner: SkillRunner) -> float | None:
