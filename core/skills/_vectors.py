@@ -57,19 +57,3 @@ def points3(name: str, value: object) -> np.ndarray:
         raise ParameterError(f"{name} must be finite")
     out.setflags(write=False)
     return out
-
-
-def observed_mask(shape: np.ndarray | None, observed: np.ndarray | None) -> np.ndarray | None:
-    """``observed`` as a read-only (N,) bool array matching ``shape`` (N, 3), or None.
-
-    Raises:
-        ParameterError: A mask without a shape, or of another length than the shape.
-    """
-    if observed is None:
-        return None
-    mask = np.array(observed, dtype=bool).reshape(-1)
-    if shape is None or len(mask) != len(shape):
-        raise ParameterError(f"shape_observed needs one flag per vertex of shape_world: got "
-                             f"{len(mask)} for {None if shape is None else len(shape)}")
-    mask.setflags(write=False)
-    return mask

@@ -66,10 +66,6 @@ class ClipFixingParams:
             at the back wall, and it is never lost (the routing clip: f_u peaked at 1.3 N at
             the lips, then 7.4 N at the wall for 7 s until t_max; measured). Like the status,
             S_t is only as fresh as the caller's last perception.
-        seen_seat_in_contact: The seen-seat exit also leaves contact establishment for
-            Success (needs ``seen_seat``): where the lips give less than F_c the cable can pass
-            them and seat while contact is still being established, and the approach then
-            pushes a seated cable on until the back wall reads contact.
         seen_seat_s: How long the seen-seat exit must hold, in [s] (None: ``debounce_s``).
             Longer than the caller's perception period, it needs two
             perceptions in a row to agree.
@@ -98,7 +94,6 @@ class ClipFixingParams:
     seat_margin_m: float = 0.0
     seat_check_s: float | None = None
     seen_seat: ShapeInSeat | None = None
-    seen_seat_in_contact: bool = False
     seen_seat_s: float | None = None
     take_up_speed_m_s: float = 0.0
     take_up_max_m: float = 0.0
@@ -129,8 +124,6 @@ class ClipFixingParams:
         validate.positive("stall_speed_m_s", self.stall_speed_m_s)
         if self.seen_seat is not None and not isinstance(self.seen_seat, ShapeInSeat):
             raise ParameterError(f"seen_seat must be a ShapeInSeat or None, got {self.seen_seat!r}")
-        if self.seen_seat_in_contact and self.seen_seat is None:
-            raise ParameterError("seen_seat_in_contact needs a seen_seat trigger, got None")
         if self.F_s_N >= self.f_s_N:
             raise ParameterError(
                 f"F_s_N ({self.F_s_N:g} N) must be below the stretching force f_s_N "
@@ -178,8 +171,7 @@ def clip_fixing_graph(params: ClipFixingParams | None = None) -> SkillGraph:
     writes f_u < F_c; they differ only at equality), or f_u < F_c - hysteresis with a band; with
     ``seat_margin_m`` and ``seat_check_s`` (see :class:`ClipFixingParams`) that exit needs
     more travel past ``x_c`` and must hold longer; with ``seen_seat`` push in also succeeds
-    when S_t runs through the seat (and contact establishment too, with
-    ``seen_seat_in_contact``), and with ``stall_s`` it ends in Error early when the push
+    when S_t runs through the seat, and with ``stall_s`` it ends in Error early when the push
     stalls in contact. Any non-terminal node goes to Error on |f_ext| > F_max or t > t_max.
     """
     p = params or ClipFixingParams()
@@ -203,8 +195,6 @@ def clip_fixing_graph(params: ClipFixingParams | None = None) -> SkillGraph:
     if p.seen_seat is not None:
         seen_s = n if p.seen_seat_s is None else p.seen_seat_s
         edges += (Edge("push_in", "success", p.seen_seat, seen_s),)
-        if p.seen_seat_in_contact:
-            edges += (Edge("establish_contact", "success", p.seen_seat, seen_s),)
     if p.stall_s is not None:
         stalled = AllOf((ContactIs(True), Stalled(p.stall_speed_m_s)))
         edges += (Edge("push_in", "error", stalled, p.stall_s),)

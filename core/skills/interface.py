@@ -7,7 +7,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from core.errors import ParameterError
-from core.skills._vectors import observed_mask, points3, vec3
+from core.skills._vectors import points3, vec3
 from core.validate import finite
 
 
@@ -27,9 +27,6 @@ class Measurement:
             by the clip-fixing skill, which like the paper trusts the leader only (the follower
             also feels the previous fixture).  # (3,)
         shape_world: The cable's vertices S_t, in [m], if observed.  # (N, 3)
-        shape_observed: Which of ``shape_world``'s vertices the camera saw (not bridged across
-            an occlusion, not carried forward), if known: a trigger reading S_t then trusts
-            only the segments between seen vertices.  # (N,)
     """
 
     t_s: float
@@ -38,7 +35,6 @@ class Measurement:
     x_follower_world: np.ndarray | None = None
     f_follower_ext_N: np.ndarray | None = None
     shape_world: np.ndarray | None = None
-    shape_observed: np.ndarray | None = None
 
     def __post_init__(self) -> None:
         object.__setattr__(self, "t_s", finite("t_s", self.t_s))
@@ -50,8 +46,6 @@ class Measurement:
                 object.__setattr__(self, name, vec3(name, value))
         if self.shape_world is not None:
             object.__setattr__(self, "shape_world", points3("shape_world", self.shape_world))
-        object.__setattr__(self, "shape_observed",
-                           observed_mask(self.shape_world, self.shape_observed))
 
 
 _ZERO3 = np.zeros(3)

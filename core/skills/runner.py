@@ -156,8 +156,7 @@ class SkillRunner:
             self._depth_rate_m_s = (depth_m - self._depth_m) / dt_s
         self._depth_m = depth_m
         self._status = self._estimator.update(
-            measurement.x_leader_world, measurement.f_leader_ext_N, measurement.shape_world,
-            measurement.shape_observed,
+            measurement.x_leader_world, measurement.f_leader_ext_N, measurement.shape_world
         )
         ctx = self._context(measurement, dt_s)
         if self._try_edges(ctx):

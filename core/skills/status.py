@@ -16,7 +16,7 @@ import numpy as np
 
 from core import validate
 from core.errors import ParameterError
-from core.skills._vectors import observed_mask, points3, vec3
+from core.skills._vectors import points3, vec3
 from core.skills.task import ClipTask
 
 
@@ -29,20 +29,17 @@ class DloStatus:
         head: The grasped head x_h in world (leader grasp point), in [m].  # (3,)
         tensity: T, the cable is taut (the along-cable force is above F_s).
         contact: C, the cable touches the clip (f_u above F_c), only ever set while T = 1.
-        observed: Which vertices of ``shape`` the camera saw, if known.  # (N,)
     """
 
     shape: np.ndarray | None
     head: np.ndarray
     tensity: bool
     contact: bool
-    observed: np.ndarray | None = None
 
     def __post_init__(self) -> None:
         if self.shape is not None:
             object.__setattr__(self, "shape", points3("shape", self.shape))
         object.__setattr__(self, "head", vec3("head", self.head))
-        object.__setattr__(self, "observed", observed_mask(self.shape, self.observed))
         if self.contact and not self.tensity:
             raise ParameterError(
                 "DloStatus: contact is only trusted while taut (C = 1 needs T = 1)"
@@ -111,8 +108,7 @@ class DloStatusEstimator:
         self._touching = False
 
     def update(
-        self, head_world: np.ndarray, f_ext_N: np.ndarray, shape_world: np.ndarray | None = None,
-        shape_observed: np.ndarray | None = None,
+        self, head_world: np.ndarray, f_ext_N: np.ndarray, shape_world: np.ndarray | None = None
     ) -> DloStatus:
         """Return the status for this tick's leader position and external force.
 
@@ -120,7 +116,6 @@ class DloStatusEstimator:
             head_world: Leader grasp point x_h in world, in [m].  # (3,)
             f_ext_N: Force the environment exerts on the leader, in [N].  # (3,)
             shape_world: The cable's vertices S_t in world, in [m], if known.  # (N, 3)
-            shape_observed: Which of them the camera saw, if known.  # (N,)
         """
         f = vec3("f_ext_N", f_ext_N)
         th = self._thresholds
@@ -134,5 +129,4 @@ class DloStatusEstimator:
             head=head_world,
             tensity=self._taut,
             contact=self._taut and self._touching,
-            observed=shape_observed,
         )

@@ -15,7 +15,7 @@ import numpy as np
 
 from core import validate
 from core.errors import ParameterError
-from core.shape.curve import plane_crossing_segments, plane_crossings
+from core.shape.curve import plane_crossings
 from core.skills.context import TickContext
 
 # Commanded travel counts as reached this close to the goal (float sums of v * dt).
@@ -235,9 +235,7 @@ class ShapeInSeat(Trigger):
     The shape must cross the clip's middle plane (through the entry, normal to x') between
     ``behind_m`` and ``depth_m`` behind the entry along -u, and within ``half_height_m`` of
     the entry along the board normal (a cable lying on top of the clip crosses higher).
-    Without a perceived shape it does not hold; with the status's ``observed`` mask only a
-    crossing between two seen vertices counts (a bridge across an occlusion is drawn, not
-    measured).
+    Without a perceived shape it does not hold.
 
     Attributes:
         behind_m: Least depth of the crossing behind the entry (the lip line), in [m]: the
@@ -275,10 +273,6 @@ class ShapeInSeat(Trigger):
         offset = shape - task.entry_world
         local = np.c_[offset @ -task.opening_world, offset @ task.tangent_world, offset @ normal]
         crossings = plane_crossings(local, axis=1)
-        seen = ctx.status.observed
-        if seen is not None:
-            starts = plane_crossing_segments(local, axis=1)
-            crossings = crossings[seen[starts] & seen[starts + 1]]
         inside = ((crossings[:, 0] > self.behind_m) & (crossings[:, 0] < self.depth_m)
                   & (np.abs(crossings[:, 2]) < self.half_height_m))
         return crossings[inside, 0]

@@ -26,7 +26,6 @@ EventKind = Literal[
     "straightened",
     "unseated",
     "gave_way",
-    "stall_search",
 ]
 EVENT_KINDS: tuple[str, ...] = get_args(EventKind)
 

@@ -164,28 +164,6 @@ class RouteFeatures:
             clip, and the bridge drawn straight between the visible pieces crossed the clip's
             plane behind its lip line, which ended the levelling with the cable millimetres
             below the mouth's middle.
-        stall_search: When push in stalls in contact (``stall_exit``) and a successful look
-            sees S_t cross the clip's middle plane in front of the mouth (on points the camera
-            saw, as ``seen_level``) and not in the seat, both grasps back off to where the held
-            segment just touches the lips (:func:`core.tasks.routing.fixing.back_off`) and the
-            skill runs again with both arms' targets moved a levelling step toward the mouth's
-            middle from the side S_t was seen on, then (stalled again) as far past the first
-            height (:data:`core.tasks.routing.fixing.STALL_SEARCH_STEPS_M`), before the Error
-            ends the attempt (off: the first stall's Error ends it). The mouth's gap is
-            narrower than the cable, so a cable that meets the clip a lip radius off the
-            mouth's middle jams against a jaw's round; the contact force builds only as the
-            held segment wraps around the clip's front, which presses the cable onto the jaw and
-            keeps it there when the arms alone move up or down, so the grasps back off first.
-        early_seat: With ``seat_look``, S_t seen in the clip's seat also ends contact
-            establishment in Success, and looks for it come every ``SEAT_LOOK_S`` from the
-            start of contact establishment; the seat test then counts only crossings between
-            vertices the camera saw (off: the seen seat ends push in only, on every point of
-            S_t). The routing clip's lips give less than F_c along u, so the cable can pass
-            them and seat while contact is still being established; the approach then pushes a
-            seated cable on until the back wall reads contact and the push's travel is spent,
-            drawing on the cable behind, where a clip already fixed can let it go. Before
-            contact the arms hide the clip more, and a bridge across them can cross the clip's
-            plane in the seat: so only seen crossings count.
         carry_guard: The leader's carries (shape tracking, the lay down of a handover, the
             lay of the end) stop once its estimated external force exceeds ``CARRY_GUARD_N``,
             and the attempt ends as a planning failure (off, the default: a carry presses on).
@@ -224,8 +202,6 @@ class RouteFeatures:
     snug_push: bool = False
     firm_push: bool = False
     seen_level: bool = True
-    stall_search: bool = False
-    early_seat: bool = False
 
     @classmethod
     def names(cls) -> tuple[str, ...]:

@@ -24,10 +24,10 @@ from core.skills.cell_plant import CellPlant
 from core.skills.clip_fixing import ClipFixingParams, start_clip_fixing
 from core.skills.runner import SkillRunner
 from core.skills.task import ClipTask
-from core.skills.triggers import ShapeInSeat, Stalled
+from core.skills.triggers import ShapeInSeat
 from core.tasks.route_params import STALL_S, TAKE_UP_MAX_M, TAKE_UP_SPEED_M_S, RouteParams
 from core.tasks.routing.goal import FixtureGoal
-from core.tasks.routing.leveling import LEVEL_STEP_MAX_M, EntryLeveller, entry_height_error
+from core.tasks.routing.leveling import EntryLeveller
 from core.tasks.routing.paths import continuous_yaw, unit
 
 if TYPE_CHECKING:
@@ -45,10 +45,6 @@ SEEN_SEATED_MARGIN_M = 0.002
 #: How often S_t is perceived while the skill pushes in, for its seen-seat exit, in [s] of
 #: simulated time.
 SEAT_LOOK_S = 0.5
-#: Height moves of the stall search (``stall_search``), each from the last, in [m]: by the
-#: levelling's largest step toward the mouth's middle from the side S_t was seen on (up when
-#: seen level: the held segment sags between the grasps), then as far past the first height.
-STALL_SEARCH_STEPS_M = (LEVEL_STEP_MAX_M, -2.0 * LEVEL_STEP_MAX_M)
 
 
 def align(router: Router, goal: FixtureGoal) -> None:
@@ -144,8 +140,7 @@ def skill_params(router: Router, clip: ClipHandle) -> ClipFixingParams:
     if not features.seat_look:
         return skill
     seen = ShapeInSeat(p.snug_depth_m + SEEN_SEATED_MARGIN_M, p.depth_m, p.slot_half_height_m)
-    return skill.replace(seen_seat=seen, seen_seat_s=1.5 * SEAT_LOOK_S,
-                         seen_seat_in_contact=features.early_seat)
+    return skill.replace(seen_seat=seen, seen_seat_s=1.5 * SEAT_LOOK_S)
 
 
 def firm_push_N(params: RouteParams, clip: ClipParams, seat_margin_m: float) -> float:
@@ -166,127 +161,40 @@ def fix_clip(router: Router, goal: FixtureGoal) -> SkillRunner:
 
     The push needs the fine physics step at this clip; the stretch and push also pull on the
     cable where it is seated in the assistive fixture and the clips already fixed. The fine step
-    stays on until the follower has let go (:func:`release_tension`). With ``stall_search`` a
-    push that stalls in front of the seat backs off (:func:`back_off`) and runs the skill
-    again at other heights (:data:`STALL_SEARCH_STEPS_M`); the last run is returned.
+    stays on until the follower has let go (:func:`release_tension`).
     """
     router.status("clip fixing")
     task = ClipTask.on_board(np.eye(4), goal.clip.entry_world, goal.clip.opening_world[:2],
                              goal.axis_xy)
+    runner = start_clip_fixing(task, skill_params(router, goal.clip))
+    router.skill_runs.append(runner)
     plant_config = dataclasses.replace(router.params.plant,
                                        adaptive=router.params.adaptive_stiffness)
     plant = CellPlant(router.cell, task, plant_config, roles=router.state.roles)
     shape = router.perceive()
     router.cell.fine_near(loaded_clips(router, goal.clip))
-    steps = list(STALL_SEARCH_STEPS_M) if router.params.features.stall_search else []
-    side = 1.0
+    looked_s = router.cell.time_s
+    features = router.params.features
+    look = features.seat_look
+    leveller = (EntryLeveller(goal.clip, plant, seen_only=features.seen_level)
+                if features.entry_level else None)
     try:
-        runner = run_skill(router, goal, task, plant, shape)
-        while steps and (height_m := stalled_in_front(router, goal, runner)) is not None:
-            if len(steps) == len(STALL_SEARCH_STEPS_M) and height_m > 0.0:
-                side = -1.0  # seen above the mouth's middle: the search goes down first
-            step_m = side * steps.pop(0)
-            router.event("stall_search", f"{router.state.fixture}: push in stalled with S_t "
-                                         f"seen {height_m * 1e3:+.1f} mm off the mouth's "
-                                         f"middle, in front of it; the skill again, both arms "
-                                         f"moved {step_m * 1e3:+.1f} mm")
-            back_off(router, goal)
-            runner = run_skill(router, goal, task, plant, router.perceive(), shift_m=step_m)
+        while not runner.done:
+            router.motion.node = runner.node
+            t_s = router.cell.time_s
+            if leveller is not None and runner.node == "establish_contact" and leveller.due(t_s):
+                shape = level_look(router, leveller, t_s)
+            if look and runner.node == "push_in" and t_s - looked_s >= SEAT_LOOK_S:
+                shape = router.perceive()
+                looked_s = t_s
+            measurement = dataclasses.replace(plant.measure(), shape_world=shape)
+            plant.apply(runner.step(measurement))
+            router.sample(router.cell.state())
     except BaseException:
         router.cell.fine_near(None)
         raise
     router.motion.node = runner.node
     return runner
-
-
-def run_skill(router: Router, goal: FixtureGoal, task: ClipTask, plant: CellPlant,
-              shape: np.ndarray, *, shift_m: float | None = None) -> SkillRunner:
-    """One run of the skill on ``plant`` from S_t ``shape`` (N, 3) [m], to its end.
-
-    ``shift_m`` [m] moves both arms' targets up (or down) after the first tick past the
-    stretch, as the entry levelling does: a hold begun at a node's first tick takes an arm's
-    target back to its TCP.
-    """
-    runner = start_clip_fixing(task, skill_params(router, goal.clip))
-    router.skill_runs.append(runner)
-    looked_s = router.cell.time_s
-    features = router.params.features
-    look_nodes = ("push_in",) + (("establish_contact",) if features.early_seat else ())
-    observed = seen_mask(router)
-    leveller = (EntryLeveller(goal.clip, plant, seen_only=features.seen_level)
-                if features.entry_level else None)
-    while not runner.done:
-        router.motion.node = runner.node
-        t_s = router.cell.time_s
-        if leveller is not None and runner.node == "establish_contact" and leveller.due(t_s):
-            shape, observed = level_look(router, leveller, t_s), seen_mask(router)
-        elif (features.seat_look and runner.node in look_nodes
-              and t_s - looked_s >= SEAT_LOOK_S):
-            shape, observed = router.perceive(), seen_mask(router)
-            looked_s = t_s
-        measurement = dataclasses.replace(plant.measure(), shape_world=shape,
-                                          shape_observed=observed)
-        node = runner.node
-        plant.apply(runner.step(measurement))
-        if shift_m is not None and node in ("establish_contact", "push_in"):
-            plant.offset(np.array([0.0, 0.0, shift_m]))
-            shift_m = None
-        router.sample(router.cell.state())
-    return runner
-
-
-def back_off(router: Router, goal: FixtureGoal) -> None:
-    """Both TCPs back along u to where a straight held segment just touches the resting lips.
-
-    The contact force along u builds only as the held segment wraps around the clip's front,
-    so a stalled push stands with the grasps past the lip line and the cable pressed onto a
-    jaw by its wrap; a move of the arms' height would not move the cable there. Moving the
-    grasps back to ``lip_clear_m`` in front of the lip line takes the wrap off (an arm already
-    in front stays where it is); the next run establishes contact again from there.
-    """
-    u = np.r_[goal.clip.opening_world[:2], 0.0]
-    lip_line = float(goal.clip.entry_world[:2] @ u[:2])
-    state = router.cell.state()
-    moves = {}
-    for arm in ARM_NAMES:
-        T = state.arm(arm).T_board_tcp
-        back_m = lip_line + goal.clip.params.lip_clear_m - float(T[:3, 3] @ u)
-        if back_m > 0.0:
-            to = T.copy()
-            to[:3, 3] += back_m * u
-            moves[arm] = np.array([T, to])
-    if moves:
-        router.motion.move_together(moves)
-
-
-def seen_mask(router: Router) -> np.ndarray | None:
-    """The last look's observed mask (V,) for the skill's seat test (``early_seat``), or None."""
-    if not router.params.features.early_seat:
-        return None
-    return router.perceiver.observed
-
-
-def stalled_in_front(router: Router, goal: FixtureGoal, runner: SkillRunner) -> float | None:
-    """The height [m] at which S_t is seen in front of the mouth after a stalled push, or None.
-
-    None unless ``runner``'s Error came from push in's stall edge and a successful look sees
-    S_t cross the clip's middle plane in front of the mouth
-    (:func:`~core.tasks.routing.leveling.entry_height_error` on the points the camera saw) and
-    not in the seat. A failed look, a crossing bridged across the arms' occlusion or a seat
-    S_t shows leave the Error standing, for the seat look after it: another push on a seated
-    cable would only press it on the back wall and pull on the cable behind.
-    """
-    transitions = runner.transitions
-    if runner.succeeded or not transitions:
-        return None
-    last = transitions[-1]
-    stalled = Stalled(router.params.skill.stall_speed_m_s).description
-    if (last.source, last.target) != ("push_in", "error") or stalled not in last.trigger:
-        return None
-    shape, failure = router.look()
-    if failure is not None or goal.clip.centreline_in_seat(shape, behind_m=SEEN_SEATED_MARGIN_M):
-        return None
-    return entry_height_error(goal.clip, shape, router.perceiver.observed)
 
 
 def loaded_clips(router: Router, clip: ClipHandle) -> tuple[int, ...]:
