@@ -214,6 +214,35 @@ def level_look(router: Router, leveller: EntryLeveller, t_s: float) -> np.ndarra
     return shape
 
 
+def unwrap(router: Router, clip: ClipHandle) -> None:
+    """Both grasps back along u to the seat's middle before the follower lets go (``unwrap``).
+
+    The contact force of the push builds only as the held segment wraps around the clip, so a
+    fixing ends with both grasps tens of millimetres past the lip line and the segment bent
+    around the clip's back. Opened there, the follower lets its side of the bent segment spring
+    back, and it can pull the cable out between the lips. Moved back to
+    :attr:`ClipHandle.hold_world`'s line along u (never in front of it; an arm already there, or
+    one that holds nothing, stays), the held segment runs straight through the seat, and
+    letting go of it releases no bend; the lips keep it behind them.
+    """
+    if not router.params.features.unwrap:
+        return
+    u = np.r_[unit(clip.opening_world[:2]), 0.0]
+    seat_line = float(clip.hold_world[:2] @ u[:2])
+    state = router.cell.state()
+    moves = {}
+    for arm in ARM_NAMES:
+        T = state.arm(arm).T_board_tcp
+        back_m = seat_line - float(T[:3, 3] @ u)
+        if back_m > 0.0 and router.motion.holding(arm):
+            to = T.copy()
+            to[:3, 3] += back_m * u
+            moves[arm] = np.array([T, to])
+    if moves:
+        router.motion.node = "unwrap"
+        router.motion.move_together(moves)
+
+
 def release_tension(router: Router, follower: str) -> None:
     """The follower opens and lifts clear of the cable, then the physics goes coarse again.
 
