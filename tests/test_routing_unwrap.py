@@ -1,4 +1,4 @@
-"""``unwrap``: both grasps back to the seat's line before the follower lets go."""
+"""``unwrap``: the follower's grasp back to the seat's line before it lets go."""
 
 from __future__ import annotations
 
@@ -45,27 +45,29 @@ class _Motion:
         self.moves.append(paths)
 
 
-def _unwrap(poses: dict[str, np.ndarray], *, on: bool = True,
-            holding: dict[str, bool] | None = None) -> list[dict]:
+def _unwrap(poses: dict[str, np.ndarray], *, on: bool = True, holding: bool = True,
+            arm: str = "follower") -> list[dict]:
     arms = {a: SimpleNamespace(T_board_tcp=T) for a, T in poses.items()}
-    motion = _Motion(holding or dict.fromkeys(poses, True))
+    motion = _Motion(dict.fromkeys(poses, holding))
     router = SimpleNamespace(
         params=SimpleNamespace(features=RouteFeatures(unwrap=on)), motion=motion,
         cell=SimpleNamespace(state=lambda: SimpleNamespace(arm=lambda a: arms[a])))
-    fixing.unwrap(router, CLIP)
+    fixing.unwrap(router, CLIP, arm)
     return motion.moves
 
 
-def test_grasps_past_the_seat_come_back_to_its_middle_line_along_u_only():
+POSES = {"leader": _pose(0.22, 0.077), "follower": _pose(0.38, 0.035)}
+
+
+def test_a_grasp_past_the_seat_comes_back_to_its_middle_line_along_u_only():
     """Known answer: the seat's middle lies hold_depth_m behind the lip line."""
     hold = CLIP.params.hold_depth_m
-    poses = {"leader": _pose(0.22, 0.077), "follower": _pose(0.38, 0.035)}
-    (paths,) = _unwrap(poses)
-    for arm, x in (("leader", 0.22), ("follower", 0.38)):
-        start, end = paths[arm]
-        assert np.allclose(start, poses[arm])
-        assert end[:3, 3] == pytest.approx([x, 0.2 + hold, Z_M + 0.001])
-        assert np.allclose(end[:3, :3], start[:3, :3])  # the grasp's orientation is kept
+    (paths,) = _unwrap(POSES)
+    assert set(paths) == {"follower"}  # the leader keeps its side's bend
+    start, end = paths["follower"]
+    assert np.allclose(start, POSES["follower"])
+    assert end[:3, 3] == pytest.approx([0.38, 0.2 + hold, Z_M + 0.001])
+    assert np.allclose(end[:3, :3], start[:3, :3])  # the grasp's orientation is kept
 
 
 @pytest.mark.parametrize(("depth_m", "holding", "on"), [
@@ -76,11 +78,4 @@ def test_grasps_past_the_seat_come_back_to_its_middle_line_along_u_only():
 ])
 def test_nothing_moves_that_is_not_past_the_seat_holding_the_cable(depth_m, holding, on):
     poses = {"leader": _pose(0.22, depth_m), "follower": _pose(0.38, depth_m)}
-    moves = _unwrap(poses, on=on, holding=dict.fromkeys(poses, holding))
-    assert moves == []
-
-
-def test_only_the_arm_past_the_seat_moves():
-    poses = {"leader": _pose(0.22, 0.04), "follower": _pose(0.38, 0.0)}
-    (paths,) = _unwrap(poses)
-    assert set(paths) == {"leader"}
+    assert _unwrap(poses, on=on, holding=holding) == []

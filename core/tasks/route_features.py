@@ -164,13 +164,14 @@ class RouteFeatures:
             clip, and the bridge drawn straight between the visible pieces crossed the clip's
             plane behind its lip line, which ended the levelling with the cable millimetres
             below the mouth's middle.
-        unwrap: Before the follower lets go after a clip fixing (it succeeded, or ended in
-            Error, when a stalled push may have seated the cable), both grasps move back along
-            u to the seat's middle line (:func:`core.tasks.routing.fixing.unwrap`; off: the
-            follower opens where the push left it). The push's contact force builds only as
-            the held segment wraps around the clip, so the grasps end tens of millimetres past
-            the lip line with the segment bent around the clip; opened there, the follower
-            lets the bend spring back, which can pull the cable out between the lips.
+        unwrap: Before the follower lets go of a fixed clip, its grasp moves back along u to
+            the seat's middle line (:func:`core.tasks.routing.fixing.unwrap`; off: it opens
+            where the push left it). The push's contact force builds only as the held segment
+            wraps around the clip, so the grasps end tens of millimetres past the lip line with
+            the segment bent around the clip; opened there, the follower lets its side of the
+            bend spring back, which can pull the cable out between the lips. The leader stays:
+            an earlier form that moved both grasps back let the cable the bend had taken up
+            come back as slack in the spans.
         carry_guard: The leader's carries (shape tracking, the lay down of a handover, the
             lay of the end) stop once its estimated external force exceeds ``CARRY_GUARD_N``,
             and the attempt ends as a planning failure (off, the default: a carry presses on).

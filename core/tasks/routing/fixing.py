@@ -214,33 +214,30 @@ def level_look(router: Router, leveller: EntryLeveller, t_s: float) -> np.ndarra
     return shape
 
 
-def unwrap(router: Router, clip: ClipHandle) -> None:
-    """Both grasps back along u to the seat's middle before the follower lets go (``unwrap``).
+def unwrap(router: Router, clip: ClipHandle, arm: str) -> None:
+    """``arm``'s grasp back along u to the seat's middle line before it lets go (``unwrap``).
 
     The contact force of the push builds only as the held segment wraps around the clip, so a
     fixing ends with both grasps tens of millimetres past the lip line and the segment bent
-    around the clip's back. Opened there, the follower lets its side of the bent segment spring
-    back, and it can pull the cable out between the lips. Moved back to
-    :attr:`ClipHandle.hold_world`'s line along u (never in front of it; an arm already there, or
-    one that holds nothing, stays), the held segment runs straight through the seat, and
-    letting go of it releases no bend; the lips keep it behind them.
+    around the clip. Opened there, the follower lets its side of the bend spring back, and it
+    can pull the cable out between the lips. Moved back first to :attr:`ClipHandle.hold_world`'s
+    line along u (never in front of it; a grasp already there, or a hand that holds nothing,
+    stays), the follower's side runs straight out of the seat and opening it releases no bend.
+    The leader stays where it is: its side's bend keeps the cable it took up, which would
+    otherwise come back as slack in the spans.
     """
-    if not router.params.features.unwrap:
+    if not router.params.features.unwrap or not router.motion.holding(arm):
         return
     u = np.r_[unit(clip.opening_world[:2]), 0.0]
     seat_line = float(clip.hold_world[:2] @ u[:2])
-    state = router.cell.state()
-    moves = {}
-    for arm in ARM_NAMES:
-        T = state.arm(arm).T_board_tcp
-        back_m = seat_line - float(T[:3, 3] @ u)
-        if back_m > 0.0 and router.motion.holding(arm):
-            to = T.copy()
-            to[:3, 3] += back_m * u
-            moves[arm] = np.array([T, to])
-    if moves:
-        router.motion.node = "unwrap"
-        router.motion.move_together(moves)
+    T = router.cell.state().arm(arm).T_board_tcp
+    back_m = seat_line - float(T[:3, 3] @ u)
+    if back_m <= 0.0:
+        return
+    to = T.copy()
+    to[:3, 3] += back_m * u
+    router.motion.node = "unwrap"
+    router.motion.move_together({arm: np.array([T, to])})
 
 
 def release_tension(router: Router, follower: str) -> None:

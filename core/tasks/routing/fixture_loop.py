@@ -53,8 +53,6 @@ def route_fixture(router: Router, index: int, fixture: Fixture) -> int | None:
             router.event("grasp_missed", str(exc))
         except ClipFailed as exc:
             router.event("clip_error", str(exc))
-            # A stalled push may have seated the cable (the seat look below tells).
-            fixing.unwrap(router, router.clips[index])
             recover(router)
             # The skill's exit (contact lost) can miss a cable that did pass the lips.
             seat_look = router.params.features.seat_look
@@ -122,11 +120,11 @@ def attempt_fixture(router: Router, index: int, attempt: int,
 def release_follower(router: Router, follower: str, goal: FixtureGoal) -> None:
     """The follower lets go of the clipped cable and goes home (or waits above the clip).
 
-    With ``unwrap`` both grasps first move back to the seat's line (:func:`fixing.unwrap`).
+    With ``unwrap`` its grasp first moves back to the seat's line (:func:`fixing.unwrap`).
     Then the leader draws the span behind the clip taut (``draw_taut``), with the follower
     out of the camera's view.
     """
-    fixing.unwrap(router, goal.clip)
+    fixing.unwrap(router, goal.clip, follower)
     fixing.release_tension(router, follower)
     router.event("released", f"{router.state.fixture}: the follower let go")
     try:
