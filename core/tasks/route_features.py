@@ -210,7 +210,7 @@ class RouteFeatures:
     snug_push: bool = False
     firm_push: bool = False
     seen_level: bool = True
-    unwrap: bool = False
+    unwrap: bool = True
 
     @classmethod
     def names(cls) -> tuple[str, ...]:
