@@ -170,8 +170,8 @@ class RouteFeatures:
             wraps around the clip, so the grasps end tens of millimetres past the lip line with
             the segment bent around the clip; opened there, the follower lets its side of the
             bend spring back, which can pull the cable out between the lips. The leader stays:
-            an earlier form that moved both grasps back let the cable the bend had taken up
-            come back as slack in the spans.
+            its side's bend holds cable the push drew in, which would come back into the spans
+            as slack if it moved back too.
         carry_guard: The leader's carries (shape tracking, the lay down of a handover, the
             lay of the end) stop once its estimated external force exceeds ``CARRY_GUARD_N``,
             and the attempt ends as a planning failure (off, the default: a carry presses on).
