@@ -49,8 +49,9 @@ def add_arguments(parser: argparse.ArgumentParser,
         defaults: The planner defaults that the options and their help state (``route``
             plans with a larger gripper size).
         span_model: Whether ``--span-model``, ``--end-holder``, ``--start-on-rod`` and
-            ``--count-on-rod`` are options (``route`` sets them by its ``beam_spans``,
-            ``end_on_rod``, ``start_on_rod`` and ``count_on_rod`` switches instead).
+            ``--count-on-rod``, ``--count-search`` are options (``route`` sets them by its
+            ``beam_spans``, ``end_on_rod``, ``start_on_rod``, ``count_on_rod`` and
+            ``count_search`` switches instead).
     """
     parser.add_argument("shape", type=Path,
                         help="desired shape: .csv .json .svg .png .jpg .dxf")
@@ -88,6 +89,10 @@ def add_arguments(parser: argparse.ArgumentParser,
                                  "rod (not the chords) meets J_s*: the chord placement is "
                                  f"repeated at half the threshold, at most "
                                  f"{COUNT_ON_ROD_HALVINGS} times [off]")
+        parser.add_argument("--count-search", action="store_true",
+                            help="on a beam span model, where the rod still misses J_s*, "
+                                 "compare every fixture count on the rod and keep the fewest "
+                                 "that meets it, else the least rod J_s [off]")
     parser.add_argument("--scale", type=float, default=None,
                         help="metres per pixel (images), per SVG user unit or per unit of a DXF "
                              "without $INSUNITS; for an SVG with absolute width/height units "
@@ -128,6 +133,7 @@ def params_from_args(args: argparse.Namespace) -> PlanParams:
         end_holder=getattr(args, "end_holder", _DEFAULTS.end_holder),
         start_on_rod=getattr(args, "start_on_rod", _DEFAULTS.start_on_rod),
         count_on_rod=getattr(args, "count_on_rod", _DEFAULTS.count_on_rod),
+        count_search=getattr(args, "count_search", _DEFAULTS.count_search),
     )
 
 

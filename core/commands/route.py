@@ -80,14 +80,16 @@ def route_plan_params(params: PlanParams, features: RouteFeatures) -> PlanParams
     ``beam_spans`` plans on the rod through pins, held at its start with ``start_holder``;
     ``end_on_rod`` (with ``end_fixture``) plans the end holder ``AE`` on that rod,
     ``start_on_rod`` the start's ``A0`` (not with ``start_holder``, which holds it in place),
-    and ``count_on_rod`` adds fixtures until the rod meets J_s*.
+    ``count_on_rod`` adds fixtures until the rod meets J_s*, and ``count_search`` compares
+    every fixture count on the rod where it still misses it.
     """
     if not features.beam_spans:
         return params.replace(span_model="chord")
     return params.replace(span_model="beam_held" if features.start_holder else "beam",
                           end_holder=features.end_on_rod and features.end_fixture,
                           start_on_rod=features.start_on_rod and not features.start_holder,
-                          count_on_rod=features.count_on_rod)
+                          count_on_rod=features.count_on_rod,
+                          count_search=features.count_search)
 
 
 def layout_from_args(args: argparse.Namespace) -> Layout:

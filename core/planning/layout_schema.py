@@ -44,7 +44,7 @@ class ParamsDoc(Doc):
     """The planner parameters (:class:`core.planning.params.PlanParams`).
 
     ``method`` defaults to ``greedy``, ``span_model`` to ``chord`` and the holder options and
-    ``count_on_rod`` to false for documents written before they existed.
+    ``count_on_rod`` and ``count_search`` to false for documents written before they existed.
     """
 
     step: _bounded("step", float)  # type: ignore[valid-type]
@@ -62,6 +62,7 @@ class ParamsDoc(Doc):
     end_holder: bool = False
     start_on_rod: bool = False
     count_on_rod: bool = False
+    count_search: bool = False
 
 
 class FixtureDoc(Doc, omit_defaults=True):

@@ -96,6 +96,48 @@ def optimal_supports(points: np.ndarray, step: float, min_gap_m: float, max_span
     return result._replace(warnings=(*result.warnings, note))
 
 
+def supports_by_count(points: np.ndarray, step: float, min_gap_m: float, max_span_m: float,
+                      first: int) -> dict[int, np.ndarray]:
+    """The least-J_s supports with each fixture count from ``first`` up, keyed by that count.
+
+    One layered DP (:func:`_solve`'s layers, under its work bound) traced at every count that
+    reaches the shape's end. A count whose supports clash beyond the DP's two-back exclusion
+    (a tight U-turn, see the module docstring) is left out rather than repaired: the caller
+    compares counts, and a missing one is only a candidate fewer.
+
+    Args:
+        points: Uniformly resampled shape, in [m].  # (N, 2)
+        step: Its sample spacing, in [m].
+        min_gap_m: Gripper size l_g, in [m].
+        max_span_m: Longest chord within the sag limit, in [m].
+        first: Fewest fixtures (inner supports) wanted.
+    """
+    table = span_table(points, step, min_gap_m, max_span_m)
+    triples = clash_triples(table, points, min_gap_m)
+    banned = np.zeros(table.grid.size, dtype=bool)
+    g, width = table.grid.size, table.window + 1
+    budget, work = WORK_FACTOR * g * width * width, 0
+    band = _Band(0, np.full((1, width), np.inf))
+    band.best[0, 0] = 0.0
+    back: list[_Back] = []
+    found: dict[int, np.ndarray] = {}
+    while work <= budget:
+        band, record = _layer(band, table.cost, triples, banned)
+        work += band.best.size + record.rows.size * width
+        back.append(record)
+        if band.best.shape[0] == 0:
+            break
+        fixtures = len(back) - 1
+        if fixtures < first or band.lo + band.best.shape[0] < g:
+            continue
+        if not np.isfinite(band.best[-1].min()):
+            continue
+        supports = table.grid[_trace(back, band.best[-1], g)]
+        if _closest_clash(points, supports, min_gap_m) is None:
+            found[fixtures] = supports
+    return found
+
+
 def _solve(points: np.ndarray, step: float, table: SpanTable, *, triples: ClashTriples,
            banned: np.ndarray, threshold: float) -> OptimalSupports:
     """Layered DP; stops at the first fixture count whose layout reaches ``threshold``.

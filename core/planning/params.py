@@ -184,6 +184,11 @@ class PlanParams:
             with the chord threshold halved (at most :data:`COUNT_ON_ROD_HALVINGS` times) and
             the layout of least rod J_s kept. The chords underrate a rod's bow past a bend, so
             a layout that meets J_s* on its chords can bow far from the shape as a rod.
+        count_search: On a rod span model, where the rod's J_s (after ``count_on_rod``)
+            still misses J_s*, compare every fixture count from the placement's up on the
+            rod: the chords' least-J_s supports of each count and evenly spaced ones, each
+            moved on the rod; the fewest fixtures that meet J_s*, else the least rod J_s, is
+            kept (:mod:`core.planning.count_search`).
     """
 
     step: float = 0.005
@@ -201,6 +206,7 @@ class PlanParams:
     end_holder: bool = False
     start_on_rod: bool = False
     count_on_rod: bool = False
+    count_search: bool = False
 
     def __post_init__(self) -> None:
         for name in ("step", "window", "passes", "gripper", "sag_limit", "linear_density",
@@ -211,7 +217,7 @@ class PlanParams:
         if self.span_model not in SPAN_MODELS:
             raise ParameterError(
                 f"span_model must be one of {list(SPAN_MODELS)}, got {self.span_model!r}")
-        for name in ("end_holder", "start_on_rod", "count_on_rod"):
+        for name in ("end_holder", "start_on_rod", "count_on_rod", "count_search"):
             if not isinstance(getattr(self, name), bool):
                 raise ParameterError(f"{name} must be true or false, got {getattr(self, name)!r}")
         if self.sag_table is not None:

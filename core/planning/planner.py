@@ -22,14 +22,12 @@ short enough that its sag stays within the limit J_d.
 from __future__ import annotations
 
 import time
-from collections.abc import Callable
 from dataclasses import dataclass, field
-from typing import NamedTuple
 
 import numpy as np
 
 from core.errors import ShapeError
-from core.planning.beam_spans import moved_on_rod, rod_tangents, start_tangent
+from core.planning.beam_spans import rod_tangents, start_tangent
 from core.planning.bends import BendApex, find_bend_apexes, smoothing_noise_gain
 from core.planning.curvature import (
     curvature_profile,
@@ -40,12 +38,11 @@ from core.planning.layout import CurvatureProfile, Layout
 from core.planning.openings import end_holder_at, fixtures_at_supports, start_holder_at
 from core.planning.optimal import optimal_supports, support_reasons
 from core.planning.params import (
-    COUNT_ON_ROD_HALVINGS,
-    HOLDER_RANGE_M,
     ROD_SPAN_MODELS,
     PlanParams,
     check_shape_bounds,
 )
+from core.planning.rod_placement import SPAN_SLACK, Placement, rod_placement
 from core.planning.sag import SagModel, sag_model_for
 from core.planning.shape_cost import chord_deviation, span_cost
 from core.shape.curve import find_self_intersection, jitter_loop, resample, validate_curve
@@ -53,7 +50,7 @@ from core.shape.curve import find_self_intersection, jitter_loop, resample, vali
 #: Candidates of one span tried for a cost decrease before the span is given up.
 _CANDIDATES_PER_SPAN = 24
 #: Relative slack on the sag limit so a span exactly at d_max is not split for rounding.
-_SPAN_SLACK = 1e-9
+_SPAN_SLACK = SPAN_SLACK
 
 
 @dataclass
@@ -118,14 +115,15 @@ def plan_fixtures(points: np.ndarray, params: PlanParams | None = None) -> Layou
     d_max = sag_model.max_span(params.sag_limit)
     place = _place_optimal if params.method == "optimal" else _place_greedy
 
-    def placed_with(p: PlanParams) -> _Placement:
+    def placed_with(p: PlanParams) -> Placement:
         return place(shape, step, apexes, sag_model=sag_model, d_max=d_max, params=p)
 
     placed = placed_with(params)
     supports, reasons, cost, tangents = placed.supports, placed.reasons, placed.cost, None
     if params.span_model in ROD_SPAN_MODELS and supports.size > 2:
-        placed, (supports, reasons, cost) = _rod_placement(shape, step, placed, placed_with,
-                                                           d_max=d_max, params=params)
+        placed, (supports, reasons, cost) = rod_placement(shape, step, placed, placed_with,
+                                                           d_max=d_max, params=params,
+                                                           apexes=apexes)
         tangents = rod_tangents(shape[supports], start_tangent(shape) if held else None)
     warnings = list(placed.warnings)
     converged = placed.converged
@@ -163,51 +161,8 @@ def plan_fixtures(points: np.ndarray, params: PlanParams | None = None) -> Layou
     )
 
 
-def _rod_placement(shape: np.ndarray, step: float, placed: _Placement,
-                   placed_with: Callable[[PlanParams], _Placement], *, d_max: float,
-                   params: PlanParams) -> tuple[_Placement, tuple[np.ndarray, dict, float]]:
-    """The chord placement moved on the rod: the placement used and (supports, reasons, J_s).
-
-    With ``count_on_rod``, while the rod's J_s stays above J_s* the placement is planned
-    again (``placed_with``) with the chord threshold halved, and the one of least rod J_s is
-    kept; its warnings say at which chord threshold it was placed.
-    """
-    held = params.span_model == "beam_held"
-    # How far the planned holders may move in from the shape's ends (a held start stays).
-    free_m = (HOLDER_RANGE_M * (params.start_on_rod and not held),
-              HOLDER_RANGE_M * params.end_holder)
-
-    def on_rod(p: _Placement) -> tuple[np.ndarray, dict, float]:
-        return moved_on_rod(shape, step, p.supports, p.reasons, min_gap_m=params.gripper,
-                            max_span_m=d_max * (1.0 + _SPAN_SLACK), held=held, free_m=free_m)
-
-    best, moved = placed, on_rod(placed)
-    threshold = params.cost_threshold
-    for _ in range(COUNT_ON_ROD_HALVINGS * params.count_on_rod):
-        if moved[2] <= params.cost_threshold:
-            break
-        threshold /= 2
-        again = placed_with(params.replace(cost_threshold=threshold))
-        if again.supports.size > 2 and (tried := on_rod(again))[2] < moved[2]:
-            note = (f"placed on the chords at the threshold {threshold:.3g} m^2 for the rod "
-                    f"to come nearer J_s* (count_on_rod)")
-            best, moved = again._replace(warnings=[*again.warnings, note]), tried
-    return best, moved
-
-
-class _Placement(NamedTuple):
-    """Supports chosen by one method: sorted sample indices (ends included) and why."""
-
-    supports: np.ndarray
-    reasons: dict[int, str]
-    cost: float
-    history: list[float]
-    converged: bool
-    warnings: list[str]
-
-
 def _place_greedy(shape: np.ndarray, step: float, apexes: list[BendApex], *,
-                  sag_model: SagModel, d_max: float, params: PlanParams) -> _Placement:
+                  sag_model: SagModel, d_max: float, params: PlanParams) -> Placement:
     """The paper's Algorithm 1: bend apexes, sag splits, then greedy shape-error fixtures."""
     n = shape.shape[0]
     arc = np.arange(n, dtype=float) * step
@@ -230,12 +185,12 @@ def _place_greedy(shape: np.ndarray, step: float, apexes: list[BendApex], *,
             f"shape cost {cost_history[-1]:.3g} m^2 stays above the threshold "
             f"{params.cost_threshold:g} m^2: {why}"
         )
-    return _Placement(sup.sorted(), sup.reason, cost_history[-1], cost_history, converged,
+    return Placement(sup.sorted(), sup.reason, cost_history[-1], cost_history, converged,
                       warnings)
 
 
 def _place_optimal(shape: np.ndarray, step: float, apexes: list[BendApex], *,
-                   sag_model: SagModel, d_max: float, params: PlanParams) -> _Placement:
+                   sag_model: SagModel, d_max: float, params: PlanParams) -> Placement:
     """Dynamic programming (:mod:`core.planning.optimal`); greedy where C(d) has no solution."""
     found = optimal_supports(shape, step, params.gripper, d_max * (1.0 + _SPAN_SLACK),
                              params.cost_threshold)
@@ -255,7 +210,7 @@ def _place_optimal(shape: np.ndarray, step: float, apexes: list[BendApex], *,
             f"(gripper size {params.gripper:g} m, longest span {d_max:.3f} m)"
         )
     reasons = support_reasons(shape, found.supports, apexes, d_max * (1.0 + _SPAN_SLACK))
-    placed = _Placement(found.supports, reasons, found.cost, list(found.history),
+    placed = Placement(found.supports, reasons, found.cost, list(found.history),
                         found.converged, warnings)
     if found.complete:
         return placed
@@ -269,7 +224,7 @@ def _place_optimal(shape: np.ndarray, step: float, apexes: list[BendApex], *,
     return placed
 
 
-def _rank(placed: _Placement) -> tuple[int, int, float]:
+def _rank(placed: Placement) -> tuple[int, int, float]:
     """The optimal method's objective as a sort key: converged, then fixtures, then J_s."""
     if placed.converged:
         return (0, len(placed.supports), placed.cost)

@@ -126,6 +126,13 @@ class RouteFeatures:
             stays above J_s*, the layout is placed again on the chords at half the threshold
             (at most four times), and the layout of least rod J_s is kept (off: J_s* is met on
             the chords, whose taut segments underrate the rod's bow past a bend).
+        count_search: With ``beam_spans``, where the rod still misses J_s* after
+            ``count_on_rod``, every fixture count from the placement's up is compared on the
+            rod (``PlanParams.count_search``, :mod:`core.planning.count_search`): the chords'
+            least-J_s supports of that count and evenly spaced ones, each moved on the rod;
+            the fewest fixtures that meet J_s*, else the least rod J_s, is kept (off: the
+            count is the one the chord thresholds gave). The chords' optimum of a count holds
+            a bend at its apex, where the rod is best held on both flanks of the bend.
         reseat: Once the leader has carried the head to a fixture, a successful look checks
             the fixtures believed clipped behind it, and one whose clip S_t does not run
             through is routed again (each at most once) before the router goes on
@@ -211,6 +218,7 @@ class RouteFeatures:
     firm_push: bool = False
     seen_level: bool = True
     unwrap: bool = True
+    count_search: bool = False
 
     @classmethod
     def names(cls) -> tuple[str, ...]:

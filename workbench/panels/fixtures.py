@@ -176,6 +176,10 @@ class FixturesPanel(Panel):
             "Count fixtures on the rod", "count_on_rod",
             "On a beam span model, add shape-error fixtures until the rod, not the taut "
             "chords, meets the shape cost threshold J_s*")
+        self.count_search = self._flag(
+            "Compare counts on the rod", "count_search",
+            "On a beam span model, where the rod still misses J_s*, compare every fixture "
+            "count on the rod and keep the fewest that meets it, else the least rod J_s")
 
         self.roc = gui.add_uplot(roc_plot_data(None), **roc_plot_options())
         self.summary = gui.add_markdown("No layout yet.")
@@ -226,6 +230,7 @@ class FixturesPanel(Panel):
             self.end_holder.value = view.snapshot.params.end_holder
             self.start_on_rod.value = view.snapshot.params.start_on_rod
             self.count_on_rod.value = view.snapshot.params.count_on_rod
+            self.count_search.value = view.snapshot.params.count_search
         if not changed & (Change.LAYOUT | Change.FIXTURES):
             return
         layout = view.layout

@@ -215,12 +215,13 @@ class Router:
     def _applied_features(self) -> tuple[str, ...]:
         """The additions this run had.
 
-        ``beam_spans`` (and ``count_on_rod``) only if the layout was planned on it,
-        ``start_holder`` only if ``A0`` is a holder (one that would overhang the board is not
-        built).
+        ``beam_spans`` (and ``count_on_rod``, ``count_search``) only if the layout was planned
+        on it, ``start_holder`` only if ``A0`` is a holder (one that would overhang the board
+        is not built).
         """
         rod = self.layout.params.span_model in ROD_SPAN_MODELS
         applied = {"beam_spans": rod, "count_on_rod": rod and self.layout.params.count_on_rod,
+                   "count_search": rod and self.layout.params.count_search,
                    "start_holder": self.assist.params == holder_clip(self.scene.clips[1].params)}
         return tuple(f for f in self.params.features.enabled() if applied.get(f, True))
 
