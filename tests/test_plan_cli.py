@@ -220,3 +220,12 @@ def test_count_on_rod_is_an_option_recorded_in_the_layout(tmp_path):
     assert json.loads(out.read_text())["params"]["count_on_rod"] is True
     assert main(["plan", shape, "--span-model", "beam", "--out", str(out)]) == 0
     assert json.loads(out.read_text())["params"]["count_on_rod"] is False
+
+
+def test_count_search_is_an_option_recorded_in_the_layout(tmp_path):
+    out = tmp_path / "searched.json"
+    shape = f"{SHAPES}/drawn_stroke.png"
+    assert main(["plan", shape, "--span-model", "beam", "--count-search", "--out", str(out)]) == 0
+    assert json.loads(out.read_text())["params"]["count_search"] is True
+    assert main(["plan", shape, "--span-model", "beam", "--out", str(out)]) == 0
+    assert json.loads(out.read_text())["params"]["count_search"] is False
