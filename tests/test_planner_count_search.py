@@ -65,6 +65,7 @@ def test_searching_never_raises_the_rod_cost_and_keeps_c_d(seed):
     assert searched.shape_cost <= counted.shape_cost + 1e-15
     if searched.shape_cost < counted.shape_cost:
         assert searched.shape_cost < counted.shape_cost * (1 - MIN_GAIN)
+        assert searched.shape_cost <= ROUTE.cost_threshold  # only a count meeting J_s*
     else:
         assert np.array_equal(_positions(searched), _positions(counted))
     gap, span = _gaps_and_spans(searched)
@@ -106,13 +107,14 @@ def _c(fixtures: int, cost: float, source: str = "chord optimum") -> Counted:
     return Counted(s, {}, cost, cost, source)
 
 
-def test_the_choice_keeps_the_placement_for_a_small_gain_and_the_fewest_otherwise():
+def test_the_choice_keeps_the_placement_unless_a_count_meets_j_s_star():
     placed = _c(2, 5e-3, "placement")
-    assert _chosen([placed, _c(3, 5e-3 * (1 - MIN_GAIN / 2))], 4e-3) is placed
+    assert _chosen([placed, _c(3, 4.4e-3), _c(4, 4.1e-3)], 4e-3) is placed  # none meets J_s*
     assert _chosen([placed, _c(4, 3.0e-3), _c(3, 3.9e-3)], 4e-3).fixtures == 3  # fewest meeting
-    kept = _chosen([placed, _c(3, 4.4e-3), _c(4, 4.3e-3)], 4e-3)  # none meets: within the gain
-    assert kept.fixtures == 3
-    assert _chosen([placed, _c(3, 4.6e-3), _c(4, 4.3e-3)], 4e-3).fixtures == 4
+    near = _c(2, 4.1e-3, "placement")  # a meeting candidate must also gain MIN_GAIN on it
+    assert _chosen([near, _c(3, 4.1e-3 * (1 - MIN_GAIN / 2))], 4.1e-3) is near
+    same = _chosen([placed, _c(2, 3.5e-3, "evenly spaced"), _c(3, 2.0e-3)], 4e-3)
+    assert same.fixtures == 2 and same.source == "evenly spaced"
 
 
 def test_the_switch_is_validated_recorded_and_set_by_the_route_feature():

@@ -92,7 +92,7 @@ def add_arguments(parser: argparse.ArgumentParser,
         parser.add_argument("--count-search", action="store_true",
                             help="on a beam span model, where the rod still misses J_s*, "
                                  "compare every fixture count on the rod and keep the fewest "
-                                 "that meets it, else the least rod J_s [off]")
+                                 "that meets it (none meets: the layout stays) [off]")
     parser.add_argument("--scale", type=float, default=None,
                         help="metres per pixel (images), per SVG user unit or per unit of a DXF "
                              "without $INSUNITS; for an SVG with absolute width/height units "

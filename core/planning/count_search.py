@@ -13,9 +13,9 @@ same count.
 placement's up to the most C(d) admits, two layouts of that count are moved on the rod: the
 chords' least-J_s supports of that count (:func:`core.planning.optimal.supports_by_count`) and
 supports evenly spaced along the shape. The placement already found is kept unless a candidate
-lowers its rod J_s by :data:`MIN_GAIN`; of those that do, the fewest fixtures whose rod meets
-J_s* is kept, else the fewest within :data:`MIN_GAIN` of the least rod J_s. It runs only where
-the rod misses J_s*, so a layout that meets it is never changed.
+meets J_s* on the rod (and lowers the placement's rod J_s by :data:`MIN_GAIN`); of those, the
+fewest fixtures is kept. It runs only where the rod misses J_s*, so a layout that meets it is
+never changed, and where no count meets it the layout stays as placed.
 """
 
 from __future__ import annotations
@@ -29,10 +29,9 @@ from core.planning.bends import BendApex
 from core.planning.optimal import support_reasons, supports_by_count
 from core.planning.shape_cost import shape_cost
 
-#: Least relative decrease of the rod's J_s for which another layout replaces the placement,
-#: and within which of the least J_s the fewer fixtures are kept. The rod model predicts the
-#: cable's shape error only to about a millimetre, so a smaller gain would change a layout
-#: for nothing the cable would show.
+#: Least relative decrease of the rod's J_s for which another layout replaces the placement.
+#: The rod model predicts the cable's shape error only to about a millimetre, so a smaller
+#: gain would change a layout for nothing the cable would show.
 MIN_GAIN = 0.05
 
 #: The rod move of a support set: (sorted supports, reasons) -> (moved, reasons, rod J_s).
@@ -121,18 +120,15 @@ def search_counts(points: np.ndarray, step: float, apexes: list[BendApex], *,
 
 
 def _chosen(candidates: list[Counted], threshold: float) -> Counted:
-    """The placement (``candidates[0]``) unless another lowers its rod J_s by :data:`MIN_GAIN`.
+    """The placement (``candidates[0]``) unless another meets J_s* and lowers its rod J_s.
 
-    Of those that do: the fewest fixtures meeting J_s* (then the least rod J_s), else the
-    fewest fixtures within :data:`MIN_GAIN` of the least rod J_s.
+    Of the candidates whose rod meets J_s* and lowers the placement's by :data:`MIN_GAIN`,
+    the fewest fixtures (then the least rod J_s). Where none meets J_s*, the placement stays:
+    a count that only brings the rod nearer J_s* adds fixtures, each one more clip to fix,
+    for a shape the paper's test still calls unconverged.
     """
     placed = candidates[0]
-    better = sorted((c for c in candidates[1:] if c.rod_cost < placed.rod_cost * (1 - MIN_GAIN)),
-                    key=lambda c: (c.fixtures, c.rod_cost))
-    if not better:
-        return placed
-    meeting = [c for c in better if c.rod_cost <= threshold]
-    if meeting:
-        return meeting[0]
-    least = min(c.rod_cost for c in better)
-    return next(c for c in better if c.rod_cost * (1 - MIN_GAIN) <= least)
+    meeting = sorted((c for c in candidates[1:]
+                      if c.rod_cost <= threshold and c.rod_cost < placed.rod_cost * (1 - MIN_GAIN)),
+                     key=lambda c: (c.fixtures, c.rod_cost))
+    return meeting[0] if meeting else placed

@@ -187,8 +187,8 @@ class PlanParams:
         count_search: On a rod span model, where the rod's J_s (after ``count_on_rod``)
             still misses J_s*, compare every fixture count from the placement's up on the
             rod: the chords' least-J_s supports of each count and evenly spaced ones, each
-            moved on the rod; the fewest fixtures that meet J_s*, else the least rod J_s, is
-            kept (:mod:`core.planning.count_search`).
+            moved on the rod; the fewest fixtures that meet J_s* is kept, and where none
+            does the layout stays (:mod:`core.planning.count_search`).
     """
 
     step: float = 0.005

@@ -130,9 +130,9 @@ class RouteFeatures:
             ``count_on_rod``, every fixture count from the placement's up is compared on the
             rod (``PlanParams.count_search``, :mod:`core.planning.count_search`): the chords'
             least-J_s supports of that count and evenly spaced ones, each moved on the rod;
-            the fewest fixtures that meet J_s*, else the least rod J_s, is kept (off: the
-            count is the one the chord thresholds gave). The chords' optimum of a count holds
-            a bend at its apex, where the rod is best held on both flanks of the bend.
+            the fewest fixtures that meet J_s* is kept, and where none does the layout stays
+            (off: the count is the one the chord thresholds gave). The chords' optimum of a
+            count holds a bend at its apex, where the rod is best held on both flanks of it.
         reseat: Once the leader has carried the head to a fixture, a successful look checks
             the fixtures believed clipped behind it, and one whose clip S_t does not run
             through is routed again (each at most once) before the router goes on

@@ -179,7 +179,7 @@ class FixturesPanel(Panel):
         self.count_search = self._flag(
             "Compare counts on the rod", "count_search",
             "On a beam span model, where the rod still misses J_s*, compare every fixture "
-            "count on the rod and keep the fewest that meets it, else the least rod J_s")
+            "count on the rod and keep the fewest that meets it")
 
         self.roc = gui.add_uplot(roc_plot_data(None), **roc_plot_options())
         self.summary = gui.add_markdown("No layout yet.")
