@@ -19,7 +19,8 @@ from core.planning.shape_cost import shape_cost
 from core.shape.curve import resample
 from core.tasks.route_features import RouteFeatures
 
-ROUTE = route_plan_params(PlanParams(gripper=ROUTE_GRIPPER_M), RouteFeatures())
+ROUTE = route_plan_params(PlanParams(gripper=ROUTE_GRIPPER_M),
+                          RouteFeatures().without("count_search"))
 SEARCH = ROUTE.replace(count_search=True)
 D_MAX = sag_model_for(ROUTE).max_span(ROUTE.sag_limit)
 
@@ -128,6 +129,6 @@ def test_the_switch_is_validated_recorded_and_set_by_the_route_feature():
     del doc["params"]["count_search"]
     assert not Layout.from_dict(doc).params.count_search
     base = PlanParams(gripper=ROUTE_GRIPPER_M)
-    assert route_plan_params(base, RouteFeatures().with_("count_search")).count_search
-    assert not route_plan_params(base, RouteFeatures().with_("count_search")
-                                 .without("beam_spans")).count_search
+    assert route_plan_params(base, RouteFeatures()).count_search  # on by default
+    assert not route_plan_params(base, RouteFeatures().without("count_search")).count_search
+    assert not route_plan_params(base, RouteFeatures().without("beam_spans")).count_search

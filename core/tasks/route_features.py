@@ -218,7 +218,7 @@ class RouteFeatures:
     firm_push: bool = False
     seen_level: bool = True
     unwrap: bool = True
-    count_search: bool = False
+    count_search: bool = True
 
     @classmethod
     def names(cls) -> tuple[str, ...]:
