@@ -213,19 +213,12 @@ def test_route_help_imports_neither_the_cell_nor_the_planner():
     assert "core.tasks.routing" not in loaded and "core.planning.planner" not in loaded
 
 
-def test_count_on_rod_is_an_option_recorded_in_the_layout(tmp_path):
+@pytest.mark.parametrize("field", ["count_on_rod", "count_search"])
+def test_a_rod_count_switch_is_an_option_recorded_in_the_layout(tmp_path, field):
     out = tmp_path / "counted.json"
     shape = f"{SHAPES}/drawn_stroke.png"
-    assert main(["plan", shape, "--span-model", "beam", "--count-on-rod", "--out", str(out)]) == 0
-    assert json.loads(out.read_text())["params"]["count_on_rod"] is True
+    flag = "--" + field.replace("_", "-")
+    assert main(["plan", shape, "--span-model", "beam", flag, "--out", str(out)]) == 0
+    assert json.loads(out.read_text())["params"][field] is True
     assert main(["plan", shape, "--span-model", "beam", "--out", str(out)]) == 0
-    assert json.loads(out.read_text())["params"]["count_on_rod"] is False
-
-
-def test_count_search_is_an_option_recorded_in_the_layout(tmp_path):
-    out = tmp_path / "searched.json"
-    shape = f"{SHAPES}/drawn_stroke.png"
-    assert main(["plan", shape, "--span-model", "beam", "--count-search", "--out", str(out)]) == 0
-    assert json.loads(out.read_text())["params"]["count_search"] is True
-    assert main(["plan", shape, "--span-model", "beam", "--out", str(out)]) == 0
-    assert json.loads(out.read_text())["params"]["count_search"] is False
+    assert json.loads(out.read_text())["params"][field] is False

@@ -224,30 +224,18 @@ def test_the_end_holder_is_planned_and_shows_in_the_fixtures_panel(bench):
     assert not _errors(bench)
 
 
-def test_comparing_counts_on_the_rod_is_a_planner_flag_of_the_fixtures_panel(bench):
+@pytest.mark.parametrize("field", ["count_on_rod", "count_search"])
+def test_counting_fixtures_on_the_rod_is_a_planner_flag_of_the_fixtures_panel(bench, field):
     bench.state.set_shape(SINE, "drawn")
     bench.state.set_params(TAB, span_model="beam")
     bench.settle()
-    assert not bench.fixtures_panel.count_search.value
+    checkbox = getattr(bench.fixtures_panel, field)
+    assert not checkbox.value
     plain = bench.state.layout
-    bench.state.set_params(TAB, count_search=True)
-    bench.settle()
-    searched = bench.state.layout
-    assert searched.params.count_search and bench.fixtures_panel.count_search.value
-    assert searched.shape_cost <= plain.shape_cost + 1e-15
-    assert not _errors(bench)
-
-
-def test_counting_fixtures_on_the_rod_is_a_planner_flag_of_the_fixtures_panel(bench):
-    bench.state.set_shape(SINE, "drawn")
-    bench.state.set_params(TAB, span_model="beam")
-    bench.settle()
-    assert not bench.fixtures_panel.count_on_rod.value
-    plain = bench.state.layout
-    bench.state.set_params(TAB, count_on_rod=True)
+    bench.state.set_params(TAB, **{field: True})
     bench.settle()
     counted = bench.state.layout
-    assert counted.params.count_on_rod and bench.fixtures_panel.count_on_rod.value
+    assert getattr(counted.params, field) and checkbox.value
     assert counted.shape_cost <= plain.shape_cost + 1e-15
     assert len(counted.fixtures) >= len(plain.fixtures)
     assert not _errors(bench)

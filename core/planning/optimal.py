@@ -116,9 +116,8 @@ def supports_by_count(points: np.ndarray, step: float, min_gap_m: float, max_spa
     triples = clash_triples(table, points, min_gap_m)
     banned = np.zeros(table.grid.size, dtype=bool)
     g, width = table.grid.size, table.window + 1
-    budget, work = WORK_FACTOR * g * width * width, 0
-    band = _Band(0, np.full((1, width), np.inf))
-    band.best[0, 0] = 0.0
+    band, budget = _start(table)
+    work = 0
     back: list[_Back] = []
     found: dict[int, np.ndarray] = {}
     while work <= budget:
@@ -149,9 +148,8 @@ def _solve(points: np.ndarray, step: float, table: SpanTable, *, triples: ClashT
     more stops with the best layout of the counts it has explored, and says so.
     """
     g, width = table.grid.size, table.window + 1
-    budget, work = WORK_FACTOR * g * width * width, 0
-    band = _Band(0, np.full((1, width), np.inf))
-    band.best[0, 0] = 0.0
+    band, budget = _start(table)
+    work = 0
     back: list[_Back] = []
     history: list[float] = []
     chosen: tuple[float, int, np.ndarray] | None = None  # (table cost, layers, end row)
@@ -180,6 +178,14 @@ def _solve(points: np.ndarray, step: float, table: SpanTable, *, triples: ClashT
     if chosen is None:
         return OptimalSupports(None, np.inf, False, (), ())
     return _scored(points, step, table, back, history=history, chosen=chosen)
+
+
+def _start(table: SpanTable) -> tuple[_Band, float]:
+    """The DP's layer zero (the shape's start at cost 0) and its work bound in DP cells."""
+    width = table.window + 1
+    band = _Band(0, np.full((1, width), np.inf))
+    band.best[0, 0] = 0.0
+    return band, WORK_FACTOR * table.grid.size * width * width
 
 
 def _scored(points: np.ndarray, step: float, table: SpanTable, back: list[_Back], *,
