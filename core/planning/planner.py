@@ -30,6 +30,7 @@ from core.errors import ShapeError
 from core.planning.beam_spans import rod_tangents, start_tangent
 from core.planning.bends import BendApex, find_bend_apexes, smoothing_noise_gain
 from core.planning.curvature import (
+    CurvatureResult,
     curvature_profile,
     robust_sigma,
     roc_from_curvature,
@@ -104,13 +105,7 @@ def plan_fixtures(points: np.ndarray, params: PlanParams | None = None) -> Layou
     arc = np.arange(n, dtype=float) * step
     held = params.span_model == "beam_held"
 
-    curv = curvature_profile(shape, step, params.window, params.passes)
-    _check_crossing(curv.spline_points, step)
-    sigma_s = robust_sigma(curv.kappa_spline - curv.kappa_smoothed) * smoothing_noise_gain(
-        params.window, params.passes
-    )
-    apexes = find_bend_apexes(curv.kappa_smoothed, step, sigma_s)
-
+    curv, apexes = _bends(shape, step, params)
     sag_model = sag_model_for(params)
     d_max = sag_model.max_span(params.sag_limit)
     place = _place_optimal if params.method == "optimal" else _place_greedy
@@ -137,17 +132,16 @@ def plan_fixtures(points: np.ndarray, params: PlanParams | None = None) -> Layou
     fixtures = fixtures_at_supports(shape, arc, supports, reasons, curv.kappa_smoothed,
                                     support_tangents=tangents)
     chords = np.linalg.norm(np.diff(shape[supports], axis=0), axis=1)
-    profile = CurvatureProfile(
-        arc_length=arc,
-        raw=roc_from_curvature(curv.kappa_raw),
-        smoothed=roc_from_curvature(curv.kappa_smoothed),
-        extrema=tuple(sorted(a.index for a in apexes)),
-    )
     return Layout(
         points=shape,
         length=float(arc[-1]),
         params=params,
-        curvature=profile,
+        curvature=CurvatureProfile(
+            arc_length=arc,
+            raw=roc_from_curvature(curv.kappa_raw),
+            smoothed=roc_from_curvature(curv.kappa_smoothed),
+            extrema=tuple(sorted(a.index for a in apexes)),
+        ),
         fixtures=fixtures,
         shape_cost=cost,
         converged=converged,
@@ -159,6 +153,21 @@ def plan_fixtures(points: np.ndarray, params: PlanParams | None = None) -> Layou
         start_holder=(start_holder_at(shape, arc, supports, tangents, fixtures)
                       if params.start_on_rod else None),
     )
+
+
+def _bends(shape: np.ndarray, step: float,
+           params: PlanParams) -> tuple[CurvatureResult, list[BendApex]]:
+    """The curvature profile of the resampled shape and its bend apexes (steps 2-3).
+
+    Raises:
+        ShapeError: The smoothed shape crosses itself in a loop (:func:`_check_crossing`).
+    """
+    curv = curvature_profile(shape, step, params.window, params.passes)
+    _check_crossing(curv.spline_points, step)
+    sigma_s = robust_sigma(curv.kappa_spline - curv.kappa_smoothed) * smoothing_noise_gain(
+        params.window, params.passes
+    )
+    return curv, find_bend_apexes(curv.kappa_smoothed, step, sigma_s)
 
 
 def _place_greedy(shape: np.ndarray, step: float, apexes: list[BendApex], *,
