@@ -97,3 +97,13 @@ def test_a_run_reports_beam_spans_only_for_a_layout_planned_on_it():
     assert "beam_spans" in params.features.enabled()
     assert "beam_spans" not in Router(chord, params, record=False)._applied_features()
     assert "beam_spans" in Router(beam, params, record=False)._applied_features()
+
+
+def test_the_with_flags_help_names_exactly_the_switches_off_by_default():
+    parser = argparse.ArgumentParser()
+    route.add_arguments(parser)
+    action = next(a for a in parser._actions if a.dest == "with_")
+    listed = action.help.split("off by default: ")[1].rstrip(")").split(", ")
+    defaults = RouteFeatures()
+    assert set(listed) == {n for n in RouteFeatures.names() if not getattr(defaults, n)}
+    assert "count_search" not in listed and "slack_take_up" in listed

@@ -50,8 +50,9 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
                              + ", ".join(RouteFeatures.names()))
     parser.add_argument("--with", dest="with_", action="append", default=[], metavar="NAME",
                         choices=RouteFeatures.names(),
-                        help="turn one addition on (repeatable; slack_take_up, draw_taut and "
-                             "carry_guard are off by default)")
+                        help="turn one addition on (repeatable; off by default: "
+                             + ", ".join(n for n in RouteFeatures.names()
+                                         if n not in RouteFeatures().enabled()) + ")")
 
 
 def route_params_from_args(args: argparse.Namespace) -> RouteParams:
