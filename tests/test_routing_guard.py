@@ -9,7 +9,7 @@ import pytest
 from route_layouts import one_fixture_layout  # tests/ is on sys.path
 
 from core.tasks.route_features import RouteFeatures
-from core.tasks.route_params import CARRY_GUARD_N, RouteParams
+from core.tasks.route_params import CARRY_GUARD_N, JAM_GUARD_N, RouteParams
 from core.tasks.routing import Router, fixture_loop, tracking
 from core.tasks.routing.motion import MoveBlocked
 from core.tasks.trajectory import PoseTrajectory, SpeedLimits
@@ -69,3 +69,12 @@ def test_the_carry_guard_switch_sets_the_guard() -> None:
     off = SimpleNamespace(params=SimpleNamespace(features=RouteFeatures()))  # off by default
     assert tracking.carry_guard_N(on) == CARRY_GUARD_N
     assert tracking.carry_guard_N(off) is None
+
+
+def test_the_jam_guard_is_the_higher_guard_and_the_lower_wins() -> None:
+    def router(features: RouteFeatures) -> SimpleNamespace:
+        return SimpleNamespace(params=SimpleNamespace(features=features))
+
+    assert tracking.carry_guard_N(router(RouteFeatures().with_("jam_guard"))) == JAM_GUARD_N
+    both = router(RouteFeatures().with_("jam_guard", "carry_guard"))
+    assert tracking.carry_guard_N(both) == CARRY_GUARD_N < JAM_GUARD_N

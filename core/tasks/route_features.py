@@ -18,22 +18,22 @@ MAX_ATTEMPTS = 3
 
 @dataclass(frozen=True)
 class RouteFeatures:
-    """Switches of the mechanisms this project adds to the paper's (on by default but thirteen).
+    """Switches of the mechanisms this project adds to the paper's (on by default but fourteen).
 
     Each is a general mechanism; turning one off gives the ablation without it, and
     :meth:`paper` turns them all off (the paper's configuration). ``slack_take_up``,
     ``draw_taut``, ``carry_guard``, ``start_holder``, ``skip_missed``, ``lay_at_length``,
     ``grasp_search``, ``end_on_rod``, ``start_on_rod``, ``reseat``, ``fine_hold``,
-    ``snug_push`` and ``firm_push`` are off by default: on the development shapes the first
-    lost fixtures it was not needed for (its stretch drew the cable through the fixtures
-    behind), the second changed no outcome (the bow it draws at stays: the spans are no longer
-    than the rod through the clips, which bends between them), the third stopped carries that
-    would have succeeded (see its attribute), the next five did not succeed clearly more often
-    than the default, the next lost shapes at once, the next lost fixtures where it acted
+    ``snug_push``, ``firm_push`` and ``jam_guard`` are off by default: on the development shapes
+    the first lost fixtures it was not needed for (its stretch drew the cable through the
+    fixtures behind), the second changed no outcome (the bow it draws at stays: the spans are no
+    longer than the rod through the clips, which bends between them), the third stopped carries
+    that would have succeeded (see its attribute), the next five did not succeed clearly more
+    often than the default, the next lost shapes at once, the next lost fixtures where it acted
     (routing a fixture again meant carrying the head back, often through a handover, which drew
     other clips out), the next, a simulation setting, clipped more fixtures but did not succeed
-    clearly more often, and the last two did not succeed clearly more often (the results
-    document); :meth:`with_` turns them on.
+    clearly more often, the next two did not succeed clearly more often (the results document),
+    and the last is not yet decided on; :meth:`with_` turns them on.
 
     Attributes:
         handover: Roles per fixture by the least total reach, the cable handed over by laying
@@ -179,6 +179,13 @@ class RouteFeatures:
             bend spring back, which can pull the cable out between the lips. The leader stays:
             its side's bend holds cable the push drew in, which would come back into the spans
             as slack if it moved back too.
+        jam_guard: The leader's carries (as ``carry_guard``'s) stop once its estimated
+            external force stays above ``JAM_GUARD_N`` (100 N) for 0.1 s, and the attempt ends
+            as a planning failure (off, the default). A carry is checked for reach, not for
+            collisions; on development recordings a carry read 148-227 N where the new
+            leader's hand jammed on a clip right after a pick up or the cable was pulled taut
+            against ``A0``, and a fixture came out, while unobstructed carries read up to about
+            60 N.
         carry_guard: The leader's carries (shape tracking, the lay down of a handover, the
             lay of the end) stop once its estimated external force exceeds ``CARRY_GUARD_N``,
             and the attempt ends as a planning failure (off, the default: a carry presses on).
@@ -219,6 +226,7 @@ class RouteFeatures:
     seen_level: bool = True
     unwrap: bool = True
     count_search: bool = True
+    jam_guard: bool = False
 
     @classmethod
     def names(cls) -> tuple[str, ...]:

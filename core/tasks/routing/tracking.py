@@ -20,7 +20,7 @@ from core.control.robot_model import ARM_DOF
 from core.errors import PlanningError
 from core.motion.tracking_poses import LEADER_EULER_RAD, SurfacePose, tracking_poses
 from core.skills.roles import Role
-from core.tasks.route_params import CARRY_GUARD_N
+from core.tasks.route_params import CARRY_GUARD_N, JAM_GUARD_N
 from core.tasks.routing.goal import FixtureGoal, expected_grasp_xy, grasp_distance
 from core.tasks.routing.paths import turn_z
 from core.tasks.trajectory import PoseTrajectory
@@ -74,8 +74,15 @@ def track_leader(router: Router, goal: FixtureGoal) -> None:
 
 
 def carry_guard_N(router: Router) -> float | None:
-    """The force guard of the leader's carries, in [N] (None: ``carry_guard`` is off)."""
-    return CARRY_GUARD_N if router.params.features.carry_guard else None
+    """The force guard of the leader's carries, in [N]: the lowest of those switched on.
+
+    ``carry_guard``'s :data:`CARRY_GUARD_N`, ``jam_guard``'s :data:`JAM_GUARD_N`; None when
+    both are off.
+    """
+    features = router.params.features
+    guards = [n for n, on in ((CARRY_GUARD_N, features.carry_guard),
+                              (JAM_GUARD_N, features.jam_guard)) if on]
+    return min(guards) if guards else None
 
 
 def leader_posture(router: Router, goal: FixtureGoal, T_end: np.ndarray) -> np.ndarray | None:
