@@ -33,7 +33,8 @@ class RouteFeatures:
     (routing a fixture again meant carrying the head back, often through a handover, which drew
     other clips out), the next, a simulation setting, clipped more fixtures but did not succeed
     clearly more often, the next two did not succeed clearly more often (the results document),
-    and the last is not yet decided on; :meth:`with_` turns them on.
+    and the last ended attempts whose carries would have gone on to succeed; :meth:`with_` turns
+    them on.
 
     Attributes:
         handover: Roles per fixture by the least total reach, the cable handed over by laying
@@ -185,7 +186,8 @@ class RouteFeatures:
             collisions; on development recordings a carry read 148-227 N where the new
             leader's hand jammed on a clip right after a pick up or the cable was pulled taut
             against ``A0``, and a fixture came out, while unobstructed carries read up to about
-            60 N.
+            60 N. Off: on development shapes it stopped carries at 116-122 N that would have
+            gone on to succeed, and ending the attempt lost two shapes and gained none.
         carry_guard: The leader's carries (shape tracking, the lay down of a handover, the
             lay of the end) stop once its estimated external force exceeds ``CARRY_GUARD_N``,
             and the attempt ends as a planning failure (off, the default: a carry presses on).
