@@ -105,7 +105,7 @@ def test_evenly_spaced_supports_and_their_c_d():
 
 def _c(fixtures: int, cost: float, source: str = "chord optimum") -> Counted:
     s = np.arange(fixtures + 2)
-    return Counted(s, {}, cost, cost, source)
+    return Counted(s, {}, cost, s, source)
 
 
 def test_the_choice_keeps_the_placement_unless_a_count_meets_j_s_star():

@@ -26,8 +26,7 @@ from typing import NamedTuple
 import numpy as np
 
 from core.planning.bends import BendApex
-from core.planning.optimal import support_reasons, supports_by_count
-from core.planning.shape_cost import shape_cost
+from core.planning.optimal import closest_gap, support_reasons, supports_by_count
 
 #: Least relative decrease of the rod's J_s for which another layout replaces the placement.
 #: The rod model predicts the cable's shape error only to about a millimetre, so a smaller
@@ -45,7 +44,7 @@ class Counted(NamedTuple):
         supports: Sorted sample indices after the rod move, both ends included.  # (K,)
         reasons: Why each inner support is there (``curvature``, ``sag``, ``shape_error``).
         rod_cost: The rod's J_s, in [m^2].
-        chord_cost: J_s of the candidate's supports before the move, on the chords, [m^2].
+        start: The candidate's supports before the move (the chords' layout).  # (K,)
         source: Which candidate it came from (``placement``, ``chord optimum`` or
             ``evenly spaced``).
     """
@@ -53,7 +52,7 @@ class Counted(NamedTuple):
     supports: np.ndarray
     reasons: dict[int, str]
     rod_cost: float
-    chord_cost: float
+    start: np.ndarray
     source: str
 
     @property
@@ -79,12 +78,9 @@ def evenly_spaced(points: np.ndarray, fixtures: int, min_gap_m: float,
     supports = np.rint(np.linspace(0, n - 1, fixtures + 2)).astype(int)
     if np.unique(supports).size != supports.size:
         return None
-    p = points[supports]
-    gaps = np.linalg.norm(p[:, None] - p[None], axis=2)
-    np.fill_diagonal(gaps, np.inf)
-    gaps[0, -1] = gaps[-1, 0] = np.inf
-    chords = np.linalg.norm(np.diff(p, axis=0), axis=1)
-    if gaps.min() < min_gap_m or chords.max() > max_span_m:
+    chords = np.linalg.norm(np.diff(points[supports], axis=0), axis=1)
+    if (chords.min() < min_gap_m or chords.max() > max_span_m
+            or closest_gap(points, supports) < min_gap_m):
         return None
     return supports
 
@@ -114,8 +110,7 @@ def search_counts(points: np.ndarray, step: float, apexes: list[BendApex], *,
                 continue
             moved, reasons, cost = on_rod(start, support_reasons(points, start, apexes,
                                                                  max_span_m))
-            candidates.append(Counted(moved, reasons, cost, shape_cost(points, start, step),
-                                      source))
+            candidates.append(Counted(moved, reasons, cost, start, source))
     return _chosen(candidates, threshold)
 
 

@@ -17,6 +17,7 @@ within :data:`MAX_REPAIRS` is reported.
 
 from __future__ import annotations
 
+from collections.abc import Iterator
 from typing import NamedTuple
 
 import numpy as np
@@ -90,7 +91,7 @@ def optimal_supports(points: np.ndarray, step: float, min_gap_m: float, max_span
     clash = _closest_clash(points, result.supports, min_gap_m)
     if clash is None:
         return result
-    gap = _closest_gap(points, result.supports)
+    gap = closest_gap(points, result.supports)
     note = (f"two non-consecutive supports are {gap:.3f} m apart, closer than the gripper size "
             f"{min_gap_m:g} m (the shape turns back on itself); no repair keeps C(d)")
     return result._replace(warnings=(*result.warnings, note))
@@ -114,24 +115,14 @@ def supports_by_count(points: np.ndarray, step: float, min_gap_m: float, max_spa
     """
     table = span_table(points, step, min_gap_m, max_span_m)
     triples = clash_triples(table, points, min_gap_m)
-    banned = np.zeros(table.grid.size, dtype=bool)
-    g, width = table.grid.size, table.window + 1
-    band, budget = _start(table)
-    work = 0
-    back: list[_Back] = []
     found: dict[int, np.ndarray] = {}
-    while work <= budget:
-        band, record = _layer(band, table.cost, triples, banned)
-        work += band.best.size + record.rows.size * width
-        back.append(record)
-        if band.best.shape[0] == 0:
-            break
+    for back, end_row in _end_rows(table, triples, np.zeros(table.grid.size, dtype=bool)):
         fixtures = len(back) - 1
-        if fixtures < first or band.lo + band.best.shape[0] < g:
+        if end_row is None:
+            break
+        if fixtures < first:
             continue
-        if not np.isfinite(band.best[-1].min()):
-            continue
-        supports = table.grid[_trace(back, band.best[-1], g)]
+        supports = table.grid[_trace(back, end_row, table.grid.size)]
         if _closest_clash(points, supports, min_gap_m) is None:
             found[fixtures] = supports
     return found
@@ -147,37 +138,51 @@ def _solve(points: np.ndarray, step: float, table: SpanTable, *, triples: ClashT
     cells, is bounded by :data:`WORK_FACTOR` ``* G * (W + 1)^2``; a search that would need
     more stops with the best layout of the counts it has explored, and says so.
     """
+    back: list[_Back] = []
+    history: list[float] = []
+    chosen: tuple[float, int, np.ndarray] | None = None  # (table cost, layers, end row)
+    for back, end_row in _end_rows(table, triples, banned):
+        if end_row is None:
+            return _truncated(points, step, table, back, history=history, chosen=chosen)
+        value = float(end_row.min())
+        history.append(value)
+        if chosen is None or value < chosen[0] * (1.0 - _TIE):  # fewer fixtures win ties
+            chosen = (value, len(back), end_row.copy())
+        if value <= threshold:
+            supports = table.grid[_trace(back, end_row, table.grid.size)]
+            exact = shape_cost(points, supports, step)
+            if exact <= threshold:
+                return OptimalSupports(supports, exact, True, (*history[:-1], exact), ())
+    if chosen is None:
+        return OptimalSupports(None, np.inf, False, (), ())
+    return _scored(points, step, table, back, history=history, chosen=chosen)
+
+
+def _end_rows(table: SpanTable, triples: ClashTriples, banned: np.ndarray
+              ) -> Iterator[tuple[list[_Back], np.ndarray | None]]:
+    """The DP's layers, one more span each: those whose chains reach the shape's end.
+
+    Yields the layers' back pointers so far and the end point's row of finite states, for
+    every layer that has one. It stops when no chain goes on; when the work bound,
+    :data:`WORK_FACTOR` ``* G * (W + 1)^2`` DP cells, stops it first, it yields the back
+    pointers with None as the row.
+    """
     g, width = table.grid.size, table.window + 1
     band, budget = _start(table)
     work = 0
     back: list[_Back] = []
-    history: list[float] = []
-    chosen: tuple[float, int, np.ndarray] | None = None  # (table cost, layers, end row)
     while work <= budget:
         band, record = _layer(band, table.cost, triples, banned)
         work += band.best.size + record.rows.size * width
         back.append(record)
         if band.best.shape[0] == 0:
-            break
+            return
         if band.lo + band.best.shape[0] < g:
             continue
         end_row = band.best[-1]
-        value = float(end_row.min())
-        if not np.isfinite(value):
-            continue
-        history.append(value)
-        if chosen is None or value < chosen[0] * (1.0 - _TIE):  # fewer fixtures win ties
-            chosen = (value, len(back), end_row.copy())
-        if value <= threshold:
-            supports = table.grid[_trace(back, end_row, g)]
-            exact = shape_cost(points, supports, step)
-            if exact <= threshold:
-                return OptimalSupports(supports, exact, True, (*history[:-1], exact), ())
-    else:
-        return _truncated(points, step, table, back, history=history, chosen=chosen)
-    if chosen is None:
-        return OptimalSupports(None, np.inf, False, (), ())
-    return _scored(points, step, table, back, history=history, chosen=chosen)
+        if np.isfinite(end_row.min()):
+            yield back, end_row
+    yield back, None
 
 
 def _start(table: SpanTable) -> tuple[_Band, float]:
@@ -369,5 +374,10 @@ def _closest_clash(points: np.ndarray, supports: np.ndarray, min_gap_m: float) -
     return int(supports[later])
 
 
-def _closest_gap(points: np.ndarray, supports: np.ndarray) -> float:
-    return float(_pair_gaps(points, supports).min())
+def closest_gap(points: np.ndarray, supports: np.ndarray) -> float:
+    """Least distance between two non-consecutive supports (the two ends' pair aside), [m].
+
+    Consecutive supports are the span table's to keep apart (every span at least l_g); inf
+    when no such pair exists.
+    """
+    return float(_pair_gaps(points, supports).min(initial=np.inf))

@@ -71,6 +71,9 @@ HOLDER_RANGE_M = 0.08
 #: on the work, as each halving plans the layout again.
 COUNT_ON_ROD_HALVINGS = 4
 
+#: Relative slack on the sag limit so a span exactly at d_max is not split for rounding.
+SPAN_SLACK = 1e-9
+
 BOUNDS: MappingProxyType[str, Bound] = MappingProxyType({
     "step": Bound(1e-5, 0.1, "m"),
     "window": Bound(1, 501, "samples"),

@@ -40,18 +40,17 @@ from core.planning.openings import end_holder_at, fixtures_at_supports, start_ho
 from core.planning.optimal import optimal_supports, support_reasons
 from core.planning.params import (
     ROD_SPAN_MODELS,
+    SPAN_SLACK,
     PlanParams,
     check_shape_bounds,
 )
-from core.planning.rod_placement import SPAN_SLACK, Placement, rod_placement
+from core.planning.rod_placement import Placement, rod_placement
 from core.planning.sag import SagModel, sag_model_for
 from core.planning.shape_cost import chord_deviation, span_cost
 from core.shape.curve import find_self_intersection, jitter_loop, resample, validate_curve
 
 #: Candidates of one span tried for a cost decrease before the span is given up.
 _CANDIDATES_PER_SPAN = 24
-#: Relative slack on the sag limit so a span exactly at d_max is not split for rounding.
-_SPAN_SLACK = SPAN_SLACK
 
 
 @dataclass
@@ -176,7 +175,7 @@ def _place_greedy(shape: np.ndarray, step: float, apexes: list[BendApex], *,
     n = shape.shape[0]
     arc = np.arange(n, dtype=float) * step
     warnings: list[str] = []
-    sup = _Supports(shape, step, params.gripper, d_max * (1.0 + _SPAN_SLACK))
+    sup = _Supports(shape, step, params.gripper, d_max * (1.0 + SPAN_SLACK))
     sup.add(0, "end")
     sup.add(n - 1, "end")
     for apex in apexes:
@@ -201,7 +200,7 @@ def _place_greedy(shape: np.ndarray, step: float, apexes: list[BendApex], *,
 def _place_optimal(shape: np.ndarray, step: float, apexes: list[BendApex], *,
                    sag_model: SagModel, d_max: float, params: PlanParams) -> Placement:
     """Dynamic programming (:mod:`core.planning.optimal`); greedy where C(d) has no solution."""
-    found = optimal_supports(shape, step, params.gripper, d_max * (1.0 + _SPAN_SLACK),
+    found = optimal_supports(shape, step, params.gripper, d_max * (1.0 + SPAN_SLACK),
                              params.cost_threshold)
     if found.supports is None:
         greedy = _place_greedy(shape, step, apexes, sag_model=sag_model, d_max=d_max,
@@ -218,7 +217,7 @@ def _place_optimal(shape: np.ndarray, step: float, apexes: list[BendApex], *,
             f"{params.cost_threshold:g} m^2: it is the least any layout satisfying C(d) reaches "
             f"(gripper size {params.gripper:g} m, longest span {d_max:.3f} m)"
         )
-    reasons = support_reasons(shape, found.supports, apexes, d_max * (1.0 + _SPAN_SLACK))
+    reasons = support_reasons(shape, found.supports, apexes, d_max * (1.0 + SPAN_SLACK))
     placed = Placement(found.supports, reasons, found.cost, list(found.history),
                         found.converged, warnings)
     if found.complete:

@@ -17,10 +17,8 @@ import numpy as np
 from core.planning.beam_spans import moved_on_rod
 from core.planning.bends import BendApex
 from core.planning.count_search import Counted, OnRod, search_counts
-from core.planning.params import COUNT_ON_ROD_HALVINGS, HOLDER_RANGE_M, PlanParams
-
-#: Relative slack on the sag limit so a span exactly at d_max is not split for rounding.
-SPAN_SLACK = 1e-9
+from core.planning.params import COUNT_ON_ROD_HALVINGS, HOLDER_RANGE_M, SPAN_SLACK, PlanParams
+from core.planning.shape_cost import shape_cost
 
 
 class Placement(NamedTuple):
@@ -80,7 +78,7 @@ def _count_searched(shape: np.ndarray, step: float, best: Placement,
                     on_rod: OnRod, d_max: float, params: PlanParams
                     ) -> tuple[Placement, tuple[np.ndarray, dict, float]]:
     """``count_search`` (:mod:`core.planning.count_search`) from the placement found so far."""
-    placed = Counted(moved[0], moved[1], moved[2], best.cost, "placement")
+    placed = Counted(moved[0], moved[1], moved[2], best.supports, "placement")
     found = search_counts(shape, step, apexes, placed=placed, on_rod=on_rod,
                           min_gap_m=params.gripper, max_span_m=d_max * (1.0 + SPAN_SLACK),
                           threshold=params.cost_threshold)
@@ -88,6 +86,7 @@ def _count_searched(shape: np.ndarray, step: float, best: Placement,
         return best, moved
     note = (f"{found.fixtures} fixtures from the {found.source} of that count moved on the rod, "
             f"its J_s {found.rod_cost:.3g} m^2 against {moved[2]:.3g} m^2 (count_search)")
-    chosen = Placement(found.supports, found.reasons, found.chord_cost, [found.chord_cost],
-                       found.chord_cost <= params.cost_threshold, [note])
+    chord_cost = shape_cost(shape, found.start, step)
+    chosen = Placement(found.supports, found.reasons, chord_cost, [chord_cost],
+                       chord_cost <= params.cost_threshold, [note])
     return chosen, (found.supports, found.reasons, found.rod_cost)
