@@ -183,11 +183,12 @@ class RouteFeatures:
         jam_guard: The leader's carries (as ``carry_guard``'s) stop once its estimated
             external force stays above ``JAM_GUARD_N`` (100 N) for 0.1 s, and the attempt ends
             as a planning failure (off, the default). A carry is checked for reach, not for
-            collisions; on development recordings a carry read 148-227 N where the new
-            leader's hand jammed on a clip right after a pick up or the cable was pulled taut
-            against ``A0``, and a fixture came out, while unobstructed carries read up to about
-            60 N. Off: on development shapes it stopped carries at 116-122 N that would have
-            gone on to succeed, and ending the attempt lost two shapes and gained none.
+            collisions; on 4 of 15 development recordings a carry read 148-227 N (on the other
+            11 at most 56 N), and on two of them a fixture came out at that moment: the new
+            leader's hand jammed on a clip right after a pick up, and ``A0`` torn out during
+            the first carry after a handover. Off: on development shapes it stopped carries at
+            116-122 N on shapes the default routes through such carries, and ending the
+            attempt lost two shapes and gained none.
         carry_guard: The leader's carries (shape tracking, the lay down of a handover, the
             lay of the end) stop once its estimated external force exceeds ``CARRY_GUARD_N``,
             and the attempt ends as a planning failure (off, the default: a carry presses on).

@@ -29,9 +29,9 @@ TWIST_MAX_SPEED_RAD_S = 500.0
 #: what unobstructed carries read (the clip-fixing skill keeps its own limit, F_max);
 #: docs/results/route.md has the measurements.
 CARRY_GUARD_N = 25.0
-#: Estimated external force on an arm that stops a carry with ``jam_guard``, in [N]: far above
-#: the pulls of carries that drew cable through the clips behind (up to about 70 N), where only
-#: a hand jammed on a clip or a cable pulled taut against a fixed clip reads.
+#: Estimated external force on an arm that stops a carry with ``jam_guard``, in [N]: above the
+#: 26-67 N at which ``carry_guard`` stopped held-out carries, below the 148-227 N that 4 of 15
+#: development recordings read in a carry (two of them as a fixture came out).
 JAM_GUARD_N = 100.0
 #: Speed of the leader's slack take-up in the stretch (``slack_take_up``), in [m/s].
 TAKE_UP_SPEED_M_S = 0.01
